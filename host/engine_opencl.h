@@ -1,0 +1,33 @@
+/* The OpenCL engine: one work-item per photon history (SPEC §4–7), kernels
+ * compiled for the scene (SPEC §9), tallies accumulated on the device. */
+#ifndef POLMC_ENGINE_OPENCL_H
+#define POLMC_ENGINE_OPENCL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include "polmc/scene.h"
+#include "polmc/tally.h"
+
+typedef struct {
+    const char *device;   /* NULL: first device; else an index ("0", "1", ...) or a name substring */
+    int generic;          /* build the unspecialised kernel */
+    int double_precision; /* float64 arithmetic (needs cl_khr_fp64) */
+    size_t local_size;    /* 0: the engine chooses */
+} polmc_cl_options;
+
+typedef struct polmc_cl polmc_cl;
+
+/* Lists platforms and devices with their indices; returns the number of devices. */
+int polmc_cl_list_devices(FILE *out);
+/* 1 when at least one OpenCL device exists. */
+int polmc_cl_available(void);
+
+polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char *err, size_t errlen);
+/* Adds histories [first, first+count) of stream `seed` into t; 0 on success. */
+int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, polmc_tally *t,
+                 char *err, size_t errlen);
+const char *polmc_cl_device_name(const polmc_cl *e);
+void polmc_cl_free(polmc_cl *e);
+
+#endif

@@ -1,0 +1,342 @@
+/* polmc: the command line.  It only wires the pieces together: scene
+ * (scene_json), engines (engine_reference, engine_opencl), the batch loop
+ * (runner) and the reports (report).
+ *
+ * Exit codes: 0 success; 1 the run or check failed (engine error, engines
+ * disagree); 2 bad input (command line, scene, output path); 3 no usable
+ * OpenCL device or kernel build failure; 130 interrupted (partial results written).
+ */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "cmd_check.h"
+#include "engine_opencl.h"
+#include "report.h"
+#include "runner.h"
+#include "scene_json.h"
+
+enum { EXIT_RUN = 1, EXIT_INPUT = 2, EXIT_DEVICE = 3, EXIT_INTERRUPTED = 130 };
+
+#define MAX_PHOTONS 100000000000000ULL   /* 1e14: beyond that a run takes years */
+
+static const char *usage =
+    "usage: polmc run [SCENE.json] [options]   trace photons, print illuminance\n"
+    "       polmc scene [SCENE.json] [--set PATH=VALUE]...  print the scene as JSON\n"
+    "       polmc check [SCENE.json] [--photons N] [--seed S] [--set ...] [--device D]\n"
+    "                                          cross-check the OpenCL engine against the reference\n"
+    "       polmc devices                      list OpenCL platforms and devices\n"
+    "       polmc --help\n"
+    "run options:\n"
+    "  --engine reference|opencl  (default: opencl)\n"
+    "  --photons N                histories (default 100000)\n"
+    "  --seed S                   random stream (default 1)\n"
+    "  --set PATH=VALUE           override a scene value, e.g. materials.paper.specular_fraction=0.3\n"
+    "  --json FILE, --csv FILE    write results\n"
+    "  --convergence FILE         CSV log of estimates and errors at increasing N\n"
+    "  --target-rse R             stop when every detector's relative SE <= R\n"
+    "  --time-limit SECONDS       stop after this time (within one batch)\n"
+    "  --device D                 OpenCL device: index or name substring\n"
+    "  --generic                  OpenCL: the unspecialised kernel\n"
+    "  --precision float|double   OpenCL arithmetic (double needs cl_khr_fp64)\n"
+    "  --quiet                    no table on stdout\n"
+    "Without SCENE.json the built-in scene (the paper's room) is used.\n";
+
+static volatile sig_atomic_t stop_requested = 0;
+
+static void on_signal(int sig)
+{
+    if (stop_requested) {
+        signal(sig, SIG_DFL);
+        raise(sig);           /* a second signal aborts at once */
+        return;
+    }
+    stop_requested = 1;
+}
+
+static int fail(int code, const char *msg)
+{
+    fprintf(stderr, "polmc: %s\n", msg);
+    return code;
+}
+
+/* Parses an unsigned integer option value; 0 on success. */
+static int parse_u64(const char *opt, const char *v, uint64_t *out, char *err, size_t n)
+{
+    char *end;
+    errno = 0;
+    if (!v || *v == '-' || *v == '\0') {
+        snprintf(err, n, "%s: expects a non-negative integer", opt);
+        return -1;
+    }
+    double d = strtod(v, &end);  /* accepts 1e6 */
+    if (errno || *end || d != floor(d) || d < 0 || d > 1.8e19) {
+        snprintf(err, n, "%s: '%s' is not a non-negative integer", opt, v);
+        return -1;
+    }
+    *out = (uint64_t)d;
+    return 0;
+}
+
+static int parse_pos_double(const char *opt, const char *v, double *out, char *err, size_t n)
+{
+    char *end;
+    if (!v) {
+        snprintf(err, n, "%s: expects a number", opt);
+        return -1;
+    }
+    double d = strtod(v, &end);
+    if (*end || !(d > 0) || !isfinite(d)) {
+        snprintf(err, n, "%s: '%s' must be a positive number", opt, v);
+        return -1;
+    }
+    *out = d;
+    return 0;
+}
+
+typedef struct {
+    const char *scene_file;
+    const char *engine;
+    const char *json, *csv, *convergence;
+    const char *sets[256];
+    int nsets;
+    uint64_t photons, seed;
+    double time_limit, target_rse;
+    polmc_cl_options cl;
+    const char *precision;
+    int quiet;
+} run_args;
+
+static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t n)
+{
+    memset(a, 0, sizeof *a);
+    a->photons = 100000;
+    a->seed = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int takes = 1;
+        if (!strcmp(o, "--engine")) a->engine = v;
+        else if (!strcmp(o, "--photons")) { if (parse_u64(o, v, &a->photons, err, n)) return -1; }
+        else if (!strcmp(o, "--seed")) { if (parse_u64(o, v, &a->seed, err, n)) return -1; }
+        else if (!strcmp(o, "--set")) {
+            if (a->nsets == 256) { snprintf(err, n, "--set: at most 256"); return -1; }
+            a->sets[a->nsets++] = v;
+        }
+        else if (!strcmp(o, "--json")) a->json = v;
+        else if (!strcmp(o, "--csv")) a->csv = v;
+        else if (!strcmp(o, "--convergence")) a->convergence = v;
+        else if (!strcmp(o, "--target-rse")) { if (parse_pos_double(o, v, &a->target_rse, err, n)) return -1; }
+        else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
+        else if (!strcmp(o, "--device")) a->cl.device = v;
+        else if (!strcmp(o, "--precision")) a->precision = v;
+        else if (!strcmp(o, "--generic")) { a->cl.generic = 1; takes = 0; }
+        else if (!strcmp(o, "--quiet")) { a->quiet = 1; takes = 0; }
+        else if (o[0] == '-' && o[1] == '-') { snprintf(err, n, "%s: unknown option (see polmc --help)", o); return -1; }
+        else if (!a->scene_file) { a->scene_file = o; takes = 0; }
+        else { snprintf(err, n, "%s: unexpected argument (one scene file at most)", o); return -1; }
+        if (takes) {
+            if (!v) { snprintf(err, n, "%s: missing value", o); return -1; }
+            i++;
+        }
+    }
+    if (a->photons == 0) { snprintf(err, n, "--photons: must be at least 1"); return -1; }
+    if (a->photons > MAX_PHOTONS) {
+        snprintf(err, n, "--photons: %llu is absurd (at most 1e14); use --target-rse or --time-limit",
+                 (unsigned long long)a->photons);
+        return -1;
+    }
+    if (a->engine && strcmp(a->engine, "reference") && strcmp(a->engine, "opencl")) {
+        snprintf(err, n, "--engine: '%s' is not one of reference, opencl", a->engine);
+        return -1;
+    }
+    if (a->precision) {
+        if (!strcmp(a->precision, "double")) a->cl.double_precision = 1;
+        else if (strcmp(a->precision, "float")) {
+            snprintf(err, n, "--precision: '%s' is not one of float, double", a->precision);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* The scene tree: a file or the built-in one, with the --set edits applied. */
+static cJSON *load_scene_tree(const char *file, const char *const *sets, int nsets, char *err,
+                              size_t n)
+{
+    cJSON *root = file ? polmc_scene_read_file(file, err, n) : polmc_scene_builtin();
+    if (!root) return NULL;
+    for (int i = 0; i < nsets; i++)
+        if (polmc_scene_set(root, sets[i], err, n) != 0) {
+            cJSON_Delete(root);
+            return NULL;
+        }
+    return root;
+}
+
+static int cl_engine_fn(void *ctx, const polmc_scene *s, uint64_t seed, uint64_t first,
+                        uint64_t count, polmc_tally *t, char *err, size_t errlen)
+{
+    (void)s;
+    return polmc_cl_run((polmc_cl *)ctx, seed, first, count, t, err, errlen);
+}
+
+static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_results *r,
+                         const cJSON *tree)
+{
+    char err[512];
+    if (a->json) {
+        cJSON *j = polmc_report_json(s, r, tree);
+        char *text = cJSON_Print(j);
+        int bad = !text || polmc_write_file_atomic(a->json, text, err, sizeof err) != 0;
+        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->json);
+        free(text);
+        cJSON_Delete(j);
+        if (bad) return fail(EXIT_INPUT, err);
+    }
+    if (a->csv) {
+        char *text = polmc_report_csv(s, r);
+        int bad = !text || polmc_write_file_atomic(a->csv, text, err, sizeof err) != 0;
+        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->csv);
+        free(text);
+        if (bad) return fail(EXIT_INPUT, err);
+    }
+    return 0;
+}
+
+/* Output paths are checked before the run, so an hour of work is not lost to a typo. */
+static int check_writable(const char *path, char *err, size_t n)
+{
+    if (!path) return 0;
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        snprintf(err, n, "%s: cannot write: %s", path, strerror(errno));
+        return -1;
+    }
+    fclose(f);
+    remove(tmp);
+    return 0;
+}
+
+static int cmd_run(int argc, char **argv)
+{
+    char err[1024];
+    run_args a;
+    if (parse_run_args(argc, argv, &a, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
+    cJSON *tree = load_scene_tree(a.scene_file, a.sets, a.nsets, err, sizeof err);
+    if (!tree) return fail(EXIT_INPUT, err);
+    polmc_scene s;
+    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
+        cJSON_Delete(tree);
+        return fail(EXIT_INPUT, err);
+    }
+    int rc = 0;
+    FILE *conv = NULL;
+    polmc_cl *cl = NULL;
+    if (check_writable(a.json, err, sizeof err) || check_writable(a.csv, err, sizeof err)) {
+        rc = fail(EXIT_INPUT, err);
+        goto done;
+    }
+    if (a.convergence && !(conv = fopen(a.convergence, "w"))) {
+        snprintf(err, sizeof err, "%s: cannot write: %s", a.convergence, strerror(errno));
+        rc = fail(EXIT_INPUT, err);
+        goto done;
+    }
+    polmc_engine e;
+    if (a.engine && !strcmp(a.engine, "reference")) {
+        e = polmc_engine_reference();
+    } else {
+        if (!polmc_cl_available()) {
+            rc = fail(EXIT_DEVICE, "no OpenCL device found (install pocl-opencl-icd, or use --engine reference)");
+            goto done;
+        }
+        cl = polmc_cl_create(&s, &a.cl, err, sizeof err);
+        if (!cl) { rc = fail(EXIT_DEVICE, err); goto done; }
+        e.name = "opencl";
+        e.device = polmc_cl_device_name(cl);
+        e.run = cl_engine_fn;
+        e.ctx = cl;
+        e.min_batch = 1 << 14;
+        e.max_batch = 1 << 20;
+    }
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
+                           isatty(STDERR_FILENO) };
+    polmc_results r;
+    if (polmc_run(&s, &e, &c, &r, err, sizeof err) != 0) {
+        rc = fail(EXIT_RUN, err);
+        goto done;
+    }
+    if (!a.quiet) polmc_report_table(stdout, &s, &r);
+    rc = write_outputs(&a, &s, &r, tree);
+    if (rc == 0 && r.partial) {
+        fprintf(stderr, "polmc: interrupted after %llu histories; results are partial\n",
+                (unsigned long long)r.photons);
+        rc = EXIT_INTERRUPTED;
+    }
+    if (rc == 0 && r.truncated_histories > 0)
+        fprintf(stderr, "polmc: warning: %llu histories hit estimator.max_events\n",
+                (unsigned long long)r.truncated_histories);
+    polmc_results_free(&r);
+done:
+    if (conv) fclose(conv);
+    if (cl) polmc_cl_free(cl);
+    polmc_scene_free(&s);
+    cJSON_Delete(tree);
+    return rc;
+}
+
+static int cmd_scene(int argc, char **argv)
+{
+    char err[1024];
+    const char *file = NULL;
+    const char *sets[256];
+    int nsets = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--set") && i + 1 < argc && nsets < 256) sets[nsets++] = argv[++i];
+        else if (argv[i][0] != '-' && !file) file = argv[i];
+        else {
+            snprintf(err, sizeof err, "%s: unexpected argument for 'scene'", argv[i]);
+            return fail(EXIT_INPUT, err);
+        }
+    }
+    cJSON *tree = load_scene_tree(file, sets, nsets, err, sizeof err);
+    if (!tree) return fail(EXIT_INPUT, err);
+    polmc_scene s;
+    int rc = 0;
+    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
+        rc = fail(EXIT_INPUT, err);
+    } else {
+        char *text = cJSON_Print(tree);
+        if (text) puts(text);
+        free(text);
+        polmc_scene_free(&s);
+    }
+    cJSON_Delete(tree);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fputs(usage, stderr);
+        return EXIT_INPUT;
+    }
+    const char *cmd = argv[1];
+    if (!strcmp(cmd, "--help") || !strcmp(cmd, "-h") || !strcmp(cmd, "help")) {
+        fputs(usage, stdout);
+        return 0;
+    }
+    if (!strcmp(cmd, "run")) return cmd_run(argc - 1, argv + 1);
+    if (!strcmp(cmd, "scene")) return cmd_scene(argc - 1, argv + 1);
+    if (!strcmp(cmd, "check")) return polmc_cmd_check(argc - 1, argv + 1);
+    if (!strcmp(cmd, "devices")) return polmc_cl_list_devices(stdout) > 0 ? 0 : EXIT_DEVICE;
+    fprintf(stderr, "polmc: '%s' is not a command (run, scene, check, devices, --help)\n", cmd);
+    return EXIT_INPUT;
+}

@@ -1,0 +1,48 @@
+/* Stokes and Mueller algebra for the reference engine (SPEC §2, §3), double.
+ *
+ * Conventions (SPEC §2): a ray has direction l, Stokes vector S = (I,Q,U,V)
+ * and a unit reference vector e ⊥ l.  Q = I∥ − I⊥ relative to the plane
+ * (e, l); (e, l×e, l) is right-handed; angles about l are positive
+ * counter-clockwise looking towards the source.
+ */
+#ifndef POLMC_MUELLER_H
+#define POLMC_MUELLER_H
+
+#include "polmc/scene.h"
+
+/* The Fresnel Mueller matrix in the plane-of-incidence frame has the block
+ * form  [[A, B, 0, 0], [B, A, 0, 0], [0, 0, C, 0], [0, 0, 0, C]]. */
+typedef struct {
+    double A;   /* (R_p + R_s)/2 : reflectance for unpolarized light */
+    double B;   /* (R_p − R_s)/2 : ≤ 0, polarizing power */
+    double C;   /* r_s r_p, signed: < 0 below Brewster, 0 at it, > 0 above */
+} polmc_fresnel_block;
+
+/* Amplitude coefficients r_s, r_p for incidence cosine cos_i ∈ [0,1] from air
+ * onto index n > 1 (SPEC §3.2). */
+void polmc_fresnel_amplitudes(double cos_i, double n, double *r_s, double *r_p);
+
+/* Physical Fresnel block (SPEC §3.2). */
+polmc_fresnel_block polmc_fresnel_mueller(double cos_i, double n);
+
+/* The specular Mueller block of a material: physical Fresnel, or for
+ * fresnel-normalized rho_s·M_F/M_F[0][0] (SPEC §3.3). */
+polmc_fresnel_block polmc_specular_mueller(const polmc_material *m, double cos_i);
+
+/* S := R(φ) S for the rotation of the reference vector from e to e2, both ⊥ l
+ * (SPEC §2), without trigonometry. */
+void polmc_rotate_stokes(double S[4], const double e[3], const double e2[3], const double l[3]);
+
+/* S := M S for a block in the plane-of-incidence frame. */
+void polmc_apply_block(const polmc_fresnel_block *M, double S[4]);
+
+/* A unit vector ⊥ l (l unit), for rays whose frame does not matter. */
+void polmc_any_perpendicular(const double l[3], double e[3]);
+
+/* Specular reflection of a ray (l, e, S) on a face with inward normal N
+ * (N·l < 0): rotate S from e to p, apply the material's block, e := p',
+ * l := l − 2(N·l)N.  Returns M[0][0] (= A), the factor of the scalar weight. */
+double polmc_reflect_specular(const polmc_material *m, const double N[3], double l[3], double e[3],
+                              double S[4]);
+
+#endif

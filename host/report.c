@@ -1,0 +1,192 @@
+/* Reports; see report.h. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "report.h"
+
+double polmc_figure_of_merit(const polmc_det_result *d, double seconds)
+{
+    if (d->E_pol.mean == 0 || d->E_pol.se == 0 || seconds <= 0) return 0;
+    double rse = d->E_pol.se / fabs(d->E_pol.mean);
+    return 1.0 / (rse * rse * seconds);
+}
+
+static const char *model_name(const polmc_material *m)
+{
+    return m->model == POLMC_FRESNEL_NORMALIZED ? "fresnel-normalized" : "fresnel";
+}
+
+void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
+{
+    fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
+            (unsigned long long)r->photons, (unsigned long long)r->seed,
+            r->partial ? "  [PARTIAL: interrupted]" : "");
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_material *m = &s->face[f];
+        int first = 1;
+        for (int g = 0; g < f; g++)
+            if (strcmp(s->face[g].name, m->name) == 0) first = 0;
+        if (!first) continue;
+        fprintf(out, "material %-12s rho_d %.4g  a %.4g  n %.4g  %s", m->name, m->rho_d, m->a, m->n,
+                model_name(m));
+        if (m->model == POLMC_FRESNEL_NORMALIZED) fprintf(out, " rho_s %.4g", m->rho_s);
+        fprintf(out, "\n");
+    }
+    fprintf(out, "\nIlluminance per unit of the source's flux unit (lx for lm); ± one standard error\n");
+    fprintf(out, "%-10s %-22s %-22s %-22s %-20s %-20s %-20s\n", "detector", "E polarized",
+            "E scalar", "delta = Epol/Esca-1", "direct", "image chains", "diffuse coll.");
+    for (int d = 0; d < s->ndet; d++) {
+        const polmc_det_result *o = &r->det[d];
+        char b[6][64];
+        snprintf(b[0], 64, "%.6f ± %.6f", o->E_pol.mean, o->E_pol.se);
+        snprintf(b[1], 64, "%.6f ± %.6f", o->E_sca.mean, o->E_sca.se);
+        snprintf(b[2], 64, "%+.5f ± %.5f", o->rel_diff.mean, o->rel_diff.se);
+        snprintf(b[3], 64, "%.5f ± %.5f", o->direct.mean, o->direct.se);
+        snprintf(b[4], 64, "%.5f ± %.5f", o->images_pol.mean, o->images_pol.se);
+        snprintf(b[5], 64, "%.5f ± %.5f", o->diffuse_pol.mean, o->diffuse_pol.se);
+        fprintf(out, "%-10s %-22s %-22s %-22s %-20s %-20s %-20s\n", s->det[d].name, b[0], b[1], b[2],
+                b[3], b[4], b[5]);
+    }
+    fprintf(out, "\n%-10s %-24s %-24s %-24s\n", "face", "E_avg polarized", "E_avg scalar",
+            "absorbed flux");
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_face_result *o = &r->face[f];
+        char b[3][64];
+        snprintf(b[0], 64, "%.6f ± %.6f", o->E_avg_pol.mean, o->E_avg_pol.se);
+        snprintf(b[1], 64, "%.6f ± %.6f", o->E_avg_sca.mean, o->E_avg_sca.se);
+        snprintf(b[2], 64, "%.6f ± %.6f", o->absorbed_pol.mean, o->absorbed_pol.se);
+        fprintf(out, "%-10s %-24s %-24s %-24s\n", polmc_face_names[f], b[0], b[1], b[2]);
+    }
+    fprintf(out, "\nabsorbed total %.6f ± %.6f (source flux %.6g)\n", r->absorbed_total.mean,
+            r->absorbed_total.se, s->source.flux);
+    if (s->image_order > 0 && polmc_scene_has_specular(s))
+        fprintf(out, "image chains to order %d; share of order %d in E: %.2e ± %.1e%s\n",
+                s->image_order, s->image_order, r->image_truncation_share,
+                r->image_truncation_share_se,
+                r->image_truncation_share > 1e-3 ? "  WARNING: raise estimator.image_order" : "");
+    fprintf(out, "histories %llu, events/history %.4f ± %.4f, truncated histories %llu\n",
+            (unsigned long long)r->photons, r->events_per_history.mean, r->events_per_history.se,
+            (unsigned long long)r->truncated_histories);
+    fprintf(out, "time %.3f s, %.4g histories/s\n", r->seconds,
+            r->seconds > 0 ? (double)r->photons / r->seconds : 0.0);
+}
+
+static void add_est(cJSON *o, const char *key, polmc_estimate e)
+{
+    char k[64];
+    cJSON_AddNumberToObject(o, key, e.mean);
+    snprintf(k, sizeof k, "%s_se", key);
+    cJSON_AddNumberToObject(o, k, e.se);
+}
+
+static cJSON *vec3_json(const double v[3])
+{
+    return cJSON_CreateDoubleArray(v, 3);
+}
+
+cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree)
+{
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "engine", r->engine);
+    cJSON_AddStringToObject(j, "device", r->device);
+    cJSON_AddNumberToObject(j, "photons", (double)r->photons);
+    cJSON_AddNumberToObject(j, "seed", (double)r->seed);
+    cJSON_AddBoolToObject(j, "partial", r->partial);
+    cJSON_AddNumberToObject(j, "seconds", r->seconds);
+    cJSON_AddNumberToObject(j, "histories_per_second",
+                            r->seconds > 0 ? (double)r->photons / r->seconds : 0);
+    add_est(j, "events_per_history", r->events_per_history);
+    cJSON_AddNumberToObject(j, "truncated_histories", (double)r->truncated_histories);
+    cJSON_AddNumberToObject(j, "image_order", s->image_order);
+    cJSON_AddNumberToObject(j, "image_truncation_share", r->image_truncation_share);
+    cJSON_AddNumberToObject(j, "image_truncation_share_se", r->image_truncation_share_se);
+    cJSON_AddNumberToObject(j, "flux", s->source.flux);
+    add_est(j, "absorbed_total", r->absorbed_total);
+    add_est(j, "absorbed_total_sca", r->absorbed_total_sca);
+    cJSON *dets = cJSON_AddArrayToObject(j, "detectors");
+    for (int d = 0; d < s->ndet; d++) {
+        const polmc_det_result *o = &r->det[d];
+        cJSON *x = cJSON_CreateObject();
+        cJSON_AddStringToObject(x, "name", s->det[d].name);
+        cJSON_AddItemToObject(x, "position", vec3_json(s->det[d].pos));
+        cJSON_AddItemToObject(x, "normal", vec3_json(s->det[d].normal));
+        add_est(x, "E_pol", o->E_pol);
+        add_est(x, "E_sca", o->E_sca);
+        add_est(x, "rel_diff", o->rel_diff);
+        add_est(x, "E_direct", o->direct);
+        add_est(x, "E_images", o->images_pol);
+        add_est(x, "E_images_sca", o->images_sca);
+        add_est(x, "E_diffuse", o->diffuse_pol);
+        add_est(x, "E_diffuse_sca", o->diffuse_sca);
+        cJSON_AddNumberToObject(x, "image_truncation_share", o->truncation_share);
+        cJSON_AddNumberToObject(x, "image_truncation_share_se", o->truncation_share_se);
+        cJSON_AddNumberToObject(x, "figure_of_merit", polmc_figure_of_merit(o, r->seconds));
+        cJSON_AddItemToArray(dets, x);
+    }
+    cJSON *faces = cJSON_AddArrayToObject(j, "faces");
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_face_result *o = &r->face[f];
+        cJSON *x = cJSON_CreateObject();
+        cJSON_AddStringToObject(x, "name", polmc_face_names[f]);
+        cJSON_AddStringToObject(x, "material", s->face[f].name);
+        cJSON_AddStringToObject(x, "specular_model", model_name(&s->face[f]));
+        add_est(x, "E_avg", o->E_avg_pol);
+        add_est(x, "E_avg_sca", o->E_avg_sca);
+        add_est(x, "absorbed", o->absorbed_pol);
+        add_est(x, "absorbed_sca", o->absorbed_sca);
+        cJSON_AddItemToArray(faces, x);
+    }
+    if (scene_tree) cJSON_AddItemToObject(j, "scene", cJSON_Duplicate(scene_tree, 1));
+    return j;
+}
+
+char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
+{
+    size_t cap = 512 + (size_t)s->ndet * 1024, len = 0; /* a row is < 600 chars: names ≤ 63 */
+    char *buf = malloc(cap);
+    if (!buf) return NULL;
+    len += (size_t)snprintf(buf + len, cap - len,
+                            "detector,x,y,z,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se,"
+                            "E_direct,E_direct_se,E_images,E_images_se,E_diffuse,E_diffuse_se\n");
+    for (int d = 0; d < s->ndet; d++) {
+        const polmc_det_result *o = &r->det[d];
+        len += (size_t)snprintf(buf + len, cap - len,
+                                "%s,%.9g,%.9g,%.9g,%.10g,%.4g,%.10g,%.4g,%.8g,%.4g,%.10g,%.4g,"
+                                "%.10g,%.4g,%.10g,%.4g\n",
+                                s->det[d].name, s->det[d].pos[0], s->det[d].pos[1], s->det[d].pos[2],
+                                o->E_pol.mean, o->E_pol.se, o->E_sca.mean, o->E_sca.se,
+                                o->rel_diff.mean, o->rel_diff.se, o->direct.mean, o->direct.se,
+                                o->images_pol.mean, o->images_pol.se, o->diffuse_pol.mean,
+                                o->diffuse_pol.se);
+    }
+    return buf;
+}
+
+int polmc_write_file_atomic(const char *path, const char *text, char *err, size_t errlen)
+{
+    size_t n = strlen(path) + 16;
+    char *tmp = malloc(n);
+    if (!tmp) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    snprintf(tmp, n, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
+        free(tmp);
+        return -1;
+    }
+    int bad = fputs(text, f) < 0;
+    bad |= fclose(f) != 0;
+    if (bad || rename(tmp, path) != 0) {
+        snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
+        remove(tmp);
+        free(tmp);
+        return -1;
+    }
+    free(tmp);
+    return 0;
+}

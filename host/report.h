@@ -1,0 +1,26 @@
+/* Reports of a run: the human table, JSON and CSV.  Every number comes with
+ * its standard error.  Files are written to a temporary name and renamed, so
+ * no half-written file is ever left behind. */
+#ifndef POLMC_REPORT_H
+#define POLMC_REPORT_H
+
+#include <stdio.h>
+#include <cjson/cJSON.h>
+#include "polmc/scene.h"
+#include "polmc/tally.h"
+
+void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r);
+
+/* The results as a JSON tree (scene_tree, if given, is embedded as "scene"). */
+cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree);
+
+/* One CSV row per detector. */
+char *polmc_report_csv(const polmc_scene *s, const polmc_results *r);
+
+/* Writes text to path via path.tmp + rename; 0 on success, else a message in err. */
+int polmc_write_file_atomic(const char *path, const char *text, char *err, size_t errlen);
+
+/* 1/(RSE²·T) of E_pol at detector d; 0 when undefined. */
+double polmc_figure_of_merit(const polmc_det_result *d, double seconds);
+
+#endif

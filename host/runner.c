@@ -1,0 +1,119 @@
+/* The batch loop; see runner.h. */
+#include <math.h>
+#include <string.h>
+#include <time.h>
+#include "engine_reference.h"
+#include "runner.h"
+
+double polmc_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int reference_fn(void *ctx, const polmc_scene *s, uint64_t seed, uint64_t first,
+                        uint64_t count, polmc_tally *t, char *err, size_t errlen)
+{
+    (void)ctx;
+    if (polmc_reference_run(s, seed, first, count, t) != 0) {
+        snprintf(err, errlen, "reference engine: out of memory");
+        return -1;
+    }
+    return 0;
+}
+
+polmc_engine polmc_engine_reference(void)
+{
+    polmc_engine e = { "reference", "host CPU (serial, double)", reference_fn, NULL, 200, 20000 };
+    return e;
+}
+
+double polmc_worst_rse(const polmc_scene *s, const polmc_tally *t)
+{
+    double worst = 0;
+    for (int d = 0; d < s->ndet; d++) {
+        int ch[2] = { polmc_chan_det(d, POLMC_D_TOT_POL), polmc_chan_det(d, POLMC_D_TOT_SCA) };
+        for (int i = 0; i < 2; i++) {
+            polmc_estimate e = polmc_tally_estimate(t, ch[i]);
+            double rse = e.mean != 0 ? e.se / fabs(e.mean) : (e.se > 0 ? INFINITY : 0);
+            if (rse > worst) worst = rse;
+        }
+    }
+    return worst;
+}
+
+static void log_checkpoint(FILE *f, const polmc_scene *s, const polmc_tally *t, double seconds)
+{
+    polmc_results r;
+    if (polmc_results_from_tally(s, t, &r) != 0) return;
+    for (int d = 0; d < s->ndet; d++) {
+        const polmc_det_result *o = &r.det[d];
+        fprintf(f, "%llu,%.6f,%s,%.10g,%.4g,%.10g,%.4g,%.8g,%.4g\n",
+                (unsigned long long)t->histories, seconds, s->det[d].name, o->E_pol.mean,
+                o->E_pol.se, o->E_sca.mean, o->E_sca.se, o->rel_diff.mean, o->rel_diff.se);
+    }
+    fflush(f);
+    polmc_results_free(&r);
+}
+
+static void show_progress(const polmc_scene *s, const polmc_tally *t, const polmc_run_config *c,
+                          double elapsed)
+{
+    double rate = elapsed > 0 ? (double)t->histories / elapsed : 0;
+    double rse = polmc_worst_rse(s, t);
+    fprintf(stderr, "\r%llu/%llu histories, %.3g /s, worst RSE %.3g",
+            (unsigned long long)t->histories, (unsigned long long)c->photons, rate, rse);
+    if (c->target_rse > 0 && rse > 0 && isfinite(rse)) {
+        /* RSE ∝ T^−½: the time to reach the target from here. */
+        double eta = elapsed * ((rse / c->target_rse) * (rse / c->target_rse) - 1);
+        if (eta > 0) fprintf(stderr, ", ~%.0f s to target", eta);
+    }
+    fprintf(stderr, "   ");
+}
+
+int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_config *c,
+              polmc_results *r, char *err, size_t errlen)
+{
+    polmc_tally t;
+    memset(r, 0, sizeof *r);
+    if (polmc_tally_init(&t, s->ndet) != 0) {
+        snprintf(err, errlen, "out of memory for %d detectors", s->ndet);
+        return -1;
+    }
+    if (c->convergence)
+        fprintf(c->convergence,
+                "histories,seconds,detector,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se\n");
+    double t0 = polmc_now();
+    uint64_t batch = e->min_batch;
+    int stopped = 0, rc = 0;
+    while (t.histories < c->photons) {
+        if (c->stop_flag && *c->stop_flag) { stopped = 1; break; }
+        uint64_t n = batch;
+        if (n > c->photons - t.histories) n = c->photons - t.histories;
+        if (e->run(e->ctx, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
+        double elapsed = polmc_now() - t0;
+        if (c->convergence) log_checkpoint(c->convergence, s, &t, elapsed);
+        if (c->progress) show_progress(s, &t, c, elapsed);
+        if (c->target_rse > 0 && polmc_worst_rse(s, &t) <= c->target_rse) break;
+        if (c->time_limit > 0 && elapsed >= c->time_limit) break;
+        /* Geometric checkpoints (×1.25 per batch) up to the batch cap. */
+        uint64_t next = t.histories / 4;
+        batch = next < e->min_batch ? e->min_batch : (next > e->max_batch ? e->max_batch : next);
+    }
+    if (c->progress) fprintf(stderr, "\n");
+    double seconds = polmc_now() - t0;
+    if (rc == 0 && polmc_results_from_tally(s, &t, r) != 0) {
+        snprintf(err, errlen, "out of memory");
+        rc = -1;
+    }
+    if (rc == 0) {
+        snprintf(r->engine, sizeof r->engine, "%s", e->name);
+        snprintf(r->device, sizeof r->device, "%s", e->device);
+        r->seed = c->seed;
+        r->seconds = seconds;
+        r->partial = stopped;
+    }
+    polmc_tally_free(&t);
+    return rc;
+}

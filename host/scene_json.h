@@ -1,0 +1,28 @@
+/* Scene files: JSON text <-> cJSON tree <-> validated polmc_scene.
+ *
+ * The tree is the user's view (what `polmc scene` prints and `--set` edits);
+ * polmc_scene_build() is the only way to a polmc_scene and validates strictly.
+ * Every error is one line naming the field by its dotted path, e.g.
+ *   "materials.paper.ior: must be > 1 (got 0.9)".
+ */
+#ifndef POLMC_SCENE_JSON_H
+#define POLMC_SCENE_JSON_H
+
+#include <stddef.h>
+#include <cjson/cJSON.h>
+#include "polmc/scene.h"
+
+/* The paper's room (SPEC §1) with specular_fraction 0.6 and nine floor detectors. */
+cJSON *polmc_scene_builtin(void);
+
+/* Reads and parses a file; NULL and a message with line and column on error. */
+cJSON *polmc_scene_read_file(const char *path, char *err, size_t errlen);
+
+/* Applies "dotted.path=VALUE" (VALUE parsed as JSON; a bare word is a string).
+ * The path must already exist in the tree; 0 on success. */
+int polmc_scene_set(cJSON *root, const char *assignment, char *err, size_t errlen);
+
+/* Validates the tree and fills *out (caller frees with polmc_scene_free); 0 on success. */
+int polmc_scene_build(const cJSON *root, polmc_scene *out, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,154 @@
+/* Tallies and their statistics (SPEC §8). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "polmc/tally.h"
+
+int polmc_tally_init(polmc_tally *t, int ndet)
+{
+    memset(t, 0, sizeof *t);
+    t->ndet = ndet;
+    t->nchan = polmc_nchan(ndet);
+    t->sum = calloc((size_t)t->nchan, sizeof *t->sum);
+    t->sumsq = calloc((size_t)t->nchan, sizeof *t->sumsq);
+    t->cross = calloc((size_t)(ndet > 0 ? ndet : 1), sizeof *t->cross);
+    if (!t->sum || !t->sumsq || !t->cross) {
+        polmc_tally_free(t);
+        return -1;
+    }
+    return 0;
+}
+
+void polmc_tally_zero(polmc_tally *t)
+{
+    t->histories = t->truncated = 0;
+    memset(t->sum, 0, (size_t)t->nchan * sizeof *t->sum);
+    memset(t->sumsq, 0, (size_t)t->nchan * sizeof *t->sumsq);
+    memset(t->cross, 0, (size_t)t->ndet * sizeof *t->cross);
+}
+
+void polmc_tally_free(polmc_tally *t)
+{
+    free(t->sum);
+    free(t->sumsq);
+    free(t->cross);
+    t->sum = t->sumsq = t->cross = NULL;
+}
+
+void polmc_tally_add(polmc_tally *t, const polmc_tally *o)
+{
+    t->histories += o->histories;
+    t->truncated += o->truncated;
+    for (int c = 0; c < t->nchan; c++) {
+        t->sum[c] += o->sum[c];
+        t->sumsq[c] += o->sumsq[c];
+    }
+    for (int d = 0; d < t->ndet; d++) t->cross[d] += o->cross[d];
+}
+
+void polmc_tally_add_history(polmc_tally *t, const double *x)
+{
+    t->histories++;
+    for (int c = 0; c < t->nchan; c++) {
+        t->sum[c] += x[c];
+        t->sumsq[c] += x[c] * x[c];
+    }
+    for (int d = 0; d < t->ndet; d++)
+        t->cross[d] += x[polmc_chan_det(d, POLMC_D_TOT_POL)] * x[polmc_chan_det(d, POLMC_D_TOT_SCA)];
+}
+
+/* The sample variance of the mean, (<x²> - <x>²)/N, clamped at 0 against
+ * rounding (it is exactly 0 for a constant score). */
+static double var_of_mean(double sum, double sumsq, double n)
+{
+    double m = sum / n;
+    double v = (sumsq / n - m * m) / n;
+    return v > 0 ? v : 0;
+}
+
+polmc_estimate polmc_tally_estimate(const polmc_tally *t, int chan)
+{
+    polmc_estimate e = { 0, 0 };
+    if (t->histories == 0) return e;
+    double n = (double)t->histories;
+    e.mean = t->sum[chan] / n;
+    e.se = sqrt(var_of_mean(t->sum[chan], t->sumsq[chan], n));
+    return e;
+}
+
+/* Δ = P/S − 1 by the delta method on the per-history pairs (x_pol, x_sca):
+ * Var(Δ) ≈ (P/S)² [Var P/P² + Var S/S² − 2 Cov(P,S)/(P S)], all of the mean. */
+static polmc_estimate rel_diff(const polmc_tally *t, int d)
+{
+    polmc_estimate r = { 0, 0 };
+    if (t->histories == 0) return r;
+    double n = (double)t->histories;
+    int cp = polmc_chan_det(d, POLMC_D_TOT_POL), cs = polmc_chan_det(d, POLMC_D_TOT_SCA);
+    double P = t->sum[cp] / n, S = t->sum[cs] / n;
+    if (S == 0 || P == 0) return r;
+    double vp = var_of_mean(t->sum[cp], t->sumsq[cp], n);
+    double vs = var_of_mean(t->sum[cs], t->sumsq[cs], n);
+    double cov = (t->cross[d] / n - P * S) / n;
+    double q = P / S;
+    double v = q * q * (vp / (P * P) + vs / (S * S) - 2 * cov / (P * S));
+    r.mean = q - 1;
+    r.se = sqrt(v > 0 ? v : 0);
+    return r;
+}
+
+int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_results *r)
+{
+    memset(r, 0, sizeof *r);
+    r->ndet = s->ndet;
+    r->det = calloc((size_t)(s->ndet > 0 ? s->ndet : 1), sizeof *r->det);
+    if (!r->det) return -1;
+    r->photons = t->histories;
+    r->truncated_histories = t->truncated;
+    for (int d = 0; d < s->ndet; d++) {
+        polmc_det_result *o = &r->det[d];
+        o->E_pol = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_TOT_POL));
+        o->E_sca = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_TOT_SCA));
+        o->rel_diff = rel_diff(t, d);
+        o->direct = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_DIRECT));
+        o->images_pol = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_IMG_POL));
+        o->images_sca = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_IMG_SCA));
+        o->diffuse_pol = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_DIF_POL));
+        o->diffuse_sca = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_DIF_SCA));
+        o->imgK_pol = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_IMGK_POL));
+        o->imgK_sca = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_IMGK_SCA));
+        /* Truncation indicator: the share of the highest image order in the
+         * whole estimate, the larger of the polarized and scalar ones; its
+         * error neglects the (positive) covariance with E, so it is an upper
+         * estimate. */
+        double sp = o->E_pol.mean > 0 ? fabs(o->imgK_pol.mean) / o->E_pol.mean : 0;
+        double ss = o->E_sca.mean > 0 ? fabs(o->imgK_sca.mean) / o->E_sca.mean : 0;
+        if (sp >= ss) {
+            o->truncation_share = sp;
+            o->truncation_share_se = o->E_pol.mean > 0 ? o->imgK_pol.se / o->E_pol.mean : 0;
+        } else {
+            o->truncation_share = ss;
+            o->truncation_share_se = o->imgK_sca.se / o->E_sca.mean;
+        }
+        if (o->truncation_share >= r->image_truncation_share) {
+            r->image_truncation_share = o->truncation_share;
+            r->image_truncation_share_se = o->truncation_share_se;
+        }
+    }
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        polmc_face_result *o = &r->face[f];
+        o->E_avg_pol = polmc_tally_estimate(t, polmc_chan_face(s->ndet, f, POLMC_F_INC_POL));
+        o->E_avg_sca = polmc_tally_estimate(t, polmc_chan_face(s->ndet, f, POLMC_F_INC_SCA));
+        o->absorbed_pol = polmc_tally_estimate(t, polmc_chan_face(s->ndet, f, POLMC_F_ABS_POL));
+        o->absorbed_sca = polmc_tally_estimate(t, polmc_chan_face(s->ndet, f, POLMC_F_ABS_SCA));
+    }
+    r->absorbed_total = polmc_tally_estimate(t, polmc_chan_global(s->ndet, POLMC_G_ABS_POL));
+    r->absorbed_total_sca = polmc_tally_estimate(t, polmc_chan_global(s->ndet, POLMC_G_ABS_SCA));
+    r->events_per_history = polmc_tally_estimate(t, polmc_chan_global(s->ndet, POLMC_G_EVENTS));
+    return 0;
+}
+
+void polmc_results_free(polmc_results *r)
+{
+    free(r->det);
+    r->det = NULL;
+}

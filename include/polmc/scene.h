@@ -1,0 +1,68 @@
+/* The scene: room, materials, source, detectors, estimator settings.
+ *
+ * Shared by both engines by definition (SPEC §1).  Units: metres, the flux in
+ * whatever unit the user likes (lm gives lx).  Faces are numbered so that
+ * face f lies on the plane x_k = side·L_k with k = f/2, side = f%2, and its
+ * inward normal is +e_k (side 0) or −e_k (side 1).
+ */
+#ifndef POLMC_SCENE_H
+#define POLMC_SCENE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+enum polmc_face {
+    POLMC_WALL_X0 = 0, POLMC_WALL_X1, POLMC_WALL_Y0, POLMC_WALL_Y1,
+    POLMC_FLOOR, POLMC_CEILING, POLMC_NFACES
+};
+
+/* SPEC §3.2 / §3.3 */
+enum polmc_specular_model { POLMC_FRESNEL = 0, POLMC_FRESNEL_NORMALIZED = 1 };
+
+#define POLMC_NAME_MAX 64
+#define POLMC_MAX_DETECTORS 4096
+#define POLMC_MAX_IMAGE_ORDER 64
+
+typedef struct {
+    char name[POLMC_NAME_MAX];
+    double rho_d;   /* diffuse reflectance, [0,1] */
+    double a;       /* specular fraction, [0,1] */
+    double n;       /* refractive index of the face, > 1 (room is air) */
+    int model;      /* enum polmc_specular_model */
+    double rho_s;   /* specular reflectance (fresnel-normalized only), (0,0.5] */
+} polmc_material;
+
+typedef struct {
+    char name[POLMC_NAME_MAX];
+    double pos[3];
+    double normal[3];  /* unit; the detector measures irradiance through it */
+} polmc_detector;
+
+typedef struct {
+    double size[3];                 /* Lx, Ly, Lz */
+    polmc_material face[POLMC_NFACES];
+    struct {
+        double center[3];           /* on the ceiling plane z = Lz */
+        double radius;
+        double flux;
+        int absorbing;              /* the disk is black instead of ceiling material */
+    } source;
+    int ndet;
+    polmc_detector *det;            /* ndet entries, owned */
+    int image_order;                /* K of SPEC §5 */
+    double roulette_threshold;      /* w_min / w0 */
+    long max_events;                /* cap of collisions per history */
+} polmc_scene;
+
+extern const char *const polmc_face_names[POLMC_NFACES];
+
+/* Face geometry helpers (pure). */
+static inline int polmc_face_axis(int f) { return f / 2; }
+static inline int polmc_face_side(int f) { return f % 2; }
+double polmc_face_area(const polmc_scene *s, int f);
+void polmc_scene_free(polmc_scene *s);
+
+/* True when some face has a specular part (a > 0). */
+int polmc_scene_has_specular(const polmc_scene *s);
+
+#endif

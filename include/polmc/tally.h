@@ -1,0 +1,115 @@
+/* Per-history tallies and the statistics made from them (SPEC §5, §6, §8).
+ *
+ * Every history starts with weight w0 = Φ and produces one score x_c per
+ * channel c; the estimate is the mean over histories and its standard error
+ * sqrt((<x²> - <x>²)/N).  (SPEC §4 writes w0 = Φ/N and sums; the two are the
+ * same estimator, and the mean form lets a run stop at any N.)
+ *
+ * Both engines fill the same polmc_tally: sums of x_c and x_c² per channel,
+ * and per detector the cross moment Σ x_pol·x_sca that the error of
+ * Δ = E_pol/E_sca - 1 needs (delta method).  The channel layout is shared by
+ * definition; how an engine accumulates it is its own business.
+ */
+#ifndef POLMC_TALLY_H
+#define POLMC_TALLY_H
+
+#include <stdint.h>
+#include "polmc/scene.h"
+
+/* Channels per detector.  TOT_* are the per-history totals, tallied as
+ * channels of their own because their squares are not the sum of the parts'. */
+enum polmc_det_channel {
+    POLMC_D_DIRECT = 0,   /* n = 0, from the emission point (polarized = scalar) */
+    POLMC_D_IMG_POL,      /* specular image chains, polarized weight */
+    POLMC_D_IMG_SCA,      /* ... scalar weight */
+    POLMC_D_DIF_POL,      /* local estimate at collisions, polarized */
+    POLMC_D_DIF_SCA,      /* ... scalar */
+    POLMC_D_IMGK_POL,     /* the part of IMG_POL from chains of the highest order K */
+    POLMC_D_IMGK_SCA,
+    POLMC_D_TOT_POL,      /* DIRECT + IMG_POL + DIF_POL */
+    POLMC_D_TOT_SCA,      /* DIRECT + IMG_SCA + DIF_SCA */
+    POLMC_D_NCHAN
+};
+
+/* Channels per face. */
+enum polmc_face_channel {
+    POLMC_F_INC_POL = 0,  /* Σ I_in / A_face over the hits: the face-average irradiance */
+    POLMC_F_INC_SCA,
+    POLMC_F_ABS_POL,      /* expected absorbed weight at the hits */
+    POLMC_F_ABS_SCA,
+    POLMC_F_NCHAN
+};
+
+/* Channels of the whole history. */
+enum polmc_global_channel {
+    POLMC_G_ABS_POL = 0,  /* total absorbed, polarized: = Φ in expectation */
+    POLMC_G_ABS_SCA,
+    POLMC_G_EVENTS,       /* collisions in the history */
+    POLMC_G_NCHAN
+};
+
+static inline int polmc_chan_det(int d, int c) { return d * POLMC_D_NCHAN + c; }
+static inline int polmc_chan_face(int ndet, int f, int c)
+{
+    return ndet * POLMC_D_NCHAN + f * POLMC_F_NCHAN + c;
+}
+static inline int polmc_chan_global(int ndet, int c)
+{
+    return ndet * POLMC_D_NCHAN + POLMC_NFACES * POLMC_F_NCHAN + c;
+}
+static inline int polmc_nchan(int ndet) { return polmc_chan_global(ndet, POLMC_G_NCHAN); }
+
+typedef struct {
+    int ndet, nchan;
+    uint64_t histories;
+    uint64_t truncated;   /* histories stopped by max_events */
+    double *sum;          /* [nchan] Σ x */
+    double *sumsq;        /* [nchan] Σ x² */
+    double *cross;        /* [ndet]  Σ x_tot_pol · x_tot_sca */
+} polmc_tally;
+
+int polmc_tally_init(polmc_tally *t, int ndet);
+void polmc_tally_zero(polmc_tally *t);
+void polmc_tally_free(polmc_tally *t);
+/* t += o (same layout). */
+void polmc_tally_add(polmc_tally *t, const polmc_tally *o);
+/* Adds one history's scores x[nchan]. */
+void polmc_tally_add_history(polmc_tally *t, const double *x);
+
+typedef struct { double mean, se; } polmc_estimate;
+
+typedef struct {
+    polmc_estimate E_pol, E_sca, rel_diff;
+    polmc_estimate direct, images_pol, images_sca, diffuse_pol, diffuse_sca;
+    polmc_estimate imgK_pol, imgK_sca;
+    double truncation_share;      /* |E_K,pol| / E_images,pol ... see tally.c */
+    double truncation_share_se;
+} polmc_det_result;
+
+typedef struct {
+    polmc_estimate E_avg_pol, E_avg_sca, absorbed_pol, absorbed_sca;
+} polmc_face_result;
+
+typedef struct {
+    char engine[32];
+    char device[128];
+    uint64_t photons, seed;
+    double seconds;
+    int partial;                  /* run stopped before the requested N */
+    uint64_t truncated_histories;
+    polmc_estimate events_per_history;
+    polmc_estimate absorbed_total, absorbed_total_sca;
+    double image_truncation_share, image_truncation_share_se; /* the worst detector */
+    int ndet;
+    polmc_det_result *det;        /* [ndet] */
+    polmc_face_result face[POLMC_NFACES];
+} polmc_results;
+
+/* Means, standard errors, Δ with its delta-method error. */
+int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_results *r);
+void polmc_results_free(polmc_results *r);
+
+/* Mean and standard error of a channel. */
+polmc_estimate polmc_tally_estimate(const polmc_tally *t, int chan);
+
+#endif

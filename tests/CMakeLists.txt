@@ -1,0 +1,15 @@
+# One test file per module.  Monte Carlo tests use fixed seeds and state how
+# often they would fail by chance.
+function(polmc_test name)
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE polmc_core ${ARGN})
+  add_test(NAME ${name} COMMAND ${name})
+endfunction()
+
+polmc_test(test_rng)
+polmc_test(test_mueller)
+polmc_test(test_scene_json)
+polmc_test(test_reference_physics)
+polmc_test(test_images)
+
+# OpenCL engine tests (section owned by the OpenCL engine)

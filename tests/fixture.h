@@ -1,0 +1,56 @@
+/* Test scenes built directly in C (independent of the JSON layer). */
+#ifndef POLMC_TEST_FIXTURE_H
+#define POLMC_TEST_FIXTURE_H
+
+#include <stdlib.h>
+#include <string.h>
+#include "polmc/scene.h"
+
+/* The paper's room (SPEC §1): 1×1×1, R = 0.05 at the ceiling centre, nine
+ * floor detectors at (x, 0.5, 0), x = 0.1 … 0.9, facing +z. */
+static inline polmc_scene fixture_paper_room(double rho_d, double a, double n, int model,
+                                             double rho_s)
+{
+    polmc_scene s;
+    memset(&s, 0, sizeof s);
+    s.size[0] = s.size[1] = s.size[2] = 1;
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        strcpy(s.face[f].name, "paper");
+        s.face[f].rho_d = rho_d;
+        s.face[f].a = a;
+        s.face[f].n = n;
+        s.face[f].model = model;
+        s.face[f].rho_s = rho_s;
+    }
+    s.source.center[0] = 0.5, s.source.center[1] = 0.5, s.source.center[2] = 1;
+    s.source.radius = 0.05;
+    s.source.flux = 1;
+    s.ndet = 9;
+    s.det = calloc(9, sizeof *s.det);
+    for (int i = 0; i < 9; i++) {
+        polmc_detector *d = &s.det[i];
+        snprintf(d->name, sizeof d->name, "x0.%d", i + 1);
+        d->pos[0] = 0.1 * (i + 1), d->pos[1] = 0.5, d->pos[2] = 0;
+        d->normal[2] = 1;
+    }
+    s.image_order = 3;
+    s.roulette_threshold = 1e-3;
+    s.max_events = 100000;
+    return s;
+}
+
+/* Replaces the detectors by n given ones (positions, normals). */
+static inline void fixture_set_detectors(polmc_scene *s, int n, const double (*pos)[3],
+                                         const double (*nrm)[3])
+{
+    free(s->det);
+    s->ndet = n;
+    s->det = calloc((size_t)n, sizeof *s->det);
+    for (int i = 0; i < n; i++) {
+        snprintf(s->det[i].name, sizeof s->det[i].name, "d%d", i + 1);
+        memcpy(s->det[i].pos, pos[i], sizeof pos[i]);
+        memcpy(s->det[i].normal, nrm[i], sizeof nrm[i]);
+    }
+}
+
+#endif
