@@ -42,11 +42,9 @@ target_include_directories(polmc_core PUBLIC include host ${RANDOM123_INCLUDE_DI
 target_link_libraries(polmc_core PUBLIC PkgConfig::CJSON m)
 
 # ---- OpenCL engine (kernels embedded at build time) -------------------------
-# (section owned by the OpenCL engine; see host/engine_opencl.c)
-add_library(polmc_opencl STATIC
-  host/engine_opencl.c
-)
-target_link_libraries(polmc_opencl PUBLIC polmc_core OpenCL::OpenCL)
+# Defines the static library polmc_opencl (host/engine_opencl.c, host/cmd_check.c
+# and the embedded kernels/).
+include(cmake/opencl_engine.cmake)
 
 # ---- the command line --------------------------------------------------------
 add_executable(polmc host/main.c)

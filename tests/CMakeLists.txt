@@ -12,4 +12,7 @@ polmc_test(test_scene_json)
 polmc_test(test_reference_physics)
 polmc_test(test_images)
 
-# OpenCL engine tests (section owned by the OpenCL engine)
+# OpenCL engine tests
+include(opencl_tests.cmake)
+# Command line robustness: bad input, interrupted runs, fuzzing
+include(robustness_tests.cmake)

@@ -1,0 +1,18 @@
+#!/bin/sh
+# Installs polmc's build and test dependencies from Debian's archive, only
+# those that are missing.  Run as root (or with sudo) on Debian 12.
+set -eu
+PKGS="build-essential cmake pkg-config libcjson-dev librandom123-dev \
+ocl-icd-opencl-dev opencl-c-headers pocl-opencl-icd clinfo clang libclang-rt-14-dev"
+missing=""
+for p in $PKGS; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
+[ -z "$missing" ] && exit 0
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+echo "polmc: installing$missing" >&2
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+# shellcheck disable=SC2086
+$SUDO apt-get install -y -qq --no-install-recommends $missing >/dev/null

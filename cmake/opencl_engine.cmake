@@ -1,0 +1,4 @@
+add_library(polmc_opencl STATIC
+  host/engine_opencl.c
+)
+target_link_libraries(polmc_opencl PUBLIC polmc_core OpenCL::OpenCL)

@@ -1,0 +1,937 @@
+/* Scene files: JSON text <-> cJSON tree <-> validated polmc_scene (SPEC §1, §3).
+ *
+ * One schema table (below) lists the keys allowed in every object; it drives
+ * the unknown-key checks of polmc_scene_build(), their "did you mean"
+ * suggestions, and the path walk of polmc_scene_set().  The value checks are
+ * plain code, one small function per object.  Every error is one line,
+ * "<dotted.path>: <problem>", with no trailing newline.
+ */
+#include "scene_json.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- errors ------------------------------------------------------------------ */
+
+typedef struct {
+    char *buf;
+    size_t len;
+} errbuf;
+
+#if defined(__GNUC__)
+#define PRINTF_LIKE(f, a) __attribute__((format(printf, f, a)))
+#else
+#define PRINTF_LIKE(f, a)
+#endif
+
+/* Writes "path: message" (or just the message when path is NULL); returns -1. */
+PRINTF_LIKE(3, 4)
+static int fail(errbuf *e, const char *path, const char *fmt, ...)
+{
+    if (!e->buf || e->len == 0) return -1;
+    int k = path ? snprintf(e->buf, e->len, "%s: ", path) : 0;
+    if (k < 0) k = 0;
+    if ((size_t)k < e->len) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(e->buf + k, e->len - (size_t)k, fmt, ap);
+        va_end(ap);
+    }
+    return -1;
+}
+
+/* snprintf that may truncate, on purpose (paths and names are bounded). */
+PRINTF_LIKE(3, 4)
+static void bprintf(char *buf, size_t n, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, n, fmt, ap);
+    va_end(ap);
+}
+
+/* The shortest of %.15g / %.17g that reads back as v. */
+typedef struct { char s[32]; } numstr;
+
+static numstr fmtnum(double v)
+{
+    numstr r;
+    bprintf(r.s, sizeof r.s, "%.15g", v);
+    if (strtod(r.s, NULL) != v) bprintf(r.s, sizeof r.s, "%.17g", v);
+    return r;
+}
+
+/* Dotted paths: "room.size", "detectors[3].normal". */
+typedef struct { char s[320]; } pathstr;
+
+static pathstr key_path(const char *parent, const char *key)
+{
+    pathstr p;
+    if (parent[0]) bprintf(p.s, sizeof p.s, "%s.%s", parent, key);
+    else bprintf(p.s, sizeof p.s, "%s", key);
+    return p;
+}
+
+static pathstr index_path(const char *parent, int i)
+{
+    pathstr p;
+    bprintf(p.s, sizeof p.s, "%s[%d]", parent, i);
+    return p;
+}
+
+static const char *type_name(const cJSON *v)
+{
+    if (cJSON_IsNumber(v)) return "a number";
+    if (cJSON_IsString(v)) return "a string";
+    if (cJSON_IsBool(v)) return "a boolean";
+    if (cJSON_IsNull(v)) return "null";
+    if (cJSON_IsArray(v)) return "an array";
+    if (cJSON_IsObject(v)) return "an object";
+    return "an invalid value";
+}
+
+/* ---- the schema ---------------------------------------------------------------- */
+
+enum shape_kind { SH_LEAF, SH_OBJECT, SH_MAP, SH_ARRAY };
+
+struct field;
+typedef struct shape {
+    enum shape_kind kind;
+    const struct field *fields;  /* SH_OBJECT: the allowed keys, NULL-terminated */
+    const struct shape *elem;    /* SH_MAP, SH_ARRAY: the shape of each entry */
+} shape;
+
+struct field {
+    const char *name;
+    const shape *sh;
+};
+
+static const shape LEAF = { SH_LEAF, NULL, NULL };
+static const shape VEC3 = { SH_ARRAY, NULL, &LEAF };
+
+static const struct field room_fields[] = { { "size", &VEC3 }, { NULL, NULL } };
+static const shape ROOM = { SH_OBJECT, room_fields, NULL };
+
+static const struct field material_fields[] = {
+    { "diffuse_reflectance", &LEAF }, { "specular_fraction", &LEAF }, { "ior", &LEAF },
+    { "specular_model", &LEAF }, { "specular_reflectance", &LEAF }, { NULL, NULL }
+};
+static const shape MATERIAL = { SH_OBJECT, material_fields, NULL };
+static const shape MATERIALS = { SH_MAP, NULL, &MATERIAL };
+
+/* The six faces in enum polmc_face order, then "all". */
+static const struct field face_fields[] = {
+    { "wall_x0", &LEAF }, { "wall_x1", &LEAF }, { "wall_y0", &LEAF }, { "wall_y1", &LEAF },
+    { "floor", &LEAF }, { "ceiling", &LEAF }, { "all", &LEAF }, { NULL, NULL }
+};
+static const shape FACES = { SH_OBJECT, face_fields, NULL };
+
+static const struct field source_fields[] = {
+    { "center", &VEC3 }, { "radius", &LEAF }, { "flux", &LEAF }, { "absorbing", &LEAF },
+    { NULL, NULL }
+};
+static const shape SOURCE = { SH_OBJECT, source_fields, NULL };
+
+static const struct field detector_fields[] = {
+    { "name", &LEAF }, { "position", &VEC3 }, { "normal", &VEC3 }, { NULL, NULL }
+};
+static const shape DETECTOR = { SH_OBJECT, detector_fields, NULL };
+static const shape DETECTORS = { SH_ARRAY, NULL, &DETECTOR };
+
+static const struct field estimator_fields[] = {
+    { "image_order", &LEAF }, { "roulette_threshold", &LEAF }, { "max_events", &LEAF },
+    { NULL, NULL }
+};
+static const shape ESTIMATOR = { SH_OBJECT, estimator_fields, NULL };
+
+static const struct field root_fields[] = {
+    { "room", &ROOM }, { "materials", &MATERIALS }, { "faces", &FACES },
+    { "source", &SOURCE }, { "detectors", &DETECTORS }, { "estimator", &ESTIMATOR },
+    { NULL, NULL }
+};
+static const shape ROOT = { SH_OBJECT, root_fields, NULL };
+
+static const struct field *find_field(const shape *sh, const char *name)
+{
+    for (const struct field *f = sh->fields; f && f->name; f++)
+        if (strcmp(f->name, name) == 0) return f;
+    return NULL;
+}
+
+/* ---- "did you mean" ------------------------------------------------------------- */
+
+#define SUGGEST_MAXLEN 64
+
+/* Optimal-string-alignment distance, case-insensitive; large for long words. */
+static size_t edit_distance(const char *a, const char *b)
+{
+    size_t n = strlen(a), m = strlen(b);
+    if (n > SUGGEST_MAXLEN || m > SUGGEST_MAXLEN) return (size_t)-1;
+    size_t d[SUGGEST_MAXLEN + 1][SUGGEST_MAXLEN + 1];
+    for (size_t i = 0; i <= n; i++) d[i][0] = i;
+    for (size_t j = 0; j <= m; j++) d[0][j] = j;
+    for (size_t i = 1; i <= n; i++) {
+        for (size_t j = 1; j <= m; j++) {
+            int ca = tolower((unsigned char)a[i - 1]), cb = tolower((unsigned char)b[j - 1]);
+            size_t best = d[i - 1][j - 1] + (ca != cb);
+            if (d[i - 1][j] + 1 < best) best = d[i - 1][j] + 1;
+            if (d[i][j - 1] + 1 < best) best = d[i][j - 1] + 1;
+            if (i > 1 && j > 1 && ca == tolower((unsigned char)b[j - 2]) &&
+                tolower((unsigned char)a[i - 2]) == cb && d[i - 2][j - 2] + 1 < best)
+                best = d[i - 2][j - 2] + 1;
+            d[i][j] = best;
+        }
+    }
+    return d[n][m];
+}
+
+typedef struct {
+    const char *word;
+    const char *best;
+    size_t dist;
+} suggester;
+
+static void consider(suggester *s, const char *cand)
+{
+    size_t len = strlen(cand);
+    size_t limit = len <= 4 ? 1 : len <= 8 ? 2 : 3;
+    size_t d = edit_distance(s->word, cand);
+    if (d <= limit && d < s->dist) {
+        s->best = cand;
+        s->dist = d;
+    }
+}
+
+static const char *suggest_field(const shape *sh, const char *word)
+{
+    suggester s = { word, NULL, (size_t)-1 };
+    for (const struct field *f = sh->fields; f && f->name; f++) consider(&s, f->name);
+    return s.best;
+}
+
+static const char *suggest_key(const cJSON *obj, const char *word)
+{
+    suggester s = { word, NULL, (size_t)-1 };
+    const cJSON *c;
+    if (obj) cJSON_ArrayForEach(c, obj) if (c->string) consider(&s, c->string);
+    return s.best;
+}
+
+/* " (did you mean 'x'?)" or "". */
+typedef struct { char s[SUGGEST_MAXLEN + 32]; } hintstr;
+
+static hintstr hint(const char *best)
+{
+    hintstr h;
+    h.s[0] = '\0';
+    if (best) bprintf(h.s, sizeof h.s, " (did you mean '%s'?)", best);
+    return h;
+}
+
+/* ---- typed getters ------------------------------------------------------------- */
+
+static const cJSON *child(const cJSON *obj, const char *key)
+{
+    return cJSON_GetObjectItemCaseSensitive(obj, key);
+}
+
+static int check_duplicates(errbuf *e, const cJSON *obj, const char *path)
+{
+    const cJSON *c;
+    cJSON_ArrayForEach(c, obj) {
+        for (const cJSON *p = obj->child; p != c; p = p->next)
+            if (c->string && p->string && strcmp(c->string, p->string) == 0)
+                return fail(e, key_path(path, c->string).s, "duplicate key");
+    }
+    return 0;
+}
+
+/* v must be an object whose keys all belong to sh, each once. */
+static int check_object(errbuf *e, const cJSON *v, const char *path, const shape *sh)
+{
+    if (!cJSON_IsObject(v))
+        return fail(e, path[0] ? path : "scene", "must be an object (got %s)", type_name(v));
+    const cJSON *c;
+    cJSON_ArrayForEach(c, v) {
+        if (!find_field(sh, c->string))
+            return fail(e, key_path(path, c->string).s, "unknown key%s",
+                        hint(suggest_field(sh, c->string)).s);
+    }
+    return check_duplicates(e, v, path);
+}
+
+static int require(errbuf *e, const cJSON *obj, const char *path, const char *key,
+                   const cJSON **out)
+{
+    *out = child(obj, key);
+    return *out ? 0 : fail(e, key_path(path, key).s, "missing");
+}
+
+static int as_number(errbuf *e, const cJSON *v, const char *path, double *out)
+{
+    if (!cJSON_IsNumber(v)) return fail(e, path, "must be a number (got %s)", type_name(v));
+    if (!isfinite(v->valuedouble)) return fail(e, path, "must be finite");
+    *out = v->valuedouble;
+    return 0;
+}
+
+typedef struct {
+    double lo, hi;
+    int lo_open, hi_open;
+} range;
+
+static int check_range(errbuf *e, const char *path, double v, range r)
+{
+    if (r.lo_open ? !(v > r.lo) : !(v >= r.lo))
+        return fail(e, path, "must be %s %s (got %s)", r.lo_open ? ">" : ">=",
+                    fmtnum(r.lo).s, fmtnum(v).s);
+    if (r.hi_open ? !(v < r.hi) : !(v <= r.hi))
+        return fail(e, path, "must be %s %s (got %s)", r.hi_open ? "<" : "<=",
+                    fmtnum(r.hi).s, fmtnum(v).s);
+    return 0;
+}
+
+/* obj.key as a number in r; def when absent and not required. */
+static int get_number(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                      int required, double def, range r, double *out)
+{
+    pathstr p = key_path(opath, key);
+    const cJSON *v = child(obj, key);
+    if (!v) {
+        *out = def;
+        return required ? fail(e, p.s, "missing") : 0;
+    }
+    if (as_number(e, v, p.s, out)) return -1;
+    return check_range(e, p.s, *out, r);
+}
+
+/* obj.key as an integer in [lo, hi]; def when absent. */
+static int get_integer(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                       long def, long lo, long hi, long *out)
+{
+    pathstr p = key_path(opath, key);
+    const cJSON *v = child(obj, key);
+    double x;
+    *out = def;
+    if (!v) return 0;
+    if (as_number(e, v, p.s, &x)) return -1;
+    if (floor(x) != x) return fail(e, p.s, "must be an integer (got %s)", fmtnum(x).s);
+    if (check_range(e, p.s, x, (range){ (double)lo, (double)hi, 0, 0 })) return -1;
+    *out = (long)x;
+    return 0;
+}
+
+static int get_string(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                      const char *def, const char **out)
+{
+    const cJSON *v = child(obj, key);
+    *out = def;
+    if (!v) return 0;
+    if (!cJSON_IsString(v) || !v->valuestring)
+        return fail(e, key_path(opath, key).s, "must be a string (got %s)", type_name(v));
+    *out = v->valuestring;
+    return 0;
+}
+
+static int get_bool(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                    int def, int *out)
+{
+    const cJSON *v = child(obj, key);
+    *out = def;
+    if (!v) return 0;
+    if (!cJSON_IsBool(v))
+        return fail(e, key_path(opath, key).s, "must be true or false (got %s)", type_name(v));
+    *out = cJSON_IsTrue(v);
+    return 0;
+}
+
+/* obj.key as an array of exactly 3 finite numbers (required). */
+static int get_vec3(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                    double out[3])
+{
+    pathstr p = key_path(opath, key);
+    const cJSON *v;
+    if (require(e, obj, opath, key, &v)) return -1;
+    if (!cJSON_IsArray(v))
+        return fail(e, p.s, "must be an array of 3 numbers (got %s)", type_name(v));
+    int n = cJSON_GetArraySize(v);
+    if (n != 3)
+        return fail(e, p.s, "must be an array of 3 numbers (got %d element%s)", n,
+                    n == 1 ? "" : "s");
+    for (int k = 0; k < 3; k++)
+        if (as_number(e, cJSON_GetArrayItem(v, k), index_path(p.s, k).s, &out[k])) return -1;
+    return 0;
+}
+
+/* Copies a name of at most POLMC_NAME_MAX - 1 characters. */
+static int check_name(errbuf *e, const char *path, const char *what, const char *name)
+{
+    if (!name[0]) return fail(e, path, "%s must not be empty", what);
+    if (strlen(name) >= POLMC_NAME_MAX)
+        return fail(e, path, "%s too long (at most %d characters)", what, POLMC_NAME_MAX - 1);
+    return 0;
+}
+
+/* ---- room ---------------------------------------------------------------------- */
+
+static int build_room(errbuf *e, const cJSON *room, polmc_scene *out)
+{
+    if (check_object(e, room, "room", &ROOM)) return -1;
+    if (get_vec3(e, room, "room", "size", out->size)) return -1;
+    for (int k = 0; k < 3; k++)
+        if (check_range(e, index_path("room.size", k).s, out->size[k],
+                        (range){ 0, 1e6, 1, 0 }))
+            return -1;
+    return 0;
+}
+
+/* ---- materials ----------------------------------------------------------------- */
+
+static int parse_model(errbuf *e, const cJSON *m, const char *path, int *model)
+{
+    static const char *const names[] = { "fresnel", "fresnel-normalized" };
+    const char *s;
+    if (get_string(e, m, path, "specular_model", names[0], &s)) return -1;
+    for (int i = 0; i < 2; i++)
+        if (strcmp(s, names[i]) == 0) {
+            *model = i;
+            return 0;
+        }
+    suggester sg = { s, NULL, (size_t)-1 };
+    for (int i = 0; i < 2; i++) consider(&sg, names[i]);
+    return fail(e, key_path(path, "specular_model").s,
+                "must be \"fresnel\" or \"fresnel-normalized\" (got \"%s\")%s", s,
+                hint(sg.best).s);
+}
+
+/* specular_reflectance: required by, and only allowed with, fresnel-normalized (§3.3). */
+static int parse_rho_s(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
+{
+    pathstr p = key_path(path, "specular_reflectance");
+    const cJSON *v = child(m, "specular_reflectance");
+    out->rho_s = 0;
+    if (out->model == POLMC_FRESNEL) {
+        if (v)
+            return fail(e, p.s, "only allowed with \"specular_model\": \"fresnel-normalized\" "
+                                "(the physical \"fresnel\" model takes its reflectance "
+                                "from the ior)");
+        return 0;
+    }
+    if (!v) return fail(e, p.s, "missing (required by \"specular_model\": \"fresnel-normalized\")");
+    if (as_number(e, v, p.s, &out->rho_s)) return -1;
+    if (!(out->rho_s > 0)) return fail(e, p.s, "must be > 0 (got %s)", fmtnum(out->rho_s).s);
+    if (out->rho_s > 0.5)
+        return fail(e, p.s,
+                    "must be <= 0.5 (got %s): at the Brewster angle the fresnel-normalized "
+                    "matrix would reflect more light than it receives",
+                    fmtnum(out->rho_s).s);
+    return 0;
+}
+
+static int parse_material(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
+{
+    memset(out, 0, sizeof *out);
+    if (check_object(e, m, path, &MATERIAL)) return -1;
+    if (get_number(e, m, path, "diffuse_reflectance", 1, 0, (range){ 0, 1, 0, 0 }, &out->rho_d) ||
+        get_number(e, m, path, "specular_fraction", 0, 0, (range){ 0, 1, 0, 0 }, &out->a) ||
+        get_number(e, m, path, "ior", 0, 1.5, (range){ 1, 1000, 1, 0 }, &out->n) ||
+        parse_model(e, m, path, &out->model) || parse_rho_s(e, m, path, out))
+        return -1;
+    return 0;
+}
+
+/* Every material is checked, used or not. */
+static int check_materials(errbuf *e, const cJSON *mats)
+{
+    if (!cJSON_IsObject(mats))
+        return fail(e, "materials", "must be an object (got %s)", type_name(mats));
+    if (!mats->child) return fail(e, "materials", "must define at least one material");
+    if (check_duplicates(e, mats, "materials")) return -1;
+    const cJSON *m;
+    cJSON_ArrayForEach(m, mats) {
+        polmc_material tmp;
+        pathstr p = key_path("materials", m->string);
+        if (check_name(e, p.s, "material name", m->string) || parse_material(e, m, p.s, &tmp))
+            return -1;
+    }
+    return 0;
+}
+
+/* ---- faces --------------------------------------------------------------------- */
+
+/* v (at path) names a material of mats; *m gets it. */
+static int face_material(errbuf *e, const cJSON *v, const char *path, const cJSON *mats,
+                         const cJSON **m)
+{
+    if (!cJSON_IsString(v) || !v->valuestring)
+        return fail(e, path, "must be a string naming a material (got %s)", type_name(v));
+    *m = child(mats, v->valuestring);
+    if (!*m)
+        return fail(e, path, "unknown material '%s'%s", v->valuestring,
+                    hint(suggest_key(mats, v->valuestring)).s);
+    return 0;
+}
+
+static int build_faces(errbuf *e, const cJSON *faces, const cJSON *mats, polmc_scene *out)
+{
+    if (check_object(e, faces, "faces", &FACES)) return -1;
+    const cJSON *all = child(faces, "all"), *m;
+    if (all && face_material(e, all, "faces.all", mats, &m)) return -1;
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const char *name = face_fields[f].name;
+        pathstr p = key_path("faces", name);
+        const cJSON *v = child(faces, name);
+        if (!v && !all) return fail(e, p.s, "missing (name all six faces, or give \"all\")");
+        if (!v) {
+            v = all;
+            bprintf(p.s, sizeof p.s, "faces.all");
+        }
+        if (face_material(e, v, p.s, mats, &m)) return -1;
+        if (parse_material(e, m, key_path("materials", m->string).s, &out->face[f])) return -1;
+        bprintf(out->face[f].name, sizeof out->face[f].name, "%s", m->string);
+    }
+    return 0;
+}
+
+/* ---- source -------------------------------------------------------------------- */
+
+static int build_source(errbuf *e, const cJSON *src, polmc_scene *out)
+{
+    double *c = out->source.center, R;
+    const double *L = out->size;
+    if (check_object(e, src, "source", &SOURCE) || get_vec3(e, src, "source", "center", c) ||
+        get_number(e, src, "source", "radius", 1, 0, (range){ 0, HUGE_VAL, 1, 0 }, &R) ||
+        get_number(e, src, "source", "flux", 0, 1, (range){ 0, HUGE_VAL, 1, 0 },
+                   &out->source.flux) ||
+        get_bool(e, src, "source", "absorbing", 0, &out->source.absorbing))
+        return -1;
+    out->source.radius = R;
+    if (fabs(c[2] - L[2]) > 1e-9 * L[2])
+        return fail(e, "source.center", "must lie on the ceiling plane z = %s (got z = %s)",
+                    fmtnum(L[2]).s, fmtnum(c[2]).s);
+    c[2] = L[2];
+    if (c[0] - R < 0 || c[0] + R > L[0] || c[1] - R < 0 || c[1] + R > L[1])
+        return fail(e, "source",
+                    "disk of radius %s at (%s, %s) does not fit inside the ceiling "
+                    "[0, %s] x [0, %s]",
+                    fmtnum(R).s, fmtnum(c[0]).s, fmtnum(c[1]).s, fmtnum(L[0]).s,
+                    fmtnum(L[1]).s);
+    return 0;
+}
+
+/* ---- detectors ----------------------------------------------------------------- */
+
+static int parse_position(errbuf *e, const cJSON *d, const char *path, const double L[3],
+                          double pos[3])
+{
+    if (get_vec3(e, d, path, "position", pos)) return -1;
+    for (int k = 0; k < 3; k++) {
+        double tol = 1e-12 * L[k];
+        if (pos[k] < -tol || pos[k] > L[k] + tol)
+            return fail(e, key_path(path, "position").s,
+                        "outside the room (%c = %s is not in [0, %s])", "xyz"[k],
+                        fmtnum(pos[k]).s, fmtnum(L[k]).s);
+        pos[k] = pos[k] < 0 ? 0 : pos[k] > L[k] ? L[k] : pos[k];
+    }
+    return 0;
+}
+
+static int parse_normal(errbuf *e, const cJSON *d, const char *path, double nrm[3])
+{
+    if (get_vec3(e, d, path, "normal", nrm)) return -1;
+    double len = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
+    if (!(fabs(len - 1) <= 1e-6))
+        return fail(e, key_path(path, "normal").s, "must be a unit vector (|n| = %.9g)", len);
+    for (int k = 0; k < 3; k++) nrm[k] /= len;
+    return 0;
+}
+
+static int parse_detector(errbuf *e, const cJSON *d, int i, const double L[3],
+                          polmc_detector *out)
+{
+    pathstr p = index_path("detectors", i);
+    const char *name;
+    if (check_object(e, d, p.s, &DETECTOR) || get_string(e, d, p.s, "name", NULL, &name))
+        return -1;
+    if (name && check_name(e, key_path(p.s, "name").s, "name", name)) return -1;
+    if (name) bprintf(out->name, sizeof out->name, "%s", name);
+    else bprintf(out->name, sizeof out->name, "d%d", i + 1);
+    return parse_position(e, d, p.s, L, out->pos) || parse_normal(e, d, p.s, out->normal) ? -1 : 0;
+}
+
+static int build_detectors(errbuf *e, const cJSON *arr, polmc_scene *out)
+{
+    if (!cJSON_IsArray(arr))
+        return fail(e, "detectors", "must be an array (got %s)", type_name(arr));
+    int n = cJSON_GetArraySize(arr);
+    if (n == 0) return fail(e, "detectors", "must not be empty");
+    if (n > POLMC_MAX_DETECTORS)
+        return fail(e, "detectors", "too many detectors (%d; at most %d)", n, POLMC_MAX_DETECTORS);
+    out->det = calloc((size_t)n, sizeof *out->det);
+    if (!out->det) return fail(e, "detectors", "out of memory");
+    int i = 0;
+    const cJSON *d;
+    cJSON_ArrayForEach(d, arr) {
+        if (parse_detector(e, d, i, out->size, &out->det[i])) return -1;
+        for (int j = 0; j < i; j++)
+            if (strcmp(out->det[j].name, out->det[i].name) == 0)
+                return fail(e, key_path(index_path("detectors", i).s, "name").s,
+                            "duplicate detector name '%s' (also detectors[%d])",
+                            out->det[i].name, j);
+        i++;
+    }
+    out->ndet = n;
+    return 0;
+}
+
+/* ---- estimator ----------------------------------------------------------------- */
+
+static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
+{
+    long order;
+    out->image_order = 3;
+    out->roulette_threshold = 1e-3;
+    out->max_events = 100000;
+    if (!est) return 0;
+    if (check_object(e, est, "estimator", &ESTIMATOR) ||
+        get_integer(e, est, "estimator", "image_order", 3, 0, POLMC_MAX_IMAGE_ORDER, &order) ||
+        get_number(e, est, "estimator", "roulette_threshold", 0, 1e-3, (range){ 0, 1, 1, 0 },
+                   &out->roulette_threshold) ||
+        get_integer(e, est, "estimator", "max_events", 100000, 1, 1000000000L, &out->max_events))
+        return -1;
+    out->image_order = (int)order;
+    return 0;
+}
+
+/* ---- build --------------------------------------------------------------------- */
+
+static int build_all(errbuf *e, const cJSON *root, polmc_scene *out)
+{
+    const cJSON *room, *mats, *faces, *src, *dets;
+    if (check_object(e, root, "", &ROOT)) return -1;
+    if (require(e, root, "", "room", &room) || build_room(e, room, out)) return -1;
+    if (require(e, root, "", "materials", &mats) || check_materials(e, mats)) return -1;
+    if (require(e, root, "", "faces", &faces) || build_faces(e, faces, mats, out)) return -1;
+    if (require(e, root, "", "source", &src) || build_source(e, src, out)) return -1;
+    if (require(e, root, "", "detectors", &dets) || build_detectors(e, dets, out)) return -1;
+    return build_estimator(e, child(root, "estimator"), out);
+}
+
+int polmc_scene_build(const cJSON *root, polmc_scene *out, char *err, size_t errlen)
+{
+    errbuf e = { err, errlen };
+    if (err && errlen) err[0] = '\0';
+    memset(out, 0, sizeof *out);
+    if (build_all(&e, root, out) == 0) return 0;
+    free(out->det);
+    memset(out, 0, sizeof *out);
+    return -1;
+}
+
+/* ---- the built-in scene (SPEC §1) ------------------------------------------------ */
+
+#define BUILTIN_DET(x) \
+    "    {\"name\": \"x" x "\", \"position\": [" x ", 0.5, 0], \"normal\": [0, 0, 1]}"
+
+static const char builtin_json[] =
+    "{\n"
+    "  \"room\": {\"size\": [1, 1, 1]},\n"
+    "  \"materials\": {\n"
+    "    \"paper\": {\"diffuse_reflectance\": 0.5, \"specular_fraction\": 0.6,\n"
+    "              \"ior\": 1.5, \"specular_model\": \"fresnel\"}\n"
+    "  },\n"
+    "  \"faces\": {\"wall_x0\": \"paper\", \"wall_x1\": \"paper\", \"wall_y0\": \"paper\",\n"
+    "            \"wall_y1\": \"paper\", \"floor\": \"paper\", \"ceiling\": \"paper\"},\n"
+    "  \"source\": {\"center\": [0.5, 0.5, 1], \"radius\": 0.05, \"flux\": 1,\n"
+    "             \"absorbing\": false},\n"
+    "  \"detectors\": [\n"
+    BUILTIN_DET("0.1") ",\n" BUILTIN_DET("0.2") ",\n" BUILTIN_DET("0.3") ",\n"
+    BUILTIN_DET("0.4") ",\n" BUILTIN_DET("0.5") ",\n" BUILTIN_DET("0.6") ",\n"
+    BUILTIN_DET("0.7") ",\n" BUILTIN_DET("0.8") ",\n" BUILTIN_DET("0.9") "\n"
+    "  ],\n"
+    "  \"estimator\": {\"image_order\": 3, \"roulette_threshold\": 0.001, \"max_events\": 100000}\n"
+    "}\n";
+
+cJSON *polmc_scene_builtin(void)
+{
+    return cJSON_Parse(builtin_json);
+}
+
+/* ---- reading a file ------------------------------------------------------------ */
+
+/* The whole stream, NUL-terminated; NULL (errno set) on a read error. */
+static char *slurp(FILE *f, size_t *len)
+{
+    size_t cap = 4096, n = 0;
+    char *buf = malloc(cap);
+    while (buf) {
+        n += fread(buf + n, 1, cap - 1 - n, f);
+        if (ferror(f)) break;
+        if (feof(f)) {
+            buf[n] = '\0';
+            *len = n;
+            return buf;
+        }
+        if (n == cap - 1) {
+            char *bigger = cap < ((size_t)-1) / 2 ? realloc(buf, cap * 2) : NULL;
+            if (!bigger) errno = ENOMEM;
+            if (!bigger) break;
+            buf = bigger;
+            cap *= 2;
+        }
+    }
+    int saved = errno;
+    free(buf);
+    errno = saved ? saved : EIO;
+    return NULL;
+}
+
+/* "path:line:col: malformed JSON ..." for the byte at offset off. */
+static void malformed(errbuf *e, const char *path, const char *text, size_t len, size_t off)
+{
+    int line = 1, col = 1;
+    for (size_t i = 0; i < off && i < len; i++) {
+        col++;
+        if (text[i] == '\n') line++, col = 1;
+    }
+    char near[24];
+    size_t k = 0;
+    for (size_t i = off; i < len && k < sizeof near - 1 && isprint((unsigned char)text[i]); i++)
+        near[k++] = text[i];
+    near[k] = '\0';
+    if (k) fail(e, NULL, "%s:%d:%d: malformed JSON near '%s'", path, line, col, near);
+    else if (off >= len) fail(e, NULL, "%s:%d:%d: malformed JSON (unexpected end of file)", path, line, col);
+    else fail(e, NULL, "%s:%d:%d: malformed JSON", path, line, col);
+}
+
+cJSON *polmc_scene_read_file(const char *path, char *err, size_t errlen)
+{
+    errbuf e = { err, errlen };
+    if (err && errlen) err[0] = '\0';
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        fail(&e, path, "cannot read: %s", strerror(errno));
+        return NULL;
+    }
+    size_t len = 0;
+    char *text = slurp(f, &len);
+    int saved = errno;
+    fclose(f);
+    if (!text) {
+        fail(&e, path, "cannot read: %s", strerror(saved));
+        return NULL;
+    }
+    const char *nul = memchr(text, '\0', len);
+    const char *end = NULL;
+    cJSON *root = nul ? NULL : cJSON_ParseWithOpts(text, &end, 1);
+    if (!root) {
+        size_t off = nul ? (size_t)(nul - text) : end ? (size_t)(end - text) : 0;
+        malformed(&e, path, text, len, off);
+    }
+    free(text);
+    return root;
+}
+
+/* ---- --set ----------------------------------------------------------------------- */
+
+#define MAX_SEGS 32
+
+typedef struct {
+    const char *key;  /* NUL-terminated in the work copy; NULL for an index */
+    long index;
+    size_t end;       /* the path up to and including this segment is path[0, end) */
+} segment;
+
+/* One segment at path[*i]: KEY (first), .KEY or [INDEX]; 0 on success. */
+static int parse_segment(const char *path, size_t *i, int first, char *work, segment *s)
+{
+    size_t j = *i;
+    if (!first && path[j] == '[') {
+        char *stop;
+        if (!isdigit((unsigned char)path[j + 1])) return -1;
+        s->key = NULL;
+        s->index = strtol(path + j + 1, &stop, 10);
+        if (*stop != ']' || s->index > 1000000000L) return -1;
+        j = (size_t)(stop - path) + 1;
+    } else {
+        if (!first && path[j++] != '.') return -1;
+        size_t start = j;
+        j += strcspn(path + j, ".[]");
+        if (j == start) return -1;
+        s->key = work + start;
+    }
+    s->end = *i = j;
+    return 0;
+}
+
+static int parse_path(errbuf *e, const char *path, char *work, segment *segs, int *nseg)
+{
+    size_t i = 0, n = strlen(path);
+    int k = 0;
+    do {
+        if (k == MAX_SEGS) return fail(e, NULL, "--set %s: path too deep", path);
+        if (parse_segment(path, &i, k == 0, work, &segs[k]))
+            return fail(e, NULL, "--set %s: malformed path (expected KEY.KEY or KEY[INDEX])",
+                        path);
+        k++;
+    } while (i < n);
+    for (int j = 0; j < k; j++)  /* the byte after each key is '.', '[' or the end */
+        if (segs[j].key) work[segs[j].end] = '\0';
+    *nseg = k;
+    return 0;
+}
+
+/* Appends ", item" (or "item" first) to a bounded list. */
+static void append(char *list, size_t cap, const char *item)
+{
+    size_t used = strlen(list);
+    if (used + 1 < cap) bprintf(list + used, cap - used, "%s%s", used ? ", " : "", item);
+}
+
+/* "no such key" for segment key under node (shape sh), with a suggestion. */
+static int no_such_key(errbuf *e, const char *path, const cJSON *node, const shape *sh,
+                       const char *key)
+{
+    const char *best = sh->kind == SH_OBJECT ? suggest_field(sh, key) : suggest_key(node, key);
+    if (best) return fail(e, NULL, "--set %s: no such key (did you mean '%s'?)", path, best);
+    char list[256] = "";
+    if (sh->kind == SH_OBJECT) {
+        for (const struct field *f = sh->fields; f->name; f++) append(list, sizeof list, f->name);
+    } else if (node) {
+        const cJSON *c;
+        cJSON_ArrayForEach(c, node) append(list, sizeof list, c->string);
+    }
+    return fail(e, NULL, "--set %s: no such key '%s' (there: %s)", path, key,
+                list[0] ? list : "nothing");
+}
+
+/* Walks the path.  create = 0: checks only (a missing object along the way is
+ * walked in the schema alone); create = 1: creates the missing objects.  On
+ * success *parent is the object or array to change and *item the element to
+ * replace (NULL: add a new key). */
+static int walk(errbuf *e, cJSON *root, const char *path, const segment *segs, int nseg,
+                int create, cJSON **parent, cJSON **item)
+{
+    cJSON *node = root;
+    const shape *sh = &ROOT;
+    for (int i = 0; i < nseg; i++) {
+        const segment *s = &segs[i];
+        int here = i ? (int)segs[i - 1].end : 0;  /* length of the parent's path */
+        const char *what = i ? "" : "the scene";
+        cJSON *c;
+        const shape *csh;
+        if (s->key) {
+            if ((sh->kind != SH_OBJECT && sh->kind != SH_MAP) || (node && !cJSON_IsObject(node)))
+                return fail(e, NULL, "--set %s: %s%.*s is not an object", path, what, here, path);
+            c = node ? cJSON_GetObjectItemCaseSensitive(node, s->key) : NULL;
+            if (sh->kind == SH_OBJECT) {
+                const struct field *f = find_field(sh, s->key);
+                if (!f) return no_such_key(e, path, node, sh, s->key);
+                csh = f->sh;
+            } else {
+                if (!c) return no_such_key(e, path, node, sh, s->key);
+                csh = sh->elem;
+            }
+            if (!c && i + 1 < nseg && csh->kind != SH_OBJECT && csh->kind != SH_MAP)
+                return fail(e, NULL, "--set %s: %.*s does not exist", path, (int)s->end, path);
+            if (!c && i + 1 < nseg && create) {
+                c = cJSON_AddObjectToObject(node, s->key);
+                if (!c) return fail(e, NULL, "--set %s: out of memory", path);
+            }
+        } else {
+            if (sh->kind != SH_ARRAY || (node && !cJSON_IsArray(node)))
+                return fail(e, NULL, "--set %s: %.*s is not an array", path, here, path);
+            if (!node) return fail(e, NULL, "--set %s: %.*s does not exist", path, here, path);
+            int n = cJSON_GetArraySize(node);
+            if (s->index >= n)
+                return fail(e, NULL, "--set %s: index %ld out of range (%.*s has %d element%s)",
+                            path, s->index, here, path, n, n == 1 ? "" : "s");
+            c = cJSON_GetArrayItem(node, (int)s->index);
+            csh = sh->elem;
+        }
+        *parent = node;
+        *item = c;
+        node = c;
+        sh = csh;
+    }
+    return 0;
+}
+
+/* VALUE as JSON; text that is not JSON is taken as a string, unless it looks
+ * like an attempt at an array, object or quoted string. */
+static cJSON *parse_value(const char *text)
+{
+    cJSON *v = cJSON_ParseWithOpts(text, NULL, 1);
+    if (v) return v;
+    while (isspace((unsigned char)*text)) text++;
+    if (*text && strchr("[{\"", *text)) return NULL;
+    size_t n = strlen(text);
+    while (n && isspace((unsigned char)text[n - 1])) n--;
+    char *s = malloc(n + 1);
+    if (!s) return NULL;
+    memcpy(s, text, n);
+    s[n] = '\0';
+    v = cJSON_CreateString(s);
+    free(s);
+    return v;
+}
+
+static int put(cJSON *parent, cJSON *item, const char *key, cJSON *value)
+{
+    if (cJSON_IsArray(parent)) return cJSON_ReplaceItemViaPointer(parent, item, value) ? 0 : -1;
+    if (item) return cJSON_ReplaceItemInObjectCaseSensitive(parent, key, value) ? 0 : -1;
+    return cJSON_AddItemToObject(parent, key, value) ? 0 : -1;
+}
+
+/* path (trimmed, in work) = value. */
+static int set_path(errbuf *e, cJSON *root, char *path, const char *value)
+{
+    char *work = malloc(strlen(path) + 1);
+    segment segs[MAX_SEGS];
+    int nseg = 0, rc = -1;
+    cJSON *parent = NULL, *item = NULL, *v = NULL;
+    if (!work) return fail(e, NULL, "--set %s: out of memory", path);
+    strcpy(work, path);
+    if (parse_path(e, path, work, segs, &nseg) ||
+        walk(e, root, path, segs, nseg, 0, &parent, &item))
+        goto done;
+    v = parse_value(value);
+    if (!v) {
+        fail(e, NULL, "--set %s: the value is not valid JSON: %s", path, value);
+        goto done;
+    }
+    if (walk(e, root, path, segs, nseg, 1, &parent, &item)) goto done;
+    if (put(parent, item, segs[nseg - 1].key, v)) {
+        fail(e, NULL, "--set %s: out of memory", path);
+        goto done;
+    }
+    v = NULL;
+    rc = 0;
+done:
+    cJSON_Delete(v);
+    free(work);
+    return rc;
+}
+
+int polmc_scene_set(cJSON *root, const char *assignment, char *err, size_t errlen)
+{
+    errbuf e = { err, errlen };
+    if (err && errlen) err[0] = '\0';
+    const char *eq = strchr(assignment, '=');
+    if (!eq) return fail(&e, NULL, "--set %s: missing '=' (expected PATH=VALUE)", assignment);
+    while (assignment < eq && isspace((unsigned char)*assignment)) assignment++;
+    size_t n = (size_t)(eq - assignment);
+    while (n && isspace((unsigned char)assignment[n - 1])) n--;
+    char *path = malloc(n + 1);
+    if (!path) return fail(&e, NULL, "--set: out of memory");
+    memcpy(path, assignment, n);
+    path[n] = '\0';
+    int rc = root ? set_path(&e, root, path, eq + 1) : fail(&e, NULL, "--set %s: no scene", path);
+    free(path);
+    return rc;
+}

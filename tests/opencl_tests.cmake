@@ -1,0 +1,1 @@
+# OpenCL engine tests (see cmake/opencl_engine.cmake)
