@@ -18,6 +18,11 @@ cJSON *polmc_scene_builtin(void);
 /* Reads and parses a file; NULL and a message with line and column on error. */
 cJSON *polmc_scene_read_file(const char *path, char *err, size_t errlen);
 
+/* Parses text[0, len) (NUL-terminated or not; a NUL inside is an error);
+ * name labels the "name:line:col" of a malformed text. */
+cJSON *polmc_scene_parse(const char *text, size_t len, const char *name, char *err,
+                         size_t errlen);
+
 /* Applies "dotted.path=VALUE" (VALUE parsed as JSON; a bare word is a string).
  * The path must already exist in the tree; 0 on success. */
 int polmc_scene_set(cJSON *root, const char *assignment, char *err, size_t errlen);
