@@ -29,7 +29,9 @@ typedef struct {
 #define PRINTF_LIKE(f, a)
 #endif
 
-/* Writes "path: message" (or just the message when path is NULL); returns -1. */
+/* Writes "path: message" (or just the message when path is NULL); returns -1.
+ * Control characters (from names, paths and values the user wrote) become
+ * '?', so that the message stays one line. */
 PRINTF_LIKE(3, 4)
 static int fail(errbuf *e, const char *path, const char *fmt, ...)
 {
@@ -42,6 +44,8 @@ static int fail(errbuf *e, const char *path, const char *fmt, ...)
         vsnprintf(e->buf + k, e->len - (size_t)k, fmt, ap);
         va_end(ap);
     }
+    for (char *c = e->buf; *c; c++)
+        if ((unsigned char)*c < 0x20 || *c == 0x7f) *c = '?';
     return -1;
 }
 

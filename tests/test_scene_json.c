@@ -342,6 +342,9 @@ static const bad_set bad_sets[] = {
     { "=1", "malformed path" },
     { "[0]=1", "malformed path" },
     { "room.size", "--set room.size: missing '=' (expected PATH=VALUE)" },
+    /* found by the fuzzer: user text with a newline made a two-line error */
+    { "detecto}\n", "--set detecto}?: missing '='" },
+    { "detectors[0].na\nme=1", "--set detectors[0].na?me: no such key" },
     { "room.size=[1,1", "--set room.size: the value is not valid JSON: [1,1" },
     { "room.size={", "the value is not valid JSON" },
     { "detectors[0].name=\"abc", "the value is not valid JSON" },
