@@ -32,7 +32,8 @@ static const char *usage =
     "       polmc --help\n"
     "run options:\n"
     "  --engine reference|opencl  (default: opencl)\n"
-    "  --photons N                histories (default 100000)\n"
+    "  --photons N                histories (default 100000; with --target-rse or\n"
+    "                             --time-limit: no limit unless given)\n"
     "  --seed S                   random stream (default 1)\n"
     "  --set PATH=VALUE           override a scene value, e.g. materials.paper.specular_fraction=0.3\n"
     "  --json FILE, --csv FILE    write results\n"
@@ -113,14 +114,18 @@ typedef struct {
 static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t n)
 {
     memset(a, 0, sizeof *a);
-    a->photons = 100000;
+    a->photons = 0;   /* 0: not given (see below) */
     a->seed = 1;
+    int photons_given = 0;
     for (int i = 1; i < argc; i++) {
         const char *o = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         int takes = 1;
         if (!strcmp(o, "--engine")) a->engine = v;
-        else if (!strcmp(o, "--photons")) { if (parse_u64(o, v, &a->photons, err, n)) return -1; }
+        else if (!strcmp(o, "--photons")) {
+            if (parse_u64(o, v, &a->photons, err, n)) return -1;
+            photons_given = 1;
+        }
         else if (!strcmp(o, "--seed")) { if (parse_u64(o, v, &a->seed, err, n)) return -1; }
         else if (!strcmp(o, "--set")) {
             if (a->nsets == 256) { snprintf(err, n, "--set: at most 256"); return -1; }
@@ -143,6 +148,9 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
             i++;
         }
     }
+    /* Without --photons a run has 1e5 histories, or, when a stopping rule
+     * is given, runs until that rule stops it. */
+    if (!photons_given) a->photons = (a->target_rse > 0 || a->time_limit > 0) ? MAX_PHOTONS : 100000;
     if (a->photons == 0) { snprintf(err, n, "--photons: must be at least 1"); return -1; }
     if (a->photons > MAX_PHOTONS) {
         snprintf(err, n, "--photons: %llu is absurd (at most 1e14); use --target-rse or --time-limit",

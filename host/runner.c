@@ -97,8 +97,19 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
         if (c->progress) show_progress(s, &t, c, elapsed);
         if (c->target_rse > 0 && polmc_worst_rse(s, &t) <= c->target_rse) break;
         if (c->time_limit > 0 && elapsed >= c->time_limit) break;
-        /* Geometric checkpoints (×1.25 per batch) up to the batch cap. */
+        /* Geometric checkpoints (×1.25 per batch), at most max_batch, and
+         * at most ~0.25 s of work at the rate measured so far so that a
+         * signal or a time limit is honoured promptly; with a time limit the
+         * last batch is cut to the time that is left.  (The reference's tally
+         * does not depend on the batch sizes; see the engines for theirs.) */
         uint64_t next = t.histories / 4;
+        double rate = elapsed > 0 ? (double)t.histories / elapsed : 0;
+        if (rate > 0) {
+            double budget = 0.25;
+            if (c->time_limit > 0 && c->time_limit - elapsed < budget) budget = c->time_limit - elapsed;
+            double cap = rate * budget;
+            if ((double)next > cap) next = (uint64_t)cap;
+        }
         batch = next < e->min_batch ? e->min_batch : (next > e->max_batch ? e->max_batch : next);
     }
     if (c->progress) fprintf(stderr, "\n");
