@@ -18,6 +18,20 @@ static const char *model_name(const polmc_material *m)
     return m->model == POLMC_FRESNEL_NORMALIZED ? "fresnel-normalized" : "fresnel";
 }
 
+/* "mean ± se" with the SE to two significant digits and the mean to the
+ * same decimal place, so that no error is printed as 0.00000. */
+static void fmt_est(char *b, size_t n, double mean, double se, double scale)
+{
+    mean *= scale, se *= scale;
+    int dec = 6;
+    if (se > 0 && isfinite(se)) {
+        dec = 1 - (int)floor(log10(se));
+        if (dec < 0) dec = 0;
+        if (dec > 12) dec = 12;
+    }
+    snprintf(b, n, "%.*f ± %.*f", dec, mean, dec, se);
+}
+
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
 {
     fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
@@ -35,32 +49,36 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
         fprintf(out, "\n");
     }
     fprintf(out, "\nIlluminance per unit of the source's flux unit (lx for lm); ± one standard error\n");
-    fprintf(out, "%-10s %-22s %-22s %-22s %-20s %-20s %-20s\n", "detector", "E polarized",
-            "E scalar", "delta = Epol/Esca-1", "direct", "image chains", "diffuse coll.");
+    fprintf(out, "%-10s %-24s %-24s %-22s %-22s %-22s %-22s %s\n", "detector", "E polarized",
+            "E scalar", "delta = Epol/Esca-1 [%]", "direct", "image chains (pol)",
+            "diffuse coll. (pol)", "FOM 1/(RSE^2 T)");
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];
-        char b[6][64];
-        snprintf(b[0], 64, "%.6f ± %.6f", o->E_pol.mean, o->E_pol.se);
-        snprintf(b[1], 64, "%.6f ± %.6f", o->E_sca.mean, o->E_sca.se);
-        snprintf(b[2], 64, "%+.5f ± %.5f", o->rel_diff.mean, o->rel_diff.se);
-        snprintf(b[3], 64, "%.5f ± %.5f", o->direct.mean, o->direct.se);
-        snprintf(b[4], 64, "%.5f ± %.5f", o->images_pol.mean, o->images_pol.se);
-        snprintf(b[5], 64, "%.5f ± %.5f", o->diffuse_pol.mean, o->diffuse_pol.se);
-        fprintf(out, "%-10s %-22s %-22s %-22s %-20s %-20s %-20s\n", s->det[d].name, b[0], b[1], b[2],
-                b[3], b[4], b[5]);
+        char b[6][80];
+        fmt_est(b[0], sizeof b[0], o->E_pol.mean, o->E_pol.se, 1);
+        fmt_est(b[1], sizeof b[1], o->E_sca.mean, o->E_sca.se, 1);
+        fmt_est(b[2], sizeof b[2], o->rel_diff.mean, o->rel_diff.se, 100);
+        fmt_est(b[3], sizeof b[3], o->direct.mean, o->direct.se, 1);
+        fmt_est(b[4], sizeof b[4], o->images_pol.mean, o->images_pol.se, 1);
+        fmt_est(b[5], sizeof b[5], o->diffuse_pol.mean, o->diffuse_pol.se, 1);
+        fprintf(out, "%-10s %-24s %-24s %-22s %-22s %-22s %-22s %.3g\n", s->det[d].name, b[0], b[1],
+                b[2], b[3], b[4], b[5], polmc_figure_of_merit(o, r->seconds));
     }
     fprintf(out, "\n%-10s %-24s %-24s %-24s\n", "face", "E_avg polarized", "E_avg scalar",
             "absorbed flux");
     for (int f = 0; f < POLMC_NFACES; f++) {
         const polmc_face_result *o = &r->face[f];
-        char b[3][64];
-        snprintf(b[0], 64, "%.6f ± %.6f", o->E_avg_pol.mean, o->E_avg_pol.se);
-        snprintf(b[1], 64, "%.6f ± %.6f", o->E_avg_sca.mean, o->E_avg_sca.se);
-        snprintf(b[2], 64, "%.6f ± %.6f", o->absorbed_pol.mean, o->absorbed_pol.se);
+        char b[3][80];
+        fmt_est(b[0], sizeof b[0], o->E_avg_pol.mean, o->E_avg_pol.se, 1);
+        fmt_est(b[1], sizeof b[1], o->E_avg_sca.mean, o->E_avg_sca.se, 1);
+        fmt_est(b[2], sizeof b[2], o->absorbed_pol.mean, o->absorbed_pol.se, 1);
         fprintf(out, "%-10s %-24s %-24s %-24s\n", polmc_face_names[f], b[0], b[1], b[2]);
     }
-    fprintf(out, "\nabsorbed total %.6f ± %.6f (source flux %.6g)\n", r->absorbed_total.mean,
-            r->absorbed_total.se, s->source.flux);
+    {
+        char b[80];
+        fmt_est(b, sizeof b, r->absorbed_total.mean, r->absorbed_total.se, 1);
+        fprintf(out, "\nabsorbed total %s (source flux %.6g)\n", b, s->source.flux);
+    }
     if (s->image_order > 0 && polmc_scene_has_specular(s))
         fprintf(out, "image chains to order %d; share of order %d in E: %.2e ± %.1e%s\n",
                 s->image_order, s->image_order, r->image_truncation_share,
