@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include "cmd_check.h"
 #include "engine_opencl.h"
@@ -50,12 +51,48 @@ static volatile sig_atomic_t stop_requested = 0;
 
 static void on_signal(int sig)
 {
+    static const char msg[] =
+        "\npolmc: stopping after the batch in flight; signal again to abort at once\n";
     if (stop_requested) {
         signal(sig, SIG_DFL);
-        raise(sig);           /* a second signal aborts at once */
+        raise(sig);           /* a second signal aborts at once (delivered on return) */
         return;
     }
     stop_requested = 1;
+    ssize_t ignored = write(STDERR_FILENO, msg, sizeof msg - 1);
+    (void)ignored;
+}
+
+/* sigaction, not signal(): with strict POSIX, glibc's signal() resets the
+ * handler on delivery (System V semantics). */
+static void install_signal_handlers(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+#ifdef SA_RESTART
+    sa.sa_flags = SA_RESTART;
+#endif
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+/* Limits (issue 6): enormous image orders or detector counts are allowed,
+ * but the cost is said up front.  The image chains of SPEC §5 visit every
+ * image of order 1..K of every detector at every collision. */
+static void warn_cost(const polmc_scene *s)
+{
+    if (s->image_order == 0 || !polmc_scene_has_specular(s)) return;
+    double K = s->image_order;
+    double images = (2 * K + 1) * (2 * K * K + 2 * K + 3) / 3 - 1;
+    double paths = images * s->ndet;
+    double builtin = 62.0 * 9;   /* 9 detectors, order 3 */
+    if (paths <= 50000) return;
+    fprintf(stderr,
+            "polmc: warning: estimator.image_order %d with %d detector%s: %.3g image paths at "
+            "every collision, ~%.0fx the work per history of the built-in scene; expect a slow run\n",
+            s->image_order, s->ndet, s->ndet == 1 ? "" : "s", paths, paths / builtin);
 }
 
 static int fail(int code, const char *msg)
@@ -219,6 +256,11 @@ static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_re
 static int check_writable(const char *path, char *err, size_t n)
 {
     if (!path) return 0;
+    struct stat st;
+    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+        snprintf(err, n, "%s: cannot write: %s", path, strerror(EISDIR));
+        return -1;
+    }
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp", path);
     FILE *f = fopen(tmp, "w");
@@ -246,6 +288,7 @@ static int cmd_run(int argc, char **argv)
     int rc = 0;
     FILE *conv = NULL;
     polmc_cl *cl = NULL;
+    warn_cost(&s);
     if (check_writable(a.json, err, sizeof err) || check_writable(a.csv, err, sizeof err)) {
         rc = fail(EXIT_INPUT, err);
         goto done;
@@ -272,8 +315,7 @@ static int cmd_run(int argc, char **argv)
         e.min_batch = 1 << 14;
         e.max_batch = 1 << 20;
     }
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    install_signal_handlers();
     polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
                            isatty(STDERR_FILENO) };
     polmc_results r;
