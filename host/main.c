@@ -80,19 +80,24 @@ static void install_signal_handlers(void)
 
 /* Limits (issue 6): enormous image orders or detector counts are allowed,
  * but the cost is said up front.  The image chains of SPEC §5 visit every
- * image of order 1..K of every detector at every collision. */
-static void warn_cost(const polmc_scene *s)
+ * image of order 1..K of every detector at every collision (the reference
+ * engine does so even when every face has a = 0 and they add nothing). */
+static void warn_cost(const polmc_scene *s, int reference)
 {
-    if (s->image_order == 0 || !polmc_scene_has_specular(s)) return;
+    if (s->image_order == 0) return;
     double K = s->image_order;
     double images = (2 * K + 1) * (2 * K * K + 2 * K + 3) / 3 - 1;
     double paths = images * s->ndet;
     double builtin = 62.0 * 9;   /* 9 detectors, order 3 */
     if (paths <= 50000) return;
+    int useless = !polmc_scene_has_specular(s);
+    if (useless && !reference) return;
     fprintf(stderr,
             "polmc: warning: estimator.image_order %d with %d detector%s: %.3g image paths at "
-            "every collision, ~%.0fx the work per history of the built-in scene; expect a slow run\n",
-            s->image_order, s->ndet, s->ndet == 1 ? "" : "s", paths, paths / builtin);
+            "every collision, ~%.0fx the work per history of the built-in scene; %s\n",
+            s->image_order, s->ndet, s->ndet == 1 ? "" : "s", paths, paths / builtin,
+            useless ? "every face has a = 0, so set estimator.image_order=0"
+                    : "expect a slow run");
 }
 
 static int fail(int code, const char *msg)
@@ -288,7 +293,7 @@ static int cmd_run(int argc, char **argv)
     int rc = 0;
     FILE *conv = NULL;
     polmc_cl *cl = NULL;
-    warn_cost(&s);
+    warn_cost(&s, a.engine && !strcmp(a.engine, "reference"));
     if (check_writable(a.json, err, sizeof err) || check_writable(a.csv, err, sizeof err)) {
         rc = fail(EXIT_INPUT, err);
         goto done;

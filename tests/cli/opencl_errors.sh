@@ -1,0 +1,37 @@
+#!/bin/bash
+# OpenCL failure modes of the command line (issue 6, item 1):
+#   opencl_errors.sh POLMC JSON_CHECK
+# A device index out of range or a name that matches nothing, and a kernel
+# that fails to build (forced through PoCL's POCL_EXTRA_BUILD_FLAGS: the
+# build log must be shown), each exit 3 with the message; then one good
+# OpenCL run whose JSON must be valid.  Needs an OpenCL device: without one
+# it exits 77, which CTest reports as skipped (never as passed).
+set -u
+polmc=$(realpath "$1")
+json_check=$(realpath "$2")
+[ -x "$polmc" ] && [ -x "$json_check" ] || { echo "usage: $0 POLMC JSON_CHECK"; exit 2; }
+if ! "$polmc" devices >/dev/null 2>&1; then
+  echo "SKIP: no OpenCL device ('polmc devices' fails); install pocl-opencl-icd"
+  exit 77
+fi
+. "$(dirname "$(realpath "$0")")/lib.sh"
+
+expect 3 "99" -- run --engine opencl --device 99 --photons 10 --quiet --json out/r.json
+expect 3 "polmc-no-such-device" -- run --device polmc-no-such-device --photons 10 --quiet
+expect 3 "99" -- check --device 99 --photons 10
+if "$polmc" devices 2>/dev/null | grep -qi "portable computing language\|pocl"; then
+  # PoCL appends these flags to every kernel build: the kernel calls a
+  # function that does not exist, and the build fails
+  expect POCL_EXTRA_BUILD_FLAGS=-Dget_global_id=polmc_forced_build_error POCL_KERNEL_CACHE=0 \
+    3 "polmc_forced_build_error" lines=any -- run --photons 10 --quiet --json out/r.json
+else
+  echo "note: not PoCL; the forced kernel build failure is not tried"
+fi
+nbad=$n
+
+expect 0 "" -- run --engine opencl --photons 20000 --seed 5 --quiet --json out/r.json
+"$json_check" out/r.json engine='"opencl"' photons=20000 partial=false nonull 'detectors#=9' \
+  'detectors[*].E_pol>0' || fail "the JSON of an OpenCL run"
+
+echo "opencl_errors: $nbad bad inputs, $n cases in all, $failed failed"
+[ "$failed" -eq 0 ]
