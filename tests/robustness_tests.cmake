@@ -33,3 +33,14 @@ target_link_libraries(fuzz_scene_replay PRIVATE polmc_core)
 add_test(NAME fuzz_scene_replay
   COMMAND fuzz_scene_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus
           ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions)
+
+# The sanitizer build: every test above and in the other files (this file is
+# included last) runs with these settings, and so do the polmc processes the
+# scripts start.  PoCL runs under ASan; its own leaks are suppressed (see
+# sanitizer/lsan.supp), ours are not.
+if(POLMC_SANITIZE)
+  get_property(polmc_all_tests DIRECTORY PROPERTY TESTS)
+  set_property(TEST ${polmc_all_tests} APPEND PROPERTY ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+endif()
