@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include "report.h"
 
 double polmc_figure_of_merit(const polmc_det_result *d, double seconds)
@@ -197,7 +198,10 @@ int polmc_write_file_atomic(const char *path, const char *text, char *err, size_
         free(tmp);
         return -1;
     }
+    /* flushed to the disk before the rename, so that a crash or a full disk
+     * leaves the old file or the new one, never a truncated one */
     int bad = fputs(text, f) < 0;
+    bad |= fflush(f) != 0 || fsync(fileno(f)) != 0;
     bad |= fclose(f) != 0;
     if (bad || rename(tmp, path) != 0) {
         snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
