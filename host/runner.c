@@ -72,6 +72,25 @@ static void show_progress(const polmc_scene *s, const polmc_tally *t, const polm
     fprintf(stderr, "   ");
 }
 
+/* Limits (issue 6): a run of an enormous number of histories says, once,
+ * after its first batch, what it will cost at the rate measured so far. */
+static void warn_duration(const polmc_run_config *c, const polmc_tally *t, double elapsed)
+{
+    if (c->time_limit > 0 || c->target_rse > 0 || elapsed <= 0 || t->histories == 0) return;
+    double rate = (double)t->histories / elapsed;
+    double total = (double)c->photons / rate;
+    if (total < 3600) return;
+    static const struct { double s; const char *unit; } units[] = {
+        { 365.25 * 86400, "years" }, { 86400, "days" }, { 3600, "hours" }
+    };
+    int u = 0;
+    while (u < 2 && total < units[u].s) u++;
+    fprintf(stderr,
+            "polmc: note: at %.3g histories/s, %llu histories take ~%.3g %s; SIGINT (Ctrl-C) "
+            "stops with the results so far\n",
+            rate, (unsigned long long)c->photons, total / units[u].s, units[u].unit);
+}
+
 int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_config *c,
               polmc_results *r, char *err, size_t errlen)
 {
@@ -93,6 +112,7 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
         if (n > c->photons - t.histories) n = c->photons - t.histories;
         if (e->run(e->ctx, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
         double elapsed = polmc_now() - t0;
+        if (t.histories == n) warn_duration(c, &t, elapsed);
         if (c->convergence) log_checkpoint(c->convergence, s, &t, elapsed);
         if (c->progress) show_progress(s, &t, c, elapsed);
         if (c->target_rse > 0 && polmc_worst_rse(s, &t) <= c->target_rse) break;

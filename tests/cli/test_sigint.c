@@ -162,6 +162,9 @@ static void graceful(int sig, const char *tag, double after)
           latency);
     CHECK(strstr(c.err, "stopping after the batch in flight") != NULL,
           "%s: the signal is not acknowledged on stderr", tag);
+    /* 1e8 histories at a few thousand per second: the cost is said up front */
+    CHECK(strstr(c.err, "polmc: note: at ") && strstr(c.err, "100000000 histories take ~"),
+          "%s: no note of the cost of 1e8 histories", tag);
     unsigned long long done = 0;
     const char *m = strstr(c.err, "interrupted after ");
     CHECK(m && sscanf(m, "interrupted after %llu histories", &done) == 1,
