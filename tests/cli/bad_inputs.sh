@@ -51,6 +51,12 @@ expect 2 "out/no/such/dir/r.json: cannot write: No such file or directory" \
   -- "${ref[@]}" --photons 10 --json out/no/such/dir/r.json
 : >afile
 expect 2 "afile/r.json: cannot write: Not a directory" -- "${ref[@]}" --photons 10 --json afile/r.json
+if [ "$(id -u)" -ne 0 ]; then
+  mkdir ro && chmod 555 ro
+  expect 2 "ro/r.json: cannot write: Permission denied" -- "${ref[@]}" --photons 10 --json ro/r.json
+else
+  echo "note: running as root, so a read-only folder is writable; that case is left out"
+fi
 expect 2 "out: cannot write: Is a directory" -- "${ref[@]}" --photons 10 --csv out
 expect 2 "out/x/c.csv: cannot write" -- "${ref[@]}" --photons 10 --convergence out/x/c.csv
 expect 2 "--json: missing value" -- "${ref[@]}" --json
