@@ -1,35 +1,1034 @@
-/* The OpenCL engine (placeholder so that polmc links; the real engine follows). */
+/* The OpenCL engine (see engine_opencl.h and kernels/polmc_history.cl).
+ *
+ * Kernel build.  The embedded kernel source (kernels/polmc_history.cl with
+ * Random123's philox.h and polmc/rng_layout.h inlined at build time) is
+ * compiled at run time behind a generated prelude.  The specialised prelude
+ * (SPEC §9) turns the scene into constants: the detector count and
+ * positions, the room, the source, the materials (one set when all faces
+ * agree), and switches off the Fresnel/polarization code when no face is
+ * specular, the image chains when K = 0 or no face is specular, and the
+ * absorbing-disk code when the disk is not black.  The generic prelude only
+ * fixes the precision and the vector width; the scene then comes from
+ * buffers.  Both variants share every line that computes a score, so they
+ * give bitwise identical tallies on the same device (tested).
+ *
+ * Accumulation: exact 128-bit fixed point (why: see the kernel's header).
+ * The unit of slot s is 2^-E_s with E_s = S − e_s, where 2^e_s is a power of
+ * two at or above the largest single contribution to that score and S is 64
+ * for sums and 57 for squares and cross moments (choose_scales()).  The bound
+ * behind e_s, in units of Φ (weights never exceed Φ: reflection only lowers
+ * them, and roulette raises them to w_min = threshold·Φ <= Φ):
+ *   detector scores: one contribution (direct, local estimate, one image) is
+ *     at most w·cos_p·cos_d/(π D²) <= 1/(π h²), h the smallest positive
+ *     distance of the detector (or of its images) from a face plane: cos_p
+ *     is the height of the detector above the emitting face over D, so
+ *     cos_p/D² <= 1/height² (points on the detector's own plane score 0);
+ *   face averages: I/A_f per hit; absorbed flux: at most I per hit.
+ * A history makes at most R = (1 + #images)·(1 + max_events) contributions
+ * (R = 6.3e6 < 2^23 for the defaults), so |x| < 2^(e_s + log2 R) and, with
+ * S reduced where needed, every scaled score stays below 2^XLIM = 2^104: the
+ * sum of a launch of at most 2^22 histories fits in 127 bits.  The kernel
+ * still checks every score against 2^XLIM (and for NaN) and counts
+ * violations, which fail the run: nothing saturates silently.
+ *
+ * The host adds each launch's 128-bit sums into 192-bit accumulators and
+ * converts them to double only when it fills the tally: the tally is a
+ * function of the exact integer sums, hence bitwise independent of the local
+ * size, the histories per work-item and the launch split, and (when
+ * polmc_cl_run continues the previous call on the same tally) of how the
+ * histories were divided among the calls.
+ */
+#include <ctype.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <CL/cl.h>
 #include "engine_opencl.h"
+
+extern const char polmc_kernel_source[];
+extern const size_t polmc_kernel_source_len;
+
+static const double PI = 3.14159265358979323846;
+
+#define VW_MAX 16
+#define DSLOTS 19           /* 9 sums, 9 squares, 1 cross per detector lane */
+#define FG_NCHAN 27         /* 24 face channels, global ABS_POL, ABS_SCA, EVENTS */
+#define FG_EVENTS 26
+#define XLIM 104            /* |scaled score| < 2^XLIM */
+#define MAX_LAUNCH (1u << 22)   /* histories per launch: 2^22·2^XLIM < 2^127 */
+#define S_SUM 64
+#define S_SQ 57
+
+/* ---- error reporting -------------------------------------------------------- */
+
+static const char *cl_error_name(cl_int e)
+{
+    switch (e) {
+#define E(x) case x: return #x;
+    E(CL_SUCCESS) E(CL_DEVICE_NOT_FOUND) E(CL_DEVICE_NOT_AVAILABLE) E(CL_COMPILER_NOT_AVAILABLE)
+    E(CL_MEM_OBJECT_ALLOCATION_FAILURE) E(CL_OUT_OF_RESOURCES) E(CL_OUT_OF_HOST_MEMORY)
+    E(CL_PROFILING_INFO_NOT_AVAILABLE) E(CL_MEM_COPY_OVERLAP) E(CL_IMAGE_FORMAT_MISMATCH)
+    E(CL_IMAGE_FORMAT_NOT_SUPPORTED) E(CL_BUILD_PROGRAM_FAILURE) E(CL_MAP_FAILURE)
+    E(CL_MISALIGNED_SUB_BUFFER_OFFSET) E(CL_EXEC_STATUS_ERROR_FOR_EVENTS_IN_WAIT_LIST)
+    E(CL_COMPILE_PROGRAM_FAILURE) E(CL_LINKER_NOT_AVAILABLE) E(CL_LINK_PROGRAM_FAILURE)
+    E(CL_DEVICE_PARTITION_FAILED) E(CL_KERNEL_ARG_INFO_NOT_AVAILABLE)
+    E(CL_INVALID_VALUE) E(CL_INVALID_DEVICE_TYPE) E(CL_INVALID_PLATFORM) E(CL_INVALID_DEVICE)
+    E(CL_INVALID_CONTEXT) E(CL_INVALID_QUEUE_PROPERTIES) E(CL_INVALID_COMMAND_QUEUE)
+    E(CL_INVALID_HOST_PTR) E(CL_INVALID_MEM_OBJECT) E(CL_INVALID_IMAGE_FORMAT_DESCRIPTOR)
+    E(CL_INVALID_IMAGE_SIZE) E(CL_INVALID_SAMPLER) E(CL_INVALID_BINARY) E(CL_INVALID_BUILD_OPTIONS)
+    E(CL_INVALID_PROGRAM) E(CL_INVALID_PROGRAM_EXECUTABLE) E(CL_INVALID_KERNEL_NAME)
+    E(CL_INVALID_KERNEL_DEFINITION) E(CL_INVALID_KERNEL) E(CL_INVALID_ARG_INDEX)
+    E(CL_INVALID_ARG_VALUE) E(CL_INVALID_ARG_SIZE) E(CL_INVALID_KERNEL_ARGS)
+    E(CL_INVALID_WORK_DIMENSION) E(CL_INVALID_WORK_GROUP_SIZE) E(CL_INVALID_WORK_ITEM_SIZE)
+    E(CL_INVALID_GLOBAL_OFFSET) E(CL_INVALID_EVENT_WAIT_LIST) E(CL_INVALID_EVENT)
+    E(CL_INVALID_OPERATION) E(CL_INVALID_GL_OBJECT) E(CL_INVALID_BUFFER_SIZE)
+    E(CL_INVALID_MIP_LEVEL) E(CL_INVALID_GLOBAL_WORK_SIZE) E(CL_INVALID_PROPERTY)
+    E(CL_INVALID_IMAGE_DESCRIPTOR) E(CL_INVALID_COMPILER_OPTIONS) E(CL_INVALID_LINKER_OPTIONS)
+    E(CL_INVALID_DEVICE_PARTITION_COUNT)
+#undef E
+    case -1001: return "CL_PLATFORM_NOT_FOUND_KHR (no OpenCL platform installed)";
+    default: return "unknown OpenCL error";
+    }
+}
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 3, 4)))
+#endif
+static void set_err(char *err, size_t n, const char *fmt, ...)
+{
+    if (!err || n == 0) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, n, fmt, ap);
+    va_end(ap);
+}
+
+/* Reports a failed OpenCL call; returns -1. */
+static int cl_fail(char *err, size_t n, const char *what, cl_int rc)
+{
+    set_err(err, n, "OpenCL: %s failed: %s (%d)", what, cl_error_name(rc), (int)rc);
+    return -1;
+}
+
+#define CL_CHECK(call, what)                                         \
+    do {                                                             \
+        cl_int rc_ = (call);                                         \
+        if (rc_ != CL_SUCCESS) return cl_fail(err, errlen, what, rc_); \
+    } while (0)
+
+static double now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- devices ------------------------------------------------------------------ */
+
+typedef struct {
+    cl_platform_id platform;
+    cl_device_id device;
+} dev_entry;
+
+/* All devices of all platforms, in platform order; NULL (n = 0) if none. */
+static dev_entry *enumerate_devices(int *n, cl_int *why)
+{
+    *n = 0;
+    *why = CL_SUCCESS;
+    cl_uint np = 0;
+    cl_int rc = clGetPlatformIDs(0, NULL, &np);
+    if (rc != CL_SUCCESS || np == 0) {
+        *why = rc != CL_SUCCESS ? rc : CL_DEVICE_NOT_FOUND;
+        return NULL;
+    }
+    cl_platform_id *pl = calloc(np, sizeof *pl);
+    if (!pl) return NULL;
+    if (clGetPlatformIDs(np, pl, NULL) != CL_SUCCESS) {
+        free(pl);
+        return NULL;
+    }
+    dev_entry *all = NULL;
+    for (cl_uint p = 0; p < np; p++) {
+        cl_uint nd = 0;
+        if (clGetDeviceIDs(pl[p], CL_DEVICE_TYPE_ALL, 0, NULL, &nd) != CL_SUCCESS || nd == 0) continue;
+        cl_device_id *ds = calloc(nd, sizeof *ds);
+        dev_entry *grown = ds ? realloc(all, (size_t)(*n + (int)nd) * sizeof *all) : NULL;
+        if (!grown) {
+            free(ds);
+            break;
+        }
+        all = grown;
+        if (clGetDeviceIDs(pl[p], CL_DEVICE_TYPE_ALL, nd, ds, NULL) == CL_SUCCESS)
+            for (cl_uint d = 0; d < nd; d++) {
+                all[*n].platform = pl[p];
+                all[*n].device = ds[d];
+                (*n)++;
+            }
+        free(ds);
+    }
+    free(pl);
+    if (*n == 0) {
+        free(all);
+        all = NULL;
+        *why = CL_DEVICE_NOT_FOUND;
+    }
+    return all;
+}
+
+static void dev_string(cl_device_id d, cl_device_info what, char *buf, size_t n)
+{
+    buf[0] = '\0';
+    if (clGetDeviceInfo(d, what, n, buf, NULL) != CL_SUCCESS) snprintf(buf, n, "?");
+    buf[n - 1] = '\0';
+}
+
+static int has_extension(cl_device_id d, const char *ext)
+{
+    size_t n = 0;
+    if (clGetDeviceInfo(d, CL_DEVICE_EXTENSIONS, 0, NULL, &n) != CL_SUCCESS || n == 0) return 0;
+    char *s = malloc(n + 1);
+    if (!s) return 0;
+    int found = 0;
+    if (clGetDeviceInfo(d, CL_DEVICE_EXTENSIONS, n, s, NULL) == CL_SUCCESS) {
+        s[n] = '\0';
+        size_t k = strlen(ext);
+        for (char *p = strstr(s, ext); p; p = strstr(p + 1, ext))
+            if ((p == s || p[-1] == ' ') && (p[k] == ' ' || p[k] == '\0')) {
+                found = 1;
+                break;
+            }
+    }
+    free(s);
+    return found;
+}
 
 int polmc_cl_list_devices(FILE *out)
 {
-    fprintf(out, "OpenCL engine not built yet\n");
+    int n;
+    cl_int why;
+    dev_entry *all = enumerate_devices(&n, &why);
+    if (!all) {
+        fprintf(out, "no OpenCL device found (%s); install an OpenCL driver, e.g. pocl-opencl-icd, "
+                     "or use --engine reference\n", cl_error_name(why));
+        return 0;
+    }
+    cl_platform_id last = NULL;
+    int pidx = -1;
+    for (int i = 0; i < n; i++) {
+        char name[256], ver[256];
+        if (all[i].platform != last) {
+            last = all[i].platform;
+            pidx++;
+            char pname[256], pver[256];
+            if (clGetPlatformInfo(last, CL_PLATFORM_NAME, sizeof pname, pname, NULL) != CL_SUCCESS)
+                snprintf(pname, sizeof pname, "?");
+            if (clGetPlatformInfo(last, CL_PLATFORM_VERSION, sizeof pver, pver, NULL) != CL_SUCCESS)
+                snprintf(pver, sizeof pver, "?");
+            pname[sizeof pname - 1] = pver[sizeof pver - 1] = '\0';
+            fprintf(out, "platform %d: %s (%s)\n", pidx, pname, pver);
+        }
+        dev_string(all[i].device, CL_DEVICE_NAME, name, sizeof name);
+        dev_string(all[i].device, CL_DEVICE_VERSION, ver, sizeof ver);
+        cl_uint cu = 0;
+        cl_ulong mem = 0;
+        cl_device_type type = 0;
+        clGetDeviceInfo(all[i].device, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof cu, &cu, NULL);
+        clGetDeviceInfo(all[i].device, CL_DEVICE_GLOBAL_MEM_SIZE, sizeof mem, &mem, NULL);
+        clGetDeviceInfo(all[i].device, CL_DEVICE_TYPE, sizeof type, &type, NULL);
+        const char *ts = (type & CL_DEVICE_TYPE_GPU) ? "GPU"
+                         : (type & CL_DEVICE_TYPE_CPU) ? "CPU"
+                         : (type & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator" : "other";
+        fprintf(out, "  device %d: %s\n    %s, %s, %u compute units, %.1f GiB; double: %s; "
+                     "64-bit atomics: %s\n",
+                i, name, ts, ver, (unsigned)cu, (double)mem / 1073741824.0,
+                has_extension(all[i].device, "cl_khr_fp64") ? "yes" : "no",
+                has_extension(all[i].device, "cl_khr_int64_base_atomics") ? "yes" : "no (unusable)");
+    }
+    free(all);
+    return n;
+}
+
+int polmc_cl_available(void)
+{
+    int n;
+    cl_int why;
+    dev_entry *all = enumerate_devices(&n, &why);
+    free(all);
+    return n > 0;
+}
+
+/* Picks a device by index or by a case-insensitive name substring. */
+static int select_device(const char *want, dev_entry *out, char *err, size_t errlen)
+{
+    int n;
+    cl_int why;
+    dev_entry *all = enumerate_devices(&n, &why);
+    if (!all) {
+        set_err(err, errlen, "no OpenCL device found (%s); install an OpenCL driver "
+                             "(e.g. pocl-opencl-icd) or use --engine reference", cl_error_name(why));
+        return -1;
+    }
+    int pick = -1;
+    if (!want || !*want) {
+        pick = 0;
+    } else {
+        char *end;
+        long idx = strtol(want, &end, 10);
+        if (*end == '\0') {
+            if (idx < 0 || idx >= n) {
+                set_err(err, errlen, "--device %s: no such device index (%d device%s: 0..%d; "
+                                     "see polmc devices)", want, n, n == 1 ? "" : "s", n - 1);
+                free(all);
+                return -1;
+            }
+            pick = (int)idx;
+        } else {
+            for (int i = 0; i < n && pick < 0; i++) {
+                char name[256];
+                dev_string(all[i].device, CL_DEVICE_NAME, name, sizeof name);
+                for (char *p = name; *p && pick < 0; p++) {
+                    size_t k = 0;
+                    while (want[k] && p[k] &&
+                           tolower((unsigned char)p[k]) == tolower((unsigned char)want[k]))
+                        k++;
+                    if (!want[k]) pick = i;
+                }
+            }
+            if (pick < 0) {
+                set_err(err, errlen, "--device '%s': no device name contains it (see polmc devices)",
+                        want);
+                free(all);
+                return -1;
+            }
+        }
+    }
+    *out = all[pick];
+    free(all);
     return 0;
 }
 
-int polmc_cl_available(void) { return 0; }
+/* ---- the scene for the kernel ------------------------------------------------- */
+
+/* Layout of the generic kernel's parameter buffers. */
+enum { P_L = 0, P_SRC = 3, P_WMIN = 6, P_AREA = 7, P_A = 13, P_RHO_D = 19, P_DR = 25, P_KD = 31,
+       P_N = 37, P_RHO_S = 43, P_COUNT = 49 };
+enum { IP_NDET = 0, IP_K = 1, IP_ABSORBING = 2, IP_MODEL = 3, IP_T = 9, IP_COUNT = 15 };
+
+/* T = #{m in [0, 2^24): (m + 0.5)·2^-24 < a}: the kernel's "m < T" is the
+ * reference's double comparison u0 < a exactly. */
+static uint32_t specular_threshold(double a)
+{
+    double x = a * 16777216.0 - 0.5;   /* exact */
+    if (!(x > 0)) return 0;
+    double t = ceil(x);
+    if (t > 16777216.0) t = 16777216.0;
+    uint32_t T = (uint32_t)t;
+    while (T > 0 && !(((double)(T - 1) + 0.5) * (1.0 / 16777216.0) < a)) T--;
+    while (T < 16777216u && ((double)T + 0.5) * (1.0 / 16777216.0) < a) T++;
+    return T;
+}
+
+/* Appends to a growing string. */
+typedef struct {
+    char *s;
+    size_t len, cap;
+    int oom;
+} strbuf;
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+static void sb_printf(strbuf *b, const char *fmt, ...)
+{
+    if (b->oom) return;
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        int k = vsnprintf(b->s + b->len, b->cap - b->len, fmt, ap);
+        va_end(ap);
+        if (k < 0) {
+            b->oom = 1;
+            return;
+        }
+        if (b->len + (size_t)k < b->cap) {
+            b->len += (size_t)k;
+            return;
+        }
+        size_t cap = 2 * b->cap + (size_t)k + 4096;
+        char *s = realloc(b->s, cap);
+        if (!s) {
+            b->oom = 1;
+            return;
+        }
+        b->s = s;
+        b->cap = cap;
+    }
+}
+
+/* A real literal that the kernel reads back as exactly the value the
+ * buffers would hold (float or double). */
+static void sb_real(strbuf *b, int dbl, double v)
+{
+    if (dbl) sb_printf(b, "(%a)", v);
+    else sb_printf(b, "(%af)", (double)(float)v);
+}
+
+typedef struct {
+    double L[3], src[3], wmin, area[6], a[6], rho_d[6], dr[6], kd[6], n[6], rho_s[6];
+    int model[6];
+    uint32_t T[6];
+} kscene;
+
+static void kernel_scene(const polmc_scene *s, kscene *k)
+{
+    for (int i = 0; i < 3; i++) k->L[i] = s->size[i];
+    k->src[0] = s->source.center[0];
+    k->src[1] = s->source.center[1];
+    k->src[2] = s->source.radius;
+    k->wmin = s->roulette_threshold;   /* in units of Φ: the kernel traces Φ = 1 */
+    for (int f = 0; f < 6; f++) {
+        const polmc_material *m = &s->face[f];
+        k->area[f] = polmc_face_area(s, f);
+        k->a[f] = m->a;
+        k->rho_d[f] = m->rho_d;
+        k->dr[f] = (1 - m->a) * m->rho_d;
+        k->kd[f] = (1 - m->a) * m->rho_d / PI;
+        k->n[f] = m->n;
+        k->rho_s[f] = m->model == POLMC_FRESNEL_NORMALIZED ? m->rho_s : 1.0;
+        k->model[f] = m->model == POLMC_FRESNEL_NORMALIZED ? 1 : 0;
+        k->T[f] = specular_threshold(m->a);
+    }
+}
+
+/* ---- the engine ---------------------------------------------------------------- */
+
+/* 192-bit two's complement accumulator. */
+typedef struct { uint64_t w[3]; } i192;
+
+static void i192_add128(i192 *a, uint64_t lo, int64_t hi)
+{
+    uint64_t uh = (uint64_t)hi, ext = hi < 0 ? UINT64_MAX : 0;
+    uint64_t s0 = a->w[0] + lo;
+    uint64_t c0 = s0 < lo;
+    uint64_t s1 = a->w[1] + uh;
+    uint64_t c1 = s1 < uh;
+    uint64_t s1c = s1 + c0;
+    c1 += s1c < c0;
+    a->w[0] = s0;
+    a->w[1] = s1c;
+    a->w[2] += ext + c1;
+}
+
+/* A deterministic conversion (a pure function of the integer), relative
+ * error ~2^-52. */
+static double i192_to_double(const i192 *a)
+{
+    uint64_t w0 = a->w[0], w1 = a->w[1], w2 = a->w[2];
+    int neg = (int64_t)w2 < 0;
+    if (neg) {   /* negate: ~x + 1 */
+        w0 = ~w0, w1 = ~w1, w2 = ~w2;
+        if (++w0 == 0 && ++w1 == 0) ++w2;
+    }
+    long double v = ldexpl((long double)w2, 128) + ldexpl((long double)w1, 64) + (long double)w0;
+    return neg ? -(double)v : (double)v;
+}
+
+struct polmc_cl {
+    cl_device_id dev;
+    cl_context ctx;
+    cl_command_queue q;
+    cl_program prog;
+    cl_kernel kern;
+    cl_mem acc, cnt, P, IP, DET, SC;
+    char name[256];
+    int dbl, generic, vw, nchunk, ndet, nchan;
+    int act_sca, act_img;
+    size_t nslot;             /* 128-bit slots */
+    size_t local;
+    uint32_t hpw;             /* histories per work-item */
+    uint64_t launch_fixed;    /* histories per launch if the user fixed it, else 0 */
+    double sec_per_hist;      /* measured, for the launch size */
+    double compile_seconds;
+    double flux;
+    long max_events;
+    int *E;                   /* [nslot] exponent of the slot's unit 2^-E */
+    uint64_t *host_words;     /* [2·nslot] read-back */
+    i192 *sum;                /* [nslot] the accumulation in progress */
+    uint64_t hist, trunc;
+    /* the tally being continued (see polmc_cl_run) */
+    const polmc_tally *ct;
+    uint64_t ct_seed, ct_next;
+    uint64_t base_hist, base_trunc;
+    double *base, *snap;      /* [2·nchan + ndet] tally arrays at the start / as last written */
+};
+
+const char *polmc_cl_device_name(const polmc_cl *e) { return e ? e->name : "none"; }
+
+double polmc_cl_compile_seconds(const polmc_cl *e) { return e ? e->compile_seconds : 0; }
+
+void polmc_cl_free(polmc_cl *e)
+{
+    if (!e) return;
+    cl_mem *mems[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC };
+    for (size_t i = 0; i < sizeof mems / sizeof *mems; i++)
+        if (*mems[i]) clReleaseMemObject(*mems[i]);
+    if (e->kern) clReleaseKernel(e->kern);
+    if (e->prog) clReleaseProgram(e->prog);
+    if (e->q) clReleaseCommandQueue(e->q);
+    if (e->ctx) clReleaseContext(e->ctx);
+    free(e->E);
+    free(e->host_words);
+    free(e->sum);
+    free(e->base);
+    free(e->snap);
+    free(e);
+}
+
+/* Number of images (i,j,k) with 1 <= |i|+|j|+|k| <= K. */
+static double image_count(int K)
+{
+    double n = 0;
+    for (int i = -K; i <= K; i++)
+        for (int j = -K + abs(i); j <= K - abs(i); j++) n += 2 * (K - abs(i) - abs(j)) + 1;
+    return n - 1;
+}
+
+/* Smallest positive distance of a detector, or of one of its images, from a
+ * face plane (choose_scales). */
+static double detector_height(const polmc_scene *s, const polmc_detector *d)
+{
+    double h = INFINITY;
+    for (int k = 0; k < 3; k++) {
+        double L = s->size[k], r = d->pos[k];
+        double c[2] = { fabs(r), fabs(L - r) };
+        int any = 0;
+        for (int i = 0; i < 2; i++)
+            if (c[i] > 0) {
+                any = 1;
+                if (c[i] < h) h = c[i];
+            }
+        if (!any && L < h) h = L;
+    }
+    return h;
+}
+
+static int ceil_log2(double x)
+{
+    int e;
+    double m = frexp(x, &e);   /* x = m·2^e, m in [0.5, 1) */
+    return m == 0.5 ? e - 1 : e;
+}
+
+/* The exponents E of every slot, and the scales 2^E for the kernel. */
+static void choose_scales(polmc_cl *e, const polmc_scene *s, double *scale)
+{
+    double wmax = s->roulette_threshold > 1 ? s->roulette_threshold : 1;
+    double R_det = (1 + image_count(s->image_order)) * (1 + (double)s->max_events) * wmax;
+    double R_face = (1 + (double)s->max_events) * wmax;
+    int lr_det = ceil_log2(R_det), lr_face = ceil_log2(R_face);
+    int s1_det = S_SUM, s2_det = S_SQ, s1_face = S_SUM, s2_face = S_SQ;
+    /* reduce S where the bound demands it (never below 24: the kernel's
+     * range check then guards the rest) */
+    if (s1_det > XLIM - 1 - lr_det) s1_det = XLIM - 1 - lr_det;
+    if (s2_det > XLIM - 1 - 2 * lr_det) s2_det = XLIM - 1 - 2 * lr_det;
+    if (s1_face > XLIM - 1 - lr_face) s1_face = XLIM - 1 - lr_face;
+    if (s2_face > XLIM - 1 - 2 * lr_face) s2_face = XLIM - 1 - 2 * lr_face;
+    if (s1_det < 24) s1_det = 24;
+    if (s2_det < 24) s2_det = 24;
+    if (s1_face < 24) s1_face = 24;
+    if (s2_face < 24) s2_face = 24;
+    int emin = e->dbl ? -1000 : -126, emax = e->dbl ? 1000 : 127;
+    for (size_t i = 0; i < e->nslot; i++) e->E[i] = 0;
+    for (int c = 0; c < e->nchunk; c++)
+        for (int l = 0; l < e->vw; l++) {
+            int d = c * e->vw + l;
+            int es = 0;
+            if (d < s->ndet) {
+                double h = detector_height(s, &s->det[d]);
+                es = ceil_log2(1 / (PI * h * h));
+            }
+            for (int sl = 0; sl < DSLOTS; sl++) {
+                int E = sl < 9 ? s1_det - es : s2_det - 2 * es;
+                e->E[((size_t)c * DSLOTS + (size_t)sl) * (size_t)e->vw + (size_t)l] = E;
+            }
+        }
+    size_t fg = (size_t)e->nchunk * DSLOTS * (size_t)e->vw;
+    for (int c = 0; c < FG_NCHAN; c++) {
+        int es = 0;
+        if (c < 24 && (c % 4) < 2) es = ceil_log2(1 / polmc_face_area(s, c / 4));
+        e->E[fg + (size_t)c] = c == FG_EVENTS ? 0 : s1_face - es;
+        e->E[fg + FG_NCHAN + (size_t)c] = c == FG_EVENTS ? 0 : s2_face - 2 * es;
+    }
+    for (size_t i = 0; i < e->nslot; i++) {
+        if (e->E[i] < emin) e->E[i] = emin;
+        if (e->E[i] > emax) e->E[i] = emax;
+        scale[i] = ldexp(1.0, e->E[i]);
+    }
+}
+
+static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene *k)
+{
+    strbuf b = { NULL, 0, 0, 0 };
+    int d = e->dbl;
+    sb_printf(&b, "/* generated by engine_opencl.c */\n#define POLMC_DOUBLE %d\n#define POLMC_GENERIC %d\n"
+                  "#define VW %d\n#define POLMC_XLIM_VALUE 0x1p%d\n",
+              d, e->generic, e->vw, XLIM);
+    if (e->generic) {
+        sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
+                      "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
+                      "#define P_N %d\n#define P_RHO_S %d\n",
+                  P_L, P_SRC, P_WMIN, P_AREA, P_A, P_RHO_D, P_DR, P_KD, P_N, P_RHO_S);
+        sb_printf(&b, "#define IP_NDET %d\n#define IP_K %d\n#define IP_ABSORBING %d\n"
+                      "#define IP_MODEL %d\n#define IP_T %d\n",
+                  IP_NDET, IP_K, IP_ABSORBING, IP_MODEL, IP_T);
+        return b.oom ? (free(b.s), NULL) : b.s;
+    }
+    /* the tables below come before the kernel's typedef of real */
+    const char *rt = d ? "double" : "float";
+    if (d) sb_printf(&b, "#pragma OPENCL EXTENSION cl_khr_fp64 : enable\n");
+    int const_mat = 1;
+    for (int f = 1; f < 6; f++)
+        if (k->a[f] != k->a[0] || k->rho_d[f] != k->rho_d[0] || k->n[f] != k->n[0] ||
+            k->model[f] != k->model[0] || k->rho_s[f] != k->rho_s[0])
+            const_mat = 0;
+    sb_printf(&b, "#define S_NDET %d\n#define S_NCHUNK %d\n#define S_HAS_SPEC %d\n#define S_IMAGES %d\n"
+                  "#define S_K %d\n#define S_CONST_MAT %d\n#define S_ABSORBING %d\n"
+                  "#define S_MAX_EVENTS %ldL\n",
+              s->ndet, e->nchunk, e->act_sca, e->act_img, s->image_order, const_mat,
+              s->source.absorbing ? 1 : 0, s->max_events);
+    const char *names[] = { "S_LX", "S_LY", "S_LZ" };
+    for (int i = 0; i < 3; i++) {
+        sb_printf(&b, "#define %s ", names[i]);
+        sb_real(&b, d, k->L[i]);
+        sb_printf(&b, "\n");
+    }
+    sb_printf(&b, "#define S_SRC_X "), sb_real(&b, d, k->src[0]);
+    sb_printf(&b, "\n#define S_SRC_Y "), sb_real(&b, d, k->src[1]);
+    sb_printf(&b, "\n#define S_SRC_R "), sb_real(&b, d, k->src[2]);
+    sb_printf(&b, "\n#define S_WMIN "), sb_real(&b, d, k->wmin);
+    sb_printf(&b, "\n__constant %s S_AREA[6] = {", rt);
+    for (int f = 0; f < 6; f++) sb_real(&b, d, k->area[f]), sb_printf(&b, f < 5 ? ", " : "};\n");
+    struct { const char *c, *a; const double *v; } rm[] = {
+        { "S_M_A", "S_MA", k->a }, { "S_M_RHO_D", "S_MRHO_D", k->rho_d }, { "S_M_DR", "S_MDR", k->dr },
+        { "S_M_KD", "S_MKD", k->kd }, { "S_M_N", "S_MN", k->n }, { "S_M_RHO_S", "S_MRHO_S", k->rho_s } };
+    for (size_t i = 0; i < sizeof rm / sizeof *rm; i++) {
+        if (const_mat) {
+            sb_printf(&b, "#define %s ", rm[i].c);
+            sb_real(&b, d, rm[i].v[0]);
+            sb_printf(&b, "\n");
+        } else {
+            sb_printf(&b, "__constant %s %s[6] = {", rt, rm[i].a);
+            for (int f = 0; f < 6; f++) sb_real(&b, d, rm[i].v[f]), sb_printf(&b, f < 5 ? ", " : "};\n");
+        }
+    }
+    if (const_mat) {
+        sb_printf(&b, "#define S_M_MODEL %d\n#define S_M_T %uu\n", k->model[0], (unsigned)k->T[0]);
+    } else {
+        sb_printf(&b, "__constant int S_MMODEL[6] = {%d, %d, %d, %d, %d, %d};\n", k->model[0],
+                  k->model[1], k->model[2], k->model[3], k->model[4], k->model[5]);
+        sb_printf(&b, "__constant uint S_MT[6] = {%uu, %uu, %uu, %uu, %uu, %uu};\n", (unsigned)k->T[0],
+                  (unsigned)k->T[1], (unsigned)k->T[2], (unsigned)k->T[3], (unsigned)k->T[4],
+                  (unsigned)k->T[5]);
+    }
+    /* detector positions and normals: 6 rows of nchunk·VW lanes (padding
+     * lanes have a zero normal, so they score 0) */
+    size_t lanes = (size_t)e->nchunk * (size_t)e->vw;
+    sb_printf(&b, "__constant %s S_DET[%zu] = {\n", rt, 6 * lanes);
+    for (int q = 0; q < 6; q++)
+        for (size_t l = 0; l < lanes; l++) {
+            double v = 0;
+            if ((int)l < s->ndet) v = q < 3 ? s->det[l].pos[q] : s->det[l].normal[q - 3];
+            else if (q < 3) v = 0.5 * s->size[q];
+            sb_real(&b, d, v);
+            sb_printf(&b, q == 5 && l + 1 == lanes ? "};\n" : (l % 8 == 7 ? ",\n" : ", "));
+        }
+    if (b.oom) {
+        free(b.s);
+        return NULL;
+    }
+    return b.s;
+}
+
+/* Writes n reals (double values converted to the kernel's type) to a buffer. */
+static cl_mem make_real_buffer(polmc_cl *e, const double *v, size_t n, cl_int *rc)
+{
+    size_t es = e->dbl ? sizeof(double) : sizeof(float);
+    void *tmp = malloc(n * es + 1);
+    if (!tmp) {
+        *rc = CL_OUT_OF_HOST_MEMORY;
+        return NULL;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (e->dbl) ((double *)tmp)[i] = v[i];
+        else ((float *)tmp)[i] = (float)v[i];
+    }
+    cl_mem m = clCreateBuffer(e->ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, n * es, tmp, rc);
+    free(tmp);
+    return m;
+}
+
+static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, char *err,
+                          size_t errlen)
+{
+    cl_int rc;
+    size_t lanes = (size_t)e->nchunk * (size_t)e->vw;
+    double *det = calloc(6 * lanes, sizeof *det);
+    double *scale = calloc(e->nslot, sizeof *scale);
+    double P[P_COUNT];
+    cl_int IP[IP_COUNT];
+    if (!det || !scale) {
+        free(det);
+        free(scale);
+        set_err(err, errlen, "out of memory");
+        return -1;
+    }
+    for (size_t l = 0; l < lanes; l++)
+        for (int q = 0; q < 6; q++) {
+            double v = 0;
+            if ((int)l < s->ndet) v = q < 3 ? s->det[l].pos[q] : s->det[l].normal[q - 3];
+            else if (q < 3) v = 0.5 * s->size[q];
+            det[(size_t)q * lanes + l] = v;
+        }
+    choose_scales(e, s, scale);
+    for (int i = 0; i < 3; i++) P[P_L + i] = k->L[i], P[P_SRC + i] = k->src[i];
+    P[P_WMIN] = k->wmin;
+    for (int f = 0; f < 6; f++) {
+        P[P_AREA + f] = k->area[f];
+        P[P_A + f] = k->a[f];
+        P[P_RHO_D + f] = k->rho_d[f];
+        P[P_DR + f] = k->dr[f];
+        P[P_KD + f] = k->kd[f];
+        P[P_N + f] = k->n[f];
+        P[P_RHO_S + f] = k->rho_s[f];
+        IP[IP_MODEL + f] = k->model[f];
+        IP[IP_T + f] = (cl_int)k->T[f];
+    }
+    IP[IP_NDET] = s->ndet;
+    IP[IP_K] = s->image_order;
+    IP[IP_ABSORBING] = s->source.absorbing ? 1 : 0;
+
+    e->DET = make_real_buffer(e, det, 6 * lanes, &rc);
+    free(det);
+    if (!e->DET) {
+        free(scale);
+        return cl_fail(err, errlen, "clCreateBuffer (detectors)", rc);
+    }
+    e->SC = make_real_buffer(e, scale, e->nslot, &rc);
+    free(scale);
+    if (!e->SC) return cl_fail(err, errlen, "clCreateBuffer (scales)", rc);
+    e->P = make_real_buffer(e, P, P_COUNT, &rc);
+    if (!e->P) return cl_fail(err, errlen, "clCreateBuffer (parameters)", rc);
+    e->IP = clCreateBuffer(e->ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof IP, IP, &rc);
+    if (!e->IP) return cl_fail(err, errlen, "clCreateBuffer (parameters)", rc);
+    e->acc = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, 2 * e->nslot * sizeof(cl_ulong), NULL, &rc);
+    if (!e->acc) return cl_fail(err, errlen, "clCreateBuffer (tallies)", rc);
+    e->cnt = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, 4 * sizeof(cl_uint), NULL, &rc);
+    if (!e->cnt) return cl_fail(err, errlen, "clCreateBuffer (counters)", rc);
+    return 0;
+}
+
+static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errlen)
+{
+    cl_int rc;
+    const char *parts[2] = { prelude, polmc_kernel_source };
+    size_t lens[2] = { strlen(prelude), polmc_kernel_source_len };
+    e->prog = clCreateProgramWithSource(e->ctx, 2, parts, lens, &rc);
+    if (!e->prog) return cl_fail(err, errlen, "clCreateProgramWithSource", rc);
+    double t0 = now_seconds();
+    rc = clBuildProgram(e->prog, 1, &e->dev, "", NULL, NULL);
+    e->compile_seconds = now_seconds() - t0;
+    if (rc != CL_SUCCESS) {
+        size_t n = 0;
+        clGetProgramBuildInfo(e->prog, e->dev, CL_PROGRAM_BUILD_LOG, 0, NULL, &n);
+        char *log = malloc(n + 1);
+        if (log && clGetProgramBuildInfo(e->prog, e->dev, CL_PROGRAM_BUILD_LOG, n, log, NULL) ==
+                       CL_SUCCESS) {
+            log[n] = '\0';
+            fprintf(stderr, "polmc: OpenCL kernel build log:\n%s\n", log);
+        }
+        free(log);
+        set_err(err, errlen, "OpenCL: the kernel did not build on %s: %s (%d); build log above",
+                e->name, cl_error_name(rc), (int)rc);
+        return -1;
+    }
+    e->kern = clCreateKernel(e->prog, "polmc_histories", &rc);
+    if (!e->kern) return cl_fail(err, errlen, "clCreateKernel", rc);
+    return 0;
+}
 
 polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char *err, size_t errlen)
 {
-    (void)s;
-    (void)o;
-    snprintf(err, errlen, "OpenCL engine not implemented yet (use --engine reference)");
+    polmc_cl_options def;
+    memset(&def, 0, sizeof def);
+    if (!o) o = &def;
+    if (s->ndet < 1) {
+        set_err(err, errlen, "the scene has no detectors");
+        return NULL;
+    }
+    dev_entry de;
+    if (select_device(o->device, &de, err, errlen) != 0) return NULL;
+    polmc_cl *e = calloc(1, sizeof *e);
+    if (!e) {
+        set_err(err, errlen, "out of memory");
+        return NULL;
+    }
+    e->dev = de.device;
+    dev_string(e->dev, CL_DEVICE_NAME, e->name, sizeof e->name);
+    e->dbl = o->double_precision ? 1 : 0;
+    e->generic = o->generic ? 1 : 0;
+    e->ndet = s->ndet;
+    e->nchan = polmc_nchan(s->ndet);
+    e->flux = s->source.flux;
+    e->max_events = s->max_events;
+    e->act_sca = e->generic || polmc_scene_has_specular(s);
+    e->act_img = e->generic || (e->act_sca && s->image_order > 0);
+    e->vw = s->ndet <= 4 ? 4 : (s->ndet <= 8 ? 8 : 16);
+    e->nchunk = (s->ndet + e->vw - 1) / e->vw;
+    e->nslot = (size_t)e->nchunk * DSLOTS * (size_t)e->vw + 2 * FG_NCHAN;
+    e->E = calloc(e->nslot, sizeof *e->E);
+    e->host_words = calloc(2 * e->nslot, sizeof *e->host_words);
+    e->sum = calloc(e->nslot, sizeof *e->sum);
+    size_t nt = 2 * (size_t)e->nchan + (size_t)e->ndet;
+    e->base = calloc(nt, sizeof *e->base);
+    e->snap = calloc(nt, sizeof *e->snap);
+    if (!e->E || !e->host_words || !e->sum || !e->base || !e->snap) {
+        set_err(err, errlen, "out of memory");
+        goto fail;
+    }
+    if (!has_extension(e->dev, "cl_khr_int64_base_atomics")) {
+        set_err(err, errlen, "OpenCL device %s lacks cl_khr_int64_base_atomics, which the exact "
+                             "fixed-point tallies need; pick another device (polmc devices) or use "
+                             "--engine reference", e->name);
+        goto fail;
+    }
+    if (e->dbl && !has_extension(e->dev, "cl_khr_fp64")) {
+        set_err(err, errlen, "--precision double: OpenCL device %s has no double precision "
+                             "(cl_khr_fp64); use --precision float", e->name);
+        goto fail;
+    }
+    cl_device_type type = 0;
+    cl_uint cu = 1;
+    clGetDeviceInfo(e->dev, CL_DEVICE_TYPE, sizeof type, &type, NULL);
+    clGetDeviceInfo(e->dev, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof cu, &cu, NULL);
+    int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
+    e->local = o->local_size ? o->local_size : (gpu ? 64 : 8);
+    e->hpw = gpu ? 2 : 16;
+    e->launch_fixed = o->launch_size;
+    if (e->launch_fixed > MAX_LAUNCH) e->launch_fixed = MAX_LAUNCH;
+    size_t maxwg = 0;
+    clGetDeviceInfo(e->dev, CL_DEVICE_MAX_WORK_GROUP_SIZE, sizeof maxwg, &maxwg, NULL);
+    if (maxwg && e->local > maxwg) {
+        set_err(err, errlen, "local size %zu exceeds the device's maximum work-group size %zu",
+                e->local, maxwg);
+        goto fail;
+    }
+
+    cl_int rc;
+    cl_context_properties props[] = { CL_CONTEXT_PLATFORM, (cl_context_properties)de.platform, 0 };
+    e->ctx = clCreateContext(props, 1, &e->dev, NULL, NULL, &rc);
+    if (!e->ctx) {
+        cl_fail(err, errlen, "clCreateContext", rc);
+        goto fail;
+    }
+    e->q = clCreateCommandQueue(e->ctx, e->dev, 0, &rc);
+    if (!e->q) {
+        cl_fail(err, errlen, "clCreateCommandQueue", rc);
+        goto fail;
+    }
+    kscene k;
+    kernel_scene(s, &k);
+    if (create_buffers(e, s, &k, err, errlen) != 0) goto fail;
+    char *prelude = build_prelude(e, s, &k);
+    if (!prelude) {
+        set_err(err, errlen, "out of memory");
+        goto fail;
+    }
+    int brc = build_kernel(e, prelude, err, errlen);
+    free(prelude);
+    if (brc != 0) goto fail;
+    if (getenv("POLMC_CL_VERBOSE"))
+        fprintf(stderr, "polmc: %s kernel (%s, %d detector lanes x %d chunks) built in %.2f s on %s\n",
+                e->generic ? "generic" : "specialised", e->dbl ? "double" : "float", e->vw,
+                e->nchunk, e->compile_seconds, e->name);
+    return e;
+fail:
+    polmc_cl_free(e);
     return NULL;
+}
+
+/* ---- running ------------------------------------------------------------------- */
+
+static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, char *err, size_t errlen)
+{
+    cl_ulong zero = 0;
+    cl_uint zero32 = 0;
+    CL_CHECK(clEnqueueFillBuffer(e->q, e->acc, &zero, sizeof zero, 0, 2 * e->nslot * sizeof(cl_ulong),
+                                 0, NULL, NULL), "clEnqueueFillBuffer (tallies)");
+    CL_CHECK(clEnqueueFillBuffer(e->q, e->cnt, &zero32, sizeof zero32, 0, 4 * sizeof(cl_uint), 0, NULL,
+                                 NULL), "clEnqueueFillBuffer (counters)");
+    cl_ulong cseed = seed, cfirst = first, ccount = n;
+    cl_uint chpw = e->hpw;
+    cl_long cmax = e->max_events;
+    cl_mem args[6] = { e->acc, e->cnt, e->P, e->IP, e->DET, e->SC };
+    for (cl_uint i = 0; i < 6; i++)
+        CL_CHECK(clSetKernelArg(e->kern, i, sizeof(cl_mem), &args[i]), "clSetKernelArg");
+    CL_CHECK(clSetKernelArg(e->kern, 6, sizeof cseed, &cseed), "clSetKernelArg");
+    CL_CHECK(clSetKernelArg(e->kern, 7, sizeof cfirst, &cfirst), "clSetKernelArg");
+    CL_CHECK(clSetKernelArg(e->kern, 8, sizeof ccount, &ccount), "clSetKernelArg");
+    CL_CHECK(clSetKernelArg(e->kern, 9, sizeof chpw, &chpw), "clSetKernelArg");
+    CL_CHECK(clSetKernelArg(e->kern, 10, sizeof cmax, &cmax), "clSetKernelArg");
+    uint64_t items = (n + e->hpw - 1) / e->hpw;
+    size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
+    size_t lsz[2] = { e->local, 1 };
+    CL_CHECK(clEnqueueNDRangeKernel(e->q, e->kern, 2, NULL, gsz, lsz, 0, NULL, NULL),
+             "clEnqueueNDRangeKernel");
+    cl_uint cnt[4];
+    CL_CHECK(clEnqueueReadBuffer(e->q, e->acc, CL_TRUE, 0, 2 * e->nslot * sizeof(cl_ulong),
+                                 e->host_words, 0, NULL, NULL), "clEnqueueReadBuffer (tallies)");
+    CL_CHECK(clEnqueueReadBuffer(e->q, e->cnt, CL_TRUE, 0, sizeof cnt, cnt, 0, NULL, NULL),
+             "clEnqueueReadBuffer (counters)");
+    if (cnt[0] != 0) {
+        set_err(err, errlen, "OpenCL engine: %u score%s of histories %llu..%llu out of the fixed-point "
+                             "range (not finite, or above 2^%d units; see engine_opencl.c); "
+                             "results would be wrong, run stopped",
+                (unsigned)cnt[0], cnt[0] == 1 ? "" : "s", (unsigned long long)first,
+                (unsigned long long)(first + n - 1), XLIM);
+        return -1;
+    }
+    for (size_t i = 0; i < e->nslot; i++)
+        i192_add128(&e->sum[i], e->host_words[2 * i], (int64_t)e->host_words[2 * i + 1]);
+    e->hist += n;
+    e->trunc += cnt[1];
+    return 0;
+}
+
+/* The tally value of a slot. */
+static double slot_value(const polmc_cl *e, size_t slot, int power)
+{
+    double v = ldexp(i192_to_double(&e->sum[slot]), -e->E[slot]);
+    for (int i = 0; i < power; i++) v *= e->flux;
+    return v;
+}
+
+/* tally arrays <-> one flat vector: sum[nchan], sumsq[nchan], cross[ndet] */
+static void tally_pack(const polmc_tally *t, double *v)
+{
+    memcpy(v, t->sum, (size_t)t->nchan * sizeof *v);
+    memcpy(v + t->nchan, t->sumsq, (size_t)t->nchan * sizeof *v);
+    memcpy(v + 2 * t->nchan, t->cross, (size_t)t->ndet * sizeof *v);
+}
+
+static void fill_tally(const polmc_cl *e, polmc_tally *t)
+{
+    int nd = e->ndet, nc = e->nchan;
+    double *sum = t->sum, *sq = t->sumsq, *cross = t->cross;
+    const double *bs = e->base, *bq = e->base + nc, *bc = e->base + 2 * nc;
+    for (int d = 0; d < nd; d++) {
+        int c = d / e->vw, l = d % e->vw;
+        size_t base = (size_t)c * DSLOTS * (size_t)e->vw + (size_t)l;
+        double vs[POLMC_D_NCHAN], vq[POLMC_D_NCHAN];
+        for (int ch = 0; ch < POLMC_D_NCHAN; ch++) {
+            vs[ch] = slot_value(e, base + (size_t)ch * (size_t)e->vw, 1);
+            vq[ch] = slot_value(e, base + (size_t)(POLMC_D_NCHAN + ch) * (size_t)e->vw, 2);
+        }
+        double vc = slot_value(e, base + (size_t)(2 * POLMC_D_NCHAN) * (size_t)e->vw, 2);
+        if (!e->act_img) {
+            int z[] = { POLMC_D_IMG_POL, POLMC_D_IMG_SCA, POLMC_D_IMGK_POL, POLMC_D_IMGK_SCA };
+            for (int i = 0; i < 4; i++) vs[z[i]] = vq[z[i]] = 0;
+        }
+        if (!e->act_sca) {
+            int from[] = { POLMC_D_IMG_POL, POLMC_D_DIF_POL, POLMC_D_IMGK_POL, POLMC_D_TOT_POL };
+            int to[] = { POLMC_D_IMG_SCA, POLMC_D_DIF_SCA, POLMC_D_IMGK_SCA, POLMC_D_TOT_SCA };
+            for (int i = 0; i < 4; i++) vs[to[i]] = vs[from[i]], vq[to[i]] = vq[from[i]];
+            vc = vq[POLMC_D_TOT_POL];
+        }
+        for (int ch = 0; ch < POLMC_D_NCHAN; ch++) {
+            int tc = polmc_chan_det(d, ch);
+            sum[tc] = bs[tc] + vs[ch];
+            sq[tc] = bq[tc] + vq[ch];
+        }
+        cross[d] = bc[d] + vc;
+    }
+    size_t fg = (size_t)e->nchunk * DSLOTS * (size_t)e->vw;
+    double fs[FG_NCHAN], fq[FG_NCHAN];
+    for (int c = 0; c < FG_NCHAN; c++) {
+        int p = c == FG_EVENTS ? 0 : 1;
+        fs[c] = slot_value(e, fg + (size_t)c, p);
+        fq[c] = slot_value(e, fg + FG_NCHAN + (size_t)c, 2 * p);
+    }
+    if (!e->act_sca)
+        for (int c = 0; c < 26; c += 2) fs[c + 1] = fs[c], fq[c + 1] = fq[c];
+    for (int c = 0; c < FG_NCHAN; c++) {
+        int tc = c < 24 ? polmc_chan_face(nd, c / 4, c % 4) : polmc_chan_global(nd, c - 24);
+        sum[tc] = bs[tc] + fs[c];
+        sq[tc] = bq[tc] + fq[c];
+    }
+    t->histories = e->base_hist + e->hist;
+    t->truncated = e->base_trunc + e->trunc;
 }
 
 int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, polmc_tally *t,
                  char *err, size_t errlen)
 {
-    (void)e, (void)seed, (void)first, (void)count, (void)t;
-    snprintf(err, errlen, "OpenCL engine not implemented yet");
-    return -1;
-}
+    if (!e || !t || t->ndet != e->ndet || t->nchan != e->nchan) {
+        set_err(err, errlen, "polmc_cl_run: the tally does not match the scene");
+        return -1;
+    }
+    if (count == 0) return 0;
+    /* Continue the exact accumulation if t is the tally we wrote last and
+     * nobody touched it since; else start afresh on top of t's contents. */
+    size_t nt = 2 * (size_t)e->nchan + (size_t)e->ndet;
+    double *cur = malloc(nt * sizeof *cur);
+    if (!cur) {
+        set_err(err, errlen, "out of memory");
+        return -1;
+    }
+    tally_pack(t, cur);
+    int cont = e->ct == t && e->ct_seed == seed && e->ct_next == first &&
+               t->histories == e->base_hist + e->hist && t->truncated == e->base_trunc + e->trunc &&
+               memcmp(cur, e->snap, nt * sizeof *cur) == 0;
+    if (!cont) {
+        memcpy(e->base, cur, nt * sizeof *cur);
+        e->base_hist = t->histories;
+        e->base_trunc = t->truncated;
+        memset(e->sum, 0, e->nslot * sizeof *e->sum);
+        e->hist = e->trunc = 0;
+    }
+    free(cur);
+    e->ct = NULL;   /* invalid until this call succeeds */
 
-const char *polmc_cl_device_name(const polmc_cl *e)
-{
-    (void)e;
-    return "none";
+    uint64_t done = 0;
+    const uint64_t quantum = (uint64_t)e->local * e->hpw;
+    while (done < count) {
+        uint64_t n;
+        if (e->launch_fixed) {
+            n = e->launch_fixed;
+        } else if (e->sec_per_hist > 0) {
+            /* aim at ~0.1 s per launch */
+            double want = 0.1 / e->sec_per_hist;
+            n = want < (double)quantum ? quantum : (want > MAX_LAUNCH ? MAX_LAUNCH : (uint64_t)want);
+            n = (n + quantum - 1) / quantum * quantum;
+        } else {
+            n = 4 * quantum;
+        }
+        if (n > MAX_LAUNCH) n = MAX_LAUNCH;
+        if (n > count - done) n = count - done;
+        double t0 = now_seconds();
+        if (launch(e, seed, first + done, n, err, errlen) != 0) return -1;
+        double dt = now_seconds() - t0;
+        if (dt > 0) {
+            double r = dt / (double)n;
+            e->sec_per_hist = e->sec_per_hist > 0 ? 0.5 * (e->sec_per_hist + r) : r;
+        }
+        done += n;
+    }
+    fill_tally(e, t);
+    tally_pack(t, e->snap);
+    e->ct = t;
+    e->ct_seed = seed;
+    e->ct_next = first + count;
+    return 0;
 }
-
-void polmc_cl_free(polmc_cl *e) { (void)e; }

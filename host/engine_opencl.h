@@ -14,6 +14,7 @@ typedef struct {
     int generic;          /* build the unspecialised kernel */
     int double_precision; /* float64 arithmetic (needs cl_khr_fp64) */
     size_t local_size;    /* 0: the engine chooses */
+    uint64_t launch_size; /* histories per kernel launch; 0: the engine chooses (~0.1 s each) */
 } polmc_cl_options;
 
 typedef struct polmc_cl polmc_cl;
@@ -28,6 +29,8 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
 int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, polmc_tally *t,
                  char *err, size_t errlen);
 const char *polmc_cl_device_name(const polmc_cl *e);
+/* Seconds clBuildProgram took (PoCL: far less when its kernel cache hits). */
+double polmc_cl_compile_seconds(const polmc_cl *e);
 void polmc_cl_free(polmc_cl *e);
 
 #endif

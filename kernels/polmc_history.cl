@@ -1,0 +1,849 @@
+/* polmc: the photon-history kernel (SPEC §4–7), one work-item per history.
+ *
+ * The host prepends a generated prelude of #defines (see engine_opencl.c,
+ * build_prelude()):
+ *   POLMC_DOUBLE   0/1   arithmetic in float or double (needs cl_khr_fp64)
+ *   POLMC_GENERIC  0/1   1: the unspecialised kernel, every scene value read
+ *                        from the parameter buffers at run time
+ *   VW             4/8/16  detectors per vector (one lane per detector)
+ *   P_*, IP_*      layout of the parameter buffers (generic kernel)
+ * and, for the specialised kernel (SPEC §9), the scene as constants:
+ *   S_NDET, S_NCHUNK, S_HAS_SPEC (some a > 0: Fresnel / polarization code),
+ *   S_IMAGES (image chains: K > 0 and some a > 0), S_K, S_CONST_MAT (all
+ *   faces share one material), S_ABSORBING, room, source, w_min, areas,
+ *   materials, and the detector positions/normals as a __constant array.
+ * Everything else is common code, so that the specialised and the generic
+ * kernels perform the same floating-point operations in the same order and
+ * give bitwise identical scores (the specialisation only removes code whose
+ * result is known: a·x with a = 0, chains through a = 0, loops over K = 0).
+ *
+ * The kernel mirrors the reference engine (host/engine_reference.c,
+ * host/images.c, host/mueller.c) step by step: the same random draws for the
+ * same purposes, the same scoring order, the same roulette.  It traces with
+ * unit source flux; the host multiplies the tallies by Φ (sums) and Φ²
+ * (squares and cross moments).
+ *
+ * Detectors are vector lanes: each work-item scores one chunk of VW
+ * detectors (global id 1); with more detectors than VW the history is traced
+ * again for every chunk (the path costs little next to the scoring), and the
+ * face and global channels come from chunk 0 only.
+ *
+ * Accumulation (why fixed point, why it is exact and deterministic):
+ * every per-history score x of slot s becomes the integer X = rint(x·2^E_s)
+ * (E_s chosen by the host, see engine_opencl.c, choose_scales()), held as a
+ * 128-bit two's complement (lo, hi) pair; work-items add their histories'
+ * integers privately and then atomically (atom_add on ulong, carry into the
+ * high word) into the global buffer.  Integer addition is associative, so the
+ * result does not depend on the local size, on how many histories a
+ * work-item takes, on the launch split or on the order the atomics land in:
+ * bitwise identical tallies.  The unit 2^-E_s is 2^-64 of a power-of-two
+ * scale of the score (2^-57 for squares), finer than the ulp of any float
+ * score above 2^-40 of that scale, so the conversion is exact for every
+ * score that matters and the accumulated sum is the exact sum of the
+ * per-history float scores (no accumulation error at 10^9 histories or any
+ * other N).  A history whose scaled score is not finite or exceeds the range
+ * the host guaranteed (|X| >= 2^POLMC_XLIM) is counted in cnt[0] and not
+ * added; the host turns that into an error, so nothing saturates silently.
+ */
+#pragma OPENCL FP_CONTRACT OFF
+#pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
+#if POLMC_DOUBLE
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+#endif
+
+#include "polmc/rng_layout.h"
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+
+#if POLMC_DOUBLE
+typedef double real;
+typedef CAT(double, VW) realv;
+typedef CAT(long, VW) maskv;      /* what comparisons of realv return */
+#define CONVERT_REALV CAT(convert_double, VW)
+#define R_PI 3.14159265358979323846
+#define R_HUGE HUGE_VAL
+/* The reference's u = ((x >> 8) + 0.5)·2^-24, exact in double. */
+static inline real u01(uint x) { return ((real)(x >> 8) + 0.5) * (1.0 / 16777216.0); }
+#else
+typedef float real;
+typedef CAT(float, VW) realv;
+typedef CAT(int, VW) maskv;
+#define CONVERT_REALV CAT(convert_float, VW)
+#define R_PI M_PI_F
+#define R_HUGE HUGE_VALF
+/* rng_layout.h's float mapping: 24 bits, rounded above 1/2 and clamped to
+ * 0x1.fffffep-1f so that u is never 0 or 1 (SPEC §7 calls u "exactly
+ * representable in float", which is wrong for u >= 1/2, where (2m+1)·2^-25
+ * needs 25 significant bits). */
+#define u01 polmc_u01
+#endif
+typedef CAT(long, VW) longv;
+typedef CAT(ulong, VW) ulongv;
+#define CONVERT_LONGV_RTE CAT(CAT(convert_long, VW), _rte)
+#define CONVERT_LONGV CAT(convert_long, VW)
+#define CONVERT_ULONGV CAT(convert_ulong, VW)
+#define AS_LONGV CAT(as_long, VW)
+#define AS_ULONGV CAT(as_ulong, VW)
+#define VLOAD CAT(vload, VW)
+#define VSTORE CAT(vstore, VW)
+#define RV(x) ((realv)(x))
+#define MV(x) ((maskv)(x))
+
+/* ---- scene access: constants (specialised) or parameter buffers (generic) ---- */
+#if POLMC_GENERIC
+#define HAS_SPEC 1
+#define IMAGES 1
+#define NDET (IP[IP_NDET])
+#define NCHUNK ((int)get_global_size(1))
+#define KORD (IP[IP_K])
+#define ABSORBING (IP[IP_ABSORBING])
+#define LSIZE(k) (P[P_L + (k)])
+#define SRC_X (P[P_SRC + 0])
+#define SRC_Y (P[P_SRC + 1])
+#define SRC_R (P[P_SRC + 2])
+#define W_MIN (P[P_WMIN])
+#define AREA(f) (P[P_AREA + (f)])
+#define MAT_A(f) (P[P_A + (f)])
+#define MAT_RHO_D(f) (P[P_RHO_D + (f)])
+#define MAT_DR(f) (P[P_DR + (f)])
+#define MAT_KD(f) (P[P_KD + (f)])
+#define MAT_N(f) (P[P_N + (f)])
+#define MAT_RHO_S(f) (P[P_RHO_S + (f)])
+#define MAT_MODEL(f) (IP[IP_MODEL + (f)])
+#define MAT_T(f) ((uint)IP[IP_T + (f)])
+#define CONST_MAT 0
+#define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
+#else
+#define HAS_SPEC S_HAS_SPEC
+#define IMAGES S_IMAGES
+#define NDET S_NDET
+#define NCHUNK S_NCHUNK
+#define KORD S_K
+#define ABSORBING S_ABSORBING
+#define LSIZE(k) ((k) == 0 ? S_LX : (k) == 1 ? S_LY : S_LZ)
+#define SRC_X S_SRC_X
+#define SRC_Y S_SRC_Y
+#define SRC_R S_SRC_R
+#define W_MIN S_WMIN
+#define AREA(f) (S_AREA[f])
+#define CONST_MAT S_CONST_MAT
+#if S_CONST_MAT
+#define MAT_A(f) S_M_A
+#define MAT_RHO_D(f) S_M_RHO_D
+#define MAT_DR(f) S_M_DR
+#define MAT_KD(f) S_M_KD
+#define MAT_N(f) S_M_N
+#define MAT_RHO_S(f) S_M_RHO_S
+#define MAT_MODEL(f) S_M_MODEL
+#define MAT_T(f) S_M_T
+#else
+#define MAT_A(f) (S_MA[f])
+#define MAT_RHO_D(f) (S_MRHO_D[f])
+#define MAT_DR(f) (S_MDR[f])
+#define MAT_KD(f) (S_MKD[f])
+#define MAT_N(f) (S_MN[f])
+#define MAT_RHO_S(f) (S_MRHO_S[f])
+#define MAT_MODEL(f) (S_MMODEL[f])
+#define MAT_T(f) (S_MT[f])
+#endif
+#define DETP(q, c) VLOAD(0, S_DET + ((q) * NCHUNK + (c)) * VW)
+#endif
+
+/* The generic kernel reads the scene from P (reals) and IP (ints); every
+ * function that touches the scene takes them along. */
+#if POLMC_GENERIC
+#define SC_DECL , __constant real *P, __constant int *IP
+#define SC_PASS , P, IP
+#else
+#define SC_DECL
+#define SC_PASS
+#endif
+
+/* Channels per detector (tally.h), and the slots of a detector chunk:
+ * 9 sums, 9 squares, 1 cross moment. */
+enum { D_DIRECT, D_IMG_POL, D_IMG_SCA, D_DIF_POL, D_DIF_SCA, D_IMGK_POL, D_IMGK_SCA,
+       D_TOT_POL, D_TOT_SCA, D_NCHAN };
+#define DSLOTS (2 * D_NCHAN + 1)
+/* Face/global slots after the detector slots: 24 face sums, 3 global sums,
+ * then their 27 squares. */
+enum { F_INC_POL, F_INC_SCA, F_ABS_POL, F_ABS_SCA, F_NCHAN };
+enum { G_ABS_POL = 24, G_ABS_SCA, G_EVENTS, FG_NCHAN };
+
+/* Channels the kernel computes; the host fills in the others (SCA = POL
+ * when no face is specular, images 0 without image code). */
+#define ACT_SCA HAS_SPEC
+#define ACT_IMG IMAGES
+
+typedef struct {
+    real x[3], l[3], e[3];
+    real S[4];
+    real w;
+} photon;
+
+/* ---- small helpers (mirroring host/vec3.h and host/mueller.c) ---------------- */
+
+static inline real dot3(const real *a, const real *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static inline void cross3(const real *a, const real *b, real *o)
+{
+    real x = a[1] * b[2] - a[2] * b[1];
+    real y = a[2] * b[0] - a[0] * b[2];
+    real z = a[0] * b[1] - a[1] * b[0];
+    o[0] = x, o[1] = y, o[2] = z;
+}
+
+static inline void scale3(real *a, real k) { a[0] *= k, a[1] *= k, a[2] *= k; }
+
+static inline void any_perpendicular(const real *l, real *e)
+{
+    real ax[3] = { 0, 0, 0 };
+    real a0 = fabs(l[0]), a1 = fabs(l[1]), a2 = fabs(l[2]);
+    int k = (a0 <= a1 && a0 <= a2) ? 0 : (a1 <= a2 ? 1 : 2);
+    ax[k] = 1;
+    cross3(l, ax, e);
+    scale3(e, (real)1 / sqrt(dot3(e, e)));
+}
+
+/* Cosine-distributed direction about ±e_k (SPEC §7). */
+static inline void cosine_direction(int k, real sign, real u_cos, real u_az, real *l)
+{
+    real ct = sqrt(u_cos), st = sqrt((real)1 - u_cos), psi = 2 * R_PI * u_az;
+    real c, s = sincos(psi, &c);
+    l[k] = sign * ct;
+    l[(k + 1) % 3] = st * c;
+    l[(k + 2) % 3] = st * s;
+}
+
+typedef struct { real A, B, C; } fblock;
+
+static inline fblock specular_block(int f, real cos_i SC_DECL)
+{
+    real n = MAT_N(f);
+    real sin2_i = (real)1 - cos_i * cos_i;
+    real cos_t = sqrt((real)1 - sin2_i / (n * n));
+    real rs = (cos_i - n * cos_t) / (cos_i + n * cos_t);
+    real rp = (n * cos_i - cos_t) / (n * cos_i + cos_t);
+    fblock M;
+    M.A = (real)0.5 * (rp * rp + rs * rs);
+    M.B = (real)0.5 * (rp * rp - rs * rs);
+    M.C = rs * rp;
+    if (MAT_MODEL(f) == 1) {
+        real k = MAT_RHO_S(f) / M.A;
+        M.A = MAT_RHO_S(f);
+        M.B *= k;
+        M.C *= k;
+    }
+    return M;
+}
+
+static inline void rotate_stokes(real *S, const real *e, const real *e2, const real *l)
+{
+    real ex[3];
+    cross3(e, e2, ex);
+    real c = dot3(e, e2), s = dot3(ex, l);
+    real r = c * c + s * s;
+    real c2 = (c * c - s * s) / r, s2 = 2 * c * s / r;
+    real Q = S[1], U = S[2];
+    S[1] = c2 * Q + s2 * U;
+    S[2] = -s2 * Q + c2 * U;
+}
+
+/* Specular reflection of (l, e, S) on face f (polmc_reflect_specular);
+ * returns M[0][0]. */
+static inline real reflect_specular(int f, real *l, real *e, real *S SC_DECL)
+{
+    int k = f / 2;
+    real N[3] = { 0, 0, 0 };
+    N[k] = (f % 2) ? -1 : 1;
+    real cos_i = -dot3(N, l);
+    real s[3], p[3], lr[3];
+    cross3(l, N, s);
+    real ns = sqrt(dot3(s, s));
+    if (ns > (real)1e-12) {
+        scale3(s, (real)1 / ns);
+        cross3(s, l, p);
+    } else {
+        p[0] = e[0], p[1] = e[1], p[2] = e[2];
+        cross3(l, p, s);
+    }
+    for (int i = 0; i < 3; i++) lr[i] = l[i] + 2 * cos_i * N[i];
+    rotate_stokes(S, e, p, l);
+    fblock M = specular_block(f, cos_i > 1 ? (real)1 : cos_i SC_PASS);
+    real I = S[0], Q = S[1];
+    S[0] = M.A * I + M.B * Q;
+    S[1] = M.B * I + M.A * Q;
+    S[2] *= M.C;
+    S[3] *= M.C;
+    cross3(s, lr, e);
+    scale3(e, (real)1 / sqrt(dot3(e, e)));
+    l[0] = lr[0], l[1] = lr[1], l[2] = lr[2];
+    return M.A;
+}
+
+/* ---- detectors as vector lanes ------------------------------------------------- */
+
+typedef struct { realv px, py, pz, nx, ny, nz; } detv;
+
+/* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes; Np = sgn·e_a. */
+static inline realv geometry_v(const real *p, int a, real sgn, const detv *d)
+{
+    realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
+    realv r2 = ux * ux + uy * uy + uz * uz;
+    realv r = sqrt(r2);
+    realv ua = a == 0 ? ux : (a == 1 ? uy : uz);
+    realv cos_p = (sgn * ua) / r;
+    realv cos_d = -(d->nx * ux + d->ny * uy + d->nz * uz) / r;
+    maskv ok = (cos_p > 0) & (cos_d > 0) & (r2 != 0);
+    return select(RV(0), cos_p * cos_d / r2, ok);
+}
+
+#if IMAGES
+/* The image of r for index i on an axis of length L (polmc_image_coord). */
+static inline realv image_coord_v(int i, real L, realv r)
+{
+    return (i % 2 == 0) ? (real)i * L + r : (real)(i + 1) * L - r;
+}
+
+/* Folds x into [0, L] (polmc_fold_coord). */
+static inline realv fold_v(realv x, real L)
+{
+    realv m = fmod(x, RV(2 * L));
+    m = select(m, m + 2 * L, m < 0);
+    return select(m, 2 * L - m, m > L);
+}
+
+/* Per-lane material value of face f = 2a + side (a, side per lane). */
+#if !CONST_MAT
+#define FACE_SEL(MAC, fv) face_sel(MAC(0), MAC(1), MAC(2), MAC(3), MAC(4), MAC(5), fv)
+static inline realv face_sel(real m0, real m1, real m2, real m3, real m4, real m5, maskv f)
+{
+    realv r = RV(m0);
+    r = select(r, RV(m1), f == 1);
+    r = select(r, RV(m2), f == 2);
+    r = select(r, RV(m3), f == 3);
+    r = select(r, RV(m4), f == 4);
+    return select(r, RV(m5), f == 5);
+}
+#define MODEL_R(f) ((real)MAT_MODEL(f))
+#endif
+
+typedef struct { realv pol, sca, polK, scaK; } image_sums;
+
+/* Image chains from p (on face axis pa, plane side pside, normal sgn·e_pa) to
+ * all lanes (polmc_image_chains): the same images in the same order, the same
+ * skips, per detector the same sum.
+ *
+ * The chain of one image is followed along its folded path.  The crossings
+ * of each axis come in increasing distance; at each step the axis with the
+ * nearest next crossing reflects (ties: the lower axis, as the reference's
+ * stable sort).  The incidence cosine on an axis-a face is |v_a| = |u_a|
+ * throughout, exactly the reference's −N·l.  The Stokes rotation between two
+ * reflections is computed from the two planes' s-vectors, s̃ = v × e_a,
+ * unnormalised: the reference's e = p' = s × l' and next p = s_next × l'
+ * give c = s·s_next and s = (s × s_next)·l', and cos 2φ, sin 2φ are
+ * invariant under scaling and sign of s̃ (c, s scale together).  V never
+ * feeds back into I, and the first rotation acts on (1,0,0,0), so the state
+ * is (I, Q, U) and the first reflection needs no rotation. */
+static image_sums image_chains(const real *p, int pa, int pside, real sgn, const detv *d SC_DECL)
+{
+    image_sums r = { RV(0), RV(0), RV(0), RV(0) };
+    const int K = KORD;
+    for (int i = -K; i <= K; i++) {
+        int ai = abs(i);
+        for (int j = -K + ai; j <= K - ai; j++) {
+            int aj = abs(j);
+            for (int k = -K + ai + aj; k <= K - ai - aj; k++) {
+                int order = ai + aj + abs(k);
+                if (order == 0) continue;
+                int idx[3] = { i, j, k };
+                /* Behind the emitter for every detector: the reference skips
+                 * these by cos_p <= 0 (p lies exactly on its plane). */
+                if (pside == 0 ? idx[pa] < 0 : idx[pa] > 0) continue;
+                realv q0 = image_coord_v(i, LSIZE(0), d->px);
+                realv q1 = image_coord_v(j, LSIZE(1), d->py);
+                realv q2 = image_coord_v(k, LSIZE(2), d->pz);
+                realv u0 = q0 - p[0], u1 = q1 - p[1], u2 = q2 - p[2];
+                realv D2 = u0 * u0 + u1 * u1 + u2 * u2, D = sqrt(D2);
+                realv invD = (real)1 / D;
+                u0 *= invD, u1 *= invD, u2 *= invD;
+                realv cos_p = sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2));
+                maskv ok = cos_p > 0;
+                /* Crossing count = |i|+|j|+|k| (find_crossings): on an axis
+                 * with index n > 0 iff p_a < L and q_a > n·L; n < 0 iff
+                 * p_a > 0 and q_a < (n+1)·L; in terms of the detector
+                 * coordinate r: n even > 0 or odd < 0 need r > 0, the
+                 * others r < L (exact, also when r lies on a plane). */
+                for (int a = 0; a < 3; a++) {
+                    int n = idx[a];
+                    if (n == 0) continue;
+                    real L = LSIZE(a);
+                    realv ra = a == 0 ? d->px : (a == 1 ? d->py : d->pz);
+                    if (n > 0 ? !(p[a] < L) : !(p[a] > 0)) ok = MV(0);
+                    int need_pos = (n > 0) == (n % 2 == 0);
+                    ok &= need_pos ? (ra > 0) : (ra < L);
+                }
+                if (!any(ok)) continue;
+
+                /* Follow the chain in every lane. */
+                realv I = RV(1), Q = RV(0), U = RV(0), w = RV(1);
+                realv v0 = u0, v1 = u1, v2 = u2;
+                realv sp0 = RV(0), sp1 = RV(0), sp2 = RV(0);
+                maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(abs(k));
+                /* Next crossing per axis: planes m·L, m from 1 upwards
+                 * (index > 0) or from 0 downwards (index < 0). */
+                int m0i = i > 0 ? 1 : 0, m1i = j > 0 ? 1 : 0, m2i = k > 0 ? 1 : 0;
+                int st0 = i > 0 ? 1 : -1, st1 = j > 0 ? 1 : -1, st2 = k > 0 ? 1 : -1;
+                realv t0 = ((real)m0i * LSIZE(0) - p[0]) / u0;
+                realv t1 = ((real)m1i * LSIZE(1) - p[1]) / u1;
+                realv t2 = ((real)m2i * LSIZE(2) - p[2]) / u2;
+                maskv c0 = MV(0), c1 = MV(0), c2 = MV(0);   /* crossings consumed per axis */
+                for (int rr = 0; rr < order; rr++) {
+                    realv T0 = select(RV(R_HUGE), t0, rem0 > 0);
+                    realv T1 = select(RV(R_HUGE), t1, rem1 > 0);
+                    realv T2 = select(RV(R_HUGE), t2, rem2 > 0);
+                    maskv isx = (T0 <= T1) & (T0 <= T2);
+                    maskv isy = ~isx & (T1 <= T2);
+                    maskv isz = ~isx & ~isy;
+                    /* a guard: a lane with no finite crossing left (invalid
+                     * anyway) must not pick an exhausted axis */
+                    isz &= rem2 > 0;
+                    realv va = select(select(v2, v1, isy), v0, isx);
+                    maskv side = va > 0;
+                    realv cos_i = fabs(va);
+                    cos_i = select(cos_i, RV(1), cos_i > 1);
+#if CONST_MAT
+                    real af = MAT_A(0);
+                    realv n = RV(MAT_N(0));
+#else
+                    maskv fv = select(select(MV(4), MV(2), isy), MV(0), isx) + (side & 1);
+                    realv af = FACE_SEL(MAT_A, fv);
+                    realv n = FACE_SEL(MAT_N, fv);
+#endif
+#if POLMC_GENERIC || S_ABSORBING
+                    if (ABSORBING) {
+                        /* a reflection inside the black source disk blocks the chain */
+                        maskv on_ceil = isz & side;
+                        if (any(on_ceil & ok)) {
+                            realv tz = t2;
+                            realv x0 = fold_v(p[0] + tz * u0, LSIZE(0));
+                            realv x1 = fold_v(p[1] + tz * u1, LSIZE(1));
+                            realv dx = x0 - SRC_X, dy = x1 - SRC_Y;
+                            ok &= ~(on_ceil & (dx * dx + dy * dy <= SRC_R * SRC_R));
+                        }
+                    }
+#endif
+                    /* Fresnel block (specular_block, per lane) */
+                    realv sin2_i = (real)1 - cos_i * cos_i;
+                    realv cos_t = sqrt((real)1 - sin2_i / (n * n));
+                    realv rs = (cos_i - n * cos_t) / (cos_i + n * cos_t);
+                    realv rp = (n * cos_i - cos_t) / (n * cos_i + cos_t);
+                    realv A = (real)0.5 * (rp * rp + rs * rs);
+                    realv B = (real)0.5 * (rp * rp - rs * rs);
+                    realv C = rs * rp;
+#if CONST_MAT
+                    if (MAT_MODEL(0) == 1) {
+                        realv kk = MAT_RHO_S(0) / A;
+                        A = RV(MAT_RHO_S(0));
+                        B *= kk;
+                        C *= kk;
+                    }
+#else
+                    {
+                        maskv norm = FACE_SEL(MODEL_R, fv) == 1;
+                        if (any(norm)) {
+                            realv rho_s = FACE_SEL(MAT_RHO_S, fv);
+                            realv kk = rho_s / A;
+                            A = select(A, rho_s, norm);
+                            B = select(B, B * kk, norm);
+                            C = select(C, C * kk, norm);
+                        }
+                    }
+#endif
+                    /* s̃ = v × e_a */
+                    realv s0 = select(select(v1, RV(0), isy), RV(0), isx);
+                    realv s1 = select(select(-v0, RV(0), isy), v2, isx);
+                    realv s2 = select(select(RV(0), v0, isy), -v1, isx);
+                    s0 = select(s0, -v2, isy);
+                    if (rr > 0) {
+                        realv cc = sp0 * s0 + sp1 * s1 + sp2 * s2;
+                        realv x0 = sp1 * s2 - sp2 * s1;
+                        realv x1 = sp2 * s0 - sp0 * s2;
+                        realv x2 = sp0 * s1 - sp1 * s0;
+                        realv ss = x0 * v0 + x1 * v1 + x2 * v2;
+                        realv r2 = cc * cc + ss * ss;
+                        maskv deg = !(r2 > 0);
+                        r2 = select(r2, RV(1), deg);
+                        realv cos2 = select((cc * cc - ss * ss) / r2, RV(1), deg);
+                        realv sin2 = select(2 * cc * ss / r2, RV(0), deg);
+                        realv Qr = cos2 * Q + sin2 * U;
+                        U = -sin2 * Q + cos2 * U;
+                        Q = Qr;
+                    }
+                    realv In = A * I + B * Q;
+                    realv Qn = B * I + A * Q;
+                    I = In * af;
+                    Q = Qn * af;
+                    U = (U * C) * af;
+                    w *= af * A;
+                    sp0 = s0, sp1 = s1, sp2 = s2;
+                    /* flip the reflected component, advance that axis */
+                    v0 = select(v0, -v0, isx);
+                    v1 = select(v1, -v1, isy);
+                    v2 = select(v2, -v2, isz);
+                    rem0 -= isx & 1, rem1 -= isy & 1, rem2 -= isz & 1;
+                    c0 += isx & 1, c1 += isy & 1, c2 += isz & 1;
+                    if (rr + 1 < order) {
+                        t0 = ((CONVERT_REALV(c0 * st0 + m0i)) * LSIZE(0) - p[0]) / u0;
+                        t1 = ((CONVERT_REALV(c1 * st1 + m1i)) * LSIZE(1) - p[1]) / u1;
+                        t2 = ((CONVERT_REALV(c2 * st2 + m2i)) * LSIZE(2) - p[2]) / u2;
+                    }
+                }
+                realv cos_d = -(d->nx * v0 + d->ny * v1 + d->nz * v2);
+                ok &= cos_d > 0;
+                realv g = cos_p * cos_d / D2;
+                realv cp = select(RV(0), I * g, ok), cs = select(RV(0), w * g, ok);
+                r.pol += cp;
+                r.sca += cs;
+                if (order == K) {
+                    r.polK += cp;
+                    r.scaK += cs;
+                }
+            }
+        }
+    }
+    return r;
+}
+#endif
+
+/* ---- fixed-point accumulation ----------------------------------------------- */
+
+/* X is x·2^E (already scaled).  Adds rint(X) as a 128-bit integer to (lo, hi);
+ * counts (and drops) a lane that is not finite or has |X| >= 2^POLMC_XLIM. */
+static inline void acc_v(ulongv *lo, longv *hi, realv X, uint *bad)
+{
+    realv ax = fabs(X);
+    maskv range_ok = ax < (real)POLMC_XLIM_VALUE;   /* false for NaN */
+    if (!all(range_ok)) {
+        *bad += 1;
+        X = select(RV(0), X, range_ok);
+        ax = fabs(X);
+    }
+    maskv big = ax >= (real)0x1p63;
+    realv Xs = select(X, RV(0), big);
+    longv q = CONVERT_LONGV_RTE(Xs);
+    longv qh = q >> 63;
+    if (any(big)) {
+        /* |X| >= 2^63: X is an integer; X = h·2^64 + l with l in [0, 2^64),
+         * both parts exact (see the header comment of engine_opencl.c). */
+        realv h = floor(X * (real)0x1p-64);
+        realv l = X - h * (real)0x1p64;
+        h = select(RV(0), h, big);
+        l = select(RV(0), l, big);
+#if POLMC_DOUBLE
+        longv bigm = big;
+#else
+        longv bigm = CAT(convert_long, VW)(big);
+#endif
+        q = select(q, AS_LONGV(CONVERT_ULONGV(l)), bigm);
+        qh = select(qh, CONVERT_LONGV(h), bigm);
+    }
+    ulongv nl = *lo + AS_ULONGV(q);
+    longv carry = AS_LONGV(nl < *lo);   /* -1 where the low word wrapped */
+    *hi = *hi + qh - carry;
+    *lo = nl;
+}
+
+static inline void acc_s(ulong *lo, long *hi, real X, uint *bad)
+{
+    if (X == 0) return;
+    if (!(fabs(X) < (real)POLMC_XLIM_VALUE)) {
+        *bad += 1;
+        return;
+    }
+    long q, qh;
+    if (fabs(X) < (real)0x1p63) {
+        q = convert_long_rte(X);
+        qh = q >> 63;
+    } else {
+        real h = floor(X * (real)0x1p-64);
+        real l = X - h * (real)0x1p64;
+        q = (long)convert_ulong(l);
+        qh = convert_long(h);
+    }
+    ulong nl = *lo + (ulong)q;
+    *hi += qh + (nl < *lo ? 1 : 0);
+    *lo = nl;
+}
+
+static inline void atomic_add128(__global ulong *p, ulong lo, long hi)
+{
+    if (lo == 0 && hi == 0) return;
+    ulong old = atom_add((volatile __global ulong *)p, lo);
+    ulong h = (ulong)hi + ((old + lo) < old ? 1 : 0);
+    if (h) atom_add((volatile __global ulong *)(p + 1), h);
+}
+
+/* ---- one history --------------------------------------------------------------- */
+
+typedef struct {
+    realv det[D_NCHAN];   /* per-lane detector scores */
+    real fg[FG_NCHAN];    /* face channels f*4+c, then global ABS_POL, ABS_SCA (EVENTS unused) */
+    long events;
+    int capped;
+} scores;
+
+#if POLMC_GENERIC
+#define MAX_EVENTS maxev
+#else
+#define MAX_EVENTS ((long)S_MAX_EVENTS)
+#endif
+
+static inline void add_images(const real *p, int pa, int pside, real sgn, real f_pol, real f_sca,
+                              const detv *d, scores *x SC_DECL)
+{
+#if IMAGES
+    if (KORD == 0 || (f_pol == 0 && f_sca == 0)) return;
+    image_sums is = image_chains(p, pa, pside, sgn, d SC_PASS);
+    x->det[D_IMG_POL] += f_pol * is.pol;
+    x->det[D_IMG_SCA] += f_sca * is.sca;
+    x->det[D_IMGK_POL] += f_pol * is.polK;
+    x->det[D_IMGK_SCA] += f_sca * is.scaK;
+#endif
+}
+
+/* Flight to the first face hit; the hit point is put exactly on the plane. */
+static inline int fly(photon *ph SC_DECL)
+{
+    real tmin = R_HUGE;
+    int face = -1;
+    for (int k = 0; k < 3; k++) {
+        if (ph->l[k] == 0) continue;
+        int side = ph->l[k] > 0;
+        real t = ((side ? LSIZE(k) : (real)0) - ph->x[k]) / ph->l[k];
+        if (t < tmin) tmin = t, face = 2 * k + side;
+    }
+    if (tmin < 0) tmin = 0;
+    for (int k = 0; k < 3; k++) {
+        ph->x[k] += tmin * ph->l[k];
+        if (ph->x[k] < 0) ph->x[k] = 0;
+        if (ph->x[k] > LSIZE(k)) ph->x[k] = LSIZE(k);
+    }
+    int k = face / 2;
+    ph->x[k] = (face % 2) ? LSIZE(k) : (real)0;
+    return face;
+}
+
+/* History `index` of stream `seed` for the detector lanes d
+ * (polmc_reference_history). */
+static void history(ulong seed, ulong index, const detv *d, long maxev, scores *x SC_DECL)
+{
+    for (int c = 0; c < D_NCHAN; c++) x->det[c] = RV(0);
+    for (int c = 0; c < FG_NCHAN; c++) x->fg[c] = 0;
+    x->capped = 0;
+
+    /* Emission (block 0), the direct score and the images from the emission point. */
+    photon ph;
+    {
+        philox4x32_ctr_t r = polmc_rng_block(seed, index, 0);
+        real rr = SRC_R * sqrt(u01(r.v[POLMC_EMIT_RADIUS]));
+        real ang = 2 * R_PI * u01(r.v[POLMC_EMIT_ANGLE]);
+        real ca, sa = sincos(ang, &ca);
+        ph.x[0] = SRC_X + rr * ca;
+        ph.x[1] = SRC_Y + rr * sa;
+        ph.x[2] = LSIZE(2);
+        cosine_direction(2, -1, u01(r.v[POLMC_EMIT_COS]), u01(r.v[POLMC_EMIT_AZIMUTH]), ph.l);
+        any_perpendicular(ph.l, ph.e);
+        ph.S[0] = 1, ph.S[1] = ph.S[2] = ph.S[3] = 0;
+        ph.w = 1;
+        x->det[D_DIRECT] = ((real)1 / R_PI) * geometry_v(ph.x, 2, -1, d);
+        add_images(ph.x, 2, 1, -1, (real)1 / R_PI, (real)1 / R_PI, d, x SC_PASS);
+    }
+
+    const real w_min = W_MIN;
+    long events = 0;
+    for (;;) {
+        if (events >= MAX_EVENTS) { x->capped = 1; break; }
+        int face = fly(&ph SC_PASS);
+        events++;
+        philox4x32_ctr_t r = polmc_rng_block(seed, index, (uint)events);
+        int k = face / 2, side = face % 2;
+        real A = AREA(face);
+        real I = ph.S[0];
+#if HAS_SPEC
+        real w = ph.w;
+#else
+        real w = I;   /* no specular face: the scalar weight is I */
+#endif
+#if POLMC_GENERIC || S_ABSORBING
+        if (ABSORBING && face == 5) {
+            real dx = ph.x[0] - SRC_X, dy = ph.x[1] - SRC_Y;
+            if (dx * dx + dy * dy <= SRC_R * SRC_R) {
+                /* the black disk: all absorbed; the ceiling counts the irradiance */
+                x->fg[5 * F_NCHAN + F_INC_POL] += I / A;
+                x->fg[5 * F_NCHAN + F_INC_SCA] += w / A;
+                x->fg[5 * F_NCHAN + F_ABS_POL] += I;
+                x->fg[5 * F_NCHAN + F_ABS_SCA] += w;
+                x->fg[G_ABS_POL] += I;
+                x->fg[G_ABS_SCA] += w;
+                break;
+            }
+        }
+#endif
+        real a = MAT_A(face);
+        /* The specular outcome, needed by the absorbed flux even when the
+         * diffuse branch is taken; with a = 0 its terms a·x vanish and it is
+         * not computed. */
+        photon spec = ph;
+        real spec_I = 0, spec_w = 0;
+#if HAS_SPEC
+        if (a > 0) {
+            spec.w *= reflect_specular(face, spec.l, spec.e, spec.S SC_PASS);
+            spec_I = spec.S[0];
+            spec_w = spec.w;
+        }
+#endif
+        /* Scoring with the incoming S (score_collision). */
+        x->fg[face * F_NCHAN + F_INC_POL] += I / A;
+        x->fg[face * F_NCHAN + F_INC_SCA] += w / A;
+        real abs_pol = I - (a * spec_I + MAT_DR(face) * I);
+        real abs_sca = w - (a * spec_w + MAT_DR(face) * w);
+        x->fg[face * F_NCHAN + F_ABS_POL] += abs_pol;
+        x->fg[face * F_NCHAN + F_ABS_SCA] += abs_sca;
+        x->fg[G_ABS_POL] += abs_pol;
+        x->fg[G_ABS_SCA] += abs_sca;
+        real kd = MAT_KD(face);
+        real sgn = side ? -1 : 1;
+        if (kd > 0) {
+            realv g = geometry_v(ph.x, k, sgn, d);
+            x->det[D_DIF_POL] += (kd * I) * g;
+            x->det[D_DIF_SCA] += (kd * w) * g;
+        }
+        add_images(ph.x, k, side, sgn, kd * I, kd * w, d, x SC_PASS);
+
+        /* Reflection: specular iff u0 < a, decided on the integer m = x >> 8
+         * so that it is exactly the reference's double comparison
+         * ((m + 0.5)·2^-24 < a  <=>  m < T, T from the host). */
+#if HAS_SPEC
+        if ((r.v[POLMC_HIT_SPECULAR] >> 8) < MAT_T(face)) {
+            ph = spec;
+        } else
+#endif
+        {
+            cosine_direction(k, sgn, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), ph.l);
+            any_perpendicular(ph.l, ph.e);
+            ph.S[0] *= MAT_RHO_D(face);
+            ph.S[1] = ph.S[2] = ph.S[3] = 0;
+            ph.w *= MAT_RHO_D(face);
+        }
+        /* Russian roulette on max(I, w); both weights share the decision. */
+#if HAS_SPEC
+        real wr = fmax(ph.S[0], ph.w);
+#else
+        real wr = ph.S[0];
+#endif
+        if (!(wr >= w_min)) {
+            real pr = wr / w_min;
+            if (!(u01(r.v[POLMC_HIT_ROULETTE]) < pr)) break;
+            for (int c = 0; c < 4; c++) ph.S[c] /= pr;
+            ph.w /= pr;
+        }
+    }
+    x->events = events;
+    /* totals, in the reference's order: (direct + images) + diffuse */
+    x->det[D_TOT_POL] = x->det[D_DIRECT] + x->det[D_IMG_POL] + x->det[D_DIF_POL];
+    x->det[D_TOT_SCA] = x->det[D_DIRECT] + x->det[D_IMG_SCA] + x->det[D_DIF_SCA];
+}
+
+/* Which per-detector sums the kernel tallies (the host derives the rest). */
+#define DACT(c) ((c) == D_DIRECT || (c) == D_DIF_POL || (c) == D_TOT_POL || \
+                 (ACT_IMG && ((c) == D_IMG_POL || (c) == D_IMGK_POL)) || \
+                 (ACT_SCA && ((c) == D_DIF_SCA || (c) == D_TOT_SCA)) || \
+                 (ACT_IMG && ACT_SCA && ((c) == D_IMG_SCA || (c) == D_IMGK_SCA)))
+#define FACT(c) ((c) < 24 ? (ACT_SCA || ((c) % 2) == 0) : (c) == G_ABS_POL || ACT_SCA)
+
+static inline void add_u128(ulong *lo, long *hi, ulong v)
+{
+    ulong nl = *lo + v;
+    *hi += nl < *lo ? 1 : 0;
+    *lo = nl;
+}
+
+/* Histories [first + g·hpw, first + min((g+1)·hpw, count)) for detector
+ * chunk get_global_id(1).
+ *   acc: 128-bit slots (lo, hi): chunk c, slot s < DSLOTS, lane l at
+ *        (c·DSLOTS + s)·VW + l; then the FG_NCHAN face/global sums and
+ *        their FG_NCHAN squares (EVENTS as plain integers);
+ *   cnt: [0] scores out of range (dropped: the host fails the run),
+ *        [1] histories stopped by max_events;
+ *   SC:  the scale 2^E of every slot except EVENTS, same layout. */
+__kernel void polmc_histories(__global ulong *acc, __global uint *cnt,
+                              __constant real *P, __constant int *IP,
+                              __global const real *DET, __global const real *SC,
+                              ulong seed, ulong first, ulong count, uint hpw, long maxev)
+{
+    const int chunk = (int)get_global_id(1);
+    const ulong begin = (ulong)get_global_id(0) * hpw;
+    if (begin >= count) return;
+    const ulong end = min(begin + hpw, count);
+#if !POLMC_GENERIC
+    (void)P, (void)IP, (void)DET;
+#endif
+    detv d;
+    d.px = DETP(0, chunk), d.py = DETP(1, chunk), d.pz = DETP(2, chunk);
+    d.nx = DETP(3, chunk), d.ny = DETP(4, chunk), d.nz = DETP(5, chunk);
+    const int fgbase = NCHUNK * DSLOTS * VW;
+
+    realv sc[DSLOTS];
+    ulongv dlo[DSLOTS];
+    longv dhi[DSLOTS];
+    for (int s = 0; s < DSLOTS; s++) {
+        sc[s] = VLOAD(0, SC + (chunk * DSLOTS + s) * VW);
+        dlo[s] = (ulongv)(0);
+        dhi[s] = (longv)(0);
+    }
+    ulong flo[2 * FG_NCHAN];
+    long fhi[2 * FG_NCHAN];
+    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
+    uint bad = 0, capped = 0;
+
+    for (ulong h = begin; h < end; h++) {
+        scores x;
+        history(seed, first + h, &d, maxev, &x SC_PASS);
+        capped += (uint)x.capped;
+        for (int c = 0; c < D_NCHAN; c++) {
+            if (!DACT(c)) continue;
+            acc_v(&dlo[c], &dhi[c], x.det[c] * sc[c], &bad);
+            acc_v(&dlo[D_NCHAN + c], &dhi[D_NCHAN + c], (x.det[c] * x.det[c]) * sc[D_NCHAN + c], &bad);
+        }
+        if (ACT_SCA)
+            acc_v(&dlo[2 * D_NCHAN], &dhi[2 * D_NCHAN],
+                  (x.det[D_TOT_POL] * x.det[D_TOT_SCA]) * sc[2 * D_NCHAN], &bad);
+        if (chunk == 0) {
+            for (int c = 0; c < G_EVENTS; c++) {
+                if (!FACT(c) || x.fg[c] == 0) continue;
+                acc_s(&flo[c], &fhi[c], x.fg[c] * SC[fgbase + c], &bad);
+                acc_s(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c],
+                      (x.fg[c] * x.fg[c]) * SC[fgbase + FG_NCHAN + c], &bad);
+            }
+            ulong ev = (ulong)x.events;   /* <= 1e9: the square fits in 64 bits */
+            add_u128(&flo[G_EVENTS], &fhi[G_EVENTS], ev);
+            add_u128(&flo[FG_NCHAN + G_EVENTS], &fhi[FG_NCHAN + G_EVENTS], ev * ev);
+        }
+    }
+
+    for (int s = 0; s < DSLOTS; s++) {
+        ulong lo[VW];
+        long hi[VW];
+        VSTORE(dlo[s], 0, lo);
+        VSTORE(dhi[s], 0, hi);
+        for (int l = 0; l < VW; l++)
+            if (chunk * VW + l < NDET)
+                atomic_add128(acc + 2 * ((chunk * DSLOTS + s) * VW + l), lo[l], hi[l]);
+    }
+    if (chunk == 0)
+        for (int c = 0; c < 2 * FG_NCHAN; c++)
+            atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    if (bad) atomic_add(&cnt[0], bad);
+    if (capped) atomic_add(&cnt[1], capped);
+}
