@@ -1,11 +1,258 @@
-/* `polmc check` (placeholder: the real cross-check follows). */
+/* `polmc check [SCENE.json] [--photons N] [--seed S] [--set P=V]... [--device D]
+ *               [--generic] [--precision float|double] [--tolerance T]`
+ *
+ * The cross-check a user runs on their own device: the reference engine and
+ * the OpenCL engine trace the same histories of the same stream (SPEC §7),
+ * and every detector's E_pol, E_sca and components (direct, images, diffuse,
+ * highest image order), the face and global tallies must agree to the bound
+ * (default 1e-4 relative: the float kernel and the double reference differ
+ * only by rounding, ~1e-7, and by an ulp in sin/log/acos; a logic error shows
+ * up as a difference of the order of the statistical error, 1e-3 and more).
+ *
+ * Exit status: 0 the engines agree, 1 they do not (or a run failed), 2 bad
+ * input, 3 no usable OpenCL device or kernel build failure.
+ */
+#include <errno.h>
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 #include "cmd_check.h"
+#include "engine_opencl.h"
+#include "engine_reference.h"
+#include "runner.h"
+#include "scene_json.h"
+
+enum { CHECK_OK = 0, CHECK_DISAGREE = 1, CHECK_INPUT = 2, CHECK_DEVICE = 3 };
+
+static int input_error(const char *msg)
+{
+    fprintf(stderr, "polmc check: %s\n", msg);
+    return CHECK_INPUT;
+}
+
+static int parse_count(const char *opt, const char *v, uint64_t *out, char *err, size_t n)
+{
+    char *end;
+    if (!v || !*v || *v == '-') {
+        snprintf(err, n, "%s: expects a non-negative integer", opt);
+        return -1;
+    }
+    errno = 0;
+    double d = strtod(v, &end);
+    if (errno || *end || d != floor(d) || d < 0 || d > 1.8e19) {
+        snprintf(err, n, "%s: '%s' is not a non-negative integer", opt, v);
+        return -1;
+    }
+    *out = (uint64_t)d;
+    return 0;
+}
+
+/* |a − b| / max(|a|, |b|); 0 when both are 0. */
+static double rel_diff(double a, double b)
+{
+    double m = fmax(fabs(a), fabs(b));
+    if (m == 0) return 0;
+    double r = fabs(a - b) / m;
+    return isnan(r) ? INFINITY : r;
+}
 
 int polmc_cmd_check(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    fprintf(stderr, "polmc: check: not implemented yet\n");
-    return 3;
+    char err[1024];
+    const char *file = NULL;
+    const char *sets[256];
+    int nsets = 0;
+    uint64_t photons = 10000, seed = 1;
+    double tol = 1e-4;
+    polmc_cl_options o;
+    memset(&o, 0, sizeof o);
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int takes = 1;
+        if (!strcmp(a, "--photons")) {
+            if (parse_count(a, v, &photons, err, sizeof err)) return input_error(err);
+        } else if (!strcmp(a, "--seed")) {
+            if (parse_count(a, v, &seed, err, sizeof err)) return input_error(err);
+        } else if (!strcmp(a, "--set")) {
+            if (nsets == 256) return input_error("--set: at most 256");
+            sets[nsets++] = v;
+        } else if (!strcmp(a, "--device")) {
+            o.device = v;
+        } else if (!strcmp(a, "--tolerance")) {
+            char *end;
+            tol = v ? strtod(v, &end) : 0;
+            if (!v || *end || !(tol > 0) || !isfinite(tol)) return input_error("--tolerance: expects a positive number");
+        } else if (!strcmp(a, "--precision")) {
+            if (v && !strcmp(v, "double")) o.double_precision = 1;
+            else if (!v || strcmp(v, "float")) return input_error("--precision: one of float, double");
+        } else if (!strcmp(a, "--generic")) {
+            o.generic = 1;
+            takes = 0;
+        } else if (a[0] == '-' && a[1] == '-') {
+            snprintf(err, sizeof err, "%s: unknown option (polmc check [SCENE.json] [--photons N] "
+                                      "[--seed S] [--set P=V]... [--device D] [--generic] "
+                                      "[--precision float|double] [--tolerance T])", a);
+            return input_error(err);
+        } else if (!file) {
+            file = a;
+            takes = 0;
+        } else {
+            snprintf(err, sizeof err, "%s: unexpected argument (one scene file at most)", a);
+            return input_error(err);
+        }
+        if (takes) {
+            if (!v) {
+                snprintf(err, sizeof err, "%s: missing value", a);
+                return input_error(err);
+            }
+            i++;
+        }
+    }
+    if (photons == 0) return input_error("--photons: must be at least 1");
+    if (photons > 100000000ULL)
+        return input_error("--photons: at most 1e8 (the reference engine is serial)");
+
+    cJSON *tree = file ? polmc_scene_read_file(file, err, sizeof err) : polmc_scene_builtin();
+    if (!tree) return input_error(err);
+    for (int i = 0; i < nsets; i++)
+        if (polmc_scene_set(tree, sets[i], err, sizeof err) != 0) {
+            cJSON_Delete(tree);
+            return input_error(err);
+        }
+    polmc_scene s;
+    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
+        cJSON_Delete(tree);
+        return input_error(err);
+    }
+    cJSON_Delete(tree);
+
+    int rc = CHECK_OK;
+    polmc_cl *cl = NULL;
+    polmc_tally tr, tc;
+    memset(&tr, 0, sizeof tr);
+    memset(&tc, 0, sizeof tc);
+    polmc_results rr, rcl;
+    memset(&rr, 0, sizeof rr);
+    memset(&rcl, 0, sizeof rcl);
+    if (!polmc_cl_available()) {
+        fprintf(stderr, "polmc check: no OpenCL device found (install an OpenCL driver, e.g. "
+                        "pocl-opencl-icd); nothing to check\n");
+        rc = CHECK_DEVICE;
+        goto done;
+    }
+    cl = polmc_cl_create(&s, &o, err, sizeof err);
+    if (!cl) {
+        fprintf(stderr, "polmc check: %s\n", err);
+        rc = CHECK_DEVICE;
+        goto done;
+    }
+    if (polmc_tally_init(&tr, s.ndet) || polmc_tally_init(&tc, s.ndet)) {
+        fprintf(stderr, "polmc check: out of memory\n");
+        rc = CHECK_DISAGREE;
+        goto done;
+    }
+    double t0 = polmc_now();
+    if (polmc_reference_run(&s, seed, 0, photons, &tr) != 0) {
+        fprintf(stderr, "polmc check: reference engine: out of memory\n");
+        rc = CHECK_DISAGREE;
+        goto done;
+    }
+    double t_ref = polmc_now() - t0;
+    t0 = polmc_now();
+    if (polmc_cl_run(cl, seed, 0, photons, &tc, err, sizeof err) != 0) {
+        fprintf(stderr, "polmc check: %s\n", err);
+        rc = CHECK_DISAGREE;
+        goto done;
+    }
+    double t_cl = polmc_now() - t0;
+    if (polmc_results_from_tally(&s, &tr, &rr) || polmc_results_from_tally(&s, &tc, &rcl)) {
+        fprintf(stderr, "polmc check: out of memory\n");
+        rc = CHECK_DISAGREE;
+        goto done;
+    }
+
+    printf("polmc check: %llu histories of stream %llu, the same in both engines (SPEC §7)\n",
+           (unsigned long long)photons, (unsigned long long)seed);
+    printf("  reference: host CPU, serial, double      %8.3f s\n", t_ref);
+    printf("  opencl:    %s, %s, %s kernel   %8.3f s (build %.2f s)\n", polmc_cl_device_name(cl),
+           o.double_precision ? "double" : "float", o.generic ? "generic" : "specialised", t_cl,
+           polmc_cl_compile_seconds(cl));
+    printf("  bound: relative difference <= %.0e for E_pol, E_sca and every component\n\n", tol);
+    printf("%-16s %12s %12s %9s %9s %9s %9s %9s %9s %9s %9s  %s\n", "detector", "E_pol(ref)",
+           "E_pol(cl)", "E_pol", "E_sca", "direct", "img_pol", "img_sca", "dif_pol", "dif_sca",
+           "imgK", "");
+    double worst = 0;
+    const char *worst_what = "", *worst_det = "";
+    int nbad = 0;
+    for (int d = 0; d < s.ndet; d++) {
+        const polmc_det_result *a = &rr.det[d], *b = &rcl.det[d];
+        struct { const char *name; double x; } c[] = {
+            { "E_pol", rel_diff(a->E_pol.mean, b->E_pol.mean) },
+            { "E_sca", rel_diff(a->E_sca.mean, b->E_sca.mean) },
+            { "direct", rel_diff(a->direct.mean, b->direct.mean) },
+            { "images_pol", rel_diff(a->images_pol.mean, b->images_pol.mean) },
+            { "images_sca", rel_diff(a->images_sca.mean, b->images_sca.mean) },
+            { "diffuse_pol", rel_diff(a->diffuse_pol.mean, b->diffuse_pol.mean) },
+            { "diffuse_sca", rel_diff(a->diffuse_sca.mean, b->diffuse_sca.mean) },
+            { "imgK", fmax(rel_diff(a->imgK_pol.mean, b->imgK_pol.mean),
+                           rel_diff(a->imgK_sca.mean, b->imgK_sca.mean)) },
+        };
+        int bad = 0;
+        for (size_t i = 0; i < sizeof c / sizeof *c; i++) {
+            if (!(c[i].x <= tol)) bad = 1;
+            if (!(c[i].x <= worst)) {
+                worst = c[i].x;
+                worst_what = c[i].name;
+                worst_det = s.det[d].name;
+            }
+        }
+        nbad += bad;
+        printf("%-16.16s %12.8g %12.8g %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e  %s\n",
+               s.det[d].name, a->E_pol.mean, b->E_pol.mean, c[0].x, c[1].x, c[2].x, c[3].x, c[4].x,
+               c[5].x, c[6].x, c[7].x, bad ? "DISAGREE" : "ok");
+    }
+    /* faces and totals */
+    double fworst = 0;
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_face_result *a = &rr.face[f], *b = &rcl.face[f];
+        double x[4] = { rel_diff(a->E_avg_pol.mean, b->E_avg_pol.mean),
+                        rel_diff(a->E_avg_sca.mean, b->E_avg_sca.mean),
+                        rel_diff(a->absorbed_pol.mean, b->absorbed_pol.mean),
+                        rel_diff(a->absorbed_sca.mean, b->absorbed_sca.mean) };
+        for (int i = 0; i < 4; i++) fworst = fmax(fworst, isnan(x[i]) ? INFINITY : x[i]);
+    }
+    double ab = fmax(rel_diff(rr.absorbed_total.mean, rcl.absorbed_total.mean),
+                     rel_diff(rr.absorbed_total_sca.mean, rcl.absorbed_total_sca.mean));
+    double ev = rel_diff(rr.events_per_history.mean, rcl.events_per_history.mean);
+    int tot_bad = !(fworst <= tol) || !(ab <= tol) || !(ev <= tol) ||
+                  rr.truncated_histories != rcl.truncated_histories;
+    printf("\nfaces (E_avg, absorbed): %.1e   absorbed total: %.1e   events/history: %.1e   "
+           "capped histories: %llu vs %llu  %s\n", fworst, ab, ev,
+           (unsigned long long)rr.truncated_histories, (unsigned long long)rcl.truncated_histories,
+           tot_bad ? "DISAGREE" : "ok");
+    if (s.ndet > 0) {
+        const polmc_det_result *a = &rr.det[0];
+        printf("for scale: the statistical error of E_pol at %s is %.1e relative; "
+               "Δ = %.6g (reference) vs %.6g (opencl)\n", s.det[0].name,
+               a->E_pol.mean != 0 ? a->E_pol.se / fabs(a->E_pol.mean) : 0, a->rel_diff.mean,
+               rcl.det[0].rel_diff.mean);
+    }
+    if (nbad || tot_bad) {
+        printf("DISAGREE: %d detector%s and %s beyond %.0e (worst %.2e: %s at %s)\n", nbad,
+               nbad == 1 ? "" : "s", tot_bad ? "the face/global tallies" : "no face/global tally",
+               tol, worst, worst_what, worst_det);
+        rc = CHECK_DISAGREE;
+    } else {
+        printf("agree: every difference within %.0e (worst %.2e: %s at %s)\n", tol, worst,
+               worst_what, worst_det);
+    }
+done:
+    polmc_results_free(&rr);
+    polmc_results_free(&rcl);
+    if (tr.sum) polmc_tally_free(&tr);
+    if (tc.sum) polmc_tally_free(&tc);
+    polmc_cl_free(cl);
+    polmc_scene_free(&s);
+    return rc;
 }

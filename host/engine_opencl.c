@@ -314,7 +314,7 @@ static int select_device(const char *want, dev_entry *out, char *err, size_t err
 
 /* Layout of the generic kernel's parameter buffers. */
 enum { P_L = 0, P_SRC = 3, P_WMIN = 6, P_AREA = 7, P_A = 13, P_RHO_D = 19, P_DR = 25, P_KD = 31,
-       P_N = 37, P_RHO_S = 43, P_COUNT = 49 };
+       P_N = 37, P_RHO_S = 43, P_INVN2 = 49, P_COUNT = 55 };
 enum { IP_NDET = 0, IP_K = 1, IP_ABSORBING = 2, IP_MODEL = 3, IP_T = 9, IP_COUNT = 15 };
 
 /* T = #{m in [0, 2^24): (m + 0.5)·2^-24 < a}: the kernel's "m < T" is the
@@ -377,7 +377,7 @@ static void sb_real(strbuf *b, int dbl, double v)
 }
 
 typedef struct {
-    double L[3], src[3], wmin, area[6], a[6], rho_d[6], dr[6], kd[6], n[6], rho_s[6];
+    double L[3], src[3], wmin, area[6], a[6], rho_d[6], dr[6], kd[6], n[6], rho_s[6], invn2[6];
     int model[6];
     uint32_t T[6];
 } kscene;
@@ -397,6 +397,7 @@ static void kernel_scene(const polmc_scene *s, kscene *k)
         k->dr[f] = (1 - m->a) * m->rho_d;
         k->kd[f] = (1 - m->a) * m->rho_d / PI;
         k->n[f] = m->n;
+        k->invn2[f] = 1 / (m->n * m->n);
         k->rho_s[f] = m->model == POLMC_FRESNEL_NORMALIZED ? m->rho_s : 1.0;
         k->model[f] = m->model == POLMC_FRESNEL_NORMALIZED ? 1 : 0;
         k->T[f] = specular_threshold(m->a);
@@ -579,8 +580,8 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
                       "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
-                      "#define P_N %d\n#define P_RHO_S %d\n",
-                  P_L, P_SRC, P_WMIN, P_AREA, P_A, P_RHO_D, P_DR, P_KD, P_N, P_RHO_S);
+                      "#define P_N %d\n#define P_RHO_S %d\n#define P_INVN2 %d\n",
+                  P_L, P_SRC, P_WMIN, P_AREA, P_A, P_RHO_D, P_DR, P_KD, P_N, P_RHO_S, P_INVN2);
         sb_printf(&b, "#define IP_NDET %d\n#define IP_K %d\n#define IP_ABSORBING %d\n"
                       "#define IP_MODEL %d\n#define IP_T %d\n",
                   IP_NDET, IP_K, IP_ABSORBING, IP_MODEL, IP_T);
@@ -613,7 +614,8 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     for (int f = 0; f < 6; f++) sb_real(&b, d, k->area[f]), sb_printf(&b, f < 5 ? ", " : "};\n");
     struct { const char *c, *a; const double *v; } rm[] = {
         { "S_M_A", "S_MA", k->a }, { "S_M_RHO_D", "S_MRHO_D", k->rho_d }, { "S_M_DR", "S_MDR", k->dr },
-        { "S_M_KD", "S_MKD", k->kd }, { "S_M_N", "S_MN", k->n }, { "S_M_RHO_S", "S_MRHO_S", k->rho_s } };
+        { "S_M_KD", "S_MKD", k->kd }, { "S_M_N", "S_MN", k->n }, { "S_M_RHO_S", "S_MRHO_S", k->rho_s },
+        { "S_M_INVN2", "S_MINVN2", k->invn2 } };
     for (size_t i = 0; i < sizeof rm / sizeof *rm; i++) {
         if (const_mat) {
             sb_printf(&b, "#define %s ", rm[i].c);
@@ -703,6 +705,7 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
         P[P_KD + f] = k->kd[f];
         P[P_N + f] = k->n[f];
         P[P_RHO_S + f] = k->rho_s[f];
+        P[P_INVN2 + f] = k->invn2[f];
         IP[IP_MODEL + f] = k->model[f];
         IP[IP_T + f] = (cl_int)k->T[f];
     }
@@ -816,6 +819,8 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
     e->local = o->local_size ? o->local_size : (gpu ? 64 : 8);
     e->hpw = gpu ? 2 : 16;
+    if (getenv("POLMC_CL_HPW")) e->hpw = (uint32_t)atoi(getenv("POLMC_CL_HPW"));
+    if (e->hpw < 1) e->hpw = 1;
     e->launch_fixed = o->launch_size;
     if (e->launch_fixed > MAX_LAUNCH) e->launch_fixed = MAX_LAUNCH;
     size_t maxwg = 0;

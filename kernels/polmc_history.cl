@@ -109,6 +109,7 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_DR(f) (P[P_DR + (f)])
 #define MAT_KD(f) (P[P_KD + (f)])
 #define MAT_N(f) (P[P_N + (f)])
+#define MAT_INVN2(f) (P[P_INVN2 + (f)])
 #define MAT_RHO_S(f) (P[P_RHO_S + (f)])
 #define MAT_MODEL(f) (IP[IP_MODEL + (f)])
 #define MAT_T(f) ((uint)IP[IP_T + (f)])
@@ -134,6 +135,7 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_DR(f) S_M_DR
 #define MAT_KD(f) S_M_KD
 #define MAT_N(f) S_M_N
+#define MAT_INVN2(f) S_M_INVN2
 #define MAT_RHO_S(f) S_M_RHO_S
 #define MAT_MODEL(f) S_M_MODEL
 #define MAT_T(f) S_M_T
@@ -143,6 +145,7 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_DR(f) (S_MDR[f])
 #define MAT_KD(f) (S_MKD[f])
 #define MAT_N(f) (S_MN[f])
+#define MAT_INVN2(f) (S_MINVN2[f])
 #define MAT_RHO_S(f) (S_MRHO_S[f])
 #define MAT_MODEL(f) (S_MMODEL[f])
 #define MAT_T(f) (S_MT[f])
@@ -329,6 +332,36 @@ static inline realv face_sel(real m0, real m1, real m2, real m3, real m4, real m
 #endif
 
 typedef struct { realv pol, sca, polK, scaK; } image_sums;
+typedef struct { realv A, B, C; } fblockv;
+
+/* The Fresnel block for all lanes (specular_block), with one division:
+ * r_s = (c − n c_t)/(c + n c_t) and r_p = (n c − c_t)/(n c + c_t) over the
+ * common denominator; 1/n² comes from the host.  Rounding differs from the
+ * reference's by an ulp or two. */
+static inline fblockv fresnel_v(realv cos_i, realv n, realv inv_n2)
+{
+    realv sin2_i = (real)1 - cos_i * cos_i;
+    realv cos_t = sqrt((real)1 - sin2_i * inv_n2);
+    realv nct = n * cos_t, nci = n * cos_i;
+    realv d1 = cos_i + nct, d2 = nci + cos_t;
+    realv inv = (real)1 / (d1 * d2);
+    realv rs = ((cos_i - nct) * d2) * inv;
+    realv rp = ((nci - cos_t) * d1) * inv;
+    fblockv M;
+    M.A = (real)0.5 * (rp * rp + rs * rs);
+    M.B = (real)0.5 * (rp * rp - rs * rs);
+    M.C = rs * rp;
+    return M;
+}
+
+static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)
+{
+    realv kk = rho_s / M.A;
+    M.A = select(M.A, rho_s, norm);
+    M.B = select(M.B, M.B * kk, norm);
+    M.C = select(M.C, M.C * kk, norm);
+    return M;
+}
 
 /* Image chains from p (on face axis pa, plane side pside, normal sgn·e_pa) to
  * all lanes (polmc_image_chains): the same images in the same order, the same
@@ -338,13 +371,17 @@ typedef struct { realv pol, sca, polK, scaK; } image_sums;
  * of each axis come in increasing distance; at each step the axis with the
  * nearest next crossing reflects (ties: the lower axis, as the reference's
  * stable sort).  The incidence cosine on an axis-a face is |v_a| = |u_a|
- * throughout, exactly the reference's −N·l.  The Stokes rotation between two
- * reflections is computed from the two planes' s-vectors, s̃ = v × e_a,
- * unnormalised: the reference's e = p' = s × l' and next p = s_next × l'
- * give c = s·s_next and s = (s × s_next)·l', and cos 2φ, sin 2φ are
- * invariant under scaling and sign of s̃ (c, s scale together).  V never
- * feeds back into I, and the first rotation acts on (1,0,0,0), so the state
- * is (I, Q, U) and the first reflection needs no rotation. */
+ * throughout, exactly the reference's −N·l, so with one material the
+ * Fresnel block of each axis is computed once per image; the final folded
+ * direction (u with the components of odd index count negated) is known
+ * before the chain, so images that no detector faces are skipped early.  The
+ * Stokes rotation between two reflections is computed from the two planes'
+ * s-vectors, s̃ = v × e_a, unnormalised: the reference's e = p' = s × l' and
+ * next p = s_next × l' give c = s·s_next and s = (s × s_next)·l', and
+ * cos 2φ, sin 2φ are invariant under scaling and sign of s̃ (c, s scale
+ * together).  V never feeds back into I, and the first rotation acts on
+ * (1,0,0,0), so the state is (I, Q, U) and the first reflection needs no
+ * rotation. */
 static image_sums image_chains(const real *p, int pa, int pside, real sgn, const detv *d SC_DECL)
 {
     image_sums r = { RV(0), RV(0), RV(0), RV(0) };
@@ -354,7 +391,8 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
         for (int j = -K + ai; j <= K - ai; j++) {
             int aj = abs(j);
             for (int k = -K + ai + aj; k <= K - ai - aj; k++) {
-                int order = ai + aj + abs(k);
+                int ak = abs(k);
+                int order = ai + aj + ak;
                 if (order == 0) continue;
                 int idx[3] = { i, j, k };
                 /* Behind the emitter for every detector: the reference skips
@@ -383,88 +421,93 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
                     int need_pos = (n > 0) == (n % 2 == 0);
                     ok &= need_pos ? (ra > 0) : (ra < L);
                 }
+                /* cos_d with the final folded direction (the chain flips
+                 * component a exactly |idx_a| times; negation is exact) */
+                realv f0 = (ai & 1) ? -u0 : u0, f1 = (aj & 1) ? -u1 : u1, f2 = (ak & 1) ? -u2 : u2;
+                realv cos_d = -(d->nx * f0 + d->ny * f1 + d->nz * f2);
+                ok &= cos_d > 0;
                 if (!any(ok)) continue;
 
+#if CONST_MAT
+                /* the block of each reflecting axis, once */
+                fblockv F0, F1, F2;
+                const realv nn = RV(MAT_N(0)), in2 = RV(MAT_INVN2(0));
+                const maskv normm = MV(MAT_MODEL(0) == 1 ? -1 : 0);
+                if (ai) {
+                    F0 = fresnel_v(fmin(fabs(u0), RV(1)), nn, in2);
+                    if (MAT_MODEL(0) == 1) F0 = normalize_block(F0, RV(MAT_RHO_S(0)), normm);
+                }
+                if (aj) {
+                    F1 = fresnel_v(fmin(fabs(u1), RV(1)), nn, in2);
+                    if (MAT_MODEL(0) == 1) F1 = normalize_block(F1, RV(MAT_RHO_S(0)), normm);
+                }
+                if (ak) {
+                    F2 = fresnel_v(fmin(fabs(u2), RV(1)), nn, in2);
+                    if (MAT_MODEL(0) == 1) F2 = normalize_block(F2, RV(MAT_RHO_S(0)), normm);
+                }
+                const real af = MAT_A(0);
+#endif
                 /* Follow the chain in every lane. */
                 realv I = RV(1), Q = RV(0), U = RV(0), w = RV(1);
                 realv v0 = u0, v1 = u1, v2 = u2;
                 realv sp0 = RV(0), sp1 = RV(0), sp2 = RV(0);
-                maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(abs(k));
+                maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(ak);
                 /* Next crossing per axis: planes m·L, m from 1 upwards
-                 * (index > 0) or from 0 downwards (index < 0). */
-                int m0i = i > 0 ? 1 : 0, m1i = j > 0 ? 1 : 0, m2i = k > 0 ? 1 : 0;
-                int st0 = i > 0 ? 1 : -1, st1 = j > 0 ? 1 : -1, st2 = k > 0 ? 1 : -1;
-                realv t0 = ((real)m0i * LSIZE(0) - p[0]) / u0;
-                realv t1 = ((real)m1i * LSIZE(1) - p[1]) / u1;
-                realv t2 = ((real)m2i * LSIZE(2) - p[2]) / u2;
+                 * (index > 0) or from 0 downwards (index < 0); only the
+                 * order of the crossings matters (and, for a black disk,
+                 * where they are), so 1/u replaces the reference's division. */
+                const int m0i = i > 0 ? 1 : 0, m1i = j > 0 ? 1 : 0, m2i = k > 0 ? 1 : 0;
+                const int st0 = i > 0 ? 1 : -1, st1 = j > 0 ? 1 : -1, st2 = k > 0 ? 1 : -1;
+                realv iu0 = RV(0), iu1 = RV(0), iu2 = RV(0);
+                realv t0 = RV(R_HUGE), t1 = RV(R_HUGE), t2 = RV(R_HUGE);
+                if (ai) iu0 = (real)1 / u0, t0 = ((real)m0i * LSIZE(0) - p[0]) * iu0;
+                if (aj) iu1 = (real)1 / u1, t1 = ((real)m1i * LSIZE(1) - p[1]) * iu1;
+                if (ak) iu2 = (real)1 / u2, t2 = ((real)m2i * LSIZE(2) - p[2]) * iu2;
                 maskv c0 = MV(0), c1 = MV(0), c2 = MV(0);   /* crossings consumed per axis */
+                const int naxes = (ai != 0) + (aj != 0) + (ak != 0);
                 for (int rr = 0; rr < order; rr++) {
-                    realv T0 = select(RV(R_HUGE), t0, rem0 > 0);
-                    realv T1 = select(RV(R_HUGE), t1, rem1 > 0);
-                    realv T2 = select(RV(R_HUGE), t2, rem2 > 0);
-                    maskv isx = (T0 <= T1) & (T0 <= T2);
-                    maskv isy = ~isx & (T1 <= T2);
-                    maskv isz = ~isx & ~isy;
-                    /* a guard: a lane with no finite crossing left (invalid
-                     * anyway) must not pick an exhausted axis */
-                    isz &= rem2 > 0;
+                    maskv isx, isy, isz;
+                    if (naxes == 1) {
+                        isx = MV(ai ? -1 : 0), isy = MV(aj ? -1 : 0), isz = MV(ak ? -1 : 0);
+                    } else {
+                        realv T0 = select(RV(R_HUGE), t0, rem0 > 0);
+                        realv T1 = select(RV(R_HUGE), t1, rem1 > 0);
+                        realv T2 = select(RV(R_HUGE), t2, rem2 > 0);
+                        isx = (T0 <= T1) & (T0 <= T2) & (rem0 > 0);
+                        isy = ~isx & (T1 <= T2) & (rem1 > 0);
+                        isz = ~isx & ~isy & (rem2 > 0);
+                    }
                     realv va = select(select(v2, v1, isy), v0, isx);
                     maskv side = va > 0;
-                    realv cos_i = fabs(va);
-                    cos_i = select(cos_i, RV(1), cos_i > 1);
 #if CONST_MAT
-                    real af = MAT_A(0);
-                    realv n = RV(MAT_N(0));
+                    realv A = select(select(F2.A, F1.A, isy), F0.A, isx);
+                    realv B = select(select(F2.B, F1.B, isy), F0.B, isx);
+                    realv C = select(select(F2.C, F1.C, isy), F0.C, isx);
 #else
                     maskv fv = select(select(MV(4), MV(2), isy), MV(0), isx) + (side & 1);
                     realv af = FACE_SEL(MAT_A, fv);
-                    realv n = FACE_SEL(MAT_N, fv);
+                    fblockv F = fresnel_v(fmin(fabs(va), RV(1)), FACE_SEL(MAT_N, fv),
+                                          FACE_SEL(MAT_INVN2, fv));
+                    maskv norm = FACE_SEL(MODEL_R, fv) == 1;
+                    if (any(norm)) F = normalize_block(F, FACE_SEL(MAT_RHO_S, fv), norm);
+                    realv A = F.A, B = F.B, C = F.C;
 #endif
 #if POLMC_GENERIC || S_ABSORBING
                     if (ABSORBING) {
                         /* a reflection inside the black source disk blocks the chain */
                         maskv on_ceil = isz & side;
                         if (any(on_ceil & ok)) {
-                            realv tz = t2;
-                            realv x0 = fold_v(p[0] + tz * u0, LSIZE(0));
-                            realv x1 = fold_v(p[1] + tz * u1, LSIZE(1));
+                            realv x0 = fold_v(p[0] + t2 * u0, LSIZE(0));
+                            realv x1 = fold_v(p[1] + t2 * u1, LSIZE(1));
                             realv dx = x0 - SRC_X, dy = x1 - SRC_Y;
                             ok &= ~(on_ceil & (dx * dx + dy * dy <= SRC_R * SRC_R));
                         }
                     }
 #endif
-                    /* Fresnel block (specular_block, per lane) */
-                    realv sin2_i = (real)1 - cos_i * cos_i;
-                    realv cos_t = sqrt((real)1 - sin2_i / (n * n));
-                    realv rs = (cos_i - n * cos_t) / (cos_i + n * cos_t);
-                    realv rp = (n * cos_i - cos_t) / (n * cos_i + cos_t);
-                    realv A = (real)0.5 * (rp * rp + rs * rs);
-                    realv B = (real)0.5 * (rp * rp - rs * rs);
-                    realv C = rs * rp;
-#if CONST_MAT
-                    if (MAT_MODEL(0) == 1) {
-                        realv kk = MAT_RHO_S(0) / A;
-                        A = RV(MAT_RHO_S(0));
-                        B *= kk;
-                        C *= kk;
-                    }
-#else
-                    {
-                        maskv norm = FACE_SEL(MODEL_R, fv) == 1;
-                        if (any(norm)) {
-                            realv rho_s = FACE_SEL(MAT_RHO_S, fv);
-                            realv kk = rho_s / A;
-                            A = select(A, rho_s, norm);
-                            B = select(B, B * kk, norm);
-                            C = select(C, C * kk, norm);
-                        }
-                    }
-#endif
                     /* s̃ = v × e_a */
-                    realv s0 = select(select(v1, RV(0), isy), RV(0), isx);
+                    realv s0 = select(select(v1, -v2, isy), RV(0), isx);
                     realv s1 = select(select(-v0, RV(0), isy), v2, isx);
                     realv s2 = select(select(RV(0), v0, isy), -v1, isx);
-                    s0 = select(s0, -v2, isy);
                     if (rr > 0) {
                         realv cc = sp0 * s0 + sp1 * s1 + sp2 * s2;
                         realv x0 = sp1 * s2 - sp2 * s1;
@@ -472,10 +515,10 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
                         realv x2 = sp0 * s1 - sp1 * s0;
                         realv ss = x0 * v0 + x1 * v1 + x2 * v2;
                         realv r2 = cc * cc + ss * ss;
-                        maskv deg = !(r2 > 0);
-                        r2 = select(r2, RV(1), deg);
-                        realv cos2 = select((cc * cc - ss * ss) / r2, RV(1), deg);
-                        realv sin2 = select(2 * cc * ss / r2, RV(0), deg);
+                        maskv deg = !(r2 > 0);   /* normal incidence: no rotation */
+                        realv ir2 = (real)1 / select(r2, RV(1), deg);
+                        realv cos2 = select((cc * cc - ss * ss) * ir2, RV(1), deg);
+                        realv sin2 = select((2 * cc * ss) * ir2, RV(0), deg);
                         realv Qr = cos2 * Q + sin2 * U;
                         U = -sin2 * Q + cos2 * U;
                         Q = Qr;
@@ -491,16 +534,17 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
                     v0 = select(v0, -v0, isx);
                     v1 = select(v1, -v1, isy);
                     v2 = select(v2, -v2, isz);
-                    rem0 -= isx & 1, rem1 -= isy & 1, rem2 -= isz & 1;
-                    c0 += isx & 1, c1 += isy & 1, c2 += isz & 1;
-                    if (rr + 1 < order) {
-                        t0 = ((CONVERT_REALV(c0 * st0 + m0i)) * LSIZE(0) - p[0]) / u0;
-                        t1 = ((CONVERT_REALV(c1 * st1 + m1i)) * LSIZE(1) - p[1]) / u1;
-                        t2 = ((CONVERT_REALV(c2 * st2 + m2i)) * LSIZE(2) - p[2]) / u2;
+                    if (naxes > 1 && rr + 1 < order) {
+                        rem0 -= isx & 1, rem1 -= isy & 1, rem2 -= isz & 1;
+                        c0 += isx & 1, c1 += isy & 1, c2 += isz & 1;
+                        if (ai) t0 = select(t0, (CONVERT_REALV(c0 * st0 + m0i) * LSIZE(0) - p[0]) * iu0, isx);
+                        if (aj) t1 = select(t1, (CONVERT_REALV(c1 * st1 + m1i) * LSIZE(1) - p[1]) * iu1, isy);
+                        if (ak) t2 = select(t2, (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2, isz);
+                    } else if (ABSORBING && ak && rr + 1 < order) {
+                        c2 += isz & 1;
+                        t2 = (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2;
                     }
                 }
-                realv cos_d = -(d->nx * v0 + d->ny * v1 + d->nz * v2);
-                ok &= cos_d > 0;
                 realv g = cos_p * cos_d / D2;
                 realv cp = select(RV(0), I * g, ok), cs = select(RV(0), w * g, ok);
                 r.pol += cp;
