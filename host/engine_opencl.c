@@ -15,7 +15,7 @@
  * Accumulation: exact 128-bit fixed point (why: see the kernel's header).
  * The unit of slot s is 2^-E_s with E_s = S − e_s, where 2^e_s is a power of
  * two at or above the largest single contribution to that score and S is 64
- * for sums and 57 for squares and cross moments (choose_scales()).  The bound
+ * for sums and 61 for squares and cross moments (choose_scales()).  The bound
  * behind e_s, in units of Φ (weights never exceed Φ: reflection only lowers
  * them, and roulette raises them to w_min = threshold·Φ <= Φ):
  *   detector scores: one contribution (direct, local estimate, one image) is
@@ -26,8 +26,8 @@
  *   face averages: I/A_f per hit; absorbed flux: at most I per hit.
  * A history makes at most R = (1 + #images)·(1 + max_events) contributions
  * (R = 6.3e6 < 2^23 for the defaults), so |x| < 2^(e_s + log2 R) and, with
- * S reduced where needed, every scaled score stays below 2^XLIM = 2^104: the
- * sum of a launch of at most 2^22 histories fits in 127 bits.  The kernel
+ * S reduced where needed, every scaled score stays below 2^XLIM = 2^108: the
+ * sum of a launch of at most 2^18 histories fits in 127 bits.  The kernel
  * still checks every score against 2^XLIM (and for NaN) and counts
  * violations, which fail the run: nothing saturates silently.
  *
@@ -57,10 +57,10 @@ static const double PI = 3.14159265358979323846;
 #define DSLOTS 19           /* 9 sums, 9 squares, 1 cross per detector lane */
 #define FG_NCHAN 27         /* 24 face channels, global ABS_POL, ABS_SCA, EVENTS */
 #define FG_EVENTS 26
-#define XLIM 104            /* |scaled score| < 2^XLIM */
-#define MAX_LAUNCH (1u << 22)   /* histories per launch: 2^22·2^XLIM < 2^127 */
+#define XLIM 108            /* |scaled score| < 2^XLIM */
+#define MAX_LAUNCH (1u << 18)   /* histories per launch: 2^18·2^XLIM < 2^127 */
 #define S_SUM 64
-#define S_SQ 57
+#define S_SQ 61
 
 /* ---- error reporting -------------------------------------------------------- */
 
@@ -762,6 +762,16 @@ static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errl
     return 0;
 }
 
+/* A positive integer from the environment, else def. */
+static uint64_t env_count(const char *name, uint64_t def)
+{
+    const char *v = getenv(name);
+    if (!v || !*v) return def;
+    char *end;
+    unsigned long long x = strtoull(v, &end, 10);
+    return (*end || x == 0 || x > (1ULL << 32)) ? def : (uint64_t)x;
+}
+
 polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char *err, size_t errlen)
 {
     polmc_cl_options def;
@@ -817,11 +827,12 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     clGetDeviceInfo(e->dev, CL_DEVICE_TYPE, sizeof type, &type, NULL);
     clGetDeviceInfo(e->dev, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof cu, &cu, NULL);
     int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
-    e->local = o->local_size ? o->local_size : (gpu ? 64 : 8);
-    e->hpw = gpu ? 2 : 16;
-    if (getenv("POLMC_CL_HPW")) e->hpw = (uint32_t)atoi(getenv("POLMC_CL_HPW"));
-    if (e->hpw < 1) e->hpw = 1;
-    e->launch_fixed = o->launch_size;
+    /* Tuning knobs (and the determinism tests' handles): POLMC_CL_LOCAL_SIZE,
+     * POLMC_CL_LAUNCH_SIZE, POLMC_CL_HPW (histories per work-item) apply
+     * where the options leave the choice to the engine. */
+    e->local = o->local_size ? o->local_size : env_count("POLMC_CL_LOCAL_SIZE", gpu ? 64 : 8);
+    e->hpw = (uint32_t)env_count("POLMC_CL_HPW", gpu ? 2 : 16);
+    e->launch_fixed = o->launch_size ? o->launch_size : env_count("POLMC_CL_LAUNCH_SIZE", 0);
     if (e->launch_fixed > MAX_LAUNCH) e->launch_fixed = MAX_LAUNCH;
     size_t maxwg = 0;
     clGetDeviceInfo(e->dev, CL_DEVICE_MAX_WORK_GROUP_SIZE, sizeof maxwg, &maxwg, NULL);

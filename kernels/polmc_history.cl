@@ -37,7 +37,7 @@
  * result does not depend on the local size, on how many histories a
  * work-item takes, on the launch split or on the order the atomics land in:
  * bitwise identical tallies.  The unit 2^-E_s is 2^-64 of a power-of-two
- * scale of the score (2^-57 for squares), finer than the ulp of any float
+ * scale of the score (2^-61 for squares), finer than the ulp of any float
  * score above 2^-40 of that scale, so the conversion is exact for every
  * score that matters and the accumulated sum is the exact sum of the
  * per-history float scores (no accumulation error at 10^9 histories or any

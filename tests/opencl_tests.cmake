@@ -1,1 +1,59 @@
-# OpenCL engine tests (see cmake/opencl_engine.cmake)
+# OpenCL engine tests (see cmake/opencl_engine.cmake).  Without an OpenCL
+# device every one of them exits 77, which CTest reports as skipped (with the
+# reason on stdout), never as passed.  The kernels they build are few (PoCL
+# caches them in ~/.cache/pocl): specialised for the paper's room at a = 0,
+# 0.6, 1, fresnel-normalized, the varied scene, the black room, the generic
+# kernel, and double precision for two scenes.
+function(polmc_cl_test name)
+  if(NOT TARGET ${name})
+    add_executable(${name} ${name}.c)
+    target_link_libraries(${name} PRIVATE polmc_core polmc_opencl)
+  endif()
+  set(testname ${name})
+  if(ARGN)
+    string(REPLACE ";" "_" suffix "${ARGN}")
+    set(testname ${name}_${suffix})
+  endif()
+  add_test(NAME ${testname} COMMAND ${name} ${ARGN})
+  set_tests_properties(${testname} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endfunction()
+
+# history by history against the reference
+polmc_cl_test(test_opencl_history a0)
+polmc_cl_test(test_opencl_history a0.6)
+polmc_cl_test(test_opencl_history a1)
+polmc_cl_test(test_opencl_history varied)
+polmc_cl_test(test_opencl_history double)
+# independent seeds within 4 SE, exact answers
+polmc_cl_test(test_opencl_stats)
+# specialised == generic, bitwise
+polmc_cl_test(test_opencl_generic)
+# bitwise identical tallies for any local size / launch split / call split
+polmc_cl_test(test_opencl_determinism)
+# exact fixed-point accumulation
+polmc_cl_test(test_opencl_accum)
+
+# `polmc check` exit codes, and the CLI's JSON bitwise independent of the
+# local size and launch split.  A missing device skips (77).
+set(_polmc $<TARGET_FILE:polmc>)
+set(_nodev "$0 devices >/dev/null 2>&1 || { echo 'SKIP: no OpenCL device'; exit 77; }")
+add_test(NAME opencl_check_agrees
+  COMMAND sh -c "${_nodev}; $0 check --photons 3000" ${_polmc})
+add_test(NAME opencl_check_detects_disagreement
+  COMMAND sh -c "${_nodev}; $0 check --photons 500 --tolerance 1e-12; test $? -eq 1" ${_polmc})
+add_test(NAME opencl_check_bad_input
+  COMMAND sh -c "$0 check --photons lots; test $? -eq 2" ${_polmc})
+add_test(NAME opencl_check_no_such_device
+  COMMAND sh -c "${_nodev}; $0 check --photons 100 --device 999; test $? -eq 3" ${_polmc})
+add_test(NAME opencl_devices_lists
+  COMMAND sh -c "${_nodev}; $0 devices | grep -q 'device 0:'" ${_polmc})
+add_test(NAME opencl_run_json_deterministic
+  COMMAND sh -c "${_nodev}; d=$(mktemp -d) || exit 1; \
+POLMC_CL_LOCAL_SIZE=3 POLMC_CL_LAUNCH_SIZE=777 $0 run --photons 20000 --quiet --json $d/a.json || exit 1; \
+POLMC_CL_LOCAL_SIZE=32 POLMC_CL_HPW=5 $0 run --photons 20000 --quiet --json $d/b.json || exit 1; \
+grep -q '\"engine\":.*\"opencl\"' $d/a.json || exit 1; \
+for f in a b; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; \
+cmp $d/a.txt $d/b.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
+set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement
+  opencl_check_no_such_device opencl_devices_lists opencl_run_json_deterministic
+  PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -1,0 +1,106 @@
+/* Determinism: the same seed and histories give bitwise identical tallies
+ * whatever the local work size, the histories per work-item, the launch
+ * size, and the way the histories are divided among polmc_cl_run calls
+ * (the engine accumulates exact integers and converts them once).  Also:
+ * an engine resumes correctly after the tally was touched by someone else.
+ * Exit 77 (skip) without an OpenCL device. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "check.h"
+#include "engine_opencl.h"
+#include "engine_reference.h"
+#include "fixture.h"
+
+static int same_tally(const polmc_tally *a, const polmc_tally *b)
+{
+    size_t bytes = (size_t)a->nchan * sizeof(double);
+    return a->histories == b->histories && a->truncated == b->truncated &&
+           !memcmp(a->sum, b->sum, bytes) && !memcmp(a->sumsq, b->sumsq, bytes) &&
+           !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof(double));
+}
+
+/* Runs [0, n) in the calls given by cuts (ascending, ending with n). */
+static int run_split(const polmc_scene *s, size_t local, uint64_t launch, const char *hpw,
+                     const uint64_t *cuts, int ncuts, polmc_tally *t)
+{
+    char err[1024];
+    if (hpw) setenv("POLMC_CL_HPW", hpw, 1);
+    else unsetenv("POLMC_CL_HPW");
+    polmc_cl_options o;
+    memset(&o, 0, sizeof o);
+    o.local_size = local;
+    o.launch_size = launch;
+    polmc_cl *e = polmc_cl_create(s, &o, err, sizeof err);
+    CHECK(e != NULL, "%s", err);
+    if (!e) return -1;
+    uint64_t at = 0;
+    for (int i = 0; i < ncuts; i++) {
+        int rc = polmc_cl_run(e, 42, at, cuts[i] - at, t, err, sizeof err);
+        CHECK(rc == 0, "%s", err);
+        at = cuts[i];
+    }
+    polmc_cl_free(e);
+    unsetenv("POLMC_CL_HPW");
+    return 0;
+}
+
+int main(void)
+{
+    if (!polmc_cl_available()) {
+        printf("SKIP: no OpenCL device (install an OpenCL driver, e.g. pocl-opencl-icd)\n");
+        return 77;
+    }
+    polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+    const uint64_t N = 30000;
+    polmc_tally t[4];
+    for (int i = 0; i < 4; i++) polmc_tally_init(&t[i], s.ndet);
+    uint64_t one[] = { N };
+    uint64_t three[] = { 7777, 20000, N };
+    uint64_t many[] = { 1, 2, 1000, 1001, 12345, 29999, N };
+    run_split(&s, 0, 0, NULL, one, 1, &t[0]);          /* the engine's choices */
+    run_split(&s, 1, 4096, "1", one, 1, &t[1]);        /* 1 history per work-item, groups of 1 */
+    run_split(&s, 7, 1000, "3", three, 3, &t[2]);      /* odd sizes, three calls */
+    run_split(&s, 64, 0, "64", many, 7, &t[3]);        /* big groups, seven calls */
+    for (int i = 1; i < 4; i++)
+        CHECK(same_tally(&t[0], &t[i]), "variant %d differs from the default run (E_pol det 0: %.17g vs %.17g)",
+              i, t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)], t[i].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
+    printf("4 ways (local 8/1/7/64, histories per work-item 16/1/3/64, launch auto/4096/1000/auto, "
+           "1/1/3/7 calls): %s; sum of E_pol(det 0) = %.17g\n",
+           same_tally(&t[0], &t[1]) && same_tally(&t[0], &t[2]) && same_tally(&t[0], &t[3])
+               ? "bitwise identical" : "DIFFERENT",
+           t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
+
+    /* A tally touched between calls: the engine must add on top of it, not
+     * overwrite it.  Reference histories [0, 100) + opencl [100, 200) must
+     * equal reference [0,100) added to a fresh opencl [100, 200). */
+    {
+        char err[1024];
+        polmc_cl_options o;
+        memset(&o, 0, sizeof o);
+        polmc_cl *e = polmc_cl_create(&s, &o, err, sizeof err);
+        CHECK(e != NULL, "%s", err);
+        polmc_tally a, b, r;
+        polmc_tally_init(&a, s.ndet);
+        polmc_tally_init(&b, s.ndet);
+        polmc_tally_init(&r, s.ndet);
+        CHECK(polmc_cl_run(e, 42, 0, 100, &a, err, sizeof err) == 0, "%s", err);
+        polmc_reference_run(&s, 42, 100, 100, &a);   /* someone else adds to a */
+        CHECK(polmc_cl_run(e, 42, 200, 100, &a, err, sizeof err) == 0, "%s", err);
+        CHECK(a.histories == 300, "histories %llu", (unsigned long long)a.histories);
+        CHECK(polmc_cl_run(e, 42, 0, 100, &b, err, sizeof err) == 0, "%s", err);
+        CHECK(polmc_cl_run(e, 42, 200, 100, &r, err, sizeof err) == 0, "%s", err);
+        polmc_reference_run(&s, 42, 100, 100, &b);
+        polmc_tally_add(&b, &r);
+        int c = polmc_chan_det(3, POLMC_D_TOT_POL);
+        CHECK(fabs(a.sum[c] - b.sum[c]) <= 1e-12 * fabs(b.sum[c]), "resumed tally %.17g vs %.17g",
+              a.sum[c], b.sum[c]);
+        polmc_tally_free(&a);
+        polmc_tally_free(&b);
+        polmc_tally_free(&r);
+        polmc_cl_free(e);
+    }
+    for (int i = 0; i < 4; i++) polmc_tally_free(&t[i]);
+    polmc_scene_free(&s);
+    return check_finish("test_opencl_determinism");
+}

@@ -1,0 +1,189 @@
+/* History by history: the OpenCL engine against the reference on the same
+ * seed and the same histories (SPEC §7).  Every tally channel (per detector:
+ * direct, images, diffuse, highest image order, totals; per face: E_avg and
+ * absorbed; absorbed total, events) must agree to 1e-4 relative, and the
+ * sums of squares too.  The engines differ only by rounding (float kernel,
+ * double reference; PoCL's sin/log/acos differ from glibc's by an ulp), so
+ * the differences are ~1e-7; a logic error gives differences of the order of
+ * the statistical error (1e-3 and more).  In double precision the bound is
+ * 1e-9 for the sums; the squares then show the resolution of their fixed
+ * point, 2^-61 of the detector's scale σ² (σ ≈ 1/(π h²), see
+ * engine_opencl.c): the highest-order image scores of a history can be 1e-6 σ
+ * and below, their squares keep only some 20 bits, and the sum of squares of
+ * that channel differs by ~1e-8 (float cannot see this: its own squares are
+ * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | double.
+ * Exit 77 (skip) without an OpenCL device. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "check.h"
+#include "engine_opencl.h"
+#include "engine_reference.h"
+#include "fixture.h"
+#include "runner.h"
+
+static double rel(double a, double b)
+{
+    double m = fmax(fabs(a), fabs(b));
+    return m == 0 ? 0 : fabs(a - b) / m;
+}
+
+/* A scene with every feature the paper's room lacks: per-face materials
+ * (a = 0 on one wall, fresnel-normalized on the floor, another index on the
+ * ceiling), a black source disk, a non-cubic room, 17 detectors (two vector
+ * chunks) on the floor, on a wall, on a work plane and tilted in the room. */
+static polmc_scene varied_scene(void)
+{
+    polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+    s.size[0] = 1.3, s.size[1] = 0.9, s.size[2] = 0.8;
+    s.source.center[0] = 0.6, s.source.center[1] = 0.45, s.source.center[2] = 0.8;
+    s.source.radius = 0.1;
+    s.source.absorbing = 1;
+    s.face[POLMC_WALL_X0].a = 0;
+    s.face[POLMC_WALL_X1].rho_d = 0.8, s.face[POLMC_WALL_X1].a = 0.3;
+    s.face[POLMC_WALL_Y0].a = 1.0, s.face[POLMC_WALL_Y0].n = 1.7;
+    s.face[POLMC_FLOOR].model = POLMC_FRESNEL_NORMALIZED, s.face[POLMC_FLOOR].rho_s = 0.5;
+    s.face[POLMC_FLOOR].rho_d = 0.3, s.face[POLMC_FLOOR].a = 0.5;
+    s.face[POLMC_CEILING].n = 2.0, s.face[POLMC_CEILING].a = 0.8;
+    double pos[17][3], nrm[17][3];
+    double r3 = 1 / sqrt(3.0);
+    for (int i = 0; i < 17; i++) {
+        if (i < 6) {          /* floor, facing up */
+            pos[i][0] = 0.1 + 0.2 * i, pos[i][1] = 0.3, pos[i][2] = 0;
+            nrm[i][0] = 0, nrm[i][1] = 0, nrm[i][2] = 1;
+        } else if (i < 10) {  /* work plane at 0.5 m */
+            pos[i][0] = 0.2 + 0.3 * (i - 6), pos[i][1] = 0.6, pos[i][2] = 0.5;
+            nrm[i][0] = 0, nrm[i][1] = 0, nrm[i][2] = 1;
+        } else if (i < 13) {  /* on wall_x0, facing +x */
+            pos[i][0] = 0, pos[i][1] = 0.2 + 0.25 * (i - 10), pos[i][2] = 0.4;
+            nrm[i][0] = 1, nrm[i][1] = 0, nrm[i][2] = 0;
+        } else {              /* tilted, inside */
+            pos[i][0] = 0.3 + 0.2 * (i - 13), pos[i][1] = 0.5, pos[i][2] = 0.3;
+            nrm[i][0] = r3, nrm[i][1] = (i % 2 ? -r3 : r3), nrm[i][2] = -r3;
+        }
+    }
+    fixture_set_detectors(&s, 17, (const double(*)[3])pos, (const double(*)[3])nrm);
+    s.image_order = 2;
+    return s;
+}
+
+static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t seed, double tol,
+                   const polmc_cl_options *o)
+{
+    double tolq = o->double_precision ? 1e-7 : tol;
+    char err[1024];
+    polmc_tally tr, tc;
+    polmc_tally_init(&tr, s->ndet);
+    polmc_tally_init(&tc, s->ndet);
+    polmc_cl *cl = polmc_cl_create(s, o, err, sizeof err);
+    CHECK(cl != NULL, "%s: %s", label, err);
+    if (!cl) return 1;
+    double t0 = polmc_now();
+    polmc_reference_run(s, seed, 0, n, &tr);
+    double t1 = polmc_now();
+    int rc = polmc_cl_run(cl, seed, 0, n, &tc, err, sizeof err);
+    double t2 = polmc_now();
+    CHECK(rc == 0, "%s: %s", label, err);
+    CHECK(tr.histories == tc.histories && tr.truncated == tc.truncated,
+          "%s: histories %llu/%llu, capped %llu/%llu", label, (unsigned long long)tr.histories,
+          (unsigned long long)tc.histories, (unsigned long long)tr.truncated,
+          (unsigned long long)tc.truncated);
+    /* the worst relative difference per kind of channel */
+    static const char *dnames[POLMC_D_NCHAN] = { "direct", "img_pol", "img_sca", "dif_pol", "dif_sca",
+                                                 "imgK_pol", "imgK_sca", "tot_pol", "tot_sca" };
+    static const char *fnames[POLMC_F_NCHAN] = { "inc_pol", "inc_sca", "abs_pol", "abs_sca" };
+    static const char *gnames[POLMC_G_NCHAN] = { "abs_total_pol", "abs_total_sca", "events" };
+    double wd[POLMC_D_NCHAN] = { 0 }, wdq[POLMC_D_NCHAN] = { 0 }, wf[POLMC_F_NCHAN] = { 0 },
+           wg[POLMC_G_NCHAN] = { 0 }, wq = 0, wc = 0;
+    for (int d = 0; d < s->ndet; d++) {
+        for (int c = 0; c < POLMC_D_NCHAN; c++) {
+            int ch = polmc_chan_det(d, c);
+            wd[c] = fmax(wd[c], rel(tr.sum[ch], tc.sum[ch]));
+            wdq[c] = fmax(wdq[c], rel(tr.sumsq[ch], tc.sumsq[ch]));
+        }
+        wc = fmax(wc, rel(tr.cross[d], tc.cross[d]));
+    }
+    for (int f = 0; f < POLMC_NFACES; f++)
+        for (int c = 0; c < POLMC_F_NCHAN; c++) {
+            int ch = polmc_chan_face(s->ndet, f, c);
+            wf[c] = fmax(wf[c], rel(tr.sum[ch], tc.sum[ch]));
+            wq = fmax(wq, rel(tr.sumsq[ch], tc.sumsq[ch]));
+        }
+    for (int c = 0; c < POLMC_G_NCHAN; c++) {
+        int ch = polmc_chan_global(s->ndet, c);
+        wg[c] = rel(tr.sum[ch], tc.sum[ch]);
+        wq = fmax(wq, rel(tr.sumsq[ch], tc.sumsq[ch]));
+    }
+    printf("%s: %llu histories, reference %.2f s, opencl %.3f s (%s, build %.2f s)\n", label,
+           (unsigned long long)n, t1 - t0, t2 - t1, polmc_cl_device_name(cl),
+           polmc_cl_compile_seconds(cl));
+    printf("  max relative difference of the sums, bound %.0e (squares %.0e):\n", tol, tolq);
+    for (int c = 0; c < POLMC_D_NCHAN; c++) {
+        printf("    %-14s %.2e   (squares %.2e)\n", dnames[c], wd[c], wdq[c]);
+        CHECK(wd[c] <= tol, "%s: %s differs by %.3e", label, dnames[c], wd[c]);
+        CHECK(wdq[c] <= tolq, "%s: squares of %s differ by %.3e", label, dnames[c], wdq[c]);
+    }
+    for (int c = 0; c < POLMC_F_NCHAN; c++) {
+        printf("    face %-9s %.2e\n", fnames[c], wf[c]);
+        CHECK(wf[c] <= tol, "%s: face %s differs by %.3e", label, fnames[c], wf[c]);
+    }
+    for (int c = 0; c < POLMC_G_NCHAN; c++) {
+        printf("    %-14s %.2e\n", gnames[c], wg[c]);
+        CHECK(wg[c] <= tol, "%s: %s differs by %.3e", label, gnames[c], wg[c]);
+    }
+    printf("    cross moment   %.2e, face/global squares %.2e\n", wc, wq);
+    CHECK(wc <= tolq && wq <= tolq, "%s: cross %.3e squares %.3e", label, wc, wq);
+    /* a difference should show if there were one: the images and diffuse
+     * parts are not zero where they should not be */
+    double img = 0, dif = 0;
+    for (int d = 0; d < s->ndet; d++) {
+        img += tc.sum[polmc_chan_det(d, POLMC_D_IMG_POL)];
+        dif += tc.sum[polmc_chan_det(d, POLMC_D_DIF_POL)];
+    }
+    printf("  (sums: images %.6g, diffuse %.6g)\n", img, dif);
+    polmc_cl_free(cl);
+    polmc_tally_free(&tr);
+    polmc_tally_free(&tc);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *which = argc > 1 ? argv[1] : "a0.6";
+    if (!polmc_cl_available()) {
+        printf("SKIP: no OpenCL device (install an OpenCL driver, e.g. pocl-opencl-icd)\n");
+        return 77;
+    }
+    polmc_cl_options o;
+    memset(&o, 0, sizeof o);
+    if (!strcmp(which, "a0") || !strcmp(which, "a0.6") || !strcmp(which, "a1")) {
+        double a = !strcmp(which, "a0") ? 0 : (!strcmp(which, "a1") ? 1 : 0.6);
+        polmc_scene s = fixture_paper_room(0.5, a, 1.5, POLMC_FRESNEL, 0);
+        /* at a = 0 the reference still walks all image chains (to reject
+         * them), which makes it slow: fewer histories there */
+        compare(which, &s, a == 0 ? 10000 : 20000, 1, 1e-4, &o);
+        if (a == 0.6) {
+            /* the fresnel-normalized model with the paper's reading rho_s = 0.5 */
+            polmc_scene t = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL_NORMALIZED, 0.5);
+            compare("a0.6 fresnel-normalized", &t, 5000, 3, 1e-4, &o);
+            polmc_scene_free(&t);
+        }
+        polmc_scene_free(&s);
+    } else if (!strcmp(which, "varied")) {
+        polmc_scene s = varied_scene();
+        compare("varied scene", &s, 5000, 5, 1e-4, &o);
+        polmc_scene_free(&s);
+    } else if (!strcmp(which, "double")) {
+        o.double_precision = 1;
+        polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+        compare("a0.6 double", &s, 3000, 2, 1e-9, &o);
+        polmc_scene_free(&s);
+        polmc_scene t = varied_scene();
+        compare("varied scene double", &t, 2000, 4, 1e-9, &o);
+        polmc_scene_free(&t);
+    } else {
+        printf("usage: test_opencl_history a0|a0.6|a1|varied|double\n");
+        return 2;
+    }
+    return check_finish("test_opencl_history");
+}

@@ -1,0 +1,125 @@
+/* Statistical agreement: the OpenCL engine and the reference on independent
+ * streams agree within 4 combined standard errors, and the OpenCL engine
+ * meets the known answers of SPEC §10 within 4 SE.  With fixed seeds the
+ * outcome is fixed; for a random choice of seeds each comparison would fail
+ * by chance with probability 6.3e-5, the 46 of them together with at most
+ * 2.9e-3 (Bonferroni).  Exit 77 (skip) without an OpenCL device. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "check.h"
+#include "engine_opencl.h"
+#include "engine_reference.h"
+#include "fixture.h"
+
+static const double PI_ = 3.14159265358979323846;
+
+static int within(const char *what, polmc_estimate a, polmc_estimate b)
+{
+    double se = sqrt(a.se * a.se + b.se * b.se);
+    double z = se > 0 ? (a.mean - b.mean) / se : (a.mean == b.mean ? 0 : INFINITY);
+    CHECK(fabs(z) <= 4, "%s: %.8g +- %.2g vs %.8g +- %.2g (%.1f SE)", what, a.mean, a.se, b.mean,
+          b.se, z);
+    return fabs(z) <= 4;
+}
+
+static polmc_estimate exact(double v)
+{
+    polmc_estimate e = { v, 0 };
+    return e;
+}
+
+int main(void)
+{
+    if (!polmc_cl_available()) {
+        printf("SKIP: no OpenCL device (install an OpenCL driver, e.g. pocl-opencl-icd)\n");
+        return 77;
+    }
+    char err[1024], what[160];
+    polmc_cl_options o;
+    memset(&o, 0, sizeof o);
+
+    /* 1. The paper's room at a = 0.6: opencl 2e5 histories of stream 11,
+     *    reference 2e4 of stream 12. */
+    {
+        polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+        polmc_tally tr, tc;
+        polmc_tally_init(&tr, s.ndet);
+        polmc_tally_init(&tc, s.ndet);
+        polmc_cl *cl = polmc_cl_create(&s, &o, err, sizeof err);
+        CHECK(cl != NULL, "%s", err);
+        if (!cl) return check_finish("test_opencl_stats");
+        CHECK(polmc_cl_run(cl, 11, 0, 200000, &tc, err, sizeof err) == 0, "%s", err);
+        polmc_reference_run(&s, 12, 0, 20000, &tr);
+        polmc_results rr, rc;
+        polmc_results_from_tally(&s, &tr, &rr);
+        polmc_results_from_tally(&s, &tc, &rc);
+        for (int d = 0; d < s.ndet; d++) {
+            snprintf(what, sizeof what, "%s E_pol", s.det[d].name);
+            within(what, rc.det[d].E_pol, rr.det[d].E_pol);
+            snprintf(what, sizeof what, "%s E_sca", s.det[d].name);
+            within(what, rc.det[d].E_sca, rr.det[d].E_sca);
+            snprintf(what, sizeof what, "%s delta", s.det[d].name);
+            within(what, rc.det[d].rel_diff, rr.det[d].rel_diff);
+            printf("%s: E_pol %.6f +- %.1e (ref %.6f +- %.1e), delta %.3e +- %.1e (ref %.3e +- %.1e)\n",
+                   s.det[d].name, rc.det[d].E_pol.mean, rc.det[d].E_pol.se, rr.det[d].E_pol.mean,
+                   rr.det[d].E_pol.se, rc.det[d].rel_diff.mean, rc.det[d].rel_diff.se,
+                   rr.det[d].rel_diff.mean, rr.det[d].rel_diff.se);
+        }
+        for (int f = 0; f < POLMC_NFACES; f++) {
+            snprintf(what, sizeof what, "%s E_avg", polmc_face_names[f]);
+            within(what, rc.face[f].E_avg_pol, rr.face[f].E_avg_pol);
+            snprintf(what, sizeof what, "%s absorbed", polmc_face_names[f]);
+            within(what, rc.face[f].absorbed_pol, rr.face[f].absorbed_pol);
+        }
+        within("events per history", rc.events_per_history, rr.events_per_history);
+        within("absorbed total", rc.absorbed_total, rr.absorbed_total);
+        /* SPEC §10: energy, and the direct illuminance under the centre */
+        within("absorbed total = flux", rc.absorbed_total, exact(1.0));
+        double R = 0.05;
+        within("direct at x0.5 (exact)", rc.det[4].direct, exact(1 / (PI_ * (1 + R * R))));
+        polmc_results_free(&rr);
+        polmc_results_free(&rc);
+        polmc_cl_free(cl);
+        polmc_tally_free(&tr);
+        polmc_tally_free(&tc);
+        polmc_scene_free(&s);
+    }
+    /* 2. All faces Lambertian with one rho_d (a = 0): sum_f A_f E_avg,f =
+     *    flux/(1 - rho_d) = 2 exactly (SPEC §10); Δ = 0 exactly; detectors at
+     *    x and 1 - x agree within error. */
+    {
+        polmc_scene s = fixture_paper_room(0.5, 0, 1.5, POLMC_FRESNEL, 0);
+        polmc_tally tc;
+        polmc_tally_init(&tc, s.ndet);
+        polmc_cl *cl = polmc_cl_create(&s, &o, err, sizeof err);
+        CHECK(cl != NULL, "%s", err);
+        if (!cl) return check_finish("test_opencl_stats");
+        CHECK(polmc_cl_run(cl, 21, 0, 200000, &tc, err, sizeof err) == 0, "%s", err);
+        polmc_results rc;
+        polmc_results_from_tally(&s, &tc, &rc);
+        /* the sum over faces: a per-history sum, so its SE comes from the
+         * per-history totals; bound it by the sum of the face SEs (faces
+         * are positively correlated through the shared weight) */
+        polmc_estimate tot = { 0, 0 };
+        for (int f = 0; f < POLMC_NFACES; f++) {
+            double A = polmc_face_area(&s, f);
+            tot.mean += A * rc.face[f].E_avg_pol.mean;
+            tot.se += A * rc.face[f].E_avg_pol.se;
+        }
+        printf("a = 0: sum A E_avg = %.6f +- %.1e (exact 2)\n", tot.mean, tot.se);
+        within("sum A_f E_avg,f = flux/(1 - rho_d)", tot, exact(2.0));
+        for (int d = 0; d < s.ndet; d++)
+            CHECK(rc.det[d].rel_diff.mean == 0 && rc.det[d].E_pol.mean == rc.det[d].E_sca.mean,
+                  "a = 0 must give delta = 0 exactly (%s: %.3e)", s.det[d].name, rc.det[d].rel_diff.mean);
+        for (int d = 0; d < 4; d++) {
+            snprintf(what, sizeof what, "symmetry %s / %s", s.det[d].name, s.det[8 - d].name);
+            within(what, rc.det[d].E_pol, rc.det[8 - d].E_pol);
+        }
+        polmc_results_free(&rc);
+        polmc_cl_free(cl);
+        polmc_tally_free(&tc);
+        polmc_scene_free(&s);
+    }
+    return check_finish("test_opencl_stats");
+}
