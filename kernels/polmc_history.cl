@@ -402,6 +402,15 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
                 realv q1 = image_coord_v(j, LSIZE(1), d->py);
                 realv q2 = image_coord_v(k, LSIZE(2), d->pz);
                 realv u0 = q0 - p[0], u1 = q1 - p[1], u2 = q2 - p[2];
+                /* A quick look before the square root: no detector is in
+                 * front of p, or none faces the final direction (signs of the
+                 * unnormalised vectors; the exact test follows). */
+                {
+                    realv e0 = (ai & 1) ? -u0 : u0, e1 = (aj & 1) ? -u1 : u1, e2 = (ak & 1) ? -u2 : u2;
+                    maskv pre = (sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2)) > 0) &
+                                (d->nx * e0 + d->ny * e1 + d->nz * e2 < 0);
+                    if (!any(pre)) continue;
+                }
                 realv D2 = u0 * u0 + u1 * u1 + u2 * u2, D = sqrt(D2);
                 realv invD = (real)1 / D;
                 u0 *= invD, u1 *= invD, u2 *= invD;

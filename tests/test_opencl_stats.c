@@ -2,8 +2,9 @@
  * streams agree within 4 combined standard errors, and the OpenCL engine
  * meets the known answers of SPEC §10 within 4 SE.  With fixed seeds the
  * outcome is fixed; for a random choice of seeds each comparison would fail
- * by chance with probability 6.3e-5, the 46 of them together with at most
- * 2.9e-3 (Bonferroni).  Exit 77 (skip) without an OpenCL device. */
+ * by chance with probability 6.3e-5, the 48 of them together with at most
+ * 3.0e-3 (Bonferroni; less, since the symmetry and face-sum comparisons
+ * use conservative errors).  Exit 77 (skip) without an OpenCL device. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
