@@ -260,6 +260,17 @@ int polmc_cl_available(void)
     return n > 0;
 }
 
+static int contains_nocase(const char *hay, const char *needle)
+{
+    for (const char *p = hay; *p; p++) {
+        size_t k = 0;
+        while (needle[k] && p[k] && tolower((unsigned char)p[k]) == tolower((unsigned char)needle[k]))
+            k++;
+        if (!needle[k]) return 1;
+    }
+    return !*needle;
+}
+
 /* Picks a device by index or by a case-insensitive name substring. */
 static int select_device(const char *want, dev_entry *out, char *err, size_t errlen)
 {
@@ -286,20 +297,23 @@ static int select_device(const char *want, dev_entry *out, char *err, size_t err
             }
             pick = (int)idx;
         } else {
-            for (int i = 0; i < n && pick < 0; i++) {
-                char name[256];
-                dev_string(all[i].device, CL_DEVICE_NAME, name, sizeof name);
-                for (char *p = name; *p && pick < 0; p++) {
-                    size_t k = 0;
-                    while (want[k] && p[k] &&
-                           tolower((unsigned char)p[k]) == tolower((unsigned char)want[k]))
-                        k++;
-                    if (!want[k]) pick = i;
+            /* the first device whose name contains it, else the first
+             * device of a platform whose name contains it */
+            for (int pass = 0; pass < 2 && pick < 0; pass++)
+                for (int i = 0; i < n && pick < 0; i++) {
+                    char name[256];
+                    if (pass == 0) {
+                        dev_string(all[i].device, CL_DEVICE_NAME, name, sizeof name);
+                    } else if (clGetPlatformInfo(all[i].platform, CL_PLATFORM_NAME, sizeof name, name,
+                                                 NULL) != CL_SUCCESS) {
+                        continue;
+                    }
+                    name[sizeof name - 1] = '\0';
+                    if (contains_nocase(name, want)) pick = i;
                 }
-            }
             if (pick < 0) {
-                set_err(err, errlen, "--device '%s': no device name contains it (see polmc devices)",
-                        want);
+                set_err(err, errlen, "--device '%s': no device or platform name contains it "
+                                     "(see polmc devices)", want);
                 free(all);
                 return -1;
             }
@@ -449,6 +463,7 @@ struct polmc_cl {
     int act_sca, act_img;
     size_t nslot;             /* 128-bit slots */
     size_t local;
+    int local_from_user;
     uint32_t hpw;             /* histories per work-item */
     uint64_t launch_fixed;    /* histories per launch if the user fixed it, else 0 */
     double sec_per_hist;      /* measured, for the launch size */
@@ -759,6 +774,18 @@ static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errl
     }
     e->kern = clCreateKernel(e->prog, "polmc_histories", &rc);
     if (!e->kern) return cl_fail(err, errlen, "clCreateKernel", rc);
+    /* the kernel's own limit (registers) can be below the device's */
+    size_t kmax = 0;
+    CL_CHECK(clGetKernelWorkGroupInfo(e->kern, e->dev, CL_KERNEL_WORK_GROUP_SIZE, sizeof kmax, &kmax,
+                                      NULL), "clGetKernelWorkGroupInfo");
+    if (kmax > 0 && e->local > kmax) {
+        if (e->local_from_user) {
+            set_err(err, errlen, "local size %zu exceeds this kernel's maximum work-group size %zu "
+                                 "on %s", e->local, kmax, e->name);
+            return -1;
+        }
+        e->local = kmax;
+    }
     return 0;
 }
 
@@ -831,6 +858,7 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
      * POLMC_CL_LAUNCH_SIZE, POLMC_CL_HPW (histories per work-item) apply
      * where the options leave the choice to the engine. */
     e->local = o->local_size ? o->local_size : env_count("POLMC_CL_LOCAL_SIZE", gpu ? 64 : 8);
+    e->local_from_user = o->local_size != 0 || getenv("POLMC_CL_LOCAL_SIZE") != NULL;
     e->hpw = (uint32_t)env_count("POLMC_CL_HPW", gpu ? 2 : 16);
     e->launch_fixed = o->launch_size ? o->launch_size : env_count("POLMC_CL_LAUNCH_SIZE", 0);
     if (e->launch_fixed > MAX_LAUNCH) e->launch_fixed = MAX_LAUNCH;
