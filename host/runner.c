@@ -104,16 +104,26 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
         fprintf(c->convergence,
                 "histories,seconds,detector,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se\n");
     double t0 = polmc_now();
-    uint64_t batch = e->min_batch;
+    /* A small first batch measures the rate, so that a slow scene (high
+     * image orders) cannot overrun a time limit by a whole min_batch. */
+    uint64_t batch = e->min_batch >= 16 ? e->min_batch / 16 : 1;
     int stopped = 0, rc = 0;
+    /* Checkpoints of the log grow geometrically (×1.25) whatever the batch
+     * sizes; the final state is always logged. */
+    uint64_t next_log = 0, logged = 0;
+    double elapsed = 0;
     while (t.histories < c->photons) {
         if (c->stop_flag && *c->stop_flag) { stopped = 1; break; }
         uint64_t n = batch;
         if (n > c->photons - t.histories) n = c->photons - t.histories;
         if (e->run(e->ctx, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
-        double elapsed = polmc_now() - t0;
+        elapsed = polmc_now() - t0;
         if (t.histories == n) warn_duration(c, &t, elapsed);
-        if (c->convergence) log_checkpoint(c->convergence, s, &t, elapsed);
+        if (c->convergence && t.histories >= next_log) {
+            log_checkpoint(c->convergence, s, &t, elapsed);
+            logged = t.histories;
+            next_log = t.histories + t.histories / 4;
+        }
         if (c->progress) show_progress(s, &t, c, elapsed);
         if (c->target_rse > 0 && polmc_worst_rse(s, &t) <= c->target_rse) break;
         if (c->time_limit > 0 && elapsed >= c->time_limit) break;
@@ -123,15 +133,18 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
          * last batch is cut to the time that is left.  (The reference's tally
          * does not depend on the batch sizes; see the engines for theirs.) */
         uint64_t next = t.histories / 4;
+        next = next < e->min_batch ? e->min_batch : (next > e->max_batch ? e->max_batch : next);
         double rate = elapsed > 0 ? (double)t.histories / elapsed : 0;
         if (rate > 0) {
             double budget = 0.25;
             if (c->time_limit > 0 && c->time_limit - elapsed < budget) budget = c->time_limit - elapsed;
             double cap = rate * budget;
-            if ((double)next > cap) next = (uint64_t)cap;
+            if ((double)next > cap) next = cap >= 1 ? (uint64_t)cap : 1;
         }
-        batch = next < e->min_batch ? e->min_batch : (next > e->max_batch ? e->max_batch : next);
+        batch = next;
     }
+    if (c->convergence && rc == 0 && t.histories > 0 && logged != t.histories)
+        log_checkpoint(c->convergence, s, &t, elapsed);
     if (c->progress) fprintf(stderr, "\n");
     double seconds = polmc_now() - t0;
     if (rc == 0 && polmc_results_from_tally(s, &t, r) != 0) {
