@@ -464,7 +464,8 @@ struct polmc_cl {
     size_t nslot;             /* 128-bit slots */
     size_t local;
     int local_from_user;
-    uint32_t hpw;             /* histories per work-item */
+    uint32_t cu;              /* compute units */
+    uint32_t hpw;             /* histories per work-item (at most) */
     uint64_t launch_fixed;    /* histories per launch if the user fixed it, else 0 */
     double sec_per_hist;      /* measured, for the launch size */
     double compile_seconds;
@@ -851,9 +852,14 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     }
     cl_device_type type = 0;
     cl_uint cu = 1;
-    clGetDeviceInfo(e->dev, CL_DEVICE_TYPE, sizeof type, &type, NULL);
-    clGetDeviceInfo(e->dev, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof cu, &cu, NULL);
+    cl_int qrc = clGetDeviceInfo(e->dev, CL_DEVICE_TYPE, sizeof type, &type, NULL);
+    if (qrc == CL_SUCCESS) qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof cu, &cu, NULL);
+    if (qrc != CL_SUCCESS) {
+        cl_fail(err, errlen, "clGetDeviceInfo", qrc);
+        goto fail;
+    }
     int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
+    e->cu = cu > 0 ? cu : 1;
     /* Tuning knobs (and the determinism tests' handles): POLMC_CL_LOCAL_SIZE,
      * POLMC_CL_LAUNCH_SIZE, POLMC_CL_HPW (histories per work-item) apply
      * where the options leave the choice to the engine. */
@@ -863,7 +869,11 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     e->launch_fixed = o->launch_size ? o->launch_size : env_count("POLMC_CL_LAUNCH_SIZE", 0);
     if (e->launch_fixed > MAX_LAUNCH) e->launch_fixed = MAX_LAUNCH;
     size_t maxwg = 0;
-    clGetDeviceInfo(e->dev, CL_DEVICE_MAX_WORK_GROUP_SIZE, sizeof maxwg, &maxwg, NULL);
+    qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_WORK_GROUP_SIZE, sizeof maxwg, &maxwg, NULL);
+    if (qrc != CL_SUCCESS) {
+        cl_fail(err, errlen, "clGetDeviceInfo", qrc);
+        goto fail;
+    }
     if (maxwg && e->local > maxwg) {
         set_err(err, errlen, "local size %zu exceeds the device's maximum work-group size %zu",
                 e->local, maxwg);
@@ -905,7 +915,8 @@ fail:
 
 /* ---- running ------------------------------------------------------------------- */
 
-static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, char *err, size_t errlen)
+static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32_t hpw, char *err,
+                  size_t errlen)
 {
     cl_ulong zero = 0;
     cl_uint zero32 = 0;
@@ -914,7 +925,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, char *
     CL_CHECK(clEnqueueFillBuffer(e->q, e->cnt, &zero32, sizeof zero32, 0, 4 * sizeof(cl_uint), 0, NULL,
                                  NULL), "clEnqueueFillBuffer (counters)");
     cl_ulong cseed = seed, cfirst = first, ccount = n;
-    cl_uint chpw = e->hpw;
+    cl_uint chpw = hpw;
     cl_long cmax = e->max_events;
     cl_mem args[6] = { e->acc, e->cnt, e->P, e->IP, e->DET, e->SC };
     for (cl_uint i = 0; i < 6; i++)
@@ -924,7 +935,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, char *
     CL_CHECK(clSetKernelArg(e->kern, 8, sizeof ccount, &ccount), "clSetKernelArg");
     CL_CHECK(clSetKernelArg(e->kern, 9, sizeof chpw, &chpw), "clSetKernelArg");
     CL_CHECK(clSetKernelArg(e->kern, 10, sizeof cmax, &cmax), "clSetKernelArg");
-    uint64_t items = (n + e->hpw - 1) / e->hpw;
+    uint64_t items = (n + hpw - 1) / hpw;
     size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
     size_t lsz[2] = { e->local, 1 };
     CL_CHECK(clEnqueueNDRangeKernel(e->q, e->kern, 2, NULL, gsz, lsz, 0, NULL, NULL),
@@ -1044,24 +1055,26 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
     free(cur);
     e->ct = NULL;   /* invalid until this call succeeds */
 
+    /* Launch sizes: a first small probe, then ~0.1 s per launch; the
+     * histories per work-item shrink for small launches so that every
+     * compute unit gets work groups.  None of this changes the tallies. */
     uint64_t done = 0;
-    const uint64_t quantum = (uint64_t)e->local * e->hpw;
     while (done < count) {
         uint64_t n;
         if (e->launch_fixed) {
             n = e->launch_fixed;
         } else if (e->sec_per_hist > 0) {
-            /* aim at ~0.1 s per launch */
             double want = 0.1 / e->sec_per_hist;
-            n = want < (double)quantum ? quantum : (want > MAX_LAUNCH ? MAX_LAUNCH : (uint64_t)want);
-            n = (n + quantum - 1) / quantum * quantum;
+            n = want < (double)e->local ? e->local : (want > MAX_LAUNCH ? MAX_LAUNCH : (uint64_t)want);
         } else {
-            n = 4 * quantum;
+            n = (uint64_t)e->local * e->cu;
         }
         if (n > MAX_LAUNCH) n = MAX_LAUNCH;
         if (n > count - done) n = count - done;
+        uint64_t per = n / ((uint64_t)e->local * e->cu * 4);
+        uint32_t hpw = per < 1 ? 1 : (per < e->hpw ? (uint32_t)per : e->hpw);
         double t0 = now_seconds();
-        if (launch(e, seed, first + done, n, err, errlen) != 0) return -1;
+        if (launch(e, seed, first + done, n, hpw, err, errlen) != 0) return -1;
         double dt = now_seconds() - t0;
         if (dt > 0) {
             double r = dt / (double)n;
