@@ -303,6 +303,10 @@ static int cmd_run(int argc, char **argv)
         rc = fail(EXIT_INPUT, err);
         goto done;
     }
+    /* From here on a signal is remembered, also during a long kernel build
+     * (a background job of a shell would otherwise ignore SIGINT until then);
+     * the run then stops before its first batch and reports 0 histories. */
+    install_signal_handlers();
     polmc_engine e;
     if (a.engine && !strcmp(a.engine, "reference")) {
         e = polmc_engine_reference();
@@ -320,7 +324,6 @@ static int cmd_run(int argc, char **argv)
         e.min_batch = 1 << 14;
         e.max_batch = 1 << 20;
     }
-    install_signal_handlers();
     polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
                            isatty(STDERR_FILENO) };
     polmc_results r;

@@ -9,6 +9,9 @@
  *    order 40 at a = 1); after the first SIGINT has been acknowledged on
  *    stderr, a second one must kill polmc at once (by the signal), before
  *    any output file exists.
+ * 4. With an OpenCL device: SIGINT while the kernel is being built (PoCL's
+ *    cache off): exit 130 and valid partial JSON (0 histories if the signal
+ *    came before the first batch).  Skipped, and said so, without a device.
  * Timings are printed; the bounds are loose because CI machines are shared.
  */
 #include <errno.h>
@@ -47,6 +50,8 @@ typedef struct {
     size_t nerr;
 } child;
 
+static const char *child_env;  /* a variable set to "0" for the next child, or NULL */
+
 static int start(child *c, char *const argv[])
 {
     int fds[2];
@@ -64,6 +69,7 @@ static int start(child *c, char *const argv[])
          * own handler anyway, but start from the defaults */
         signal(SIGINT, SIG_DFL);
         signal(SIGTERM, SIG_DFL);
+        if (child_env) setenv(child_env, "0", 1);
         execv(argv[0], argv);
         _exit(127);
     }
@@ -238,6 +244,51 @@ static void twice(void)
     CHECK(!exists(tmp), "twice: %s left behind", tmp);
 }
 
+/* SIGINT during the OpenCL kernel build. */
+static void during_build(void)
+{
+    char json[512], tmp[600];
+    snprintf(json, sizeof json, "%s/build.json", workdir);
+    remove(json);
+    char cmd[1200];
+    snprintf(cmd, sizeof cmd, "'%s' devices >/dev/null 2>&1", polmc);
+    if (system(cmd) != 0) {
+        printf("during_build: SKIPPED (no OpenCL device)\n");
+        return;
+    }
+    char *argv[] = { (char *)polmc, "run", "--engine", "opencl", "--photons", "100000000",
+                     "--json", json, "--quiet", NULL };
+    child c;
+    child_env = "POCL_KERNEL_CACHE";
+    int started = start(&c, argv);
+    child_env = NULL;
+    if (started != 0) {
+        CHECK(0, "during_build: cannot start %s", polmc);
+        return;
+    }
+    sleep_s(0.3);
+    kill(c.pid, SIGINT);
+    int status = wait_exit(&c, 120);
+    printf("during_build: stderr:\n%s\n", c.err);
+    CHECK(status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 130,
+          "during_build: status %d, expected exit 130", status);
+    char err[512];
+    cJSON *root = polmc_scene_read_file(json, err, sizeof err);
+    CHECK(root != NULL, "during_build: the JSON output is not valid: %s", err);
+    if (root) {
+        const cJSON *photons = cJSON_GetObjectItem(root, "photons");
+        CHECK(cJSON_IsTrue(cJSON_GetObjectItem(root, "partial")), "during_build: not partial");
+        CHECK(cJSON_IsNumber(photons), "during_build: no photons");
+        CHECK(cJSON_GetArraySize(cJSON_GetObjectItem(root, "detectors")) == 9,
+              "during_build: detectors missing");
+        if (cJSON_IsNumber(photons))
+            printf("during_build: %.0f histories before the stop\n", photons->valuedouble);
+        cJSON_Delete(root);
+    }
+    snprintf(tmp, sizeof tmp, "%s.tmp", json);
+    CHECK(!exists(tmp), "during_build: %s left behind", tmp);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 3) {
@@ -250,5 +301,6 @@ int main(int argc, char **argv)
     graceful(SIGINT, "sigint", 1.5);
     graceful(SIGTERM, "sigterm", 1.0);
     twice();
+    during_build();
     return check_finish("test_sigint");
 }
