@@ -57,3 +57,11 @@ cmp $d/a.txt $d/b.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
 set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement
   opencl_check_no_such_device opencl_devices_lists opencl_run_json_deterministic
   PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# A score beyond the fixed-point range fails the run, in words (the test
+# lowers the kernel's range check to 2^40 units; real scores never reach the
+# real limit, see engine_opencl.c)
+add_test(NAME opencl_range_overflow_detected
+  COMMAND sh -c "${_nodev}; out=$(POLMC_CL_TEST_XLIM=40 $0 run --photons 2000 --quiet 2>&1); rc=$?; \
+echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'out of the fixed-point range'" ${_polmc})
+set_tests_properties(opencl_range_overflow_detected PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
