@@ -6,26 +6,30 @@
 #
 #   bench/paper.sh [BUILD_DIR]      (default build)
 #
-# Environment: ENGINE (opencl|reference, default opencl), SECONDS_PER_RUN
-# (time limit of each of the 22 runs, default 20), MAX_PHOTONS (default 1e8),
-# OUT (default bench/results).
+# Environment: ENGINE (opencl|reference, default opencl), SCALE (multiplies
+# the histories of every run, default 1), SECONDS_PER_RUN (a guard on each of
+# the 22 runs, default 120), OUT (default bench/results).
 # Writes $OUT/paper.csv (one row per model, a, detector), $OUT/paper.png
 # (E along the detector line, polarized solid, scalar dashed, and Δ(a) with
 # error bars) and $OUT/paper_runs/*.json.  Needs jq and gnuplot (Debian:
 # jq gnuplot-nox); installs nothing.
 #
-# Image order: physical Fresnel at n = 1.5 converges by K = 3 (the share of
-# order 3 is reported per run).  fresnel-normalized decays ~0.87·a per order
-# (polarized), so K = ceil(log 1e-4 / log(0.87 a)), capped at 30; the share of
-# the last order is in the CSV, and the tail beyond K is at most
-# share·q/(1−q) with q = 0.87·a (README).
+# Image order and run length per point (fixed, so that the figures are
+# reproducible; SECONDS_PER_RUN only guards against a slow device):
+# physical Fresnel at n = 1.5 converges by K = 3 (the share of order 3 is
+# ~6e-5 of E), 10^6 histories.  fresnel-normalized decays slowly (SPEC §5):
+# the order-K share of E is kept ≲ 3e-4 with K = 5 (a ≤ 0.3), 8 (≤ 0.6),
+# 12 (≤ 0.8), 20 (0.9), 30 (1); the per-order ratio measured at a = 1 is
+# 0.87, so the tail beyond K is ≈ share·0.87/0.13 (README).  Higher orders
+# cost ~K⁴ per history but carry almost no variance, so fewer histories
+# suffice there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${1:-build}
 POLMC=$BUILD/polmc
 ENGINE=${ENGINE:-opencl}
-SECONDS_PER_RUN=${SECONDS_PER_RUN:-20}
-MAX_PHOTONS=${MAX_PHOTONS:-1e8}
+SECONDS_PER_RUN=${SECONDS_PER_RUN:-120}
+SCALE=${SCALE:-1}   # multiplies every run's histories (e.g. 0.01 for a smoke test)
 OUT=${OUT:-bench/results}
 for tool in jq gnuplot; do
     command -v $tool >/dev/null || { echo "paper.sh: needs $tool (apt-get install jq gnuplot-nox)" >&2; exit 2; }
@@ -33,24 +37,25 @@ done
 [ -x "$POLMC" ] || { echo "paper.sh: $POLMC not built (cmake --build $BUILD)" >&2; exit 2; }
 mkdir -p "$OUT/paper_runs"
 
-order_for() {  # model a -> K
-    if [ "$1" = fresnel ]; then echo 3; return; fi
-    awk -v a="$2" 'BEGIN { if (a == 0) { print 0; exit }
-        q = 0.87 * a; k = log(1e-4) / log(q); k = (k == int(k)) ? k : int(k) + 1;
-        if (k < 3) k = 3; if (k > 30) k = 30; print k }'
+plan_for() {  # model a -> "K photons"
+    if [ "$1" = fresnel ]; then echo "3 1000000"; return; fi
+    awk -v a="$2" 'BEGIN { if (a == 0) print 0, 1000000; else if (a <= 0.3) print 5, 200000;
+        else if (a <= 0.6) print 8, 30000; else if (a <= 0.8) print 12, 10000;
+        else if (a <= 0.9) print 20, 3000; else print 30, 1000 }'
 }
 
 CSV=$OUT/paper.csv
 echo "model,a,image_order,detector,x,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se,rel_diff_se_independent,image_truncation_share,photons,seconds" > "$CSV.tmp"
 for model in fresnel fresnel-normalized; do
     for a in 0 0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8 0.9 1; do
-        K=$(order_for $model $a)
+        read -r K N <<< "$(plan_for $model $a)"
+        N=$(awk -v n="$N" -v s="$SCALE" 'BEGIN { n = int(n * s); print n < 100 ? 100 : n }')
         sets=(--set "materials.paper.specular_fraction=$a" --set "materials.paper.specular_model=\"$model\""
               --set "estimator.image_order=$K")
         [ $model = fresnel-normalized ] && sets+=(--set "materials.paper.specular_reflectance=0.5")
         json=$OUT/paper_runs/${model}_a$a.json
-        echo "paper.sh: $model a=$a K=$K ($ENGINE, ${SECONDS_PER_RUN}s)" >&2
-        "$POLMC" run --engine "$ENGINE" --quiet --seed 2019 --photons "$MAX_PHOTONS" \
+        echo "paper.sh: $model a=$a K=$K N=$N ($ENGINE)" >&2
+        "$POLMC" run --engine "$ENGINE" --quiet --seed 2019 --photons "$N" \
             --time-limit "$SECONDS_PER_RUN" "${sets[@]}" --json "$json"
         # SE of Δ that two independent runs (polarized, scalar) of the same
         # total cost would give: each gets half the histories, so each RSE
@@ -79,12 +84,12 @@ do for [m in "fresnel fresnel-normalized"] {
        for [a in "0 0.3 0.6 1"] "$CSV" using (strcol(1) eq m && \$2 == a+0 ? \$5 : 1/0):8 \
          with lines dt 2 lw 2 lc (a*10+1) notitle
 }
-set xlabel "specular fraction a"; set ylabel "Δ = E_pol/E_sca − 1 [%]"
+set xlabel "specular fraction a"; set ylabel "Δ = E_{pol}/E_{sca} − 1 [%]"
 set key top left
 do for [m in "fresnel fresnel-normalized"] {
   set title sprintf("%s: polarization effect Δ(a) ± 1 SE", m)
   plot for [d in "x0.1 x0.3 x0.5"] "$CSV" using (strcol(1) eq m && strcol(4) eq d ? \$2 : 1/0):(100*\$10):(100*\$11) \
-         with yerrorlines lw 2 pt 7 ps 0.6 title d
+         with yerrorbars lw 1.5 pt 7 ps 0.7 title d
 }
 unset multiplot
 EOF
