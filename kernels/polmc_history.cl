@@ -178,10 +178,16 @@ enum { G_ABS_POL = 24, G_ABS_SCA, G_EVENTS, FG_NCHAN };
 #define ACT_SCA HAS_SPEC
 #define ACT_IMG IMAGES
 
+#if POLMC_DOUBLE
+typedef double4 real4;
+#else
+typedef float4 real4;
+#endif
+
 typedef struct {
     real x[3], l[3], e[3];
-    real S[4];
-    real w;
+    real4 S;     /* Stokes vector (I, Q, U, V) relative to e (SPEC §2) */
+    real w;      /* the scalar companion weight (SPEC §6) */
 } photon;
 
 /* ---- small helpers (mirroring host/vec3.h and host/mueller.c) ---------------- */
@@ -240,21 +246,49 @@ static inline fblock specular_block(int f, real cos_i SC_DECL)
     return M;
 }
 
-static inline void rotate_stokes(real *S, const real *e, const real *e2, const real *l)
+/* Stokes vectors of the transported photon are real4 (float4, or double4
+ * with POLMC_DOUBLE) and the reflection acts on them as a 4×4 Mueller
+ * matrix, rows r[0..3] (SPEC §2–3).  The image chains (the hot loop) keep
+ * only the three distinct numbers of the Fresnel block and (I, Q, U) per
+ * detector lane; see image_chains(). */
+typedef struct { real4 r[4]; } mueller4;
+
+static inline real4 mueller_apply(const mueller4 *M, real4 S)
+{
+    return (real4)(dot(M->r[0], S), dot(M->r[1], S), dot(M->r[2], S), dot(M->r[3], S));
+}
+
+/* R(φ) of SPEC §2 for the turn of the reference vector from e to e2 about
+ * l, without trigonometry: c = e·e2, s = (e×e2)·l, normalised by c²+s². */
+static inline mueller4 rotation_mueller(const real *e, const real *e2, const real *l)
 {
     real ex[3];
     cross3(e, e2, ex);
     real c = dot3(e, e2), s = dot3(ex, l);
     real r = c * c + s * s;
     real c2 = (c * c - s * s) / r, s2 = 2 * c * s / r;
-    real Q = S[1], U = S[2];
-    S[1] = c2 * Q + s2 * U;
-    S[2] = -s2 * Q + c2 * U;
+    mueller4 R;
+    R.r[0] = (real4)(1, 0, 0, 0);
+    R.r[1] = (real4)(0, c2, s2, 0);
+    R.r[2] = (real4)(0, -s2, c2, 0);
+    R.r[3] = (real4)(0, 0, 0, 1);
+    return R;
+}
+
+/* M_F of SPEC §3.2 (or its normalised form, §3.3) in the p → p' frame. */
+static inline mueller4 fresnel_mueller(fblock F)
+{
+    mueller4 M;
+    M.r[0] = (real4)(F.A, F.B, 0, 0);
+    M.r[1] = (real4)(F.B, F.A, 0, 0);
+    M.r[2] = (real4)(0, 0, F.C, 0);
+    M.r[3] = (real4)(0, 0, 0, F.C);
+    return M;
 }
 
 /* Specular reflection of (l, e, S) on face f (polmc_reflect_specular);
  * returns M[0][0]. */
-static inline real reflect_specular(int f, real *l, real *e, real *S SC_DECL)
+static inline real reflect_specular(int f, real *l, real *e, real4 *S SC_DECL)
 {
     int k = f / 2;
     real N[3] = { 0, 0, 0 };
@@ -271,17 +305,14 @@ static inline real reflect_specular(int f, real *l, real *e, real *S SC_DECL)
         cross3(l, p, s);
     }
     for (int i = 0; i < 3; i++) lr[i] = l[i] + 2 * cos_i * N[i];
-    rotate_stokes(S, e, p, l);
-    fblock M = specular_block(f, cos_i > 1 ? (real)1 : cos_i SC_PASS);
-    real I = S[0], Q = S[1];
-    S[0] = M.A * I + M.B * Q;
-    S[1] = M.B * I + M.A * Q;
-    S[2] *= M.C;
-    S[3] *= M.C;
+    mueller4 R = rotation_mueller(e, p, l);
+    fblock F = specular_block(f, cos_i > 1 ? (real)1 : cos_i SC_PASS);
+    mueller4 M = fresnel_mueller(F);
+    *S = mueller_apply(&M, mueller_apply(&R, *S));
     cross3(s, lr, e);
     scale3(e, (real)1 / sqrt(dot3(e, e)));
     l[0] = lr[0], l[1] = lr[1], l[2] = lr[2];
-    return M.A;
+    return F.A;
 }
 
 /* ---- detectors as vector lanes ------------------------------------------------- */
@@ -707,7 +738,7 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
         ph.x[2] = LSIZE(2);
         cosine_direction(2, -1, u01(r.v[POLMC_EMIT_COS]), u01(r.v[POLMC_EMIT_AZIMUTH]), ph.l);
         any_perpendicular(ph.l, ph.e);
-        ph.S[0] = 1, ph.S[1] = ph.S[2] = ph.S[3] = 0;
+        ph.S = (real4)(1, 0, 0, 0);
         ph.w = 1;
         x->det[D_DIRECT] = ((real)1 / R_PI) * geometry_v(ph.x, 2, -1, d);
         add_images(ph.x, 2, 1, -1, (real)1 / R_PI, (real)1 / R_PI, d, x SC_PASS);
@@ -722,7 +753,7 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
         philox4x32_ctr_t r = polmc_rng_block(seed, index, (uint)events);
         int k = face / 2, side = face % 2;
         real A = AREA(face);
-        real I = ph.S[0];
+        real I = ph.S.x;
 #if HAS_SPEC
         real w = ph.w;
 #else
@@ -751,8 +782,8 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
         real spec_I = 0, spec_w = 0;
 #if HAS_SPEC
         if (a > 0) {
-            spec.w *= reflect_specular(face, spec.l, spec.e, spec.S SC_PASS);
-            spec_I = spec.S[0];
+            spec.w *= reflect_specular(face, spec.l, spec.e, &spec.S SC_PASS);
+            spec_I = spec.S.x;
             spec_w = spec.w;
         }
 #endif
@@ -785,20 +816,19 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
         {
             cosine_direction(k, sgn, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), ph.l);
             any_perpendicular(ph.l, ph.e);
-            ph.S[0] *= MAT_RHO_D(face);
-            ph.S[1] = ph.S[2] = ph.S[3] = 0;
+            ph.S = (real4)(ph.S.x * MAT_RHO_D(face), 0, 0, 0);
             ph.w *= MAT_RHO_D(face);
         }
         /* Russian roulette on max(I, w); both weights share the decision. */
 #if HAS_SPEC
-        real wr = fmax(ph.S[0], ph.w);
+        real wr = fmax(ph.S.x, ph.w);
 #else
-        real wr = ph.S[0];
+        real wr = ph.S.x;
 #endif
         if (!(wr >= w_min)) {
             real pr = wr / w_min;
             if (!(u01(r.v[POLMC_HIT_ROULETTE]) < pr)) break;
-            for (int c = 0; c < 4; c++) ph.S[c] /= pr;
+            ph.S /= pr;
             ph.w /= pr;
         }
     }
