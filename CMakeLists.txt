@@ -35,6 +35,8 @@ add_library(polmc_core STATIC
   host/mueller.c
   host/images.c
   host/engine_reference.c
+  host/analog.c
+  host/cmd_analog.c
   host/runner.c
   host/report.c
 )

@@ -91,8 +91,9 @@ static void emit(const polmc_scene *s, uint64_t seed, uint64_t index, photon *ph
 }
 
 /* Step 2: flight to the first face hit; the hit point is put exactly on the
- * face plane and the other coordinates are kept inside the box.  Returns the face. */
-static int fly(const polmc_scene *s, photon *ph)
+ * face plane and the other coordinates are kept inside the box.  Returns the
+ * face; raw gets the end point as computed, before either correction. */
+static int fly(const polmc_scene *s, photon *ph, double raw[3])
 {
     double tmin = INFINITY;
     int face = -1;
@@ -105,6 +106,7 @@ static int fly(const polmc_scene *s, photon *ph)
     if (tmin < 0) tmin = 0;
     for (int k = 0; k < 3; k++) {
         ph->x[k] += tmin * ph->l[k];
+        raw[k] = ph->x[k];
         if (ph->x[k] < 0) ph->x[k] = 0;
         if (ph->x[k] > s->size[k]) ph->x[k] = s->size[k];
     }
@@ -192,6 +194,12 @@ static int roulette(double w_min, double u, photon *ph)
 
 int polmc_reference_history(const polmc_scene *s, uint64_t seed, uint64_t index, double *x)
 {
+    return polmc_reference_history_hook(s, seed, index, x, NULL, NULL);
+}
+
+int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t index, double *x,
+                                 polmc_hit_fn hook, void *ctx)
+{
     memset(x, 0, (size_t)polmc_nchan(s->ndet) * sizeof *x);
     photon ph;
     emit(s, seed, index, &ph, x);
@@ -200,8 +208,14 @@ int polmc_reference_history(const polmc_scene *s, uint64_t seed, uint64_t index,
     int capped = 0;
     for (;;) {
         if (events >= s->max_events) { capped = 1; break; }
-        int face = fly(s, &ph);
+        double from[3], raw[3];
+        v3_copy(from, ph.x);
+        int face = fly(s, &ph, raw);
         events++;
+        if (hook) {
+            polmc_hit h = { events, face, from, raw, ph.x, ph.l, ph.S, ph.w };
+            hook(ctx, &h);
+        }
         double u[4];
         draw(seed, index, (uint32_t)events, u);
         if (in_absorbing_source(s, face, ph.x)) {

@@ -11,6 +11,28 @@
  * max_events cap, else 0. */
 int polmc_reference_history(const polmc_scene *s, uint64_t seed, uint64_t index, double *x);
 
+/* One collision as an observer sees it (validation only: the analog
+ * estimator of SPEC §5, the escape checks of the stiff-case tests): called at
+ * every face hit, after the flight and before any scoring or reflection. */
+typedef struct {
+    long event;          /* 1 for the first collision of the history */
+    int face;            /* enum polmc_face */
+    const double *from;  /* where the flight started: emission point or previous hit */
+    const double *raw;   /* from + t·l as computed, before SPEC §4 step 2 put it on the face */
+    const double *x;     /* the hit point, on the face plane */
+    const double *l;     /* direction of the flight (unit) */
+    const double *S;     /* incoming Stokes vector (the polarized weight) */
+    double w;            /* incoming scalar weight */
+} polmc_hit;
+
+typedef void (*polmc_hit_fn)(void *ctx, const polmc_hit *h);
+
+/* polmc_reference_history with an observer: hook(ctx, h) at every collision
+ * (hook may be NULL).  The history, its random numbers and its scores are
+ * exactly those of polmc_reference_history. */
+int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t index, double *x,
+                                 polmc_hit_fn hook, void *ctx);
+
 /* Adds histories [first, first+count) into t. */
 int polmc_reference_run(const polmc_scene *s, uint64_t seed, uint64_t first, uint64_t count,
                         polmc_tally *t);

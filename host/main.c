@@ -14,6 +14,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include "cmd_analog.h"
 #include "cmd_check.h"
 #include "engine_opencl.h"
 #include "report.h"
@@ -29,6 +30,9 @@ static const char *usage =
     "       polmc scene [SCENE.json] [--set PATH=VALUE]...  print the scene as JSON\n"
     "       polmc check [SCENE.json] [--photons N] [--seed S] [--set ...] [--device D]\n"
     "                                          cross-check the OpenCL engine against the reference\n"
+    "       polmc run [SCENE.json] --validate-analog R [--photons N] [--analog-photons M] [--csv FILE]\n"
+    "                                          analog estimator on floor disks of radius R beside\n"
+    "                                          the local estimate averaged over them (reference engine)\n"
     "       polmc devices                      list OpenCL platforms and devices\n"
     "       polmc --help\n"
     "run options:\n"
@@ -391,6 +395,8 @@ int main(int argc, char **argv)
         fputs(usage, stdout);
         return 0;
     }
+    if (!strcmp(cmd, "run") && polmc_cmd_analog_requested(argc - 1, argv + 1))
+        return polmc_cmd_analog(argc - 1, argv + 1);
     if (!strcmp(cmd, "run")) return cmd_run(argc - 1, argv + 1);
     if (!strcmp(cmd, "scene")) return cmd_scene(argc - 1, argv + 1);
     if (!strcmp(cmd, "check")) return polmc_cmd_check(argc - 1, argv + 1);

@@ -17,3 +17,5 @@ polmc_test(test_convergence)
 include(opencl_tests.cmake)
 # Command line robustness: bad input, interrupted runs, fuzzing
 include(robustness_tests.cmake)
+# Validation: analog estimator, stiff and extreme cases
+include(validation_tests.cmake)
