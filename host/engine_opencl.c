@@ -579,7 +579,8 @@ static void choose_scales(polmc_cl *e, const polmc_scene *s, double *scale)
                 es = ceil_log2(1 / (PI * h * h));
             }
             for (int sl = 0; sl < DSLOTS; sl++) {
-                int E = sl < 9 ? s1_det - es : s2_det - 2 * es;
+                /* slot 18 holds (x_pol − x_sca)² <= 4·max(x_pol², x_sca²) */
+                int E = sl < 9 ? s1_det - es : (sl < 18 ? s2_det - 2 * es : s2_det - 2 * es - 2);
                 e->E[((size_t)c * DSLOTS + (size_t)sl) * (size_t)e->vw + (size_t)l] = E;
             }
         }
@@ -1004,7 +1005,7 @@ static void fill_tally(const polmc_cl *e, polmc_tally *t)
             int from[] = { POLMC_D_IMG_POL, POLMC_D_DIF_POL, POLMC_D_IMGK_POL, POLMC_D_TOT_POL };
             int to[] = { POLMC_D_IMG_SCA, POLMC_D_DIF_SCA, POLMC_D_IMGK_SCA, POLMC_D_TOT_SCA };
             for (int i = 0; i < 4; i++) vs[to[i]] = vs[from[i]], vq[to[i]] = vq[from[i]];
-            vc = vq[POLMC_D_TOT_POL];
+            vc = 0;   /* x_pol − x_sca = 0 */
         }
         for (int ch = 0; ch < POLMC_D_NCHAN; ch++) {
             int tc = polmc_chan_det(d, ch);

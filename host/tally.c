@@ -54,7 +54,10 @@ void polmc_tally_add_history(polmc_tally *t, const double *x)
         t->sumsq[c] += x[c] * x[c];
     }
     for (int d = 0; d < t->ndet; d++)
-        t->cross[d] += x[polmc_chan_det(d, POLMC_D_TOT_POL)] * x[polmc_chan_det(d, POLMC_D_TOT_SCA)];
+    {
+        double dd = x[polmc_chan_det(d, POLMC_D_TOT_POL)] - x[polmc_chan_det(d, POLMC_D_TOT_SCA)];
+        t->cross[d] += dd * dd;
+    }
 }
 
 /* The sample variance of the mean, (<x²> - <x>²)/N, clamped at 0 against
@@ -77,7 +80,12 @@ polmc_estimate polmc_tally_estimate(const polmc_tally *t, int chan)
 }
 
 /* Δ = P/S − 1 by the delta method on the per-history pairs (x_pol, x_sca):
- * Var(Δ) ≈ (P/S)² [Var P/P² + Var S/S² − 2 Cov(P,S)/(P S)], all of the mean. */
+ * Var(Δ) ≈ Var(x_pol − q·x_sca)/(N S²), q = P/S.  Written with the moments
+ * of d = x_pol − x_sca, which the tallies keep (cross = Σ d²), as
+ *   Var(x_pol − q·x_sca) = q·Var d + (1 − q)·(Var x_pol − q·Var x_sca),
+ * because the textbook form Var P + q² Var S − 2q Cov(P,S) cancels
+ * catastrophically when x_pol and x_sca differ by 1e-3 per history (a = 1,
+ * physical Fresnel: it returned 0 where the true SE is 1e-9). */
 static polmc_estimate rel_diff(const polmc_tally *t, int d)
 {
     polmc_estimate r = { 0, 0 };
@@ -88,9 +96,9 @@ static polmc_estimate rel_diff(const polmc_tally *t, int d)
     if (S == 0 || P == 0) return r;
     double vp = var_of_mean(t->sum[cp], t->sumsq[cp], n);
     double vs = var_of_mean(t->sum[cs], t->sumsq[cs], n);
-    double cov = (t->cross[d] / n - P * S) / n;
+    double vd = var_of_mean(t->sum[cp] - t->sum[cs], t->cross[d], n);
     double q = P / S;
-    double v = q * q * (vp / (P * P) + vs / (S * S) - 2 * cov / (P * S));
+    double v = (q * vd + (1 - q) * (vp - q * vs)) / (S * S);
     r.mean = q - 1;
     r.se = sqrt(v > 0 ? v : 0);
     return r;

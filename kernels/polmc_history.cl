@@ -164,7 +164,7 @@ typedef CAT(ulong, VW) ulongv;
 #endif
 
 /* Channels per detector (tally.h), and the slots of a detector chunk:
- * 9 sums, 9 squares, 1 cross moment. */
+ * 9 sums, 9 squares, 1 squared difference (x_tot_pol − x_tot_sca)². */
 enum { D_DIRECT, D_IMG_POL, D_IMG_SCA, D_DIF_POL, D_DIF_SCA, D_IMGK_POL, D_IMGK_SCA,
        D_TOT_POL, D_TOT_SCA, D_NCHAN };
 #define DSLOTS (2 * D_NCHAN + 1)
@@ -901,7 +901,8 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt,
         }
         if (ACT_SCA)
             acc_v(&dlo[2 * D_NCHAN], &dhi[2 * D_NCHAN],
-                  (x.det[D_TOT_POL] * x.det[D_TOT_SCA]) * sc[2 * D_NCHAN], &bad);
+                  ((x.det[D_TOT_POL] - x.det[D_TOT_SCA]) * (x.det[D_TOT_POL] - x.det[D_TOT_SCA])) *
+                      sc[2 * D_NCHAN], &bad);
         if (chunk == 0) {
             for (int c = 0; c < G_EVENTS; c++) {
                 if (!FACT(c) || x.fg[c] == 0) continue;

@@ -273,6 +273,49 @@ static void test_tally_consistency(void)
     polmc_scene_free(&s);
 }
 
+/* The SE of Δ = P/S − 1 (delta method) against a two-pass computation of
+ * Var(x_pol − q·x_sca) from the same histories.  At a = 1 with physical
+ * Fresnel x_pol and x_sca differ by ~1e-3 per history and the one-pass
+ * product-moment form cancelled to exactly 0; the tallies' squared-difference
+ * form must reproduce the two-pass value. */
+static void test_rel_diff_se(void)
+{
+    const double avals[2] = { 1.0, 0.6 };
+    for (int k = 0; k < 2; k++) {
+        polmc_scene s = fixture_paper_room(0.5, avals[k], 1.5, POLMC_FRESNEL, 0);
+        const uint64_t N = k == 0 ? 20000 : 4000;
+        polmc_tally t;
+        polmc_tally_init(&t, s.ndet);
+        polmc_reference_run(&s, 9, 0, N, &t);
+        polmc_results r;
+        polmc_results_from_tally(&s, &t, &r);
+        int nchan = polmc_nchan(s.ndet);
+        double *x = malloc((size_t)nchan * sizeof *x);
+        double *res = calloc((size_t)s.ndet, sizeof *res);
+        for (uint64_t h = 0; h < N; h++) {
+            polmc_reference_history(&s, 9, h, x);
+            for (int d = 0; d < s.ndet; d++) {
+                double P = r.det[d].E_pol.mean, S = r.det[d].E_sca.mean, q = P / S;
+                double z = (x[polmc_chan_det(d, POLMC_D_TOT_POL)] - P) -
+                           q * (x[polmc_chan_det(d, POLMC_D_TOT_SCA)] - S);
+                res[d] += z * z;
+            }
+        }
+        for (int d = 0; d < s.ndet; d++) {
+            double S = r.det[d].E_sca.mean;
+            double se = sqrt(res[d] / (double)N / (double)N) / S;
+            CHECK(se > 0 && check_rel(r.det[d].rel_diff.se, se, 1e-4, 0),
+                  "a %.1f %s: SE(Δ) %.6g, two-pass %.6g", avals[k], s.det[d].name,
+                  r.det[d].rel_diff.se, se);
+        }
+        free(res);
+        free(x);
+        polmc_results_free(&r);
+        polmc_tally_free(&t);
+        polmc_scene_free(&s);
+    }
+}
+
 static void timed(const char *name, void (*fn)(void))
 {
     clock_t t0 = clock();
@@ -288,5 +331,6 @@ int main(void)
     timed("a0_exact", test_a0_exact);
     timed("symmetry", test_symmetry);
     timed("tally_consistency", test_tally_consistency);
+    timed("rel_diff_se", test_rel_diff_se);
     return check_finish("test_reference_physics");
 }

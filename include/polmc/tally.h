@@ -6,8 +6,10 @@
  * same estimator, and the mean form lets a run stop at any N.)
  *
  * Both engines fill the same polmc_tally: sums of x_c and x_c² per channel,
- * and per detector the cross moment Σ x_pol·x_sca that the error of
- * Δ = E_pol/E_sca - 1 needs (delta method).  The channel layout is shared by
+ * and per detector Σ (x_tot_pol − x_tot_sca)², which the error of
+ * Δ = E_pol/E_sca - 1 needs (delta method; the squared difference rather
+ * than the product Σ x_pol·x_sca, whose use cancels catastrophically when
+ * the two differ little, see tally.c).  The channel layout is shared by
  * definition; how an engine accumulates it is its own business.
  */
 #ifndef POLMC_TALLY_H
@@ -65,7 +67,7 @@ typedef struct {
     uint64_t truncated;   /* histories stopped by max_events */
     double *sum;          /* [nchan] Σ x */
     double *sumsq;        /* [nchan] Σ x² */
-    double *cross;        /* [ndet]  Σ x_tot_pol · x_tot_sca */
+    double *cross;        /* [ndet]  Σ (x_tot_pol − x_tot_sca)² */
 } polmc_tally;
 
 int polmc_tally_init(polmc_tally *t, int ndet);
