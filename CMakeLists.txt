@@ -37,6 +37,7 @@ add_library(polmc_core STATIC
   host/engine_reference.c
   host/analog.c
   host/cmd_analog.c
+  host/near_wall.c
   host/runner.c
   host/report.c
 )

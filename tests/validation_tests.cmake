@@ -4,6 +4,9 @@
 # exits 77 (reported as skipped) after the reference part has passed.
 polmc_test(test_analog)
 set_tests_properties(test_analog PROPERTIES TIMEOUT 300)
+# the bounded local estimate near faces (host/near_wall.h): geometry, bias, variance
+polmc_test(test_near_wall)
+set_tests_properties(test_near_wall PROPERTIES TIMEOUT 300)
 
 add_executable(test_stiff test_stiff.c)
 target_link_libraries(test_stiff PRIVATE polmc_core polmc_opencl)
