@@ -88,7 +88,7 @@ set xlabel "specular fraction a"; set ylabel "Δ = E_{pol}/E_{sca} − 1 [%]"
 set key top left
 do for [m in "fresnel fresnel-normalized"] {
   set title sprintf("%s: polarization effect Δ(a) ± 1 SE", m)
-  plot for [d in "x0.1 x0.3 x0.5"] "$CSV" using (strcol(1) eq m && strcol(4) eq d ? \$2 : 1/0):(100*\$10):(100*\$11) \
+  plot for [d in "x0.1 x0.3 x0.5"] "$CSV" using (strcol(1) eq m && strcol(4) eq d ? \$2 : 1/0):(strcol(1) eq m ? 100*\$10 : 1/0):(100*\$11) \
          with yerrorbars lw 1.5 pt 7 ps 0.7 title d
 }
 unset multiplot
