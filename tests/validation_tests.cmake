@@ -14,3 +14,14 @@ foreach(case grazing normal brewster ior reflectance a1_K10 tiny_source long_roo
   add_test(NAME test_stiff_${case} COMMAND test_stiff ${case})
   set_tests_properties(test_stiff_${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+
+# polmc run --validate-analog: runs and agrees (exit 0), rejects bad input (exit 2)
+set(_polmc $<TARGET_FILE:polmc>)
+add_test(NAME cli_validate_analog
+  COMMAND sh -c "d=$(mktemp -d) || exit 1; \
+$0 run --validate-analog 0.05 --photons 300 --analog-photons 200000 --csv $d/a.csv > $d/out || exit 1; \
+grep -q 'disk-avg local' $d/out && test $(wc -l < $d/a.csv) -eq 10; r=$?; rm -rf $d; exit $r" ${_polmc})
+add_test(NAME cli_validate_analog_bad_input
+  COMMAND sh -c "for a in '0' '-1' 'x' '0.11' '0.05 --engine opencl' '0.05 --bogus' '0.05 --photons 0'; do \
+$0 run --validate-analog $a --photons 10 >/dev/null 2>&1; r=$?; \
+[ $r -eq 2 ] || { echo \"--validate-analog $a: exit $r, want 2\"; exit 1; }; done" ${_polmc})
