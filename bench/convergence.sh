@@ -5,7 +5,7 @@
 #
 #   bench/convergence.sh [BUILD_DIR]          (default build)
 #
-# Environment: SECONDS_PER_RUN (default 60), A (specular_fraction, default
+# Environment: SECONDS_PER_RUN (default 30), A (specular_fraction, default
 # 0.6), OUT (default bench/results).  Writes $OUT/convergence_<engine>.csv
 # (the --convergence logs), $OUT/convergence_<engine>.json,
 # $OUT/fom.csv (figure of merit 1/(RSE²·T) per detector and engine, and the
@@ -15,7 +15,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${1:-build}
 POLMC=$BUILD/polmc
-SECONDS_PER_RUN=${SECONDS_PER_RUN:-60}
+SECONDS_PER_RUN=${SECONDS_PER_RUN:-30}
 A=${A:-0.6}
 OUT=${OUT:-bench/results}
 for tool in jq gnuplot; do
