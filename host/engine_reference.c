@@ -10,6 +10,7 @@
 #include "engine_reference.h"
 #include "images.h"
 #include "mueller.h"
+#include "near_wall.h"
 #include "polmc/rng_layout.h"
 #include "vec3.h"
 
@@ -50,6 +51,29 @@ static double geometry_factor(const double p[3], const double Np[3], const polmc
     double cos_p = v3_dot(Np, u) / r, cos_d = -v3_dot(d->normal, u) / r;
     if (cos_p <= 0 || cos_d <= 0) return 0;
     return cos_p * cos_d / r2;
+}
+
+/* The kernel of the local estimate at a collision at p on face f: G(p→d),
+ * or, with the bounded estimate on (estimator.near_wall_radius ε > 0) and p
+ * inside the near region R_f of d (|p − r_d| < ε on a face whose plane d is
+ * not on), the region's mean kernel Ω_f/A_f (host/near_wall.h: the
+ * convention, its bias bound, why the image chains keep theirs).  Ω_f/A_f is
+ * computed where it is needed: only collisions within ε of a detector need
+ * it (a fraction ~ε² of them), so the reference keeps no per-scene table and
+ * cannot hold a stale one; the OpenCL host tabulates the same function once
+ * per scene.  With ε = 0 this is geometry_factor(), operation for operation. */
+static double local_kernel(const polmc_scene *s, int f, const double p[3], const double Np[3],
+                           const polmc_detector *d)
+{
+    double eps = s->near_wall_radius;
+    if (eps > 0) {
+        double u[3] = { d->pos[0] - p[0], d->pos[1] - p[1], d->pos[2] - p[2] };
+        if (v3_dot(u, u) < eps * eps) {
+            polmc_near_region r = polmc_near_region_of(s, d, f, eps);
+            if (r.area > 0) return r.omega / r.area;
+        }
+    }
+    return geometry_factor(p, Np, d);
 }
 
 /* Adds the image chains from p, scaled by the emitter factors of the
@@ -148,7 +172,7 @@ static void score_collision(const polmc_scene *s, int face, const photon *in, co
     double kd = (1 - m->a) * m->rho_d / PI;
     if (kd > 0)
         for (int d = 0; d < s->ndet; d++) {
-            double g = geometry_factor(in->x, N, &s->det[d]);
+            double g = local_kernel(s, face, in->x, N, &s->det[d]);
             x[polmc_chan_det(d, POLMC_D_DIF_POL)] += kd * I * g;
             x[polmc_chan_det(d, POLMC_D_DIF_SCA)] += kd * w * g;
         }

@@ -51,10 +51,23 @@ static void gauss_init(void)
     }
 }
 
+/* ∫_0^x sin²θ dθ = x/2 − sin(2x)/4, by its series where the difference
+ * cancels (x < 0.02: the terms left out are ~1e-18 relative, the closed form
+ * above loses ~1e-16/x²), so that a
+ * region that is a sliver (h just below ε) keeps its relative accuracy. */
+static double sin2_integral(double x)
+{
+    if (x < 0.02) {
+        double x2 = x * x;
+        return x * x2 * (1.0 / 3 - x2 * (1.0 / 15 - x2 * (2.0 / 315 - x2 / 2835)));
+    }
+    return x / 2 - sin(2 * x) / 4;
+}
+
 /* ∫_0^t sinθ·max(0, A cosθ + B sinθ) dθ for 0 ≤ t < π/2. */
 static double theta_integral(double A, double B, double t)
 {
-#define PRIM(x) (A * sin(x) * sin(x) / 2 + B * ((x) / 2 - sin(2 * (x)) / 4))
+#define PRIM(x) (A * sin(x) * sin(x) / 2 + B * sin2_integral(x))
     double f0 = A, f1 = A * cos(t) + B * sin(t);
     if (f0 >= 0 && f1 >= 0) return PRIM(t);
     if (f0 <= 0 && f1 <= 0) return 0;

@@ -149,6 +149,7 @@ static const shape DETECTORS = { SH_ARRAY, NULL, &DETECTOR };
 
 static const struct field estimator_fields[] = {
     { "image_order", &LEAF }, { "roulette_threshold", &LEAF }, { "max_events", &LEAF },
+    { "near_wall_radius", &LEAF },
     { NULL, NULL }
 };
 static const shape ESTIMATOR = { SH_OBJECT, estimator_fields, NULL };
@@ -606,9 +607,20 @@ static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
         get_integer(e, est, "estimator", "image_order", 3, 0, POLMC_MAX_IMAGE_ORDER, &order) ||
         get_number(e, est, "estimator", "roulette_threshold", 0, 1e-3, (range){ 0, 1, 1, 0 },
                    &out->roulette_threshold) ||
-        get_integer(e, est, "estimator", "max_events", 100000, 1, 1000000000L, &out->max_events))
+        get_integer(e, est, "estimator", "max_events", 100000, 1, 1000000000L, &out->max_events) ||
+        get_number(e, est, "estimator", "near_wall_radius", 0, 0, (range){ 0, INFINITY, 0, 0 },
+                   &out->near_wall_radius))
         return -1;
     out->image_order = (int)order;
+    /* ε of the bounded local estimate (host/near_wall.h) is a local repair:
+     * below half the smallest room dimension, so that the near region of a
+     * face is a neighbourhood of the detector and not a face-wide average
+     * (the bias bound grows like ε) */
+    double half = 0.5 * fmin(out->size[0], fmin(out->size[1], out->size[2]));
+    if (!(out->near_wall_radius < half))
+        return fail(e, "estimator.near_wall_radius",
+                    "must be < half the smallest room dimension, %s (got %s)", fmtnum(half).s,
+                    fmtnum(out->near_wall_radius).s);
     return 0;
 }
 

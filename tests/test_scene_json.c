@@ -245,6 +245,15 @@ static const bad_edit bad_edits[] = {
     { { "estimator.max_events=0" }, "estimator.max_events: must be >= 1 (got 0)" },
     { { "estimator.max_events=1e12" }, "estimator.max_events: must be <= 1000000000" },
     { { "+estimator.image_ordr=3" }, "estimator.image_ordr: unknown key (did you mean 'image_order'?)" },
+    { { "estimator.near_wall_radius=-0.001" }, "estimator.near_wall_radius: must be >= 0 (got -0.001)" },
+    { { "estimator.near_wall_radius=\"1cm\"" },
+      "estimator.near_wall_radius: must be a number (got a string)" },
+    { { "estimator.near_wall_radius=0.5" },
+      "estimator.near_wall_radius: must be < half the smallest room dimension, 0.5 (got 0.5)" },
+    { { "room.size=[1,1,0.1]", "source.center=[0.5,0.5,0.1]", "estimator.near_wall_radius=0.06" },
+      "estimator.near_wall_radius: must be < half the smallest room dimension, 0.05 (got 0.06)" },
+    { { "+estimator.near_wall_radios=0.01" },
+      "estimator.near_wall_radios: unknown key (did you mean 'near_wall_radius'?)" },
     /* the root */
     { { "+detector=[]" }, "detector: unknown key (did you mean 'detectors'?)" },
     { { "+zzz_qqq_www=1" }, "zzz_qqq_www: unknown key" },
@@ -651,7 +660,8 @@ static void test_minimal_and_defaults(void)
               s.face[POLMC_FLOOR].model == POLMC_FRESNEL && !strcmp(s.face[POLMC_CEILING].name, "p"),
           "material defaults");
     CHECK(s.source.flux == 1 && !s.source.absorbing, "source defaults");
-    CHECK(s.image_order == 3 && s.roulette_threshold == 1e-3 && s.max_events == 100000,
+    CHECK(s.image_order == 3 && s.roulette_threshold == 1e-3 && s.max_events == 100000 &&
+              s.near_wall_radius == 0,
           "estimator defaults");
     polmc_scene_free(&s);
 
@@ -686,7 +696,9 @@ static void test_minimal_and_defaults(void)
     set_ok(root, "detectors[4].normal=[0,0,1.0000001]");    /* normalised */
     set_ok(root, "source.center=[0.05,0.95,1]");            /* touches two walls */
     set_ok(root, "estimator.image_order=0");
+    set_ok(root, "estimator.near_wall_radius=0.4999");
     if (build_ok(root, &s, "edge values") == 0) {
+        CHECK(s.near_wall_radius == 0.4999, "near_wall_radius read");
         CHECK(s.det[2].pos[0] == 1, "position clamped into the room");
         CHECK(s.det[4].normal[2] == 1, "normal normalised");
         CHECK(s.image_order == 0, "image_order 0");

@@ -52,6 +52,8 @@ typedef struct {
     int image_order;                /* K of SPEC §5 */
     double roulette_threshold;      /* w_min / w0 */
     long max_events;                /* cap of collisions per history */
+    double near_wall_radius;        /* ε of the bounded local estimate near faces
+                                       (host/near_wall.h); 0 = off, the default */
 } polmc_scene;
 
 extern const char *const polmc_face_names[POLMC_NFACES];
