@@ -47,6 +47,7 @@
 #include <time.h>
 #include <CL/cl.h>
 #include "engine_opencl.h"
+#include "near_wall.h"
 
 extern const char polmc_kernel_source[];
 extern const size_t polmc_kernel_source_len;
@@ -338,7 +339,7 @@ static int select_device(const char *want, dev_entry *out, char *err, size_t err
 
 /* Layout of the generic kernel's parameter buffers. */
 enum { P_L = 0, P_SRC = 3, P_WMIN = 6, P_AREA = 7, P_A = 13, P_RHO_D = 19, P_DR = 25, P_KD = 31,
-       P_N = 37, P_RHO_S = 43, P_INVN2 = 49, P_COUNT = 55 };
+       P_N = 37, P_RHO_S = 43, P_INVN2 = 49, P_NEAR_EPS2 = 55, P_COUNT = 56 };
 enum { IP_NDET = 0, IP_K = 1, IP_ABSORBING = 2, IP_MODEL = 3, IP_T = 9, IP_COUNT = 15 };
 
 /* T = #{m in [0, 2^24): (m + 0.5)·2^-24 < a}: the kernel's "m < T" is the
@@ -598,6 +599,28 @@ static void choose_scales(polmc_cl *e, const polmc_scene *s, double *scale)
     }
 }
 
+/* The bounded local estimate near faces (host/near_wall.h): for every face f
+ * and lane l, rows[f·lanes + l] = Ω_f/A_f of detector l's near region on f,
+ * or −1 where the region is empty (ε = 0, h >= ε, the detector's own plane,
+ * padding lanes).  The kernel scores it instead of G when the collision lies
+ * within ε of the detector and the row is >= 0 (engine_reference.c,
+ * local_kernel(), computes the same function where it needs it).  Returns
+ * whether any region is non-empty. */
+static int near_rows(const polmc_scene *s, size_t lanes, double *rows)
+{
+    int any = 0;
+    for (int f = 0; f < POLMC_NFACES; f++)
+        for (size_t l = 0; l < lanes; l++) {
+            double v = -1;
+            if ((int)l < s->ndet && s->near_wall_radius > 0) {
+                polmc_near_region r = polmc_near_region_of(s, &s->det[l], f, s->near_wall_radius);
+                if (r.area > 0) v = r.omega / r.area, any = 1;
+            }
+            rows[(size_t)f * lanes + l] = v;
+        }
+    return any;
+}
+
 static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene *k)
 {
     strbuf b = { NULL, 0, 0, 0 };
@@ -611,8 +634,9 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
                       "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
-                      "#define P_N %d\n#define P_RHO_S %d\n#define P_INVN2 %d\n",
-                  P_L, P_SRC, P_WMIN, P_AREA, P_A, P_RHO_D, P_DR, P_KD, P_N, P_RHO_S, P_INVN2);
+                      "#define P_N %d\n#define P_RHO_S %d\n#define P_INVN2 %d\n#define P_NEAR_EPS2 %d\n",
+                  P_L, P_SRC, P_WMIN, P_AREA, P_A, P_RHO_D, P_DR, P_KD, P_N, P_RHO_S, P_INVN2,
+                  P_NEAR_EPS2);
         sb_printf(&b, "#define IP_NDET %d\n#define IP_K %d\n#define IP_ABSORBING %d\n"
                       "#define IP_MODEL %d\n#define IP_T %d\n",
                   IP_NDET, IP_K, IP_ABSORBING, IP_MODEL, IP_T);
@@ -678,6 +702,22 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
             sb_real(&b, d, v);
             sb_printf(&b, q == 5 && l + 1 == lanes ? "};\n" : (l % 8 == 7 ? ",\n" : ", "));
         }
+    /* the near regions' mean kernels, only where some region is not empty
+     * (S_NEAR 0 removes the code: ε = 0 compiles the kernel of before) */
+    double *near = malloc(6 * lanes * sizeof *near);
+    if (!near) b.oom = 1;
+    int has_near = near && near_rows(s, lanes, near);
+    sb_printf(&b, "#define S_NEAR %d\n", has_near);
+    if (has_near) {
+        sb_printf(&b, "#define S_NEAR_EPS2 ");
+        sb_real(&b, d, s->near_wall_radius * s->near_wall_radius);
+        sb_printf(&b, "\n__constant %s S_NEARK[%zu] = {\n", rt, 6 * lanes);
+        for (size_t i = 0; i < 6 * lanes; i++) {
+            sb_real(&b, d, near[i]);
+            sb_printf(&b, i + 1 == 6 * lanes ? "};\n" : (i % 8 == 7 ? ",\n" : ", "));
+        }
+    }
+    free(near);
     if (b.oom) {
         free(b.s);
         return NULL;
@@ -708,7 +748,7 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
 {
     cl_int rc;
     size_t lanes = (size_t)e->nchunk * (size_t)e->vw;
-    double *det = calloc(6 * lanes, sizeof *det);
+    double *det = calloc(12 * lanes, sizeof *det);   /* positions, normals, near rows */
     double *scale = calloc(e->nslot, sizeof *scale);
     double P[P_COUNT];
     cl_int IP[IP_COUNT];
@@ -725,9 +765,11 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
             else if (q < 3) v = 0.5 * s->size[q];
             det[(size_t)q * lanes + l] = v;
         }
+    near_rows(s, lanes, det + 6 * lanes);
     choose_scales(e, s, scale);
     for (int i = 0; i < 3; i++) P[P_L + i] = k->L[i], P[P_SRC + i] = k->src[i];
     P[P_WMIN] = k->wmin;
+    P[P_NEAR_EPS2] = s->near_wall_radius * s->near_wall_radius;   /* 0: r² < 0 never holds */
     for (int f = 0; f < 6; f++) {
         P[P_AREA + f] = k->area[f];
         P[P_A + f] = k->a[f];
@@ -744,7 +786,7 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
     IP[IP_K] = s->image_order;
     IP[IP_ABSORBING] = s->source.absorbing ? 1 : 0;
 
-    e->DET = make_real_buffer(e, det, 6 * lanes, &rc);
+    e->DET = make_real_buffer(e, det, 12 * lanes, &rc);
     free(det);
     if (!e->DET) {
         free(scale);

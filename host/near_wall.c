@@ -160,3 +160,15 @@ polmc_near_region polmc_near_region_of(const polmc_scene *s, const polmc_detecto
     out.omega = omega;
     return out;
 }
+
+double polmc_near_bias_bound(const polmc_scene *s, const polmc_detector *d, double grad_E)
+{
+    double eps = s->near_wall_radius, B = 0;
+    if (!(eps > 0)) return 0;
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_material *m = &s->face[f];
+        polmc_near_region r = polmc_near_region_of(s, d, f, eps);
+        B += (1 - m->a) * m->rho_d / PI * r.omega * 2 * eps * grad_E;
+    }
+    return B;
+}

@@ -1,6 +1,6 @@
-/* A bounded local estimate near faces (issue 5 item 4): the reference-side
- * geometry of the remedy, as pure functions.  Not wired into the engines:
- * that needs a scene key and kernel support (see the design below).
+/* A bounded local estimate near faces (issue 5 item 4): the geometry of the
+ * remedy, as pure functions, used by both engines (the OpenCL host tabulates
+ * Ω_f/A_f once per scene as kernel constants).
  *
  * The singularity.  A collision at p on face f scores, for detector d,
  * I·(1−a)·rho_d/π·G(p) with G = cos_p·cos_d/r².  A detector at distance h
@@ -10,7 +10,9 @@
  * like 1/h, and below ~1/sqrt(N) the run no longer meets the collisions that
  * carry the light (bench/near_wall.sh).
  *
- * The remedy.  Fix ε > 0 (off by default: ε = 0).  For each detector d and
+ * The remedy.  Fix ε > 0 (scene key estimator.near_wall_radius, metres;
+ * off by default: ε = 0; validated 0 <= ε < half the smallest room
+ * dimension, so the region stays a neighbourhood of the detector).  For each detector d and
  * each face f whose plane it is not on, the near region
  *     R_f = { p ∈ f : |p − r_d| < ε }
  * (a disk of radius sqrt(ε² − h²) about the foot of d on the plane, clipped
@@ -28,8 +30,24 @@
  * zero when E_f is constant over the region and O(ε) otherwise; summed over
  * the faces (Σ Ω_f ≤ π) |B| ≤ 2ε·(1−a)·rho_d·|∇E|max.  Detectors farther
  * than ε from every face plane they are not on are untouched (no bias).
- * The same replacement applies to the image chains' re-emitters near a
- * mirror image of d (the images of order 1 through a face within ε).
+ * Both engines apply it to the diffuse local estimate at collisions
+ * (engine_reference.c local_kernel(), the kernel's near_v()); ε = 0 runs
+ * are bitwise those of before.
+ *
+ * The image chains keep their kernel (decided, measured).  An image chain
+ * from p on face f through a specular face g reaches d as if from the mirror
+ * image d' of d in g, at distance h_g beyond g's plane; for p on f ≠ g,
+ * |p − d'| is small only if d' lies near f's plane too, i.e. only if d is
+ * within reach of two faces (an edge or corner: floor detector at (δ, δ, 0),
+ * re-emitters on wall_y0 near the edge, image through wall_x0).  Its kernel
+ * then has the same 1/r² peak, but carries the chain factor a_g·R_g(θ)
+ * (0.6·0.04 at normal incidence for n = 1.5), so its variance is ~(a R)²
+ * of the remedied one.  Measured (paper's room, a = 0.6, ε = 0.02, 1e6
+ * histories, OpenCL): floor detector 3 mm from the corner, SE 0.00151 with
+ * K = 3 against 0.00149 with K = 0; 2 mm from a wall, 0.00130 both.  The
+ * images add nothing visible to the variance left, so the image code (and
+ * its bias budget) stays untouched: no region average where it buys nothing.
+ * A ceiling detector near the source disk (the direct term) is not covered.
  */
 #ifndef POLMC_NEAR_WALL_H
 #define POLMC_NEAR_WALL_H
@@ -56,5 +74,12 @@ double polmc_geometry_kernel(const polmc_detector *d, int f, const double p[3]);
  * else G(p → d). */
 double polmc_near_kernel(const polmc_detector *d, int f, const double p[3], double eps,
                          const polmc_near_region *reg);
+
+/* The bias bound of detector d at the scene's ε (estimator.near_wall_radius):
+ *     |B_d| <= Σ_f (1−a_f)·rho_d,f/π · Ω_f · 2ε · grad_E,
+ * grad_E a bound on |∇E_f| over the near regions (the caller's knowledge of
+ * the field: the estimator cannot bound it itself).  0 when ε = 0 or every
+ * near region of d is empty. */
+double polmc_near_bias_bound(const polmc_scene *s, const polmc_detector *d, double grad_E);
 
 #endif

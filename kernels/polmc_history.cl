@@ -11,7 +11,10 @@
  *   S_NDET, S_NCHUNK, S_HAS_SPEC (some a > 0: Fresnel / polarization code),
  *   S_IMAGES (image chains: K > 0 and some a > 0), S_K, S_CONST_MAT (all
  *   faces share one material), S_ABSORBING, room, source, w_min, areas,
- *   materials, and the detector positions/normals as a __constant array.
+ *   materials, and the detector positions/normals as a __constant array;
+ *   S_NEAR (the bounded local estimate near faces, estimator.near_wall_radius
+ *   > 0 with some near region not empty), S_NEAR_EPS2 (ε²) and S_NEARK (the
+ *   regions' mean kernels Ω_f/A_f per face and lane, −1 where empty).
  * Everything else is common code, so that the specialised and the generic
  * kernels perform the same floating-point operations in the same order and
  * give bitwise identical scores (the specialisation only removes code whose
@@ -115,6 +118,9 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_T(f) ((uint)IP[IP_T + (f)])
 #define CONST_MAT 0
 #define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
+#define NEAR 1
+#define NEAR_EPS2 (P[P_NEAR_EPS2])
+#define NEARK(f, c) DETP(6 + (f), c)
 #else
 #define HAS_SPEC S_HAS_SPEC
 #define IMAGES S_IMAGES
@@ -151,6 +157,11 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_T(f) (S_MT[f])
 #endif
 #define DETP(q, c) VLOAD(0, S_DET + ((q) * NCHUNK + (c)) * VW)
+#define NEAR S_NEAR
+#if S_NEAR
+#define NEAR_EPS2 S_NEAR_EPS2
+#define NEARK(f, c) VLOAD(0, S_NEARK + ((f) * NCHUNK + (c)) * VW)
+#endif
 #endif
 
 /* The generic kernel reads the scene from P (reals) and IP (ints); every
@@ -317,7 +328,12 @@ static inline real reflect_specular(int f, real *l, real *e, real4 *S SC_DECL)
 
 /* ---- detectors as vector lanes ------------------------------------------------- */
 
-typedef struct { realv px, py, pz, nx, ny, nz; } detv;
+typedef struct {
+    realv px, py, pz, nx, ny, nz;
+#if NEAR
+    realv nk[6];   /* Ω_f/A_f of the lane's near region on face f, −1: none */
+#endif
+} detv;
 
 /* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes; Np = sgn·e_a. */
 static inline realv geometry_v(const real *p, int a, real sgn, const detv *d)
@@ -331,6 +347,21 @@ static inline realv geometry_v(const real *p, int a, real sgn, const detv *d)
     maskv ok = (cos_p > 0) & (cos_d > 0) & (r2 != 0);
     return select(RV(0), cos_p * cos_d / r2, ok);
 }
+
+#if NEAR
+/* The bounded local estimate near faces (host/near_wall.h; the reference's
+ * local_kernel()): a collision at p on face f within ε of the detector, on a
+ * face where its near region is not empty, scores the region's mean kernel
+ * Ω_f/A_f instead of G.  The image chains keep their kernel (near_wall.h
+ * says why).  In the generic kernel ε = 0 gives r² < 0: G itself. */
+static inline realv near_v(realv g, const real *p, int f, const detv *d SC_DECL)
+{
+    realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
+    realv r2 = ux * ux + uy * uy + uz * uz;
+    realv nk = d->nk[f];
+    return select(g, nk, (r2 < NEAR_EPS2) & (nk >= 0));
+}
+#endif
 
 #if IMAGES
 /* The image of r for index i on an axis of length L (polmc_image_coord). */
@@ -800,6 +831,9 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
         real sgn = side ? -1 : 1;
         if (kd > 0) {
             realv g = geometry_v(ph.x, k, sgn, d);
+#if NEAR
+            g = near_v(g, ph.x, face, d SC_PASS);
+#endif
             x->det[D_DIF_POL] += (kd * I) * g;
             x->det[D_DIF_SCA] += (kd * w) * g;
         }
@@ -875,6 +909,9 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt,
     detv d;
     d.px = DETP(0, chunk), d.py = DETP(1, chunk), d.pz = DETP(2, chunk);
     d.nx = DETP(3, chunk), d.ny = DETP(4, chunk), d.nz = DETP(5, chunk);
+#if NEAR
+    for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
+#endif
     const int fgbase = NCHUNK * DSLOTS * VW;
 
     realv sc[DSLOTS];

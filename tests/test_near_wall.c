@@ -3,8 +3,11 @@
  * quadrature, the bias of the region average for a linear irradiance against
  * its bound, and, in the paper's room, the variance it removes at a detector
  * 2 mm from a wall (on the same histories as the ordinary estimate).
+ * End to end through the reference engine (estimator.near_wall_radius):
+ * remedied against ordinary on the same histories, and the scores it must
+ * not touch bitwise unchanged.
  * Statistical checks are within 4 SE on fixed seeds (each would fail by
- * chance with probability 6.3e-5; there are 4). */
+ * chance with probability 6.3e-5; there are 7). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -203,10 +206,76 @@ static void test_scene(void)
     polmc_scene_free(&s);
 }
 
+/* 5. End to end, through the engine (estimator.near_wall_radius): the
+ *    paper's room at a = 0.6 (fresnel, K = 0: the image chains keep their
+ *    kernel, near_wall.h), a floor detector 2 mm from wall_x0 and one 3 mm
+ *    from both walls of a corner, the same histories with ε = 0 and ε = 0.02.
+ *    The remedied estimate must agree with the ordinary one within the bias
+ *    bound (|∇E| <= 2 Φ/m² assumed, as above) + 4 SE of the paired
+ *    difference, and have a much smaller SE; far detectors are untouched.
+ *    NW_N sets the number of histories (default 4e6, ~5 s). */
+static void test_engine(void)
+{
+    polmc_scene s0 = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+    s0.image_order = 0;
+    const double pos[3][3] = { { 0.002, 0.5, 0 }, { 0.003, 0.003, 0 }, { 0.5, 0.5, 0 } };
+    const double nrm[3][3] = { { 0, 0, 1 }, { 0, 0, 1 }, { 0, 0, 1 } };
+    fixture_set_detectors(&s0, 3, pos, nrm);
+    polmc_scene s1 = s0;
+    s1.near_wall_radius = 0.02;
+    int nd = s0.ndet, nc = polmc_nchan(nd);
+    double *x0 = malloc((size_t)nc * sizeof *x0), *x1 = malloc((size_t)nc * sizeof *x1);
+    double S0[3] = { 0 }, Q0[3] = { 0 }, S1[3] = { 0 }, Q1[3] = { 0 }, SD[3] = { 0 }, QD[3] = { 0 };
+    int same_far = 1;
+    const uint64_t N = getenv("NW_N") ? strtoull(getenv("NW_N"), NULL, 10) : 4000000;
+    double t0 = polmc_now();
+    for (uint64_t h = 0; h < N; h++) {
+        polmc_reference_history(&s0, 31, h, x0);
+        polmc_reference_history(&s1, 31, h, x1);
+        for (int d = 0; d < nd; d++) {
+            double a = x0[polmc_chan_det(d, POLMC_D_TOT_POL)], b = x1[polmc_chan_det(d, POLMC_D_TOT_POL)];
+            S0[d] += a, Q0[d] += a * a, S1[d] += b, Q1[d] += b * b, SD[d] += b - a, QD[d] += (b - a) * (b - a);
+        }
+        /* everything but the near detectors' diffuse scores is bitwise the same */
+        for (int c = 0; c < nc; c++) {
+            int det = c < nd * POLMC_D_NCHAN ? c / POLMC_D_NCHAN : -1, k = c % POLMC_D_NCHAN;
+            int touched = det >= 0 && det < 2 &&
+                          (k == POLMC_D_DIF_POL || k == POLMC_D_DIF_SCA || k == POLMC_D_TOT_POL ||
+                           k == POLMC_D_TOT_SCA);
+            if (!touched && memcmp(&x0[c], &x1[c], sizeof x0[c]) != 0) same_far = 0;
+        }
+    }
+    double secs = polmc_now() - t0, n = (double)N;
+    CHECK(same_far, "eps > 0 changed a score it should not touch");
+    const char *what[3] = { "2 mm from wall_x0", "3 mm from the corner", "room centre" };
+    for (int d = 0; d < nd; d++) {
+        double m0 = S0[d] / n, e0 = sqrt((Q0[d] / n - m0 * m0) / n);
+        double m1 = S1[d] / n, e1 = sqrt((Q1[d] / n - m1 * m1) / n);
+        double md = SD[d] / n, ed = sqrt(fmax(0, QD[d] / n - md * md) / n);
+        double B = polmc_near_bias_bound(&s1, &s1.det[d], 2.0);
+        printf("engine, a = 0.6, %s, %llu histories (%.1f s for both): eps 0: %.5f ± %.5f (RSE %.2f%%), "
+               "eps 0.02: %.5f ± %.5f (RSE %.2f%%, SE %.1fx smaller), difference %.5f ± %.5f, "
+               "bias bound %.4f\n",
+               what[d], (unsigned long long)N, secs, m0, e0, 100 * e0 / m0, m1, e1, 100 * e1 / m1, e0 / e1,
+               md, ed, B);
+        CHECK(fabs(md) <= 4 * ed + B, "%s: remedied − ordinary %.4g ± %.2g beyond 4 SE + bound %.3g", what[d],
+              md, ed, B);
+        /* measured (seed 31, 4e6): SE 2.9x smaller at 2 mm, 2.1x in the corner; at
+         * a = 0.6 only the diffuse part (1 − a) is remedied, and what is left is
+         * the analog-like variance of the region average within ε */
+        if (d < 2) CHECK(e1 < e0 / 1.8, "%s: remedied SE %.3g not well below the ordinary %.3g", what[d], e1, e0);
+        else CHECK(md == 0 && B == 0, "%s: untouched (difference %g, bound %g)", what[d], md, B);
+    }
+    free(x0);
+    free(x1);
+    polmc_scene_free(&s0);
+}
+
 int main(void)
 {
     test_geometry();
     test_bias_linear();
     test_scene();
+    test_engine();
     return check_finish("test_near_wall");
 }

@@ -11,7 +11,8 @@
  * engine_opencl.c): the highest-order image scores of a history can be 1e-6 σ
  * and below, their squares keep only some 20 bits, and the sum of squares of
  * that channel differs by ~1e-8 (float cannot see this: its own squares are
- * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | double.
+ * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | double
+ * (near: the bounded local estimate near faces, float and double).
  * Exit 77 (skip) without an OpenCL device. */
 #include <math.h>
 #include <stdio.h>
@@ -64,6 +65,24 @@ static polmc_scene varied_scene(void)
     }
     fixture_set_detectors(&s, 17, (const double(*)[3])pos, (const double(*)[3])nrm);
     s.image_order = 2;
+    return s;
+}
+
+/* The bounded local estimate near faces (estimator.near_wall_radius): floor
+ * detectors 2 mm from a wall and 3 mm from a corner, one in mid-air 5 mm
+ * from wall_x0 facing it, one on the floor far from the walls (untouched),
+ * ε = 0.02, a = 0.6, K = 2. */
+static polmc_scene near_scene(void)
+{
+    polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+    const double pos[4][3] = { { 0.002, 0.5, 0 }, { 0.003, 0.003, 0 }, { 0.005, 0.4, 0.3 }, { 0.5, 0.5, 0 } };
+    const double nrm[4][3] = { { 0, 0, 1 }, { 0, 0, 1 }, { -1, 0, 0 }, { 0, 0, 1 } };
+    fixture_set_detectors(&s, 4, pos, nrm);
+    /* the float squares of the image chains (which keep their kernel) of
+     * detectors mm from a wall differ by 9e-5 on PoCL, K = 1 or 2: near the
+     * 1e-4 bound, a float hazard of the ordinary kernel, not of the remedy */
+    s.image_order = 2;
+    s.near_wall_radius = 0.02;
     return s;
 }
 
@@ -173,6 +192,12 @@ int main(int argc, char **argv)
         polmc_scene s = varied_scene();
         compare("varied scene", &s, 5000, 5, 1e-4, &o);
         polmc_scene_free(&s);
+    } else if (!strcmp(which, "near")) {
+        polmc_scene s = near_scene();
+        compare("near-wall remedy (eps 0.02)", &s, 20000, 6, 1e-4, &o);
+        o.double_precision = 1;
+        compare("near-wall remedy (eps 0.02) double", &s, 5000, 7, 1e-9, &o);
+        polmc_scene_free(&s);
     } else if (!strcmp(which, "double")) {
         o.double_precision = 1;
         polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
@@ -182,7 +207,7 @@ int main(int argc, char **argv)
         compare("varied scene double", &t, 2000, 4, 1e-9, &o);
         polmc_scene_free(&t);
     } else {
-        printf("usage: test_opencl_history a0|a0.6|a1|varied|double\n");
+        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|double\n");
         return 2;
     }
     return check_finish("test_opencl_history");
