@@ -31,6 +31,22 @@
  * still checks every score against 2^XLIM (and for NaN) and counts
  * violations, which fail the run: nothing saturates silently.
  *
+ * That single worst-case unit is too coarse for the squares of detectors
+ * close to a face: (R/(πh²))² is 2^124 at h = 9.5e-7, so the unit 2^17
+ * exceeded the squares themselves and Σx² rounded to 0 (SE 0).  So every
+ * detector square and cross slot has a second, fine range: unit 2^-E_f,
+ * E_f = E_c + G, E_c the worst-case exponent above, G = 72 − 2·e_ref − E_c
+ * capped to [0, XLIM − 24] (2^e_ref >= 1/(π Lmax²), a typical score of the
+ * room).  The kernel adds a square below 2^XLIM fine units to the fine
+ * range and a larger one (rare: a score 2^18 times a typical one at least,
+ * or beyond the cap) to the coarse range, where it is >= 2^(XLIM − G) >=
+ * 2^24 units: both conversions are exact for float squares >= 2^24 fine
+ * units, i.e. squares >= 2^-48 of a typical one keep >= 24 bits, for h
+ * down to ~3e-6·Lmax, where G reaches the cap; closer, the fine unit is
+ * 2^-191 of the worst-case square (h = 9.5e-7, Lmax = 1: 2^-67, 2^-65 of a
+ * typical square).  The host adds the two ranges' values in double
+ * (square_value()).
+ *
  * The host adds each launch's 128-bit sums into 192-bit accumulators and
  * converts them to double only when it fills the tally: the tally is a
  * function of the exact integer sums, hence bitwise independent of the local
@@ -55,13 +71,15 @@ extern const size_t polmc_kernel_source_len;
 static const double PI = 3.14159265358979323846;
 
 #define VW_MAX 16
-#define DSLOTS 19           /* 9 sums, 9 squares, 1 cross per detector lane */
+#define DSLOTS 29           /* 9 sums, 9 squares, 1 cross per detector lane, then the */
+#define SQ_COARSE 10        /* coarse ranges of the 10 squared slots at slot + 10 */
 #define FG_NCHAN 27         /* 24 face channels, global ABS_POL, ABS_SCA, EVENTS */
 #define FG_EVENTS 26
 #define XLIM 108            /* |scaled score| < 2^XLIM */
 #define MAX_LAUNCH (1u << 18)   /* histories per launch: 2^18·2^XLIM < 2^127 */
 #define S_SUM 64
 #define S_SQ 61
+#define S_FINE 72           /* the squares' fine unit: 2^-72 of a typical square */
 
 /* ---- error reporting -------------------------------------------------------- */
 
@@ -476,6 +494,7 @@ struct polmc_cl {
     size_t local;
     int local_from_user;
     int xlim;                 /* the kernel's range check, 2^xlim units */
+    int sq_fine;              /* the squares' fine range: below 2^sq_fine fine units */
     uint32_t cu;              /* compute units */
     uint32_t hpw;             /* histories per work-item (at most) */
     uint64_t launch_fixed;    /* histories per launch if the user fixed it, else 0 */
@@ -551,7 +570,16 @@ static int ceil_log2(double x)
     return m == 0.5 ? e - 1 : e;
 }
 
-/* The exponents E of every slot, and the scales 2^E for the kernel. */
+/* The exponents E of every slot, and the scales for the kernel: 2^E, and
+ * 2^(E − 64) for the detector squares (the kernel's acc_sq).
+ *
+ * Squares and the cross slot have two ranges each (see the header): the
+ * coarse unit 2^-E_c is the old single unit, set by the worst case
+ * (R/(πh²))², the fine unit 2^-E_f with E_f = E_c + G targets 2^-S_FINE of
+ * q_ref = 2^(2·e_ref), 2^e_ref >= 1/(π Lmax²) the scale of a typical score
+ * in the room (the local estimate from a face a room size away), capped at
+ * G <= XLIM − 24 so that a square the kernel routes to the coarse range
+ * (>= 2^XLIM fine units) is >= 2^24 coarse units. */
 static void choose_scales(polmc_cl *e, const polmc_scene *s, double *scale)
 {
     double wmax = s->roulette_threshold > 1 ? s->roulette_threshold : 1;
@@ -569,8 +597,11 @@ static void choose_scales(polmc_cl *e, const polmc_scene *s, double *scale)
     if (s2_det < 24) s2_det = 24;
     if (s1_face < 24) s1_face = 24;
     if (s2_face < 24) s2_face = 24;
+    double Lmax = fmax(s->size[0], fmax(s->size[1], s->size[2]));
+    int eref = ceil_log2(1 / (PI * Lmax * Lmax));
     int emin = e->dbl ? -1000 : -126, emax = e->dbl ? 1000 : 127;
     for (size_t i = 0; i < e->nslot; i++) e->E[i] = 0;
+    for (size_t i = 0; i < e->nslot; i++) scale[i] = 0;
     for (int c = 0; c < e->nchunk; c++)
         for (int l = 0; l < e->vw; l++) {
             int d = c * e->vw + l;
@@ -579,10 +610,27 @@ static void choose_scales(polmc_cl *e, const polmc_scene *s, double *scale)
                 double h = detector_height(s, &s->det[d]);
                 es = ceil_log2(1 / (PI * h * h));
             }
-            for (int sl = 0; sl < DSLOTS; sl++) {
+            size_t at = (size_t)c * DSLOTS * (size_t)e->vw + (size_t)l;
+            for (int sl = 0; sl < POLMC_D_NCHAN; sl++) {
+                int E = s1_det - es;
+                if (E < emin) E = emin;
+                if (E > emax) E = emax;
+                e->E[at + (size_t)sl * (size_t)e->vw] = E;
+                scale[at + (size_t)sl * (size_t)e->vw] = ldexp(1.0, E);
+            }
+            for (int sl = POLMC_D_NCHAN; sl <= 2 * POLMC_D_NCHAN; sl++) {
                 /* slot 18 holds (x_pol − x_sca)² <= 4·max(x_pol², x_sca²) */
-                int E = sl < 9 ? s1_det - es : (sl < 18 ? s2_det - 2 * es : s2_det - 2 * es - 2);
-                e->E[((size_t)c * DSLOTS + (size_t)sl) * (size_t)e->vw + (size_t)l] = E;
+                int Ec = s2_det - 2 * es - (sl == 2 * POLMC_D_NCHAN ? 2 : 0);
+                if (Ec - 64 < emin) Ec = emin + 64;
+                if (Ec - 64 > emax) Ec = emax + 64;
+                int G = S_FINE - 2 * eref - Ec;
+                if (G > XLIM - 24) G = XLIM - 24;
+                if (G < 0) G = 0;
+                int Ef = Ec + G;
+                if (Ef - 64 > emax) Ef = emax + 64;
+                size_t fi = at + (size_t)sl * (size_t)e->vw, ci = fi + (size_t)SQ_COARSE * (size_t)e->vw;
+                e->E[fi] = Ef, e->E[ci] = Ec;
+                scale[fi] = ldexp(1.0, Ef - 64), scale[ci] = ldexp(1.0, Ec - 64);
             }
         }
     size_t fg = (size_t)e->nchunk * DSLOTS * (size_t)e->vw;
@@ -592,7 +640,7 @@ static void choose_scales(polmc_cl *e, const polmc_scene *s, double *scale)
         e->E[fg + (size_t)c] = c == FG_EVENTS ? 0 : s1_face - es;
         e->E[fg + FG_NCHAN + (size_t)c] = c == FG_EVENTS ? 0 : s2_face - 2 * es;
     }
-    for (size_t i = 0; i < e->nslot; i++) {
+    for (size_t i = fg; i < e->nslot; i++) {
         if (e->E[i] < emin) e->E[i] = emin;
         if (e->E[i] > emax) e->E[i] = emax;
         scale[i] = ldexp(1.0, e->E[i]);
@@ -629,8 +677,9 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
      * an out-of-range score fails the run (it does not change the scales) */
     int xlim = e->xlim;
     sb_printf(&b, "/* generated by engine_opencl.c */\n#define POLMC_DOUBLE %d\n#define POLMC_GENERIC %d\n"
-                  "#define VW %d\n#define POLMC_XLIM_VALUE 0x1p%d\n",
-              d, e->generic, e->vw, xlim);
+                  "#define VW %d\n#define POLMC_XLIM_VALUE 0x1p%d\n"
+                  "#define POLMC_SQ_XLIM_VALUE 0x1p%d\n#define POLMC_SQ_FINE_LIM 0x1p%d\n",
+              d, e->generic, e->vw, xlim, xlim - 64, e->sq_fine - 64);
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
                       "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
@@ -909,6 +958,10 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     e->cu = cu > 0 ? cu : 1;
     e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
     if (e->xlim > XLIM) e->xlim = XLIM;
+    /* POLMC_CL_TEST_SQ_FINE lowers the squares' fine range, so that a test
+     * can send most squares through the coarse one */
+    e->sq_fine = (int)env_count("POLMC_CL_TEST_SQ_FINE", XLIM);
+    if (e->sq_fine > XLIM) e->sq_fine = XLIM;
     /* Tuning knobs (and the determinism tests' handles): POLMC_CL_LOCAL_SIZE,
      * POLMC_CL_LAUNCH_SIZE, POLMC_CL_HPW (histories per work-item) apply
      * where the options leave the choice to the engine. */
@@ -1017,6 +1070,17 @@ static double slot_value(const polmc_cl *e, size_t slot, int power)
     return v;
 }
 
+/* The tally value of a detector's squared slot: its fine range plus its
+ * coarse range (SQ_COARSE slots further on), each a function of its exact
+ * integer sum. */
+static double square_value(const polmc_cl *e, size_t slot)
+{
+    double v = ldexp(i192_to_double(&e->sum[slot]), -e->E[slot]);
+    size_t cs = slot + (size_t)SQ_COARSE * (size_t)e->vw;
+    v += ldexp(i192_to_double(&e->sum[cs]), -e->E[cs]);
+    return v * e->flux * e->flux;
+}
+
 /* tally arrays <-> one flat vector: sum[nchan], sumsq[nchan], cross[ndet] */
 static void tally_pack(const polmc_tally *t, double *v)
 {
@@ -1036,9 +1100,9 @@ static void fill_tally(const polmc_cl *e, polmc_tally *t)
         double vs[POLMC_D_NCHAN], vq[POLMC_D_NCHAN];
         for (int ch = 0; ch < POLMC_D_NCHAN; ch++) {
             vs[ch] = slot_value(e, base + (size_t)ch * (size_t)e->vw, 1);
-            vq[ch] = slot_value(e, base + (size_t)(POLMC_D_NCHAN + ch) * (size_t)e->vw, 2);
+            vq[ch] = square_value(e, base + (size_t)(POLMC_D_NCHAN + ch) * (size_t)e->vw);
         }
-        double vc = slot_value(e, base + (size_t)(2 * POLMC_D_NCHAN) * (size_t)e->vw, 2);
+        double vc = square_value(e, base + (size_t)(2 * POLMC_D_NCHAN) * (size_t)e->vw);
         if (!e->act_img) {
             int z[] = { POLMC_D_IMG_POL, POLMC_D_IMG_SCA, POLMC_D_IMGK_POL, POLMC_D_IMGK_SCA };
             for (int i = 0; i < 4; i++) vs[z[i]] = vq[z[i]] = 0;

@@ -39,14 +39,23 @@
  * high word) into the global buffer.  Integer addition is associative, so the
  * result does not depend on the local size, on how many histories a
  * work-item takes, on the launch split or on the order the atomics land in:
- * bitwise identical tallies.  The unit 2^-E_s is 2^-64 of a power-of-two
- * scale of the score (2^-61 for squares), finer than the ulp of any float
- * score above 2^-40 of that scale, so the conversion is exact for every
- * score that matters and the accumulated sum is the exact sum of the
- * per-history float scores (no accumulation error at 10^9 histories or any
- * other N).  A history whose scaled score is not finite or exceeds the range
- * the host guaranteed (|X| >= 2^POLMC_XLIM) is counted in cnt[0] and not
- * added; the host turns that into an error, so nothing saturates silently.
+ * bitwise identical tallies.  Sums: the unit 2^-E_s is 2^-64 of the bound
+ * 2^e on one contribution, finer than the ulp of any float score above
+ * 2^-40·2^e; smaller scores are rounded to the unit (error <= 2^(e−65) per
+ * history).  Squares and the cross slot have two ranges each
+ * (acc_sq): a fine unit 2^-72 of a typical square of the room (at most 2^84
+ * times finer than the worst-case unit) for every square below 2^XLIM fine
+ * units, and the worst-case unit for the rare larger ones, which are then
+ * >= 2^24 coarse units.  So every float square of >= 2^24 fine units (2^-48
+ * of a typical square, for a detector down to ~3e-6 of the room's size from
+ * a face; at h = 9.5e-7 in the unit room the fine unit is 2^-67) is
+ * converted exactly, smaller ones are rounded to half a fine unit, and no
+ * square can overflow its range unseen.  The accumulated integers are the exact sums of the
+ * converted per-history scores (no accumulation error at 10^9 histories or
+ * any other N).  A history whose scaled score is not finite or exceeds the
+ * range the host guaranteed (|X| >= 2^POLMC_XLIM, in the coarse range for
+ * squares) is counted in cnt[0] and not added; the host turns that into an
+ * error, so nothing saturates silently.
  */
 #pragma OPENCL FP_CONTRACT OFF
 #pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
@@ -86,6 +95,7 @@ typedef CAT(ulong, VW) ulongv;
 #define CONVERT_LONGV_RTE CAT(CAT(convert_long, VW), _rte)
 #define CONVERT_LONGV CAT(convert_long, VW)
 #define CONVERT_ULONGV CAT(convert_ulong, VW)
+#define CONVERT_ULONGV_RTE CAT(CAT(convert_ulong, VW), _rte)
 #define AS_LONGV CAT(as_long, VW)
 #define AS_ULONGV CAT(as_ulong, VW)
 #define VLOAD CAT(vload, VW)
@@ -175,10 +185,13 @@ typedef CAT(ulong, VW) ulongv;
 #endif
 
 /* Channels per detector (tally.h), and the slots of a detector chunk:
- * 9 sums, 9 squares, 1 squared difference (x_tot_pol − x_tot_sca)². */
+ * 9 sums, 9 squares, 1 squared difference (x_tot_pol − x_tot_sca)² (the
+ * squared slots' fine ranges), then the coarse ranges of those 10 squared
+ * slots (slot s + SQ_COARSE; see acc_sq). */
 enum { D_DIRECT, D_IMG_POL, D_IMG_SCA, D_DIF_POL, D_DIF_SCA, D_IMGK_POL, D_IMGK_SCA,
        D_TOT_POL, D_TOT_SCA, D_NCHAN };
-#define DSLOTS (2 * D_NCHAN + 1)
+#define SQ_COARSE (D_NCHAN + 1)
+#define DSLOTS (3 * D_NCHAN + 2)
 /* Face/global slots after the detector slots: 24 face sums, 3 global sums,
  * then their 27 squares. */
 enum { F_INC_POL, F_INC_SCA, F_ABS_POL, F_ABS_SCA, F_NCHAN };
@@ -691,6 +704,45 @@ static inline void acc_s(ulong *lo, long *hi, real X, uint *bad)
     *lo = nl;
 }
 
+/* Adds rint(Y·2^64) to (lo, hi) for Y >= 0 (and < 2^63), without a branch:
+ * h = floor(Y) is exact, so is l = (Y − h)·2^64 < 2^64 − 2^11 (a float's
+ * fractional part, scaled by a power of two), and rint(l) does not wrap. */
+static inline void acc_pos(ulongv *lo, longv *hi, realv Y)
+{
+    realv h = floor(Y);
+    ulongv l = CONVERT_ULONGV_RTE((Y - h) * (real)0x1p64);
+    ulongv nl = *lo + l;
+    longv carry = AS_LONGV(nl < *lo);   /* -1 where the low word wrapped */
+    *hi = *hi + CONVERT_LONGV(h) - carry;
+    *lo = nl;
+}
+
+/* A squared score x2 >= 0 (x², (x_pol − x_sca)²) in two exact ranges
+ * (engine_opencl.c, choose_scales()).  sf = 2^(E_f − 64), sc = 2^(E_c − 64):
+ * the fine range takes X_f = rint(x2·2^E_f) while x2·2^E_f < 2^XLIM (so a
+ * launch's fine sum stays below 2^126), the coarse range takes the rare
+ * larger ones as rint(x2·2^E_c).  E_f − E_c <= XLIM − 24, so a square routed
+ * to the coarse range is >= 2^24 coarse units: a float square is an integer
+ * there, exact like every fine one >= 2^24 fine units.  A coarse value that
+ * is not finite or >= 2^POLMC_XLIM units is counted in bad and dropped. */
+static inline void acc_sq(ulongv *flo, longv *fhi, ulongv *clo, longv *chi, realv x2, realv sf,
+                          realv sc, uint *bad)
+{
+    realv Y = x2 * sf;
+    maskv fine = Y < (real)POLMC_SQ_FINE_LIM;   /* 2^(XLIM − 64); false for NaN */
+    if (!all(fine)) {
+        realv Yc = select(x2 * sc, RV(0), fine);
+        maskv ok = Yc < (real)POLMC_SQ_XLIM_VALUE;   /* 2^(POLMC_XLIM − 64); false for NaN */
+        if (!all(ok)) {
+            *bad += 1;
+            Yc = select(RV(0), Yc, ok);
+        }
+        acc_pos(clo, chi, Yc);
+        Y = select(RV(0), Y, fine);
+    }
+    acc_pos(flo, fhi, Y);
+}
+
 static inline void atomic_add128(__global ulong *p, ulong lo, long hi)
 {
     if (lo == 0 && hi == 0) return;
@@ -893,7 +945,8 @@ static inline void add_u128(ulong *lo, long *hi, ulong v)
  *        their FG_NCHAN squares (EVENTS as plain integers);
  *   cnt: [0] scores out of range (dropped: the host fails the run),
  *        [1] histories stopped by max_events;
- *   SC:  the scale 2^E of every slot except EVENTS, same layout. */
+ *   SC:  the scale 2^E of every slot except EVENTS, same layout (for the
+ *        detector squares, fine and coarse, 2^(E − 64): acc_sq). */
 __kernel void polmc_histories(__global ulong *acc, __global uint *cnt,
                               __constant real *P, __constant int *IP,
                               __global const real *DET, __global const real *SC,
@@ -933,13 +986,15 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt,
         capped += (uint)x.capped;
         for (int c = 0; c < D_NCHAN; c++) {
             if (!DACT(c)) continue;
+            const int q = D_NCHAN + c, qc = SQ_COARSE + q;
             acc_v(&dlo[c], &dhi[c], x.det[c] * sc[c], &bad);
-            acc_v(&dlo[D_NCHAN + c], &dhi[D_NCHAN + c], (x.det[c] * x.det[c]) * sc[D_NCHAN + c], &bad);
+            acc_sq(&dlo[q], &dhi[q], &dlo[qc], &dhi[qc], x.det[c] * x.det[c], sc[q], sc[qc], &bad);
         }
-        if (ACT_SCA)
-            acc_v(&dlo[2 * D_NCHAN], &dhi[2 * D_NCHAN],
-                  ((x.det[D_TOT_POL] - x.det[D_TOT_SCA]) * (x.det[D_TOT_POL] - x.det[D_TOT_SCA])) *
-                      sc[2 * D_NCHAN], &bad);
+        if (ACT_SCA) {
+            const int q = 2 * D_NCHAN, qc = SQ_COARSE + q;
+            realv dx = x.det[D_TOT_POL] - x.det[D_TOT_SCA];
+            acc_sq(&dlo[q], &dhi[q], &dlo[qc], &dhi[qc], dx * dx, sc[q], sc[qc], &bad);
+        }
         if (chunk == 0) {
             for (int c = 0; c < G_EVENTS; c++) {
                 if (!FACT(c) || x.fg[c] == 0) continue;

@@ -46,41 +46,6 @@
 static const double PI = 3.14159265358979323846;
 static int n_comparisons;
 
-/* Known issue of the OpenCL engine (reported; see issue 5's closing notes):
- * its exact fixed-point tallies give every detector a unit scaled to the
- * largest score the detector can receive, 1/(π h²) with h the detector's
- * distance to the nearest face plane it is not on (engine_opencl.c,
- * choose_scales), and the sums of squares a unit of 2^-(61 − 2·log2(1/(πh²))).
- * Below h ~ 1e-4 that unit exceeds the squared scores (h = 9.5e-7: 2^17), so
- * Σx² rounds to 0 and the SE reads 0: finite but false.  Checks that fail
- * only because of it (the OpenCL SE and squares of such detectors) are
- * printed as KNOWN ISSUE and not counted, unless POLMC_STRICT=1. */
-#define KNOWN_ISSUE_H 1e-4
-static int known_issues;
-
-static double face_distance(const polmc_scene *s, const polmc_detector *d)
-{
-    double h = INFINITY;
-    for (int k = 0; k < 3; k++) {
-        double c[2] = { fabs(d->pos[k]), fabs(s->size[k] - d->pos[k]) };
-        for (int i = 0; i < 2; i++)
-            if (c[i] > 0 && c[i] < h) h = c[i];
-    }
-    return h;
-}
-
-#define CHECK_KNOWN(known, cond, ...)                                      \
-    do {                                                                   \
-        if ((cond) || !(known) || getenv("POLMC_STRICT")) {                \
-            CHECK(cond, __VA_ARGS__);                                      \
-        } else {                                                           \
-            known_issues++;                                                \
-            printf("KNOWN ISSUE (OpenCL fixed-point squares, not counted): "); \
-            printf(__VA_ARGS__);                                           \
-            printf("\n");                                                  \
-        }                                                                  \
-    } while (0)
-
 /* ---- the escape watch --------------------------------------------------- */
 
 typedef struct {
@@ -282,11 +247,11 @@ static void within_exact(const char *what, polmc_estimate e, double exact, doubl
  * long room, a detector next to a wall — two runs' sample SEs differ by
  * orders of magnitude; the squares are compared history by history.) */
 static void check_se(const char *label, const char *what, polmc_estimate a, uint64_t n_a,
-                     polmc_estimate b, uint64_t n_b, int known)
+                     polmc_estimate b, uint64_t n_b)
 {
     if (!(b.se > 1e-7 * fabs(b.mean))) return;
     double ra = a.se * sqrt((double)n_a), rb = b.se * sqrt((double)n_b);
-    CHECK_KNOWN(known, ra > 0, "%s: %s: SE·sqrt(N) %.3g (opencl) vs %.3g (reference)", label, what,
+    CHECK(ra > 0, "%s: %s: SE·sqrt(N) %.3g (opencl) vs %.3g (reference)", label, what,
                 ra, rb);
 }
 
@@ -299,8 +264,7 @@ static double compare_stats(const char *label, const polmc_scene *s, const polmc
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *a = &cl->det[d], *b = &ref->det[d];
         if (d < 64 && (heavy >> d & 1)) {
-            CHECK_KNOWN(face_distance(s, &s->det[d]) < KNOWN_ISSUE_H,
-                  !(b->E_pol.se > 1e-7 * fabs(b->E_pol.mean)) || a->E_pol.se > 0,
+            CHECK(!(b->E_pol.se > 1e-7 * fabs(b->E_pol.mean)) || a->E_pol.se > 0,
                   "%s: %s: opencl SE %g where the reference's is %g", label, s->det[d].name,
                   a->E_pol.se, b->E_pol.se);
             printf("%s: %s (heavy-tailed): opencl %.6g ± %.2g, reference %.6g ± %.2g (history by history only)\n",
@@ -309,8 +273,7 @@ static double compare_stats(const char *label, const polmc_scene *s, const polmc
         }
         snprintf(w, sizeof w, "%s: %s E_pol", label, s->det[d].name);
         worst = fmax(worst, within(w, a->E_pol, b->E_pol, 1e-5));
-        check_se(label, s->det[d].name, a->E_pol, cl->photons, b->E_pol, ref->photons,
-                 face_distance(s, &s->det[d]) < KNOWN_ISSUE_H);
+        check_se(label, s->det[d].name, a->E_pol, cl->photons, b->E_pol, ref->photons);
         snprintf(w, sizeof w, "%s: %s E_sca", label, s->det[d].name);
         worst = fmax(worst, within(w, a->E_sca, b->E_sca, 1e-5));
         if (b->E_sca.mean != 0) {
@@ -362,7 +325,7 @@ static double compare_hbh(const char *label, const polmc_scene *s, const polmc_t
         for (int ch = POLMC_D_TOT_POL; ch <= POLMC_D_TOT_SCA; ch++) {
             int i = polmc_chan_det(d, ch);
             double e = rel_floor(r->sumsq[i], c->sumsq[i], 0);
-            CHECK_KNOWN(face_distance(s, &s->det[d]) < KNOWN_ISSUE_H, e <= 10 * tol,
+            CHECK(e <= 10 * tol,
                   "%s: history by history, %s: sum of squares of channel %d differs by "
                   "%.3e (bound %.0e): %.12g vs %.12g", label, s->det[d].name, ch, e, 10 * tol,
                   r->sumsq[i], c->sumsq[i]);
@@ -526,9 +489,6 @@ static double direct_disk(double flux, double R, double h, double s)
 
 static int stiff_finish(const char *name)
 {
-    if (known_issues)
-        printf("%s: %d checks failed by the known issue (POLMC_STRICT=1 counts them)\n", name,
-               known_issues);
     int rc = check_finish(name);
     if (rc == 0 && !have_device()) {
         printf("SKIP: no OpenCL device (install an OpenCL driver, e.g. pocl-opencl-icd); "

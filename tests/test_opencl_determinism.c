@@ -4,6 +4,7 @@
  * (the engine accumulates exact integers and converts them once).  Also:
  * an engine resumes correctly after the tally was touched by someone else.
  * Exit 77 (skip) without an OpenCL device. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -70,6 +71,37 @@ int main(void)
            same_tally(&t[0], &t[1]) && same_tally(&t[0], &t[2]) && same_tally(&t[0], &t[3])
                ? "bitwise identical" : "DIFFERENT",
            t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
+
+    /* The squares' coarse range (engine_opencl.c, choose_scales): with the
+     * fine range lowered to 2^48 fine units most squares go through the
+     * coarse one (still >= 2^24 coarse units here: E_f − E_c <= 23 for these
+     * detectors, so a float square is exact there too); the tallies are
+     * still bitwise independent of the split, and the squares agree with the
+     * default run's (all fine) to the rounding of adding the two ranges. */
+    {
+        polmc_tally c[2];
+        for (int i = 0; i < 2; i++) polmc_tally_init(&c[i], s.ndet);
+        setenv("POLMC_CL_TEST_SQ_FINE", "48", 1);
+        run_split(&s, 0, 0, NULL, one, 1, &c[0]);
+        run_split(&s, 7, 1000, "3", three, 3, &c[1]);
+        unsetenv("POLMC_CL_TEST_SQ_FINE");
+        CHECK(same_tally(&c[0], &c[1]), "coarse squares: the split changes the tally");
+        double worst = 0;
+        for (int i = 0; i < c[0].nchan; i++) {
+            CHECK(c[0].sum[i] == t[0].sum[i], "coarse squares: sum %d changed: %.17g vs %.17g", i,
+                  c[0].sum[i], t[0].sum[i]);
+            double e = fabs(c[0].sumsq[i] - t[0].sumsq[i]) / fmax(fabs(t[0].sumsq[i]), 1e-300);
+            if (t[0].sumsq[i] != 0 || c[0].sumsq[i] != 0) worst = fmax(worst, e);
+        }
+        for (int d = 0; d < s.ndet; d++) {
+            double e = fabs(c[0].cross[d] - t[0].cross[d]) / fmax(fabs(t[0].cross[d]), 1e-300);
+            if (t[0].cross[d] != 0 || c[0].cross[d] != 0) worst = fmax(worst, e);
+        }
+        CHECK(worst <= 1e-12, "coarse squares: squares differ from the fine ones by %.3e", worst);
+        printf("squares through the coarse range: bitwise independent of the split, within %.1e "
+               "of the fine range's\n", worst);
+        for (int i = 0; i < 2; i++) polmc_tally_free(&c[i]);
+    }
 
     /* A tally touched between calls: the engine must add on top of it, not
      * overwrite it.  Reference histories [0, 100) + opencl [100, 200) must
