@@ -81,7 +81,9 @@ static double local_kernel(const polmc_scene *s, int f, const double p[3], const
 static void score_images(const polmc_scene *s, const double p[3], const double Np[3],
                          double f_pol, double f_sca, double *x)
 {
-    if (s->image_order == 0 || (f_pol == 0 && f_sca == 0)) return;
+    /* Without a specular face every chain has weight exactly 0: skipping
+     * them changes no sum (x + 0 = x) and saves the whole image walk. */
+    if (s->image_order == 0 || (f_pol == 0 && f_sca == 0) || !polmc_scene_has_specular(s)) return;
     for (int d = 0; d < s->ndet; d++) {
         polmc_image_sum is = polmc_image_chains(s, p, Np, &s->det[d]);
         x[polmc_chan_det(d, POLMC_D_IMG_POL)] += f_pol * is.pol;
