@@ -125,7 +125,12 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
             next_log = t.histories + t.histories / 4;
         }
         if (c->progress) show_progress(s, &t, c, elapsed);
-        if (c->target_rse > 0 && polmc_worst_rse(s, &t) <= c->target_rse) break;
+        /* The SE is itself an estimate, noisy at small N (relative error
+         * ≳ 1/sqrt(2N), worse for heavy-tailed scores): the target rule waits
+         * for POLMC_TARGET_MIN_HISTORIES before it may stop a run. */
+        if (c->target_rse > 0 && t.histories >= POLMC_TARGET_MIN_HISTORIES &&
+            polmc_worst_rse(s, &t) <= c->target_rse)
+            break;
         if (c->time_limit > 0 && elapsed >= c->time_limit) break;
         /* Geometric checkpoints (×1.25 per batch), at most max_batch, and
          * at most ~0.25 s of work at the rate measured so far so that a

@@ -24,11 +24,15 @@ typedef struct {
     uint64_t max_batch;   /* keeps one batch well under a second */
 } polmc_engine;
 
+/* --target-rse never stops a run before this many histories. */
+#define POLMC_TARGET_MIN_HISTORIES 1000
+
 typedef struct {
     uint64_t photons;         /* histories to run (the upper bound when other rules apply) */
     uint64_t seed;
     double time_limit;        /* seconds; 0: none */
-    double target_rse;        /* stop when every detector's E_pol and E_sca RSE ≤ this; 0: none */
+    double target_rse;        /* stop when every detector's E_pol and E_sca RSE ≤ this
+                                 (after at least POLMC_TARGET_MIN_HISTORIES); 0: none */
     FILE *convergence;        /* CSV log, or NULL */
     volatile sig_atomic_t *stop_flag;  /* set asynchronously to stop after the batch in flight */
     int progress;             /* print a progress line on stderr */

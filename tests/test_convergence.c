@@ -8,7 +8,8 @@
  *   gave −0.568 and −0.431: the SE of a heavy-tailed local estimate is itself
  *   noisy at small N, hence the longer run).
  * - --target-rse stops at the first checkpoint where every detector's RSE
- *   (polarized and scalar) is at or below the target, and not before.
+ *   (polarized and scalar) is at or below the target, and not before — nor
+ *   before POLMC_TARGET_MIN_HISTORIES histories.
  * - --time-limit stops within one batch of the limit and still reports
  *   finite statistics.
  * The reference engine runs all of them (the OpenCL engine shares the loop).
@@ -145,6 +146,23 @@ static void test_target_rse(void)
     polmc_scene_free(&s);
 }
 
+/* A loose target is met almost at once, but a handful of histories is no
+ * basis for an error bar: the rule waits for POLMC_TARGET_MIN_HISTORIES. */
+static void test_target_minimum(void)
+{
+    polmc_scene s = fixture_paper_room(0.5, 0.0, 1.5, POLMC_FRESNEL, 0);
+    s.image_order = 0;
+    polmc_engine e = polmc_engine_reference();
+    polmc_run_config c = { 100000000, 7, 0, 0.5, NULL, NULL, 0 };
+    polmc_results r;
+    char err[256];
+    CHECK(polmc_run(&s, &e, &c, &r, err, sizeof err) == 0, "run: %s", err);
+    CHECK(r.photons >= POLMC_TARGET_MIN_HISTORIES && r.photons < 100000000,
+          "loose target stopped after %llu histories", (unsigned long long)r.photons);
+    polmc_results_free(&r);
+    polmc_scene_free(&s);
+}
+
 static void test_time_limit(void)
 {
     polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
@@ -175,6 +193,7 @@ int main(void)
 {
     test_log_slope();
     test_target_rse();
+    test_target_minimum();
     test_time_limit();
     return check_finish("test_convergence");
 }
