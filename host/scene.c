@@ -1,5 +1,6 @@
 /* Scene geometry helpers (SPEC §1). */
 #include <stdlib.h>
+#include <string.h>
 #include "polmc/scene.h"
 
 const char *const polmc_face_names[POLMC_NFACES] = {
@@ -17,6 +18,32 @@ int polmc_scene_has_specular(const polmc_scene *s)
     for (int f = 0; f < POLMC_NFACES; f++)
         if (s->face[f].a > 0) return 1;
     return 0;
+}
+
+static int eq3(const double a[3], const double b[3])
+{
+    return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+}
+
+int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b)
+{
+    if (!eq3(a->size, b->size) || a->ndet != b->ndet || a->image_order != b->image_order ||
+        a->roulette_threshold != b->roulette_threshold || a->max_events != b->max_events ||
+        a->near_wall_radius != b->near_wall_radius || !eq3(a->source.center, b->source.center) ||
+        a->source.radius != b->source.radius || a->source.flux != b->source.flux ||
+        a->source.absorbing != b->source.absorbing)
+        return 0;
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_material *x = &a->face[f], *y = &b->face[f];
+        if (strcmp(x->name, y->name) || x->rho_d != y->rho_d || x->a != y->a || x->n != y->n ||
+            x->model != y->model || x->rho_s != y->rho_s)
+            return 0;
+    }
+    for (int d = 0; d < a->ndet; d++)
+        if (strcmp(a->det[d].name, b->det[d].name) || !eq3(a->det[d].pos, b->det[d].pos) ||
+            !eq3(a->det[d].normal, b->det[d].normal))
+            return 0;
+    return 1;
 }
 
 void polmc_scene_free(polmc_scene *s)

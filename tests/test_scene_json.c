@@ -577,26 +577,6 @@ static int set_ok(cJSON *root, const char *assignment)
     return rc;
 }
 
-static int same_scene(const polmc_scene *a, const polmc_scene *b)
-{
-    if (memcmp(a->size, b->size, sizeof a->size) || a->ndet != b->ndet ||
-        a->image_order != b->image_order || a->roulette_threshold != b->roulette_threshold ||
-        a->max_events != b->max_events || memcmp(&a->source, &b->source, sizeof a->source))
-        return 0;
-    for (int f = 0; f < POLMC_NFACES; f++) {
-        const polmc_material *x = &a->face[f], *y = &b->face[f];
-        if (strcmp(x->name, y->name) || x->rho_d != y->rho_d || x->a != y->a || x->n != y->n ||
-            x->model != y->model || x->rho_s != y->rho_s)
-            return 0;
-    }
-    for (int d = 0; d < a->ndet; d++)
-        if (strcmp(a->det[d].name, b->det[d].name) ||
-            memcmp(a->det[d].pos, b->det[d].pos, sizeof a->det[d].pos) ||
-            memcmp(a->det[d].normal, b->det[d].normal, sizeof a->det[d].normal))
-            return 0;
-    return 1;
-}
-
 static void test_builtin(void)
 {
     cJSON *root = polmc_scene_builtin();
@@ -632,7 +612,7 @@ static void test_builtin(void)
         CHECK(back && cJSON_Compare(root, back, 1), "round trip keeps the tree");
         polmc_scene s2;
         if (back && build_ok(back, &s2, "round trip") == 0) {
-            CHECK(same_scene(&s, &s2), "round trip keeps the scene");
+            CHECK(polmc_scene_equal(&s, &s2), "round trip keeps the scene");
             polmc_scene_free(&s2);
         }
         /* and through a file */

@@ -64,6 +64,10 @@ static inline int polmc_face_side(int f) { return f % 2; }
 double polmc_face_area(const polmc_scene *s, int f);
 void polmc_scene_free(polmc_scene *s);
 
+/* 1 when a and b hold the same values in every field (numbers compared as
+ * values, so 0.0 == -0.0; a validated scene holds no NaN). */
+int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b);
+
 /* True when some face has a specular part (a > 0). */
 int polmc_scene_has_specular(const polmc_scene *s);
 

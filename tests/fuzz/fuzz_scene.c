@@ -38,28 +38,6 @@ static void check_error(const char *err)
     require(strchr(err, '\n') == NULL, "an error is one line", err);
 }
 
-#define EQ3(x, y) ((x)[0] == (y)[0] && (x)[1] == (y)[1] && (x)[2] == (y)[2])
-
-static int same_values(const polmc_scene *a, const polmc_scene *b)
-{
-    if (!EQ3(a->size, b->size) || a->ndet != b->ndet || a->image_order != b->image_order ||
-        a->roulette_threshold != b->roulette_threshold || a->max_events != b->max_events ||
-        !EQ3(a->source.center, b->source.center) || a->source.radius != b->source.radius ||
-        a->source.flux != b->source.flux || a->source.absorbing != b->source.absorbing)
-        return 0;
-    for (int f = 0; f < POLMC_NFACES; f++) {
-        const polmc_material *x = &a->face[f], *y = &b->face[f];
-        if (strcmp(x->name, y->name) || x->rho_d != y->rho_d || x->a != y->a || x->n != y->n ||
-            x->model != y->model || x->rho_s != y->rho_s)
-            return 0;
-    }
-    for (int d = 0; d < a->ndet; d++)
-        if (strcmp(a->det[d].name, b->det[d].name) || !EQ3(a->det[d].pos, b->det[d].pos) ||
-            !EQ3(a->det[d].normal, b->det[d].normal))
-            return 0;
-    return 1;
-}
-
 /* Builds root; on success checks the print/parse round trip. */
 static void build_and_check(const cJSON *root)
 {
@@ -77,7 +55,7 @@ static void build_and_check(const cJSON *root)
     require(back != NULL, "the printed tree parses", err);
     polmc_scene s2;
     require(polmc_scene_build(back, &s2, err, sizeof err) == 0, "the printed tree builds", err);
-    require(same_values(&s, &s2), "the round trip keeps every value", text);
+    require(polmc_scene_equal(&s, &s2), "the round trip keeps every value", text);
     polmc_scene_free(&s2);
     cJSON_Delete(back);
     free(text);
