@@ -80,6 +80,7 @@ static const double PI = 3.14159265358979323846;
 #define S_SUM 64
 #define S_SQ 61
 #define S_FINE 72           /* the squares' fine unit: 2^-72 of a typical square */
+#define REC_FIELDS 6        /* reals per collision record (the kernel's REC_AT) */
 
 /* ---- error reporting -------------------------------------------------------- */
 
@@ -485,10 +486,20 @@ struct polmc_cl {
     cl_context ctx;
     cl_command_queue q;
     cl_program prog;
-    cl_kernel kern;
+    cl_kernel ktrace, kscore, khist;
     cl_mem acc, cnt, P, IP, DET, SC;
+    cl_mem REC, TAG, NREC, OVF;   /* the collision records of a launch (see the kernel) */
+    uint32_t cap;                 /* records per history */
+    uint32_t overflowed;          /* histories of the last launch whose records did not fit */
+    uint64_t nh;                  /* histories per launch the record buffers hold */
+    int det_constant;             /* the detector table fits the device's constant memory */
+    int gpu;                      /* CL_DEVICE_TYPE_GPU */
+    int fused;                    /* trace and score in one pass (one detector chunk) */
+    int no_chain_skip;            /* POLMC_CL_NO_CHAIN_SKIP: keep the zero image chains */
+    size_t rec_budget;            /* bytes for the record buffers */
     char name[256];
     int dbl, generic, vw, nchunk, ndet, nchan;
+    char build_options[128];
     int act_sca, act_img;
     size_t nslot;             /* 128-bit slots */
     size_t local;
@@ -520,10 +531,13 @@ double polmc_cl_compile_seconds(const polmc_cl *e) { return e ? e->compile_secon
 void polmc_cl_free(polmc_cl *e)
 {
     if (!e) return;
-    cl_mem *mems[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC };
+    cl_mem *mems[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG, &e->NREC,
+                       &e->OVF };
     for (size_t i = 0; i < sizeof mems / sizeof *mems; i++)
         if (*mems[i]) clReleaseMemObject(*mems[i]);
-    if (e->kern) clReleaseKernel(e->kern);
+    cl_kernel ks[] = { e->ktrace, e->kscore, e->khist };
+    for (size_t i = 0; i < 3; i++)
+        if (ks[i]) clReleaseKernel(ks[i]);
     if (e->prog) clReleaseProgram(e->prog);
     if (e->q) clReleaseCommandQueue(e->q);
     if (e->ctx) clReleaseContext(e->ctx);
@@ -669,6 +683,24 @@ static int near_rows(const polmc_scene *s, size_t lanes, double *rows)
     return any;
 }
 
+/* The image indices on each axis whose chains reflect only on faces with a
+ * specular part: an image of index i > 0 on axis k reflects first on the
+ * side-1 face (x_k = L_k), then alternately on the side-0 and side-1 faces;
+ * i < 0 starts on the side-0 face.  A chain through a face with a = 0 has
+ * weight exactly 0 (the factor a), so leaving it out changes no sum
+ * (x + 0 = x); `off` keeps every index (the test of that claim). */
+static void chain_index_bounds(const polmc_scene *s, int off, int lo[3], int hi[3])
+{
+    int K = s->image_order;
+    for (int k = 0; k < 3; k++) {
+        int a0 = s->face[2 * k].a > 0, a1 = s->face[2 * k + 1].a > 0;
+        hi[k] = off ? K : (a1 ? (a0 ? K : 1) : 0);
+        lo[k] = off ? -K : (a0 ? (a1 ? -K : -1) : 0);
+        if (hi[k] > K) hi[k] = K;
+        if (lo[k] < -K) lo[k] = -K;
+    }
+}
+
 static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene *k)
 {
     strbuf b = { NULL, 0, 0, 0 };
@@ -680,6 +712,8 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
                   "#define VW %d\n#define POLMC_XLIM_VALUE 0x1p%d\n"
                   "#define POLMC_SQ_XLIM_VALUE 0x1p%d\n#define POLMC_SQ_FINE_LIM 0x1p%d\n",
               d, e->generic, e->vw, xlim, xlim - 64, e->sq_fine - 64);
+    if (e->det_constant) sb_printf(&b, "#define DET_SPACE __constant\n");
+    sb_printf(&b, "#define POLMC_REC_SOA %d\n", e->gpu);
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
                       "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
@@ -739,20 +773,16 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
                   (unsigned)k->T[1], (unsigned)k->T[2], (unsigned)k->T[3], (unsigned)k->T[4],
                   (unsigned)k->T[5]);
     }
-    /* detector positions and normals: 6 rows of nchunk·VW lanes (padding
-     * lanes have a zero normal, so they score 0) */
+    /* the image indices whose chains reflect on specular faces only */
+    int lo[3], hi[3];
+    chain_index_bounds(s, e->no_chain_skip, lo, hi);
+    sb_printf(&b, "#define S_ILO0 %d\n#define S_ILO1 %d\n#define S_ILO2 %d\n"
+                  "#define S_IHI0 %d\n#define S_IHI1 %d\n#define S_IHI2 %d\n",
+              lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+    /* the near-wall remedy only where some region is not empty (S_NEAR 0
+     * removes the code: ε = 0 compiles the kernel of before); the regions'
+     * mean kernels are rows 6..11 of the detector buffer */
     size_t lanes = (size_t)e->nchunk * (size_t)e->vw;
-    sb_printf(&b, "__constant %s S_DET[%zu] = {\n", rt, 6 * lanes);
-    for (int q = 0; q < 6; q++)
-        for (size_t l = 0; l < lanes; l++) {
-            double v = 0;
-            if ((int)l < s->ndet) v = q < 3 ? s->det[l].pos[q] : s->det[l].normal[q - 3];
-            else if (q < 3) v = 0.5 * s->size[q];
-            sb_real(&b, d, v);
-            sb_printf(&b, q == 5 && l + 1 == lanes ? "};\n" : (l % 8 == 7 ? ",\n" : ", "));
-        }
-    /* the near regions' mean kernels, only where some region is not empty
-     * (S_NEAR 0 removes the code: ε = 0 compiles the kernel of before) */
     double *near = malloc(6 * lanes * sizeof *near);
     if (!near) b.oom = 1;
     int has_near = near && near_rows(s, lanes, near);
@@ -760,11 +790,7 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     if (has_near) {
         sb_printf(&b, "#define S_NEAR_EPS2 ");
         sb_real(&b, d, s->near_wall_radius * s->near_wall_radius);
-        sb_printf(&b, "\n__constant %s S_NEARK[%zu] = {\n", rt, 6 * lanes);
-        for (size_t i = 0; i < 6 * lanes; i++) {
-            sb_real(&b, d, near[i]);
-            sb_printf(&b, i + 1 == 6 * lanes ? "};\n" : (i % 8 == 7 ? ",\n" : ", "));
-        }
+        sb_printf(&b, "\n");
     }
     free(near);
     if (b.oom) {
@@ -855,6 +881,31 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
     return 0;
 }
 
+/* The record buffers for nh histories of cap records each (nh from the
+ * byte budget, at most MAX_LAUNCH and at least one work group). */
+static int alloc_records(polmc_cl *e, char *err, size_t errlen)
+{
+    cl_mem *ms[4] = { &e->REC, &e->TAG, &e->NREC, &e->OVF };
+    for (int i = 0; i < 4; i++)
+        if (*ms[i]) clReleaseMemObject(*ms[i]), *ms[i] = NULL;
+    size_t es = e->dbl ? sizeof(double) : sizeof(float);
+    size_t per = (size_t)e->cap * (REC_FIELDS * es + sizeof(cl_uint)) + 2 * sizeof(cl_uint);
+    uint64_t nh = e->rec_budget / per;
+    if (nh > MAX_LAUNCH) nh = MAX_LAUNCH;
+    if (nh < e->local) nh = e->local;
+    e->nh = nh;
+    cl_int rc;
+    e->REC = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, (size_t)nh * e->cap * REC_FIELDS * es, NULL, &rc);
+    if (!e->REC) return cl_fail(err, errlen, "clCreateBuffer (records)", rc);
+    e->TAG = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, (size_t)nh * e->cap * sizeof(cl_uint), NULL, &rc);
+    if (!e->TAG) return cl_fail(err, errlen, "clCreateBuffer (records)", rc);
+    e->NREC = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, (size_t)nh * sizeof(cl_uint), NULL, &rc);
+    if (!e->NREC) return cl_fail(err, errlen, "clCreateBuffer (records)", rc);
+    e->OVF = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, (size_t)nh * sizeof(cl_uint), NULL, &rc);
+    if (!e->OVF) return cl_fail(err, errlen, "clCreateBuffer (records)", rc);
+    return 0;
+}
+
 static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errlen)
 {
     cl_int rc;
@@ -863,7 +914,7 @@ static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errl
     e->prog = clCreateProgramWithSource(e->ctx, 2, parts, lens, &rc);
     if (!e->prog) return cl_fail(err, errlen, "clCreateProgramWithSource", rc);
     double t0 = now_seconds();
-    rc = clBuildProgram(e->prog, 1, &e->dev, "", NULL, NULL);
+    rc = clBuildProgram(e->prog, 1, &e->dev, e->build_options, NULL, NULL);
     e->compile_seconds = now_seconds() - t0;
     if (rc != CL_SUCCESS) {
         size_t n = 0;
@@ -879,19 +930,23 @@ static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errl
                 e->name, cl_error_name(rc), (int)rc);
         return -1;
     }
-    e->kern = clCreateKernel(e->prog, "polmc_histories", &rc);
-    if (!e->kern) return cl_fail(err, errlen, "clCreateKernel", rc);
-    /* the kernel's own limit (registers) can be below the device's */
-    size_t kmax = 0;
-    CL_CHECK(clGetKernelWorkGroupInfo(e->kern, e->dev, CL_KERNEL_WORK_GROUP_SIZE, sizeof kmax, &kmax,
-                                      NULL), "clGetKernelWorkGroupInfo");
-    if (kmax > 0 && e->local > kmax) {
-        if (e->local_from_user) {
-            set_err(err, errlen, "local size %zu exceeds this kernel's maximum work-group size %zu "
-                                 "on %s", e->local, kmax, e->name);
-            return -1;
+    const char *names[3] = { "polmc_trace", "polmc_score", "polmc_histories" };
+    cl_kernel *ks[3] = { &e->ktrace, &e->kscore, &e->khist };
+    for (int i = 0; i < 3; i++) {
+        *ks[i] = clCreateKernel(e->prog, names[i], &rc);
+        if (!*ks[i]) return cl_fail(err, errlen, "clCreateKernel", rc);
+        /* a kernel's own limit (registers) can be below the device's */
+        size_t kmax = 0;
+        CL_CHECK(clGetKernelWorkGroupInfo(*ks[i], e->dev, CL_KERNEL_WORK_GROUP_SIZE, sizeof kmax,
+                                          &kmax, NULL), "clGetKernelWorkGroupInfo");
+        if (kmax > 0 && e->local > kmax) {
+            if (e->local_from_user) {
+                set_err(err, errlen, "local size %zu exceeds the maximum work-group size %zu of "
+                                     "kernel %s on %s", e->local, kmax, names[i], e->name);
+                return -1;
+            }
+            e->local = kmax;
         }
-        e->local = kmax;
     }
     return 0;
 }
@@ -922,7 +977,32 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     e->max_events = s->max_events;
     e->act_sca = e->generic || polmc_scene_has_specular(s);
     e->act_img = e->generic || (e->act_sca && s->image_order > 0);
-    e->vw = s->ndet <= 4 ? 4 : (s->ndet <= 8 ? 8 : 16);
+    if (!has_extension(e->dev, "cl_khr_int64_base_atomics")) {
+        set_err(err, errlen, "OpenCL device %s lacks cl_khr_int64_base_atomics, which the exact "
+                             "fixed-point tallies need; pick another device (polmc devices) or use "
+                             "--engine reference", e->name);
+        goto fail;
+    }
+    cl_device_type type = 0;
+    cl_uint cu = 1;
+    cl_int qrc = clGetDeviceInfo(e->dev, CL_DEVICE_TYPE, sizeof type, &type, NULL);
+    if (qrc == CL_SUCCESS) qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof cu, &cu, NULL);
+    if (qrc != CL_SUCCESS) {
+        cl_fail(err, errlen, "clGetDeviceInfo", qrc);
+        goto fail;
+    }
+    int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
+    e->gpu = gpu;
+    /* Detector lanes: wide vectors on a CPU device (PoCL maps them onto its
+     * SIMD registers), 4 on a GPU, where a work-item is one SIMT lane and
+     * wide vectors only cost registers; more chunks then run as more
+     * work-items.  POLMC_CL_VW overrides (4, 8 or 16). */
+    {
+        uint64_t vw = env_count("POLMC_CL_VW", 0);
+        if (vw == 4 || vw == 8 || vw == 16) e->vw = (int)vw;
+        else if (gpu) e->vw = 4;
+        else e->vw = s->ndet <= 4 ? 4 : (s->ndet <= 8 ? 8 : 16);
+    }
     e->nchunk = (s->ndet + e->vw - 1) / e->vw;
     e->nslot = (size_t)e->nchunk * DSLOTS * (size_t)e->vw + 2 * FG_NCHAN;
     e->E = calloc(e->nslot, sizeof *e->E);
@@ -935,27 +1015,57 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
         set_err(err, errlen, "out of memory");
         goto fail;
     }
-    if (!has_extension(e->dev, "cl_khr_int64_base_atomics")) {
-        set_err(err, errlen, "OpenCL device %s lacks cl_khr_int64_base_atomics, which the exact "
-                             "fixed-point tallies need; pick another device (polmc devices) or use "
-                             "--engine reference", e->name);
-        goto fail;
-    }
     if (e->dbl && !has_extension(e->dev, "cl_khr_fp64")) {
         set_err(err, errlen, "--precision double: OpenCL device %s has no double precision "
                              "(cl_khr_fp64); use --precision float", e->name);
         goto fail;
     }
-    cl_device_type type = 0;
-    cl_uint cu = 1;
-    cl_int qrc = clGetDeviceInfo(e->dev, CL_DEVICE_TYPE, sizeof type, &type, NULL);
-    if (qrc == CL_SUCCESS) qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof cu, &cu, NULL);
-    if (qrc != CL_SUCCESS) {
-        cl_fail(err, errlen, "clGetDeviceInfo", qrc);
-        goto fail;
-    }
-    int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
     e->cu = cu > 0 ? cu : 1;
+    /* The detector table (12 rows of lanes) in constant memory only where
+     * it fits beside the parameter buffers; else global memory. */
+    {
+        cl_ulong cmax = 0;
+        size_t es = e->dbl ? sizeof(double) : sizeof(float);
+        size_t det_bytes = 12 * (size_t)e->nchunk * (size_t)e->vw * es;
+        size_t other = P_COUNT * es + IP_COUNT * sizeof(cl_int);
+        if (clGetDeviceInfo(e->dev, CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE, sizeof cmax, &cmax, NULL) !=
+            CL_SUCCESS)
+            cmax = 0;
+        e->det_constant = det_bytes + other <= cmax && !getenv("POLMC_CL_DET_GLOBAL");
+    }
+    /* Correctly rounded float division and square root where the device
+     * offers them (an OpenCL device may otherwise round them to 2.5 ulp, and
+     * differently in the specialised and the generic kernel). */
+    {
+        cl_device_fp_config fp = 0;
+        e->build_options[0] = '\0';
+        if (clGetDeviceInfo(e->dev, CL_DEVICE_SINGLE_FP_CONFIG, sizeof fp, &fp, NULL) == CL_SUCCESS &&
+            (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT))
+            snprintf(e->build_options, sizeof e->build_options,
+                     "-cl-fp32-correctly-rounded-divide-sqrt");
+    }
+    e->no_chain_skip = getenv("POLMC_CL_NO_CHAIN_SKIP") != NULL;
+    /* One chunk of detectors: trace and score in one pass (records would
+     * only add memory traffic); more: trace once, score the records per
+     * chunk.  POLMC_CL_PATH=fused|records overrides (the tests compare the
+     * two: the tallies are bitwise the same). */
+    {
+        const char *path = getenv("POLMC_CL_PATH");
+        e->fused = path && !strcmp(path, "fused")     ? 1
+                   : path && !strcmp(path, "records") ? 0
+                                                      : e->nchunk == 1;
+    }
+    /* Records per history: POLMC_CL_RECORD_CAP (the tests force the fused
+     * path with 1), else 32, doubled while more than 1 % of the histories
+     * of a launch overflow (run()). */
+    e->cap = (uint32_t)env_count("POLMC_CL_RECORD_CAP", 32);
+    {
+        cl_ulong amax = 0;
+        if (clGetDeviceInfo(e->dev, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof amax, &amax, NULL) != CL_SUCCESS)
+            amax = 1u << 27;
+        e->rec_budget = amax / 2 < (64u << 20) ? (size_t)(amax / 2) : (size_t)(64u << 20);
+        if (e->fused) e->rec_budget = 0;   /* no records: the smallest buffers */
+    }
     e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
     if (e->xlim > XLIM) e->xlim = XLIM;
     /* POLMC_CL_TEST_SQ_FINE lowers the squares' fine range, so that a test
@@ -997,6 +1107,7 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     kscene k;
     kernel_scene(s, &k);
     if (create_buffers(e, s, &k, err, errlen) != 0) goto fail;
+    if (alloc_records(e, err, errlen) != 0) goto fail;
     char *prelude = build_prelude(e, s, &k);
     if (!prelude) {
         set_err(err, errlen, "out of memory");
@@ -1017,6 +1128,24 @@ fail:
 
 /* ---- running ------------------------------------------------------------------- */
 
+static int set_args(cl_kernel k, const char *name, int n, const size_t *sizes, const void **vals,
+                    char *err, size_t errlen)
+{
+    for (int i = 0; i < n; i++) {
+        cl_int rc = clSetKernelArg(k, (cl_uint)i, sizes[i], vals[i]);
+        if (rc != CL_SUCCESS) {
+            char what[64];
+            snprintf(what, sizeof what, "clSetKernelArg (%s, %d)", name, i);
+            return cl_fail(err, errlen, what, rc);
+        }
+    }
+    return 0;
+}
+
+static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, size_t errlen);
+
+/* One launch of n <= nh histories: polmc_trace, polmc_score over the
+ * records, polmc_histories over the histories whose records did not fit. */
 static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32_t hpw, char *err,
                   size_t errlen)
 {
@@ -1026,27 +1155,82 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
                                  0, NULL, NULL), "clEnqueueFillBuffer (tallies)");
     CL_CHECK(clEnqueueFillBuffer(e->q, e->cnt, &zero32, sizeof zero32, 0, 4 * sizeof(cl_uint), 0, NULL,
                                  NULL), "clEnqueueFillBuffer (counters)");
-    cl_ulong cseed = seed, cfirst = first, ccount = n;
-    cl_uint chpw = hpw;
+    cl_ulong cseed = seed, cfirst = first, ccount = n, cnh = e->nh;
+    cl_uint chpw = hpw, ccap = e->cap, cnchunk = (cl_uint)e->nchunk;
     cl_long cmax = e->max_events;
-    cl_mem args[6] = { e->acc, e->cnt, e->P, e->IP, e->DET, e->SC };
-    for (cl_uint i = 0; i < 6; i++)
-        CL_CHECK(clSetKernelArg(e->kern, i, sizeof(cl_mem), &args[i]), "clSetKernelArg");
-    CL_CHECK(clSetKernelArg(e->kern, 6, sizeof cseed, &cseed), "clSetKernelArg");
-    CL_CHECK(clSetKernelArg(e->kern, 7, sizeof cfirst, &cfirst), "clSetKernelArg");
-    CL_CHECK(clSetKernelArg(e->kern, 8, sizeof ccount, &ccount), "clSetKernelArg");
-    CL_CHECK(clSetKernelArg(e->kern, 9, sizeof chpw, &chpw), "clSetKernelArg");
-    CL_CHECK(clSetKernelArg(e->kern, 10, sizeof cmax, &cmax), "clSetKernelArg");
-    uint64_t items = (n + hpw - 1) / hpw;
-    size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
-    size_t lsz[2] = { e->local, 1 };
-    CL_CHECK(clEnqueueNDRangeKernel(e->q, e->kern, 2, NULL, gsz, lsz, 0, NULL, NULL),
-             "clEnqueueNDRangeKernel");
+    size_t M = sizeof(cl_mem);
+    if (e->fused) {
+        cl_uint from_list = 0;
+        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF,
+                            &cseed, &cfirst, &ccount, &chpw, &cmax, &from_list };
+        size_t z[] = { M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4 };
+        if (set_args(e->khist, "polmc_histories", 13, z, v, err, errlen)) return -1;
+        uint64_t items = (n + hpw - 1) / hpw;
+        size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
+        size_t lsz[2] = { e->local, 1 };
+        CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel (polmc_histories)");
+        e->overflowed = 0;
+        return finish_launch(e, first, n, err, errlen);
+    }
+    {
+        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->SC, &e->REC, &e->TAG, &e->NREC,
+                            &e->OVF, &cseed, &cfirst, &ccount, &chpw, &cmax, &ccap, &cnh, &cnchunk };
+        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, 8, 4 };
+        if (set_args(e->ktrace, "polmc_trace", 17, z, v, err, errlen)) return -1;
+        uint64_t items = (n + hpw - 1) / hpw;
+        size_t gsz = (size_t)((items + e->local - 1) / e->local * e->local), lsz = e->local;
+        CL_CHECK(clEnqueueNDRangeKernel(e->q, e->ktrace, 1, NULL, &gsz, &lsz, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel (polmc_trace)");
+    }
+    {
+        /* Histories per scoring work-item: as many as leave every compute
+         * unit a few work groups, since each work-item flushes its exact
+         * sums once (atomics) and scoring a history's records costs the
+         * same wherever it runs. */
+        uint64_t target = (uint64_t)e->cu * e->local * (e->gpu ? 16 : 4);
+        uint64_t hps = (n * (uint64_t)e->nchunk + target - 1) / target;
+        if (hps < 1) hps = 1;
+        if (hps > n) hps = n;
+        if (hps > 0xffffffffu) hps = 0xffffffffu;
+        cl_uint chps = (cl_uint)hps;
+        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG,
+                            &e->NREC, &cseed, &cfirst, &ccount, &chps, &ccap, &cnh };
+        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8 };
+        if (set_args(e->kscore, "polmc_score", 15, z, v, err, errlen)) return -1;
+        uint64_t items = (n + hps - 1) / hps;
+        size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
+        size_t lsz[2] = { e->local, 1 };
+        CL_CHECK(clEnqueueNDRangeKernel(e->q, e->kscore, 2, NULL, gsz, lsz, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel (polmc_score)");
+    }
     cl_uint cnt[4];
-    CL_CHECK(clEnqueueReadBuffer(e->q, e->acc, CL_TRUE, 0, 2 * e->nslot * sizeof(cl_ulong),
-                                 e->host_words, 0, NULL, NULL), "clEnqueueReadBuffer (tallies)");
     CL_CHECK(clEnqueueReadBuffer(e->q, e->cnt, CL_TRUE, 0, sizeof cnt, cnt, 0, NULL, NULL),
              "clEnqueueReadBuffer (counters)");
+    e->overflowed = cnt[2];
+    if (cnt[2] > 0) {
+        cl_ulong novf = cnt[2];
+        cl_uint h1 = 1, from_list = 1;
+        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF,
+                            &cseed, &cfirst, &novf, &h1, &cmax, &from_list };
+        size_t z[] = { M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4 };
+        if (set_args(e->khist, "polmc_histories", 13, z, v, err, errlen)) return -1;
+        size_t gsz[2] = { (size_t)((novf + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
+        size_t lsz[2] = { e->local, 1 };
+        CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel (polmc_histories)");
+    }
+    return finish_launch(e, first, n, err, errlen);
+}
+
+/* Reads a launch's counters and tallies back and adds them up. */
+static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, size_t errlen)
+{
+    cl_uint cnt[4];
+    CL_CHECK(clEnqueueReadBuffer(e->q, e->cnt, CL_TRUE, 0, sizeof cnt, cnt, 0, NULL, NULL),
+             "clEnqueueReadBuffer (counters)");
+    CL_CHECK(clEnqueueReadBuffer(e->q, e->acc, CL_TRUE, 0, 2 * e->nslot * sizeof(cl_ulong),
+                                 e->host_words, 0, NULL, NULL), "clEnqueueReadBuffer (tallies)");
     if (cnt[0] != 0) {
         set_err(err, errlen, "OpenCL engine: %u score%s of histories %llu..%llu out of the fixed-point "
                              "range (not finite, or above 2^%d units; see engine_opencl.c); "
@@ -1183,11 +1367,18 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
             n = (uint64_t)e->local * e->cu;
         }
         if (n > MAX_LAUNCH) n = MAX_LAUNCH;
+        if (!e->fused && n > e->nh) n = e->nh;
         if (n > count - done) n = count - done;
         uint64_t per = n / ((uint64_t)e->local * e->cu * 4);
         uint32_t hpw = per < 1 ? 1 : (per < e->hpw ? (uint32_t)per : e->hpw);
         double t0 = now_seconds();
         if (launch(e, seed, first + done, n, hpw, err, errlen) != 0) return -1;
+        /* long histories: more records per history, so that few take the
+         * fused path (the tallies do not depend on it) */
+        if (!e->fused && e->overflowed > n / 100 && e->cap < 1024 && !getenv("POLMC_CL_RECORD_CAP")) {
+            e->cap *= 2;
+            if (alloc_records(e, err, errlen) != 0) return -1;
+        }
         double dt = now_seconds() - t0;
         if (dt > 0) {
             double r = dt / (double)n;

@@ -130,6 +130,8 @@ typedef CAT(ulong, VW) ulongv;
 #define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
 #define NEAR 1
 #define NEAR_EPS2 (P[P_NEAR_EPS2])
+#define ILO(a) (-KORD)
+#define IHI(a) (KORD)
 #define NEARK(f, c) DETP(6 + (f), c)
 #else
 #define HAS_SPEC S_HAS_SPEC
@@ -166,12 +168,20 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_MODEL(f) (S_MMODEL[f])
 #define MAT_T(f) (S_MT[f])
 #endif
-#define DETP(q, c) VLOAD(0, S_DET + ((q) * NCHUNK + (c)) * VW)
+#define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
 #define NEAR S_NEAR
+#define ILO(a) ((a) == 0 ? S_ILO0 : (a) == 1 ? S_ILO1 : S_ILO2)
+#define IHI(a) ((a) == 0 ? S_IHI0 : (a) == 1 ? S_IHI1 : S_IHI2)
 #if S_NEAR
 #define NEAR_EPS2 S_NEAR_EPS2
-#define NEARK(f, c) VLOAD(0, S_NEARK + ((f) * NCHUNK + (c)) * VW)
+#define NEARK(f, c) DETP(6 + (f), c)
 #endif
+#endif
+/* Where the detector table lives: __constant when it fits the device's
+ * constant buffer (the host queries CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE and
+ * defines DET_SPACE), else __global. */
+#ifndef DET_SPACE
+#define DET_SPACE __global
 #endif
 
 /* The generic kernel reads the scene from P (reals) and IP (ints); every
@@ -230,22 +240,26 @@ static inline void scale3(real *a, real k) { a[0] *= k, a[1] *= k, a[2] *= k; }
 
 static inline void any_perpendicular(const real *l, real *e)
 {
-    real ax[3] = { 0, 0, 0 };
     real a0 = fabs(l[0]), a1 = fabs(l[1]), a2 = fabs(l[2]);
     int k = (a0 <= a1 && a0 <= a2) ? 0 : (a1 <= a2 ? 1 : 2);
-    ax[k] = 1;
+    real ax[3] = { k == 0, k == 1, k == 2 };
     cross3(l, ax, e);
     scale3(e, (real)1 / sqrt(dot3(e, e)));
 }
 
 /* Cosine-distributed direction about ±e_k (SPEC §7). */
+/* The azimuth's cosine and sine are cospi/sinpi of 2u, whose argument
+ * reduction is exact (sincos(2πu) needs a general reduction, and 2π·u is
+ * rounded first); the components are written by selection rather than by
+ * a computed index, so that l stays in registers. */
 static inline void cosine_direction(int k, real sign, real u_cos, real u_az, real *l)
 {
-    real ct = sqrt(u_cos), st = sqrt((real)1 - u_cos), psi = 2 * R_PI * u_az;
-    real c, s = sincos(psi, &c);
-    l[k] = sign * ct;
-    l[(k + 1) % 3] = st * c;
-    l[(k + 2) % 3] = st * s;
+    real ct = sqrt(u_cos), st = sqrt((real)1 - u_cos);
+    real c = cospi(2 * u_az), s = sinpi(2 * u_az);
+    real n = sign * ct, t1 = st * c, t2 = st * s;   /* along e_k, e_(k+1)%3, e_(k+2)%3 */
+    l[0] = k == 0 ? n : (k == 2 ? t1 : t2);
+    l[1] = k == 1 ? n : (k == 0 ? t1 : t2);
+    l[2] = k == 2 ? n : (k == 1 ? t1 : t2);
 }
 
 typedef struct { real A, B, C; } fblock;
@@ -315,8 +329,8 @@ static inline mueller4 fresnel_mueller(fblock F)
 static inline real reflect_specular(int f, real *l, real *e, real4 *S SC_DECL)
 {
     int k = f / 2;
-    real N[3] = { 0, 0, 0 };
-    N[k] = (f % 2) ? -1 : 1;
+    real sg = (f % 2) ? -1 : 1;
+    real N[3] = { k == 0 ? sg : 0, k == 1 ? sg : 0, k == 2 ? sg : 0 };
     real cos_i = -dot3(N, l);
     real s[3], p[3], lr[3];
     cross3(l, N, s);
@@ -348,17 +362,21 @@ typedef struct {
 #endif
 } detv;
 
-/* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes; Np = sgn·e_a. */
+/* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes; Np = sgn·e_a.  With
+ * u = r_d − p unnormalised, cos_p·cos_d = (Np·u)(−n_d·u)/r², so
+ * G = (Np·u)(−n_d·u)/(r²)²: one division and no square root (the hot loop
+ * of the scoring; r² down to 1e-19 m², i.e. r ≥ 3e-10 m, keeps (r²)² a
+ * normal float).  Rounding differs from the reference's normalised form by
+ * an ulp or two. */
 static inline realv geometry_v(const real *p, int a, real sgn, const detv *d)
 {
     realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
     realv r2 = ux * ux + uy * uy + uz * uz;
-    realv r = sqrt(r2);
     realv ua = a == 0 ? ux : (a == 1 ? uy : uz);
-    realv cos_p = (sgn * ua) / r;
-    realv cos_d = -(d->nx * ux + d->ny * uy + d->nz * uz) / r;
-    maskv ok = (cos_p > 0) & (cos_d > 0) & (r2 != 0);
-    return select(RV(0), cos_p * cos_d / r2, ok);
+    realv np = sgn * ua;
+    realv nd = -(d->nx * ux + d->ny * uy + d->nz * uz);
+    maskv ok = (np > 0) & (nd > 0) & (r2 != 0);
+    return select(RV(0), (np * nd) / (r2 * r2), ok);
 }
 
 #if NEAR
@@ -461,11 +479,14 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
 {
     image_sums r = { RV(0), RV(0), RV(0), RV(0) };
     const int K = KORD;
-    for (int i = -K; i <= K; i++) {
+    /* ILO(a)..IHI(a): the image indices on axis a whose chains reflect only
+     * on faces with a > 0 (the others are exactly 0; the host computes the
+     * bounds, engine_opencl.c chain_index_bounds()). */
+    for (int i = max(-K, ILO(0)); i <= min(K, IHI(0)); i++) {
         int ai = abs(i);
-        for (int j = -K + ai; j <= K - ai; j++) {
+        for (int j = max(-K + ai, ILO(1)); j <= min(K - ai, IHI(1)); j++) {
             int aj = abs(j);
-            for (int k = -K + ai + aj; k <= K - ai - aj; k++) {
+            for (int k = max(-K + ai + aj, ILO(2)); k <= min(K - ai - aj, IHI(2)); k++) {
                 int ak = abs(k);
                 int order = ai + aj + ak;
                 if (order == 0) continue;
@@ -751,14 +772,36 @@ static inline void atomic_add128(__global ulong *p, ulong lo, long hi)
     if (h) atom_add((volatile __global ulong *)(p + 1), h);
 }
 
-/* ---- one history --------------------------------------------------------------- */
+/* ---- one history ----------------------------------------------------------------
+ *
+ * The engine runs in two passes over a launch of histories (engine_opencl.c):
+ *   polmc_trace: one work-item per history follows the photon (emission,
+ *     flights, reflections, roulette), tallies the face and global channels
+ *     and writes one collision record per scoring event (the emission point
+ *     and every collision with a non-zero diffuse emitter factor): position,
+ *     face, the emitter factors of the polarized and the scalar weight, and
+ *     the event number (the image tail's random block);
+ *   polmc_score: work-item (history block, detector chunk) reads the records
+ *     of its histories and scores them for its VW detector lanes: the direct
+ *     and local estimates and the image chains, per history, then the exact
+ *     fixed-point sums of x and x².
+ * So the path is traced once, whatever the number of detectors, and scoring
+ * runs over records with control flow that is uniform across the lanes.  A
+ * history with more scoring events than the record capacity is marked by
+ * polmc_trace and scored by polmc_histories, which traces it again and scores
+ * on the way, for every chunk: the same events, in the same order, through
+ * the same score_event(), so its scores are bitwise those the records would
+ * give (tested with a capacity of 1 record). */
 
 typedef struct {
-    realv det[D_NCHAN];   /* per-lane detector scores */
+    realv det[D_NCHAN];   /* per-lane detector scores of one history */
+} dscores;
+
+typedef struct {
     real fg[FG_NCHAN];    /* face channels f*4+c, then global ABS_POL, ABS_SCA (EVENTS unused) */
     long events;
     int capped;
-} scores;
+} fscores;
 
 #if POLMC_GENERIC
 #define MAX_EVENTS maxev
@@ -767,7 +810,7 @@ typedef struct {
 #endif
 
 static inline void add_images(const real *p, int pa, int pside, real sgn, real f_pol, real f_sca,
-                              const detv *d, scores *x SC_DECL)
+                              const detv *d, dscores *x SC_DECL)
 {
 #if IMAGES
     if (KORD == 0 || (f_pol == 0 && f_sca == 0)) return;
@@ -777,6 +820,29 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
     x->det[D_IMGK_POL] += f_pol * is.polK;
     x->det[D_IMGK_SCA] += f_sca * is.scaK;
 #endif
+}
+
+/* One scoring event for all lanes: the emission point (event 0: the direct
+ * estimate, emitter factor 1/π) or a collision on `face` (the local
+ * estimate through the diffuse part, factors kd·I and kd·w), then the image
+ * chains from it.  The one function both the record path and the fused path
+ * call, so that they give bitwise the same scores. */
+static inline void score_event(const real *p, int face, int emission, real fp, real fs,
+                               const detv *d, dscores *x SC_DECL)
+{
+    int k = face / 2, side = face % 2;
+    real sgn = side ? -1 : 1;
+    realv g = geometry_v(p, k, sgn, d);
+    if (emission) {
+        x->det[D_DIRECT] += fp * g;
+    } else {
+#if NEAR
+        g = near_v(g, p, face, d SC_PASS);
+#endif
+        x->det[D_DIF_POL] += fp * g;
+        x->det[D_DIF_SCA] += fs * g;
+    }
+    add_images(p, k, side, sgn, fp, fs, d, x SC_PASS);
 }
 
 /* Flight to the first face hit; the hit point is put exactly on the plane. */
@@ -796,26 +862,69 @@ static inline int fly(photon *ph SC_DECL)
         if (ph->x[k] < 0) ph->x[k] = 0;
         if (ph->x[k] > LSIZE(k)) ph->x[k] = LSIZE(k);
     }
-    int k = face / 2;
-    ph->x[k] = (face % 2) ? LSIZE(k) : (real)0;
+    /* the hit coordinate exactly on its plane (selection, not a computed
+     * index: ph stays in registers) */
+    real hit = (face % 2) ? LSIZE(face / 2) : (real)0;
+    ph->x[0] = face / 2 == 0 ? hit : ph->x[0];
+    ph->x[1] = face / 2 == 1 ? hit : ph->x[1];
+    ph->x[2] = face / 2 == 2 ? hit : ph->x[2];
     return face;
 }
 
-/* History `index` of stream `seed` for the detector lanes d
- * (polmc_reference_history). */
-static void history(ulong seed, ulong index, const detv *d, long maxev, scores *x SC_DECL)
-{
-    for (int c = 0; c < D_NCHAN; c++) x->det[c] = RV(0);
-    for (int c = 0; c < FG_NCHAN; c++) x->fg[c] = 0;
-    x->capped = 0;
+/* Collision records of a launch.  On a GPU (POLMC_REC_SOA 1) a structure
+ * of arrays with the history fastest, so that neighbouring work-items
+ * (histories) touch neighbouring words: field q of record r of launch
+ * history h at REC[(r·REC_FIELDS + q)·nh + h], its event number at
+ * TAG[r·nh + h].  On a CPU each history's records are contiguous (one
+ * work-item reads and writes them in sequence, and strides of nh words would
+ * cost a cache line, and a TLB entry, per word):
+ * REC[(h·cap + r)·REC_FIELDS + q], TAG[h·cap + r]. */
+#define REC_FIELDS 6
+#if POLMC_REC_SOA
+#define REC_AT(r, q) (((size_t)(r) * REC_FIELDS + (q)) * nh + hl)
+#define TAG_AT(r) ((size_t)(r) * nh + hl)
+#else
+#define REC_AT(r, q) (((size_t)hl * cap + (r)) * REC_FIELDS + (q))
+#define TAG_AT(r) ((size_t)hl * cap + (r))
+#endif
 
-    /* Emission (block 0), the direct score and the images from the emission point. */
+enum { MODE_TRACE = 0, MODE_FUSED = 1 };
+
+/* History `index` of stream `seed` (polmc_reference_history).  MODE_TRACE
+ * tallies the face and global channels in xf and writes the scoring events
+ * as records (at most cap; *nrec gets their number, > cap when they did not
+ * fit); MODE_FUSED scores them at once for the lanes d into xd. */
+static void history(ulong seed, ulong index, int mode, const detv *d, long maxev, dscores *xd,
+                    fscores *xf, __global real *REC, __global uint *TAG, uint cap, ulong nh,
+                    ulong hl, uint *nrec SC_DECL)
+{
+    if (mode == MODE_FUSED)
+        for (int c = 0; c < D_NCHAN; c++) xd->det[c] = RV(0);
+    for (int c = 0; c < FG_NCHAN; c++) xf->fg[c] = 0;
+    xf->capped = 0;
+    uint nr = 0;
+#define SCORING_EVENT(P_, FACE_, FP_, FS_, EV_)                                            \
+    do {                                                                                   \
+        if (mode == MODE_FUSED) {                                                          \
+            score_event(P_, FACE_, (EV_) == 0, FP_, FS_, d, xd SC_PASS);                   \
+        } else {                                                                           \
+            if (nr < cap) {                                                                \
+                REC[REC_AT(nr, 0)] = (P_)[0], REC[REC_AT(nr, 1)] = (P_)[1];                \
+                REC[REC_AT(nr, 2)] = (P_)[2], REC[REC_AT(nr, 3)] = FP_;                    \
+                REC[REC_AT(nr, 4)] = FS_, REC[REC_AT(nr, 5)] = (real)(FACE_);              \
+                TAG[TAG_AT(nr)] = (uint)(EV_);                                   \
+            }                                                                              \
+            nr++;                                                                          \
+        }                                                                                  \
+    } while (0)
+
+    /* Emission (block 0): the direct score and the images from the emission point. */
     photon ph;
     {
         philox4x32_ctr_t r = polmc_rng_block(seed, index, 0);
         real rr = SRC_R * sqrt(u01(r.v[POLMC_EMIT_RADIUS]));
-        real ang = 2 * R_PI * u01(r.v[POLMC_EMIT_ANGLE]);
-        real ca, sa = sincos(ang, &ca);
+        real ua = u01(r.v[POLMC_EMIT_ANGLE]);
+        real ca = cospi(2 * ua), sa = sinpi(2 * ua);
         ph.x[0] = SRC_X + rr * ca;
         ph.x[1] = SRC_Y + rr * sa;
         ph.x[2] = LSIZE(2);
@@ -823,14 +932,13 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
         any_perpendicular(ph.l, ph.e);
         ph.S = (real4)(1, 0, 0, 0);
         ph.w = 1;
-        x->det[D_DIRECT] = ((real)1 / R_PI) * geometry_v(ph.x, 2, -1, d);
-        add_images(ph.x, 2, 1, -1, (real)1 / R_PI, (real)1 / R_PI, d, x SC_PASS);
+        SCORING_EVENT(ph.x, 5, (real)1 / R_PI, (real)1 / R_PI, 0);
     }
 
     const real w_min = W_MIN;
     long events = 0;
     for (;;) {
-        if (events >= MAX_EVENTS) { x->capped = 1; break; }
+        if (events >= MAX_EVENTS) { xf->capped = 1; break; }
         int face = fly(&ph SC_PASS);
         events++;
         philox4x32_ctr_t r = polmc_rng_block(seed, index, (uint)events);
@@ -847,12 +955,12 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
             real dx = ph.x[0] - SRC_X, dy = ph.x[1] - SRC_Y;
             if (dx * dx + dy * dy <= SRC_R * SRC_R) {
                 /* the black disk: all absorbed; the ceiling counts the irradiance */
-                x->fg[5 * F_NCHAN + F_INC_POL] += I / A;
-                x->fg[5 * F_NCHAN + F_INC_SCA] += w / A;
-                x->fg[5 * F_NCHAN + F_ABS_POL] += I;
-                x->fg[5 * F_NCHAN + F_ABS_SCA] += w;
-                x->fg[G_ABS_POL] += I;
-                x->fg[G_ABS_SCA] += w;
+                xf->fg[5 * F_NCHAN + F_INC_POL] += I / A;
+                xf->fg[5 * F_NCHAN + F_INC_SCA] += w / A;
+                xf->fg[5 * F_NCHAN + F_ABS_POL] += I;
+                xf->fg[5 * F_NCHAN + F_ABS_SCA] += w;
+                xf->fg[G_ABS_POL] += I;
+                xf->fg[G_ABS_SCA] += w;
                 break;
             }
         }
@@ -871,29 +979,22 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
         }
 #endif
         /* Scoring with the incoming S (score_collision). */
-        x->fg[face * F_NCHAN + F_INC_POL] += I / A;
-        x->fg[face * F_NCHAN + F_INC_SCA] += w / A;
+        xf->fg[face * F_NCHAN + F_INC_POL] += I / A;
+        xf->fg[face * F_NCHAN + F_INC_SCA] += w / A;
         real abs_pol = I - (a * spec_I + MAT_DR(face) * I);
         real abs_sca = w - (a * spec_w + MAT_DR(face) * w);
-        x->fg[face * F_NCHAN + F_ABS_POL] += abs_pol;
-        x->fg[face * F_NCHAN + F_ABS_SCA] += abs_sca;
-        x->fg[G_ABS_POL] += abs_pol;
-        x->fg[G_ABS_SCA] += abs_sca;
+        xf->fg[face * F_NCHAN + F_ABS_POL] += abs_pol;
+        xf->fg[face * F_NCHAN + F_ABS_SCA] += abs_sca;
+        xf->fg[G_ABS_POL] += abs_pol;
+        xf->fg[G_ABS_SCA] += abs_sca;
         real kd = MAT_KD(face);
-        real sgn = side ? -1 : 1;
-        if (kd > 0) {
-            realv g = geometry_v(ph.x, k, sgn, d);
-#if NEAR
-            g = near_v(g, ph.x, face, d SC_PASS);
-#endif
-            x->det[D_DIF_POL] += (kd * I) * g;
-            x->det[D_DIF_SCA] += (kd * w) * g;
-        }
-        add_images(ph.x, k, side, sgn, kd * I, kd * w, d, x SC_PASS);
+        real fp = kd * I, fs = kd * w;
+        if (fp != 0 || fs != 0) SCORING_EVENT(ph.x, face, fp, fs, events);
 
         /* Reflection: specular iff u0 < a, decided on the integer m = x >> 8
          * so that it is exactly the reference's double comparison
          * ((m + 0.5)·2^-24 < a  <=>  m < T, T from the host). */
+        real sgn = side ? -1 : 1;
 #if HAS_SPEC
         if ((r.v[POLMC_HIT_SPECULAR] >> 8) < MAT_T(face)) {
             ph = spec;
@@ -918,8 +1019,14 @@ static void history(ulong seed, ulong index, const detv *d, long maxev, scores *
             ph.w /= pr;
         }
     }
-    x->events = events;
-    /* totals, in the reference's order: (direct + images) + diffuse */
+#undef SCORING_EVENT
+    xf->events = events;
+    *nrec = nr;
+}
+
+/* The per-history totals, in the reference's order: (direct + images) + diffuse. */
+static inline void totals(dscores *x)
+{
     x->det[D_TOT_POL] = x->det[D_DIRECT] + x->det[D_IMG_POL] + x->det[D_DIF_POL];
     x->det[D_TOT_SCA] = x->det[D_DIRECT] + x->det[D_IMG_SCA] + x->det[D_DIF_SCA];
 }
@@ -938,88 +1045,213 @@ static inline void add_u128(ulong *lo, long *hi, ulong v)
     *lo = nl;
 }
 
-/* Histories [first + g·hpw, first + min((g+1)·hpw, count)) for detector
- * chunk get_global_id(1).
- *   acc: 128-bit slots (lo, hi): chunk c, slot s < DSLOTS, lane l at
- *        (c·DSLOTS + s)·VW + l; then the FG_NCHAN face/global sums and
- *        their FG_NCHAN squares (EVENTS as plain integers);
- *   cnt: [0] scores out of range (dropped: the host fails the run),
- *        [1] histories stopped by max_events;
- *   SC:  the scale 2^E of every slot except EVENTS, same layout (for the
- *        detector squares, fine and coarse, 2^(E − 64): acc_sq). */
-__kernel void polmc_histories(__global ulong *acc, __global uint *cnt,
-                              __constant real *P, __constant int *IP,
-                              __global const real *DET, __global const real *SC,
-                              ulong seed, ulong first, ulong count, uint hpw, long maxev)
+static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
 {
-    const int chunk = (int)get_global_id(1);
-    const ulong begin = (ulong)get_global_id(0) * hpw;
-    if (begin >= count) return;
-    const ulong end = min(begin + hpw, count);
-#if !POLMC_GENERIC
-    (void)P, (void)IP, (void)DET;
-#endif
     detv d;
     d.px = DETP(0, chunk), d.py = DETP(1, chunk), d.pz = DETP(2, chunk);
     d.nx = DETP(3, chunk), d.ny = DETP(4, chunk), d.nz = DETP(5, chunk);
 #if NEAR
     for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
 #endif
-    const int fgbase = NCHUNK * DSLOTS * VW;
+    return d;
+}
 
-    realv sc[DSLOTS];
-    ulongv dlo[DSLOTS];
-    longv dhi[DSLOTS];
-    for (int s = 0; s < DSLOTS; s++) {
-        sc[s] = VLOAD(0, SC + (chunk * DSLOTS + s) * VW);
-        dlo[s] = (ulongv)(0);
-        dhi[s] = (longv)(0);
+/* The private 128-bit accumulators of one detector chunk, and their flush
+ * into the global tallies (layout: see polmc_score). */
+typedef struct {
+    ulongv lo[DSLOTS];
+    longv hi[DSLOTS];
+} dacc;
+
+static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *bad)
+{
+    for (int c = 0; c < D_NCHAN; c++) {
+        if (!DACT(c)) continue;
+        const int q = D_NCHAN + c, qc = SQ_COARSE + q;
+        acc_v(&A->lo[c], &A->hi[c], x->det[c] * sc[c], bad);
+        acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], x->det[c] * x->det[c], sc[q], sc[qc], bad);
     }
-    ulong flo[2 * FG_NCHAN];
-    long fhi[2 * FG_NCHAN];
-    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
-    uint bad = 0, capped = 0;
-
-    for (ulong h = begin; h < end; h++) {
-        scores x;
-        history(seed, first + h, &d, maxev, &x SC_PASS);
-        capped += (uint)x.capped;
-        for (int c = 0; c < D_NCHAN; c++) {
-            if (!DACT(c)) continue;
-            const int q = D_NCHAN + c, qc = SQ_COARSE + q;
-            acc_v(&dlo[c], &dhi[c], x.det[c] * sc[c], &bad);
-            acc_sq(&dlo[q], &dhi[q], &dlo[qc], &dhi[qc], x.det[c] * x.det[c], sc[q], sc[qc], &bad);
-        }
-        if (ACT_SCA) {
-            const int q = 2 * D_NCHAN, qc = SQ_COARSE + q;
-            realv dx = x.det[D_TOT_POL] - x.det[D_TOT_SCA];
-            acc_sq(&dlo[q], &dhi[q], &dlo[qc], &dhi[qc], dx * dx, sc[q], sc[qc], &bad);
-        }
-        if (chunk == 0) {
-            for (int c = 0; c < G_EVENTS; c++) {
-                if (!FACT(c) || x.fg[c] == 0) continue;
-                acc_s(&flo[c], &fhi[c], x.fg[c] * SC[fgbase + c], &bad);
-                acc_s(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c],
-                      (x.fg[c] * x.fg[c]) * SC[fgbase + FG_NCHAN + c], &bad);
-            }
-            ulong ev = (ulong)x.events;   /* <= 1e9: the square fits in 64 bits */
-            add_u128(&flo[G_EVENTS], &fhi[G_EVENTS], ev);
-            add_u128(&flo[FG_NCHAN + G_EVENTS], &fhi[FG_NCHAN + G_EVENTS], ev * ev);
-        }
+    if (ACT_SCA) {
+        const int q = 2 * D_NCHAN, qc = SQ_COARSE + q;
+        realv dx = x->det[D_TOT_POL] - x->det[D_TOT_SCA];
+        acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], dx * dx, sc[q], sc[qc], bad);
     }
+}
 
+static inline void dacc_flush(__global ulong *acc, const dacc *A, int chunk SC_DECL)
+{
     for (int s = 0; s < DSLOTS; s++) {
+        /* the channel of slot s (-1: the squared difference); slots of
+         * channels the kernel does not compute stay 0 */
+        int c;
+        if (s < D_NCHAN) c = s;
+        else if (s < 2 * D_NCHAN) c = s - D_NCHAN;
+        else if (s == 2 * D_NCHAN || s == SQ_COARSE + 2 * D_NCHAN) c = -1;
+        else c = s - SQ_COARSE - D_NCHAN;
+        if (c >= 0 ? !DACT(c) : !ACT_SCA) continue;
         ulong lo[VW];
         long hi[VW];
-        VSTORE(dlo[s], 0, lo);
-        VSTORE(dhi[s], 0, hi);
+        VSTORE(A->lo[s], 0, lo);
+        VSTORE(A->hi[s], 0, hi);
         for (int l = 0; l < VW; l++)
             if (chunk * VW + l < NDET)
                 atomic_add128(acc + 2 * ((chunk * DSLOTS + s) * VW + l), lo[l], hi[l]);
     }
-    if (chunk == 0)
-        for (int c = 0; c < 2 * FG_NCHAN; c++)
-            atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+}
+
+static inline void dacc_init(dacc *A, realv *sc, __global const real *SC, int chunk)
+{
+    for (int s = 0; s < DSLOTS; s++) {
+        sc[s] = VLOAD(0, SC + (chunk * DSLOTS + s) * VW);
+        A->lo[s] = (ulongv)(0);
+        A->hi[s] = (longv)(0);
+    }
+}
+
+/* Adds one history's face and global channels to the private sums. */
+static inline void fg_add(ulong *flo, long *fhi, const fscores *x, __global const real *SC, int fgbase,
+                          uint *bad)
+{
+    for (int c = 0; c < G_EVENTS; c++) {
+        if (!FACT(c) || x->fg[c] == 0) continue;
+        acc_s(&flo[c], &fhi[c], x->fg[c] * SC[fgbase + c], bad);
+        acc_s(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], (x->fg[c] * x->fg[c]) * SC[fgbase + FG_NCHAN + c],
+              bad);
+    }
+    ulong ev = (ulong)x->events;   /* <= 1e9: the square fits in 64 bits */
+    add_u128(&flo[G_EVENTS], &fhi[G_EVENTS], ev);
+    add_u128(&flo[FG_NCHAN + G_EVENTS], &fhi[FG_NCHAN + G_EVENTS], ev * ev);
+}
+
+/* Pass 1: histories [first + g·hpw, first + min((g+1)·hpw, count)), one
+ * work-item each g; the face and global channels (exact, into acc after the
+ * detector slots), the records of the scoring events, NREC[h] their number
+ * (> cap: not all fit; the history is listed in OVF for polmc_histories).
+ *   acc: 128-bit slots (lo, hi): detector chunk c, slot s < DSLOTS, lane l at
+ *        (c·DSLOTS + s)·VW + l; then the FG_NCHAN face/global sums and their
+ *        FG_NCHAN squares (EVENTS as plain integers);
+ *   cnt: [0] scores out of range (dropped: the host fails the run),
+ *        [1] histories stopped by max_events, [2] entries of OVF;
+ *   SC:  the scale 2^E of every slot except EVENTS, same layout (for the
+ *        detector squares, fine and coarse, 2^(E − 64): acc_sq). */
+__kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant real *P,
+                          __constant int *IP, __global const real *SC, __global real *REC,
+                          __global uint *TAG, __global uint *NREC, __global uint *OVF, ulong seed,
+                          ulong first, ulong count, uint hpw, long maxev, uint cap, ulong nh,
+                          uint nchunk)
+{
+    const ulong begin = (ulong)get_global_id(0) * hpw;
+    if (begin >= count) return;
+    const ulong end = min(begin + hpw, count);
+#if !POLMC_GENERIC
+    (void)P, (void)IP;
+#endif
+    const int fgbase = (int)nchunk * DSLOTS * VW;
+    ulong flo[2 * FG_NCHAN];
+    long fhi[2 * FG_NCHAN];
+    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
+    uint bad = 0, capped = 0;
+    for (ulong h = begin; h < end; h++) {
+        dscores xd;
+        fscores x;
+        uint nrec;
+        history(seed, first + h, MODE_TRACE, (const detv *)0, maxev, &xd, &x, REC, TAG, cap, nh, h, &nrec SC_PASS);
+        NREC[h] = nrec;
+        if (nrec > cap) OVF[atomic_inc(&cnt[2])] = (uint)h;
+        capped += (uint)x.capped;
+        fg_add(flo, fhi, &x, SC, fgbase, &bad);
+    }
+    for (int c = 0; c < 2 * FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    if (bad) atomic_add(&cnt[0], bad);
+    if (capped) atomic_add(&cnt[1], capped);
+}
+
+/* Pass 2: work-item (g, chunk) scores the records of launch histories
+ * [g·hps, min((g+1)·hps, count)) for the VW detectors of chunk get_global_id(1);
+ * histories whose records did not fit (NREC > cap) are left to polmc_histories. */
+__kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant real *P,
+                          __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
+                          __global const real *REC, __global const uint *TAG,
+                          __global const uint *NREC, ulong seed, ulong first, ulong count, uint hps,
+                          uint cap, ulong nh)
+{
+    const int chunk = (int)get_global_id(1);
+    const ulong begin = (ulong)get_global_id(0) * hps;
+    if (begin >= count) return;
+    const ulong end = min(begin + hps, count);
+#if !POLMC_GENERIC
+    (void)P, (void)IP;
+#endif
+    (void)seed, (void)first, (void)TAG;
+    detv d = load_lanes(DET, chunk SC_PASS);
+    realv sc[DSLOTS];
+    dacc A;
+    dacc_init(&A, sc, SC, chunk);
+    uint bad = 0;
+    for (ulong hl = begin; hl < end; hl++) {
+        uint n = NREC[hl];
+        if (n > cap) continue;
+        dscores x;
+        for (int c = 0; c < D_NCHAN; c++) x.det[c] = RV(0);
+        for (uint r = 0; r < n; r++) {
+            real p[3] = { REC[REC_AT(r, 0)], REC[REC_AT(r, 1)], REC[REC_AT(r, 2)] };
+            int face = (int)REC[REC_AT(r, 5)];
+            score_event(p, face, r == 0, REC[REC_AT(r, 3)], REC[REC_AT(r, 4)], &d, &x SC_PASS);
+        }
+        totals(&x);
+        dacc_add(&A, &x, sc, &bad);
+    }
+    dacc_flush(acc, &A, chunk SC_PASS);
+    if (bad) atomic_add(&cnt[0], bad);
+}
+
+/* The fused path: histories traced and scored on the way for the lanes of
+ * chunk get_global_id(1).  With OVF (from_list 1): the launch histories
+ * OVF[i] whose records did not fit, i in [g·hpw, min((g+1)·hpw, n)),
+ * detector slots only (polmc_trace tallied their face and global channels).
+ * Without (from_list 0): launch histories [g·hpw, min((g+1)·hpw, n)) and, in
+ * chunk 0, their face and global channels too (the engine takes this path
+ * for scenes of one detector chunk, where records would only add memory
+ * traffic). */
+__kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constant real *P,
+                              __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
+                              __global const uint *OVF, ulong seed, ulong first, ulong n,
+                              uint hpw, long maxev, uint from_list)
+{
+    const int chunk = (int)get_global_id(1);
+    const ulong begin = (ulong)get_global_id(0) * hpw;
+    if (begin >= n) return;
+    const ulong end = min(begin + hpw, n);
+#if !POLMC_GENERIC
+    (void)P, (void)IP;
+#endif
+    detv d = load_lanes(DET, chunk SC_PASS);
+    realv sc[DSLOTS];
+    dacc A;
+    dacc_init(&A, sc, SC, chunk);
+    const int fgbase = NCHUNK * DSLOTS * VW;
+    const int do_fg = !from_list && chunk == 0;
+    ulong flo[2 * FG_NCHAN];
+    long fhi[2 * FG_NCHAN];
+    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
+    uint bad = 0, capped = 0;
+    for (ulong i = begin; i < end; i++) {
+        dscores x;
+        fscores xf;
+        uint nrec;
+        ulong h = from_list ? (ulong)OVF[i] : i;
+        history(seed, first + h, MODE_FUSED, &d, maxev, &x, &xf, (__global real *)0, (__global uint *)0,
+                0, 0, 0, &nrec SC_PASS);
+        totals(&x);
+        dacc_add(&A, &x, sc, &bad);
+        if (do_fg) {
+            capped += (uint)xf.capped;
+            fg_add(flo, fhi, &xf, SC, fgbase, &bad);
+        }
+    }
+    dacc_flush(acc, &A, chunk SC_PASS);
+    if (do_fg)
+        for (int c = 0; c < 2 * FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
     if (bad) atomic_add(&cnt[0], bad);
     if (capped) atomic_add(&cnt[1], capped);
 }

@@ -29,6 +29,8 @@ polmc_cl_test(test_opencl_history double)
 polmc_cl_test(test_opencl_stats)
 # specialised == generic, bitwise
 polmc_cl_test(test_opencl_generic)
+# the two scoring paths (records, fused) bitwise identical; records vs reference at 1..4096 detectors
+polmc_cl_test(test_opencl_paths)
 # bitwise identical tallies for any local size / launch split / call split
 polmc_cl_test(test_opencl_determinism)
 # exact fixed-point accumulation

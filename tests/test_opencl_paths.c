@@ -1,0 +1,194 @@
+/* The OpenCL engine's two scoring paths (kernels/polmc_history.cl):
+ * records (polmc_trace writes the scoring events, polmc_score scores them
+ * per detector chunk, polmc_histories takes the histories whose records did
+ * not fit) and fused (polmc_histories traces and scores in one pass).  They
+ * call the same score_event() on the same events in the same order, so the
+ * tallies must be bitwise identical: whatever the path, the record capacity
+ * (1 record: every history but the shortest takes the fused fallback), and
+ * with the zero image chains (chains through a face with a = 0) left out or
+ * computed.  Then the records path against the reference, history by history
+ * (every channel to 1e-4 relative, as test_opencl_history), at 1, 9, 1024
+ * and 4096 detectors.  Deterministic: no chance failures.  Exit 77 (skip)
+ * without an OpenCL device. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "check.h"
+#include "engine_opencl.h"
+#include "engine_reference.h"
+#include "fixture.h"
+
+static int same_tally(const polmc_tally *a, const polmc_tally *b)
+{
+    size_t bytes = (size_t)a->nchan * sizeof(double);
+    return a->histories == b->histories && a->truncated == b->truncated &&
+           !memcmp(a->sum, b->sum, bytes) && !memcmp(a->sumsq, b->sumsq, bytes) &&
+           !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof(double));
+}
+
+/* Runs n histories with the environment settings env ("NAME=VALUE" pairs,
+ * NULL-terminated) in force while the engine is created. */
+static int run_with(const polmc_scene *s, const char *const *env, uint64_t n, polmc_tally *t,
+                    const polmc_cl_options *o)
+{
+    static const char *knobs[] = { "POLMC_CL_PATH", "POLMC_CL_RECORD_CAP", "POLMC_CL_NO_CHAIN_SKIP",
+                                   "POLMC_CL_DET_GLOBAL", NULL };
+    for (int i = 0; knobs[i]; i++) unsetenv(knobs[i]);
+    for (int i = 0; env && env[i]; i += 2) setenv(env[i], env[i + 1], 1);
+    char err[1024];
+    polmc_cl *e = polmc_cl_create(s, o, err, sizeof err);
+    for (int i = 0; knobs[i]; i++) unsetenv(knobs[i]);
+    CHECK(e != NULL, "%s", err);
+    if (!e) return -1;
+    int rc = polmc_cl_run(e, 17, 0, n, t, err, sizeof err);
+    CHECK(rc == 0, "%s", err);
+    polmc_cl_free(e);
+    return rc;
+}
+
+/* n floor detectors on a grid, plus one on a wall and one tilted in the air */
+static polmc_scene grid_scene(int n, double a, int K)
+{
+    polmc_scene s = fixture_paper_room(0.5, a, 1.5, POLMC_FRESNEL, 0);
+    double(*pos)[3] = calloc((size_t)n, sizeof *pos), (*nrm)[3] = calloc((size_t)n, sizeof *nrm);
+    int side = (int)ceil(sqrt((double)n));
+    for (int i = 0; i < n; i++) {
+        pos[i][0] = (i % side + 0.5) / side, pos[i][1] = (i / side + 0.5) / side, pos[i][2] = 0;
+        nrm[i][2] = 1;
+    }
+    if (n >= 3) {
+        pos[n - 1][0] = 0, pos[n - 1][1] = 0.3, pos[n - 1][2] = 0.4, nrm[n - 1][0] = 1, nrm[n - 1][2] = 0;
+        pos[n - 2][0] = 0.4, pos[n - 2][1] = 0.6, pos[n - 2][2] = 0.5;
+        nrm[n - 2][0] = 0.6, nrm[n - 2][1] = 0, nrm[n - 2][2] = -0.8;
+    }
+    fixture_set_detectors(&s, n, (const double(*)[3])pos, (const double(*)[3])nrm);
+    free(pos);
+    free(nrm);
+    s.image_order = K;
+    return s;
+}
+
+static void paths_agree(const char *label, const polmc_scene *s, uint64_t n)
+{
+    const char *v_default[] = { NULL };
+    const char *v_fused[] = { "POLMC_CL_PATH", "fused", NULL };
+    const char *v_records[] = { "POLMC_CL_PATH", "records", NULL };
+    const char *v_cap1[] = { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", "1", NULL };
+    const char *v_cap3[] = { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", "3", NULL };
+    const char *v_noskip[] = { "POLMC_CL_NO_CHAIN_SKIP", "1", "POLMC_CL_DET_GLOBAL", "1", NULL };
+    const char *const *vs[] = { v_default, v_fused, v_records, v_cap1, v_cap3, v_noskip };
+    const char *names[] = { "default", "fused", "records", "records, capacity 1", "records, capacity 3",
+                            "zero chains computed, detectors in global memory" };
+    polmc_tally t[6];
+    for (int i = 0; i < 6; i++) {
+        polmc_tally_init(&t[i], s->ndet);
+        run_with(s, vs[i], n, &t[i], NULL);
+    }
+    for (int i = 1; i < 6; i++) {
+        int eq = same_tally(&t[0], &t[i]);
+        CHECK(eq, "%s: %s differs from the default run (E_pol det 0: %.17g vs %.17g)", label, names[i],
+              t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)], t[i].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
+    }
+    double img = 0;
+    for (int d = 0; d < s->ndet; d++) img += t[0].sum[polmc_chan_det(d, POLMC_D_IMG_POL)];
+    printf("%s: %d detectors, %llu histories: default, fused, records, capacity 1 and 3, zero chains "
+           "computed: compared bitwise (image sum %.6g)\n",
+           label, s->ndet, (unsigned long long)n, img);
+    for (int i = 0; i < 6; i++) polmc_tally_free(&t[i]);
+}
+
+static double rel(double a, double b)
+{
+    double m = fmax(fabs(a), fabs(b));
+    return m == 0 ? 0 : fabs(a - b) / m;
+}
+
+/* The records path against the reference on the same histories, every
+ * channel to tol (float: 1e-4, double: 1e-9).  In float a single collision
+ * mm from a detector moves its score by ~4·(position rounding)/r, so with
+ * few histories per detector a grid detector near a wall can differ by 1e-4
+ * through one history; grids are therefore checked channel by channel in
+ * double (the same code) and in float on the sums over all detectors. */
+static void against_reference(const char *label, const polmc_scene *s, uint64_t n, int dbl,
+                              int aggregate)
+{
+    const char *v_records[] = { "POLMC_CL_PATH", "records", NULL };
+    polmc_tally tr, tc;
+    polmc_tally_init(&tr, s->ndet);
+    polmc_tally_init(&tc, s->ndet);
+    polmc_reference_run(s, 17, 0, n, &tr);
+    polmc_cl_options o;
+    memset(&o, 0, sizeof o);
+    o.double_precision = dbl;
+    run_with(s, v_records, n, &tc, &o);
+    double tol = dbl ? 1e-9 : 1e-4, tolq = dbl ? 1e-7 : 1e-4;
+    if (aggregate) {
+        /* per kind of detector channel, summed over the detectors */
+        for (int c = 0; c < POLMC_D_NCHAN; c++) {
+            double a = 0, b = 0;
+            for (int d = 0; d < s->ndet; d++)
+                a += tr.sum[polmc_chan_det(d, c)], b += tc.sum[polmc_chan_det(d, c)];
+            for (int d = 0; d < s->ndet; d++) {
+                tr.sum[polmc_chan_det(d, c)] = d == 0 ? a : 0;
+                tc.sum[polmc_chan_det(d, c)] = d == 0 ? b : 0;
+                tr.sumsq[polmc_chan_det(d, c)] = tc.sumsq[polmc_chan_det(d, c)] = 0;
+            }
+        }
+        for (int d = 0; d < s->ndet; d++) tr.cross[d] = tc.cross[d] = 0;
+    }
+    CHECK(tr.histories == tc.histories && tr.truncated == tc.truncated, "%s: histories/capped differ",
+          label);
+    double worst = 0, worstq = 0;
+    int wc = -1;
+    for (int c = 0; c < tr.nchan; c++) {
+        double r = rel(tr.sum[c], tc.sum[c]);
+        if (r > worst) worst = r, wc = c;
+        worstq = fmax(worstq, rel(tr.sumsq[c], tc.sumsq[c]));
+    }
+    for (int d = 0; d < s->ndet; d++) worstq = fmax(worstq, rel(tr.cross[d], tc.cross[d]));
+    CHECK(worst <= tol && worstq <= tolq, "%s: max relative difference %.3e (channel %d), squares %.3e",
+          label, worst, wc, worstq);
+    printf("%s: %d detectors, %llu histories, records path vs reference (%s%s): max relative "
+           "difference %.2e (squares %.2e)\n", label, s->ndet, (unsigned long long)n,
+           dbl ? "double" : "float", aggregate ? ", detector sums" : ", every channel", worst, worstq);
+    polmc_tally_free(&tr);
+    polmc_tally_free(&tc);
+}
+
+int main(void)
+{
+    if (!polmc_cl_available()) {
+        printf("SKIP: no OpenCL device (install an OpenCL driver, e.g. pocl-opencl-icd)\n");
+        return 77;
+    }
+    /* three detector chunks, every face specular */
+    polmc_scene s = grid_scene(40, 0.6, 2);
+    paths_agree("paper room a = 0.6, K = 2", &s, 3000);
+    /* only the floor glossy: every chain but the one floor reflection is
+     * exactly 0 and left out; the near-wall remedy on */
+    polmc_scene g = grid_scene(40, 0.6, 3);
+    for (int f = 0; f < POLMC_NFACES; f++)
+        if (f != POLMC_FLOOR) g.face[f].a = 0;
+    g.near_wall_radius = 0.05;
+    paths_agree("floor-only glossy, K = 3, near-wall 0.05", &g, 3000);
+    /* long histories (rho_d 0.9: ~60 events) overflow the default capacity */
+    polmc_scene l = grid_scene(20, 0.3, 1);
+    for (int f = 0; f < POLMC_NFACES; f++) l.face[f].rho_d = 0.9;
+    paths_agree("rho_d 0.9, a = 0.3, K = 1", &l, 1000);
+
+    const int counts[] = { 1, 9, 1024, 4096 };
+    const uint64_t hist[] = { 20000, 5000, 100, 30 };
+    for (int i = 0; i < 4; i++) {
+        polmc_scene r = grid_scene(counts[i], 0.6, 1);
+        char label[64];
+        snprintf(label, sizeof label, "grid of %d, a = 0.6, K = 1", counts[i]);
+        against_reference(label, &r, hist[i], 0, counts[i] > 9);
+        if (counts[i] > 9) against_reference(label, &r, hist[i], 1, 0);
+        polmc_scene_free(&r);
+    }
+    polmc_scene_free(&s);
+    polmc_scene_free(&g);
+    polmc_scene_free(&l);
+    return check_finish("test_opencl_paths");
+}
