@@ -34,6 +34,7 @@ add_library(polmc_core STATIC
   host/tally.c
   host/mueller.c
   host/images.c
+  host/image_tail.c
   host/engine_reference.c
   host/analog.c
   host/cmd_analog.c

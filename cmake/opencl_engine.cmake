@@ -18,6 +18,7 @@ add_custom_command(
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernel.cmake
   DEPENDS ${POLMC_KERNEL_MAIN}
           ${CMAKE_CURRENT_SOURCE_DIR}/include/polmc/rng_layout.h
+          ${CMAKE_CURRENT_SOURCE_DIR}/include/polmc/image_tail.h
           ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernel.cmake
           ${POLMC_R123_HEADERS}
   COMMENT "Embedding the OpenCL kernel"

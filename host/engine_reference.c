@@ -8,6 +8,7 @@
 #include <string.h>
 #include <stdlib.h>
 #include "engine_reference.h"
+#include "image_tail.h"
 #include "images.h"
 #include "mueller.h"
 #include "near_wall.h"
@@ -76,29 +77,58 @@ static double local_kernel(const polmc_scene *s, int f, const double p[3], const
     return geometry_factor(p, Np, d);
 }
 
-/* Adds the image chains from p, scaled by the emitter factors of the
- * polarized and the scalar weight. */
-static void score_images(const polmc_scene *s, const double p[3], const double Np[3],
-                         double f_pol, double f_sca, double *x)
+/* What a history needs besides the scene: the stochastic tail's table (its
+ * `on` is 0 for the deterministic series) and the history's stream. */
+typedef struct {
+    const polmc_tail *tail;
+    uint64_t seed, index;
+} history_ctx;
+
+/* Adds the image chains from p (on face `face`, at scoring event `event`),
+ * scaled by the emitter factors of the polarized and the scalar weight:
+ * orders 1..K exactly, and with the stochastic series one sampled image of
+ * order n > K with its weight W (include/polmc/image_tail.h), the same image
+ * for every detector.  The IMGK channels get order K (deterministic series)
+ * or the sampled tail (stochastic). */
+static void score_images(const polmc_scene *s, const history_ctx *h, int face, uint32_t event,
+                         const double p[3], const double Np[3], double f_pol, double f_sca,
+                         double *x)
 {
     /* Without a specular face every chain has weight exactly 0: skipping
-     * them changes no sum (x + 0 = x) and saves the whole image walk. */
-    if (s->image_order == 0 || (f_pol == 0 && f_sca == 0) || !polmc_scene_has_specular(s)) return;
+     * them changes no sum (x + 0 = x) and saves the whole image walk.  The
+     * tail's draw has no side effect on the other draws, so skipping it
+     * changes nothing else either. */
+    if ((f_pol == 0 && f_sca == 0) || !polmc_scene_has_specular(s)) return;
+    int tail = h->tail->on;
+    if (s->image_order > 0)
+        for (int d = 0; d < s->ndet; d++) {
+            polmc_image_sum is = polmc_image_chains(s, p, Np, &s->det[d]);
+            x[polmc_chan_det(d, POLMC_D_IMG_POL)] += f_pol * is.pol;
+            x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += f_sca * is.sca;
+            if (!tail) {
+                x[polmc_chan_det(d, POLMC_D_IMGK_POL)] += f_pol * is.pol_K;
+                x[polmc_chan_det(d, POLMC_D_IMGK_SCA)] += f_sca * is.sca_K;
+            }
+        }
+    if (!tail || s->ndet == 0) return;
+    polmc_tail_sample t = polmc_tail_draw(h->tail, s->image_order, h->seed, h->index, event,
+                                          polmc_face_axis(face), polmc_face_side(face));
     for (int d = 0; d < s->ndet; d++) {
-        polmc_image_sum is = polmc_image_chains(s, p, Np, &s->det[d]);
-        x[polmc_chan_det(d, POLMC_D_IMG_POL)] += f_pol * is.pol;
-        x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += f_sca * is.sca;
-        x[polmc_chan_det(d, POLMC_D_IMGK_POL)] += f_pol * is.pol_K;
-        x[polmc_chan_det(d, POLMC_D_IMGK_SCA)] += f_sca * is.sca_K;
+        polmc_image_term c = polmc_image_chain_one(s, p, Np, &s->det[d], t.idx[0], t.idx[1], t.idx[2]);
+        double sp = f_pol * (t.W * c.pol), ss = f_sca * (t.W * c.sca);
+        x[polmc_chan_det(d, POLMC_D_IMG_POL)] += sp;
+        x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += ss;
+        x[polmc_chan_det(d, POLMC_D_IMGK_POL)] += sp;
+        x[polmc_chan_det(d, POLMC_D_IMGK_SCA)] += ss;
     }
 }
 
 /* Step 1 of SPEC §4 with the direct (n = 0) estimate and the image chains
  * from the emission point.  The source normal is −z. */
-static void emit(const polmc_scene *s, uint64_t seed, uint64_t index, photon *ph, double *x)
+static void emit(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
 {
     double u[4];
-    draw(seed, index, 0, u);
+    draw(h->seed, h->index, 0, u);
     double rr = s->source.radius * sqrt(u[POLMC_EMIT_RADIUS]);
     double ang = 2 * PI * u[POLMC_EMIT_ANGLE];
     ph->x[0] = s->source.center[0] + rr * cos(ang);
@@ -113,7 +143,7 @@ static void emit(const polmc_scene *s, uint64_t seed, uint64_t index, photon *ph
     const double Ns[3] = { 0, 0, -1 };
     for (int d = 0; d < s->ndet; d++)
         x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * geometry_factor(ph->x, Ns, &s->det[d]);
-    score_images(s, ph->x, Ns, w0 / PI, w0 / PI, x);
+    score_images(s, h, POLMC_CEILING, 0, ph->x, Ns, w0 / PI, w0 / PI, x);
 }
 
 /* Step 2: flight to the first face hit; the hit point is put exactly on the
@@ -151,8 +181,8 @@ static int in_absorbing_source(const polmc_scene *s, int face, const double x[3]
 /* Step 3: scoring at a collision with the incoming S (and w).  The specular
  * outcome (S_spec, w_spec, l', e') is computed by the caller since the
  * absorbed flux needs it. */
-static void score_collision(const polmc_scene *s, int face, const photon *in, const photon *spec,
-                            double *x)
+static void score_collision(const polmc_scene *s, const history_ctx *h, int face, long event,
+                            const photon *in, const photon *spec, double *x)
 {
     const polmc_material *m = &s->face[face];
     double N[3];
@@ -178,7 +208,7 @@ static void score_collision(const polmc_scene *s, int face, const photon *in, co
             x[polmc_chan_det(d, POLMC_D_DIF_POL)] += kd * I * g;
             x[polmc_chan_det(d, POLMC_D_DIF_SCA)] += kd * w * g;
         }
-    score_images(s, in->x, N, kd * I, kd * w, x);
+    score_images(s, h, face, (uint32_t)event, in->x, N, kd * I, kd * w, x);
 }
 
 /* The hit on a black source disk: everything is absorbed, and the ceiling
@@ -218,17 +248,14 @@ static int roulette(double w_min, double u, photon *ph)
     return 1;
 }
 
-int polmc_reference_history(const polmc_scene *s, uint64_t seed, uint64_t index, double *x)
-{
-    return polmc_reference_history_hook(s, seed, index, x, NULL, NULL);
-}
-
-int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t index, double *x,
-                                 polmc_hit_fn hook, void *ctx)
+/* One history (SPEC §4) with its tail table given. */
+static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, uint64_t index,
+                   double *x, polmc_hit_fn hook, void *ctx)
 {
     memset(x, 0, (size_t)polmc_nchan(s->ndet) * sizeof *x);
+    history_ctx hc = { tail, seed, index };
     photon ph;
-    emit(s, seed, index, &ph, x);
+    emit(s, &hc, &ph, x);
     double w_min = s->roulette_threshold * s->source.flux;
     long events = 0;
     int capped = 0;
@@ -253,7 +280,7 @@ int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t i
         double N[3];
         v3_face_normal(face, N);
         spec.w *= polmc_reflect_specular(m, N, spec.l, spec.e, spec.S);
-        score_collision(s, face, &ph, &spec, x);
+        score_collision(s, &hc, face, events, &ph, &spec, x);
         if (u[POLMC_HIT_SPECULAR] < m->a)
             ph = spec;   /* the probability a cancels the factor a of ρ */
         else
@@ -271,15 +298,38 @@ int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t i
     return capped;
 }
 
+int polmc_reference_history(const polmc_scene *s, uint64_t seed, uint64_t index, double *x)
+{
+    return polmc_reference_history_hook(s, seed, index, x, NULL, NULL);
+}
+
+int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t index, double *x,
+                                 polmc_hit_fn hook, void *ctx)
+{
+    /* Without detectors the tail scores nothing, and its table is not made
+     * (the analog walk traces detector-less histories by the million).  A q
+     * out of range (an unvalidated scene) leaves the tail off. */
+    polmc_tail tail;
+    if (s->ndet > 0) polmc_tail_init(&tail, s);
+    else tail.on = 0;
+    return history(s, &tail, seed, index, x, hook, ctx);
+}
+
 int polmc_reference_run(const polmc_scene *s, uint64_t seed, uint64_t first, uint64_t count,
                         polmc_tally *t)
 {
     double *x = malloc((size_t)polmc_nchan(s->ndet) * sizeof *x);
-    if (!x) return -1;
+    polmc_tail *tail = malloc(sizeof *tail);
+    if (!x || !tail || polmc_tail_init(tail, s) != 0) {
+        free(x);
+        free(tail);
+        return -1;
+    }
     for (uint64_t i = 0; i < count; i++) {
-        t->truncated += (uint64_t)polmc_reference_history(s, seed, first + i, x);
+        t->truncated += (uint64_t)history(s, tail, seed, first + i, x, NULL, NULL);
         polmc_tally_add_history(t, x);
     }
+    free(tail);
     free(x);
     return 0;
 }

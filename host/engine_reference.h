@@ -33,7 +33,12 @@ typedef void (*polmc_hit_fn)(void *ctx, const polmc_hit *h);
 int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t index, double *x,
                                  polmc_hit_fn hook, void *ctx);
 
-/* Adds histories [first, first+count) into t. */
+/* Adds histories [first, first+count) into t; −1 when out of memory or
+ * when the scene's image_tail_ratio is out of range (an unvalidated scene).
+ * The stochastic tail's table is made once per call; a single history made
+ * with polmc_reference_history makes it every time (and, when
+ * image_tail_ratio is 0, "auto", chooses q every time: C callers tracing
+ * many single histories should set it, to polmc_scene_tail_ratio()). */
 int polmc_reference_run(const polmc_scene *s, uint64_t seed, uint64_t first, uint64_t count,
                         polmc_tally *t);
 

@@ -2,6 +2,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include "images.h"
+#include "polmc/image_tail.h"
 #include "mueller.h"
 #include "vec3.h"
 
@@ -84,38 +85,50 @@ static int follow_chain(const polmc_scene *s, const double p[3], const double u[
     return 1;
 }
 
+polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], const double Np[3],
+                                       const polmc_detector *d, int i, int j, int k)
+{
+    polmc_image_term r = { 0, 0 };
+    int order = abs(i) + abs(j) + abs(k);
+    if (order == 0 || order > POLMC_IMAGE_CHAIN_MAX) return r;
+    crossing cr[POLMC_IMAGE_CHAIN_MAX];
+    double q[3] = { polmc_image_coord(i, s->size[0], d->pos[0]),
+                    polmc_image_coord(j, s->size[1], d->pos[1]),
+                    polmc_image_coord(k, s->size[2], d->pos[2]) };
+    double u[3] = { q[0] - p[0], q[1] - p[1], q[2] - p[2] };
+    double D2 = v3_dot(u, u), D = sqrt(D2);
+    v3_scale(u, 1.0 / D);
+    double cos_p = v3_dot(Np, u);
+    if (cos_p <= 0) return r;
+    /* A detector on a reflecting plane makes some images coincide; those
+     * show the wrong number of crossings and are skipped. */
+    if (find_crossings(p, q, u, s->size, cr, order) != order) return r;
+    double cp, cs, v[3];
+    if (!follow_chain(s, p, u, cr, order, &cp, &cs, v)) return r;
+    double cos_d = -v3_dot(d->normal, v);
+    if (cos_d <= 0) return r;
+    double g = cos_p * cos_d / D2;
+    r.pol = cp * g;
+    r.sca = cs * g;
+    return r;
+}
+
 polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], const double Np[3],
                                    const polmc_detector *d)
 {
     polmc_image_sum sum = { 0, 0, 0, 0 };
     int K = s->image_order;
-    crossing cr[POLMC_MAX_IMAGE_ORDER + 1];
     for (int i = -K; i <= K; i++)
         for (int j = -K + abs(i); j <= K - abs(i); j++)
             for (int k = -K + abs(i) + abs(j); k <= K - abs(i) - abs(j); k++) {
                 int order = abs(i) + abs(j) + abs(k);
                 if (order == 0) continue;
-                double q[3] = { polmc_image_coord(i, s->size[0], d->pos[0]),
-                                polmc_image_coord(j, s->size[1], d->pos[1]),
-                                polmc_image_coord(k, s->size[2], d->pos[2]) };
-                double u[3] = { q[0] - p[0], q[1] - p[1], q[2] - p[2] };
-                double D2 = v3_dot(u, u), D = sqrt(D2);
-                v3_scale(u, 1.0 / D);
-                double cos_p = v3_dot(Np, u);
-                if (cos_p <= 0) continue;
-                /* A detector on a reflecting plane makes some images coincide;
-                 * those show the wrong number of crossings and are skipped. */
-                if (find_crossings(p, q, u, s->size, cr, order) != order) continue;
-                double cp, cs, v[3];
-                if (!follow_chain(s, p, u, cr, order, &cp, &cs, v)) continue;
-                double cos_d = -v3_dot(d->normal, v);
-                if (cos_d <= 0) continue;
-                double g = cos_p * cos_d / D2;
-                sum.pol += cp * g;
-                sum.sca += cs * g;
+                polmc_image_term t = polmc_image_chain_one(s, p, Np, d, i, j, k);
+                sum.pol += t.pol;
+                sum.sca += t.sca;
                 if (order == K) {
-                    sum.pol_K += cp * g;
-                    sum.sca_K += cs * g;
+                    sum.pol_K += t.pol;
+                    sum.sca_K += t.sca;
                 }
             }
     return sum;

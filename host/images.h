@@ -7,14 +7,30 @@
 #ifndef POLMC_IMAGES_H
 #define POLMC_IMAGES_H
 
+#include "polmc/image_tail.h"
 #include "polmc/scene.h"
+
+/* The highest order a chain can have: K plus the stochastic tail's longest
+ * reach (include/polmc/image_tail.h). */
+#define POLMC_IMAGE_CHAIN_MAX (POLMC_MAX_IMAGE_ORDER + POLMC_TAIL_TABLE_MAX)
 
 typedef struct {
     double pol, sca;      /* Σ over images of chain·cos_p·cos_d/D²; chain = I of Π(a_f R M_f)(1,0,0,0), or Π a_f M_f[0][0] */
     double pol_K, sca_K;  /* the part from images of order exactly K */
 } polmc_image_sum;
 
-/* The image sum, without the emitter factor (w0/π or (1−a)ρ_d I_in/π). */
+/* One image's term chain·cos_p·cos_d/D² (polarized, scalar), without the
+ * emitter factor: the image (i, j, k) of detector d seen from p (unit
+ * normal Np).  0 when cos_p <= 0, when the segment shows a crossing count
+ * other than |i|+|j|+|k| (d on a reflecting plane), when the chain is
+ * blocked (a face with a = 0, the black source disk) or cos_d <= 0; also for
+ * order 0 (the direct term is not an image) and above POLMC_IMAGE_CHAIN_MAX.
+ * Pure. */
+typedef struct { double pol, sca; } polmc_image_term;
+polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], const double Np[3],
+                                       const polmc_detector *d, int i, int j, int k);
+
+/* The image sum of orders 1..K (Σ of polmc_image_chain_one), without the emitter factor (w0/π or (1−a)ρ_d I_in/π). */
 polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], const double Np[3],
                                    const polmc_detector *d);
 

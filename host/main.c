@@ -319,6 +319,10 @@ static int cmd_run(int argc, char **argv)
             rc = fail(EXIT_DEVICE, "no OpenCL device found (install pocl-opencl-icd, or use --engine reference)");
             goto done;
         }
+        if (polmc_cl_refuses_scene(&s, err, sizeof err)) {
+            rc = fail(EXIT_INPUT, err);
+            goto done;
+        }
         cl = polmc_cl_create(&s, &a.cl, err, sizeof err);
         if (!cl) { rc = fail(EXIT_DEVICE, err); goto done; }
         e.name = "opencl";
@@ -336,6 +340,7 @@ static int cmd_run(int argc, char **argv)
         goto done;
     }
     if (!a.quiet) polmc_report_table(stdout, &s, &r);
+    polmc_report_warnings(stderr, &s, &r);
     rc = write_outputs(&a, &s, &r, tree);
     if (rc == 0 && r.partial) {
         fprintf(stderr, "polmc: interrupted after %llu histories; results are partial\n",

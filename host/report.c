@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include "image_tail.h"
 #include "report.h"
 
 double polmc_figure_of_merit(const polmc_det_result *d, double seconds)
@@ -31,6 +32,57 @@ static void fmt_est(char *b, size_t n, double mean, double se, double scale)
         if (dec > 12) dec = 12;
     }
     snprintf(b, n, "%.*f ± %.*f", dec, mean, dec, se);
+}
+
+/* The table's summary of the image series: what was summed, what was
+ * sampled, and what a truncation costs E and Δ. */
+static void report_series(FILE *out, const polmc_scene *s, const polmc_results *r)
+{
+    int K = s->image_order;
+    if (!polmc_scene_has_specular(s)) return;
+    if (s->image_series == POLMC_SERIES_STOCHASTIC) {
+        fprintf(out, "image chains: orders 1..%d exact, orders > %d sampled (tail ratio q = %.4g), "
+                     "unbiased series; share of the sampled tail in E: %.2e ± %.1e\n",
+                K, K, polmc_scene_tail_ratio(s), r->image_truncation_share,
+                r->image_truncation_share_se);
+        return;
+    }
+    if (K == 0) {
+        fprintf(out, "image chains: none (estimator.image_order 0, deterministic series)  "
+                     "WARNING: every specular path to a detector is missing\n");
+        return;
+    }
+    fprintf(out, "image chains to order %d (deterministic series, truncated); share of order %d "
+                 "in E: %.2e ± %.1e%s\n",
+            K, K, r->image_truncation_share, r->image_truncation_share_se,
+            r->image_truncation_share > POLMC_E_TRUNCATION_WARN
+                ? "  WARNING: raise estimator.image_order" : "");
+    if (r->ndet > 0) {
+        int w = r->delta_truncation_worst;
+        fprintf(out, "order %d's part of delta: up to %.3g SE(delta) (%s: %.3e against SE %.1e)%s\n",
+                K, r->delta_truncation_over_se, s->det[w].name, r->det[w].delta_truncation,
+                r->det[w].rel_diff.se,
+                r->delta_truncation_over_se > POLMC_DELTA_TRUNCATION_WARN
+                    ? "  WARNING: delta is truncated: raise estimator.image_order or set "
+                      "estimator.image_series=\"stochastic\""
+                    : "");
+    }
+}
+
+void polmc_report_warnings(FILE *err, const polmc_scene *s, const polmc_results *r)
+{
+    if (!polmc_scene_has_specular(s) || s->image_series != POLMC_SERIES_DETERMINISTIC ||
+        r->ndet == 0)
+        return;
+    int K = s->image_order, w = r->delta_truncation_worst;
+    if (r->image_truncation_share > POLMC_E_TRUNCATION_WARN)
+        fprintf(err, "polmc: warning: E is truncated: order %d is %.2e of E; raise "
+                     "estimator.image_order or set estimator.image_series=stochastic\n",
+                K, r->image_truncation_share);
+    if (r->delta_truncation_over_se > POLMC_DELTA_TRUNCATION_WARN)
+        fprintf(err, "polmc: warning: delta is truncated: order %d's part of it is %.3g SE(delta) "
+                     "at %s; raise estimator.image_order or set estimator.image_series=stochastic\n",
+                K, r->delta_truncation_over_se, s->det[w].name);
 }
 
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
@@ -80,11 +132,7 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
         fmt_est(b, sizeof b, r->absorbed_total.mean, r->absorbed_total.se, 1);
         fprintf(out, "\nabsorbed total %s (source flux %.6g)\n", b, s->source.flux);
     }
-    if (s->image_order > 0 && polmc_scene_has_specular(s))
-        fprintf(out, "image chains to order %d; share of order %d in E: %.2e ± %.1e%s\n",
-                s->image_order, s->image_order, r->image_truncation_share,
-                r->image_truncation_share_se,
-                r->image_truncation_share > 1e-3 ? "  WARNING: raise estimator.image_order" : "");
+    report_series(out, s, r);
     fprintf(out, "histories %llu, events/history %.4f ± %.4f, truncated histories %llu\n",
             (unsigned long long)r->photons, r->events_per_history.mean, r->events_per_history.se,
             (unsigned long long)r->truncated_histories);
@@ -98,6 +146,40 @@ static void add_est(cJSON *o, const char *key, polmc_estimate e)
     cJSON_AddNumberToObject(o, key, e.mean);
     snprintf(k, sizeof k, "%s_se", key);
     cJSON_AddNumberToObject(o, k, e.se);
+}
+
+/* Which series, and what its IMGK channels say: the share of order K in E
+ * and order K's part of Δ (deterministic), or the sampled tail's share
+ * (stochastic).  A ratio that is infinite (SE(Δ) = 0) is left out: JSON has
+ * no infinity. */
+static void add_series(cJSON *j, const polmc_scene *s, const polmc_results *r)
+{
+    if (s->image_series == POLMC_SERIES_STOCHASTIC) {
+        cJSON_AddStringToObject(j, "image_series", "stochastic");
+        cJSON_AddNumberToObject(j, "image_tail_ratio", polmc_scene_tail_ratio(s));
+        cJSON_AddNumberToObject(j, "image_tail_share", r->image_truncation_share);
+        cJSON_AddNumberToObject(j, "image_tail_share_se", r->image_truncation_share_se);
+        return;
+    }
+    cJSON_AddStringToObject(j, "image_series", "deterministic");
+    cJSON_AddNumberToObject(j, "image_truncation_share", r->image_truncation_share);
+    cJSON_AddNumberToObject(j, "image_truncation_share_se", r->image_truncation_share_se);
+    if (isfinite(r->delta_truncation_over_se))
+        cJSON_AddNumberToObject(j, "delta_truncation_over_se", r->delta_truncation_over_se);
+}
+
+static void add_det_series(cJSON *x, const polmc_scene *s, const polmc_det_result *o)
+{
+    if (s->image_series == POLMC_SERIES_STOCHASTIC) {
+        cJSON_AddNumberToObject(x, "image_tail_share", o->truncation_share);
+        cJSON_AddNumberToObject(x, "image_tail_share_se", o->truncation_share_se);
+        return;
+    }
+    cJSON_AddNumberToObject(x, "image_truncation_share", o->truncation_share);
+    cJSON_AddNumberToObject(x, "image_truncation_share_se", o->truncation_share_se);
+    cJSON_AddNumberToObject(x, "delta_truncation", o->delta_truncation);
+    if (isfinite(o->delta_truncation_over_se))
+        cJSON_AddNumberToObject(x, "delta_truncation_over_se", o->delta_truncation_over_se);
 }
 
 static cJSON *vec3_json(const double v[3])
@@ -119,8 +201,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     add_est(j, "events_per_history", r->events_per_history);
     cJSON_AddNumberToObject(j, "truncated_histories", (double)r->truncated_histories);
     cJSON_AddNumberToObject(j, "image_order", s->image_order);
-    cJSON_AddNumberToObject(j, "image_truncation_share", r->image_truncation_share);
-    cJSON_AddNumberToObject(j, "image_truncation_share_se", r->image_truncation_share_se);
+    add_series(j, s, r);
     cJSON_AddNumberToObject(j, "flux", s->source.flux);
     add_est(j, "absorbed_total", r->absorbed_total);
     add_est(j, "absorbed_total_sca", r->absorbed_total_sca);
@@ -139,8 +220,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         add_est(x, "E_images_sca", o->images_sca);
         add_est(x, "E_diffuse", o->diffuse_pol);
         add_est(x, "E_diffuse_sca", o->diffuse_sca);
-        cJSON_AddNumberToObject(x, "image_truncation_share", o->truncation_share);
-        cJSON_AddNumberToObject(x, "image_truncation_share_se", o->truncation_share_se);
+        add_det_series(x, s, o);
         cJSON_AddNumberToObject(x, "figure_of_merit", polmc_figure_of_merit(o, r->seconds));
         cJSON_AddItemToArray(dets, x);
     }

@@ -11,6 +11,12 @@
 
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r);
 
+/* The truncation warnings of a run with the deterministic series (E: order
+ * K's share above POLMC_E_TRUNCATION_WARN; Δ: order K's part above
+ * POLMC_DELTA_TRUNCATION_WARN of SE(Δ)), one line each, "polmc: warning: …";
+ * nothing for the stochastic series, which is not truncated. */
+void polmc_report_warnings(FILE *err, const polmc_scene *s, const polmc_results *r);
+
 /* The results as a JSON tree (scene_tree, if given, is embedded as "scene"). */
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree);
 

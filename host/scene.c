@@ -28,6 +28,7 @@ static int eq3(const double a[3], const double b[3])
 int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b)
 {
     if (!eq3(a->size, b->size) || a->ndet != b->ndet || a->image_order != b->image_order ||
+        a->image_series != b->image_series || a->image_tail_ratio != b->image_tail_ratio ||
         a->roulette_threshold != b->roulette_threshold || a->max_events != b->max_events ||
         a->near_wall_radius != b->near_wall_radius || !eq3(a->source.center, b->source.center) ||
         a->source.radius != b->source.radius || a->source.flux != b->source.flux ||

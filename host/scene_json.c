@@ -7,6 +7,7 @@
  * "<dotted.path>: <problem>", with no trailing newline.
  */
 #include "scene_json.h"
+#include "image_tail.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -149,7 +150,7 @@ static const shape DETECTORS = { SH_ARRAY, NULL, &DETECTOR };
 
 static const struct field estimator_fields[] = {
     { "image_order", &LEAF }, { "roulette_threshold", &LEAF }, { "max_events", &LEAF },
-    { "near_wall_radius", &LEAF },
+    { "near_wall_radius", &LEAF }, { "image_series", &LEAF }, { "image_tail_ratio", &LEAF },
     { NULL, NULL }
 };
 static const shape ESTIMATOR = { SH_OBJECT, estimator_fields, NULL };
@@ -596,22 +597,66 @@ static int build_detectors(errbuf *e, const cJSON *arr, polmc_scene *out)
 
 /* ---- estimator ----------------------------------------------------------------- */
 
+/* estimator.image_series: "stochastic" (the default) or "deterministic". */
+static int parse_series(errbuf *e, const cJSON *est, int *series)
+{
+    static const char *const names[] = { "deterministic", "stochastic" };
+    const char *s;
+    if (get_string(e, est, "estimator", "image_series", names[1], &s)) return -1;
+    for (int i = 0; i < 2; i++)
+        if (strcmp(s, names[i]) == 0) {
+            *series = i;   /* enum polmc_image_series order */
+            return 0;
+        }
+    suggester sg = { s, NULL, (size_t)-1 };
+    for (int i = 0; i < 2; i++) consider(&sg, names[i]);
+    return fail(e, "estimator.image_series",
+                "must be \"stochastic\" or \"deterministic\" (got \"%s\")%s", s, hint(sg.best).s);
+}
+
+/* estimator.image_tail_ratio: q in (0, 0.99], or "auto" (the default: 0
+ * here, chosen at the end of build_estimator, once the scene is complete).  Allowed, and
+ * ignored, with the deterministic series, so that switching the series by
+ * --set needs no other edit.  Why not up to 1: the threshold table grows
+ * like 17/(1 − q) entries (include/polmc/image_tail.h). */
+static int parse_tail_ratio(errbuf *e, const cJSON *est, double *q)
+{
+    const char *path = "estimator.image_tail_ratio";
+    const cJSON *v = child(est, "image_tail_ratio");
+    *q = 0;
+    if (!v) return 0;
+    if (cJSON_IsString(v) && v->valuestring && strcmp(v->valuestring, "auto") == 0) return 0;
+    if (cJSON_IsString(v))
+        return fail(e, path, "must be a number in (0, 0.99] or \"auto\" (got \"%s\")",
+                    v->valuestring ? v->valuestring : "");
+    if (!cJSON_IsNumber(v))
+        return fail(e, path, "must be a number in (0, 0.99] or \"auto\" (got %s)", type_name(v));
+    if (as_number(e, v, path, q)) return -1;
+    return check_range(e, path, *q, (range){ 0, POLMC_TAIL_Q_MAX, 1, 0 });
+}
+
 static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
 {
     long order;
     out->image_order = 3;
+    out->image_series = POLMC_SERIES_STOCHASTIC;
+    out->image_tail_ratio = 0;
     out->roulette_threshold = 1e-3;
     out->max_events = 100000;
-    if (!est) return 0;
-    if (check_object(e, est, "estimator", &ESTIMATOR) ||
-        get_integer(e, est, "estimator", "image_order", 3, 0, POLMC_MAX_IMAGE_ORDER, &order) ||
-        get_number(e, est, "estimator", "roulette_threshold", 0, 1e-3, (range){ 0, 1, 1, 0 },
-                   &out->roulette_threshold) ||
-        get_integer(e, est, "estimator", "max_events", 100000, 1, 1000000000L, &out->max_events) ||
-        get_number(e, est, "estimator", "near_wall_radius", 0, 0, (range){ 0, INFINITY, 0, 0 },
-                   &out->near_wall_radius))
-        return -1;
-    out->image_order = (int)order;
+    if (est) {
+        if (check_object(e, est, "estimator", &ESTIMATOR) ||
+            get_integer(e, est, "estimator", "image_order", 3, 0, POLMC_MAX_IMAGE_ORDER, &order) ||
+            parse_series(e, est, &out->image_series) ||
+            parse_tail_ratio(e, est, &out->image_tail_ratio) ||
+            get_number(e, est, "estimator", "roulette_threshold", 0, 1e-3, (range){ 0, 1, 1, 0 },
+                       &out->roulette_threshold) ||
+            get_integer(e, est, "estimator", "max_events", 100000, 1, 1000000000L,
+                        &out->max_events) ||
+            get_number(e, est, "estimator", "near_wall_radius", 0, 0,
+                       (range){ 0, INFINITY, 0, 0 }, &out->near_wall_radius))
+            return -1;
+        out->image_order = (int)order;
+    }
     /* ε of the bounded local estimate (host/near_wall.h) is a local repair:
      * below half the smallest room dimension, so that the near region of a
      * face is a neighbourhood of the detector and not a face-wide average
@@ -621,6 +666,10 @@ static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
         return fail(e, "estimator.near_wall_radius",
                     "must be < half the smallest room dimension, %s (got %s)", fmtnum(half).s,
                     fmtnum(out->near_wall_radius).s);
+    /* "auto": chosen now, from the finished scene, and stored, so that both
+     * engines read the same q (host/image_tail.h gives the rule). */
+    if (out->image_series == POLMC_SERIES_STOCHASTIC && out->image_tail_ratio == 0)
+        out->image_tail_ratio = polmc_tail_ratio_auto(out);
     return 0;
 }
 
@@ -670,7 +719,9 @@ static const char builtin_json[] =
     BUILTIN_DET("0.4") ",\n" BUILTIN_DET("0.5") ",\n" BUILTIN_DET("0.6") ",\n"
     BUILTIN_DET("0.7") ",\n" BUILTIN_DET("0.8") ",\n" BUILTIN_DET("0.9") "\n"
     "  ],\n"
-    "  \"estimator\": {\"image_order\": 3, \"roulette_threshold\": 0.001, \"max_events\": 100000}\n"
+    "  \"estimator\": {\"image_order\": 3, \"image_series\": \"stochastic\",\n"
+    "                \"image_tail_ratio\": \"auto\", \"roulette_threshold\": 0.001,\n"
+    "                \"max_events\": 100000}\n"
     "}\n";
 
 cJSON *polmc_scene_builtin(void)

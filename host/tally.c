@@ -104,6 +104,19 @@ static polmc_estimate rel_diff(const polmc_tally *t, int d)
     return r;
 }
 
+/* Order K's part of Δ = P/S − 1: removing the order-K terms P_K, S_K from
+ * both totals changes Δ by P/S − (P − P_K)/(S − S_K) ≈ (P_K − (P/S)·S_K)/S
+ * to first order in the (small) order-K share.  In a series that decays by
+ * r per order the orders beyond K add about r/(1 − r) times this: the
+ * truncation bias of Δ, within a factor ~1 for r ≈ 1/2 and far less for
+ * physical Fresnel (r ≈ 0.05–0.1). */
+static double delta_truncation(const polmc_det_result *o)
+{
+    double P = o->E_pol.mean, S = o->E_sca.mean;
+    if (S == 0) return 0;
+    return (o->imgK_pol.mean - (P / S) * o->imgK_sca.mean) / S;
+}
+
 int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_results *r)
 {
     memset(r, 0, sizeof *r);
@@ -140,6 +153,15 @@ int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_r
         if (o->truncation_share >= r->image_truncation_share) {
             r->image_truncation_share = o->truncation_share;
             r->image_truncation_share_se = o->truncation_share_se;
+        }
+        if (s->image_series == POLMC_SERIES_DETERMINISTIC) {
+            o->delta_truncation = delta_truncation(o);
+            double se = o->rel_diff.se, dt = fabs(o->delta_truncation);
+            o->delta_truncation_over_se = dt == 0 ? 0 : se > 0 ? dt / se : INFINITY;
+            if (o->delta_truncation_over_se > r->delta_truncation_over_se) {
+                r->delta_truncation_over_se = o->delta_truncation_over_se;
+                r->delta_truncation_worst = d;
+            }
         }
     }
     for (int f = 0; f < POLMC_NFACES; f++) {

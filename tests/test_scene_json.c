@@ -245,6 +245,28 @@ static const bad_edit bad_edits[] = {
     { { "estimator.max_events=0" }, "estimator.max_events: must be >= 1 (got 0)" },
     { { "estimator.max_events=1e12" }, "estimator.max_events: must be <= 1000000000" },
     { { "+estimator.image_ordr=3" }, "estimator.image_ordr: unknown key (did you mean 'image_order'?)" },
+    { { "estimator.image_series=\"random\"" },
+      "estimator.image_series: must be \"stochastic\" or \"deterministic\" (got \"random\")" },
+    { { "estimator.image_series=\"stochastc\"" },
+      "estimator.image_series: must be \"stochastic\" or \"deterministic\" (got \"stochastc\") "
+      "(did you mean 'stochastic'?)" },
+    { { "estimator.image_series=1" }, "estimator.image_series: must be a string (got a number)" },
+    { { "estimator.image_series=\"Deterministic\"" },
+      "estimator.image_series: must be \"stochastic\" or \"deterministic\" (got \"Deterministic\")" },
+    { { "estimator.image_tail_ratio=0" }, "estimator.image_tail_ratio: must be > 0 (got 0)" },
+    { { "estimator.image_tail_ratio=-0.5" }, "estimator.image_tail_ratio: must be > 0 (got -0.5)" },
+    { { "estimator.image_tail_ratio=1" }, "estimator.image_tail_ratio: must be <= 0.99 (got 1)" },
+    { { "estimator.image_tail_ratio=0.995" }, "estimator.image_tail_ratio: must be <= 0.99 (got 0.995)" },
+    { { "estimator.image_tail_ratio=\"fast\"" },
+      "estimator.image_tail_ratio: must be a number in (0, 0.99] or \"auto\" (got \"fast\")" },
+    { { "estimator.image_tail_ratio=true" },
+      "estimator.image_tail_ratio: must be a number in (0, 0.99] or \"auto\" (got a boolean)" },
+    { { "estimator.image_tail_ratio=null" },
+      "estimator.image_tail_ratio: must be a number in (0, 0.99] or \"auto\" (got null)" },
+    { { "estimator.image_series=\"deterministic\"", "estimator.image_tail_ratio=2" },
+      "estimator.image_tail_ratio: must be <= 0.99 (got 2)" },
+    { { "+estimator.image_tail_rato=0.5" },
+      "estimator.image_tail_rato: unknown key (did you mean 'image_tail_ratio'?)" },
     { { "estimator.near_wall_radius=-0.001" }, "estimator.near_wall_radius: must be >= 0 (got -0.001)" },
     { { "estimator.near_wall_radius=\"1cm\"" },
       "estimator.near_wall_radius: must be a number (got a string)" },
@@ -602,6 +624,10 @@ static void test_builtin(void)
           "source");
     CHECK(s.image_order == 3 && s.roulette_threshold == 1e-3 && s.max_events == 100000,
           "estimator");
+    /* the stochastic series by default, with the auto q stored (fresnel at
+     * a = 0.6 decays ~0.05 per order: the clamp's lower end) */
+    CHECK(s.image_series == POLMC_SERIES_STOCHASTIC && s.image_tail_ratio == 0.5,
+          "builtin series %d, q %g", s.image_series, s.image_tail_ratio);
 
     /* round trip: print (formatted and not), parse, build: the same tree and scene */
     for (int fmt = 0; fmt < 2; fmt++) {
@@ -643,6 +669,9 @@ static void test_minimal_and_defaults(void)
     CHECK(s.image_order == 3 && s.roulette_threshold == 1e-3 && s.max_events == 100000 &&
               s.near_wall_radius == 0,
           "estimator defaults");
+    /* no specular face: the tail is never drawn, and auto gives 0.5 */
+    CHECK(s.image_series == POLMC_SERIES_STOCHASTIC && s.image_tail_ratio == 0.5,
+          "series defaults (%d, %g)", s.image_series, s.image_tail_ratio);
     polmc_scene_free(&s);
 
     /* optional keys created by --set where the schema allows them */
@@ -677,11 +706,63 @@ static void test_minimal_and_defaults(void)
     set_ok(root, "source.center=[0.05,0.95,1]");            /* touches two walls */
     set_ok(root, "estimator.image_order=0");
     set_ok(root, "estimator.near_wall_radius=0.4999");
+    set_ok(root, "estimator.image_tail_ratio=0.99");
     if (build_ok(root, &s, "edge values") == 0) {
+        CHECK(s.image_tail_ratio == 0.99 && s.image_series == POLMC_SERIES_STOCHASTIC,
+              "image_tail_ratio read");
         CHECK(s.near_wall_radius == 0.4999, "near_wall_radius read");
         CHECK(s.det[2].pos[0] == 1, "position clamped into the room");
         CHECK(s.det[4].normal[2] == 1, "normal normalised");
         CHECK(s.image_order == 0, "image_order 0");
+        polmc_scene_free(&s);
+    }
+    cJSON_Delete(root);
+}
+
+/* estimator.image_series and image_tail_ratio: defaults, "auto", a q kept
+ * (and ignored) with the deterministic series, and polmc_scene_equal. */
+static void test_series(void)
+{
+    polmc_scene s, t;
+    cJSON *root = polmc_scene_builtin();
+    set_ok(root, "estimator.image_series=deterministic");
+    if (build_ok(root, &s, "deterministic") == 0) {
+        CHECK(s.image_series == POLMC_SERIES_DETERMINISTIC && s.image_tail_ratio == 0,
+              "deterministic, auto: q stays 0 (%g)", s.image_tail_ratio);
+        polmc_scene_free(&s);
+    }
+    set_ok(root, "estimator.image_tail_ratio=0.7");
+    if (build_ok(root, &s, "deterministic with q") == 0) {
+        CHECK(s.image_series == POLMC_SERIES_DETERMINISTIC && s.image_tail_ratio == 0.7,
+              "deterministic keeps a given q (%g)", s.image_tail_ratio);
+        polmc_scene_free(&s);
+    }
+    set_ok(root, "estimator.image_series=stochastic");
+    if (build_ok(root, &s, "stochastic with q") == 0) {
+        CHECK(s.image_series == POLMC_SERIES_STOCHASTIC && s.image_tail_ratio == 0.7, "q = 0.7 read");
+        set_ok(root, "estimator.image_tail_ratio=0.71");
+        if (build_ok(root, &t, "q 0.71") == 0) {
+            CHECK(!polmc_scene_equal(&s, &t), "scenes differing in q are equal");
+            polmc_scene_free(&t);
+        }
+        set_ok(root, "estimator.image_tail_ratio=0.7");
+        set_ok(root, "estimator.image_series=deterministic");
+        if (build_ok(root, &t, "series differs") == 0) {
+            CHECK(!polmc_scene_equal(&s, &t), "scenes differing in the series are equal");
+            polmc_scene_free(&t);
+        }
+        polmc_scene_free(&s);
+    }
+    /* auto, spelt out, for the normalized model at a = 1: the decay 0.80
+     * of orders 6–12 gives q = sqrt(0.80) */
+    set_ok(root, "estimator.image_series=stochastic");
+    set_ok(root, "estimator.image_tail_ratio=auto");
+    set_ok(root, "materials.paper.specular_model=fresnel-normalized");
+    set_ok(root, "materials.paper.specular_reflectance=0.5");
+    set_ok(root, "materials.paper.specular_fraction=1");
+    if (build_ok(root, &s, "auto normalized") == 0) {
+        CHECK(s.image_tail_ratio > 0.88 && s.image_tail_ratio < 0.9, "auto q = %.4f at a = 1 normalized",
+              s.image_tail_ratio);
         polmc_scene_free(&s);
     }
     cJSON_Delete(root);
@@ -758,6 +839,7 @@ int main(void)
     CHECK(nbad >= 40, "at least 40 bad inputs (%d)", nbad);
     test_builtin();
     test_minimal_and_defaults();
+    test_series();
     test_set();
     char path[512];
     const char *names[] = { "bad.json", "nul.json", "printed.json" };

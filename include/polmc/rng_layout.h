@@ -33,6 +33,16 @@ typedef uint32_t polmc_u32;
 #define POLMC_HIT_AZIMUTH 2
 #define POLMC_HIT_ROULETTE 3
 
+/* Blocks beyond the history's own (which are 0 … max_events <= 1e9 < 2^30):
+ * POLMC_TAIL_BLOCK + e holds the draws of the stochastic image tail at
+ * scoring event e (0 the emission, e >= 1 the e-th collision; word 0 the
+ * order, word 1 the image, include/polmc/image_tail.h); the analog
+ * estimator's detector jitter uses 0xC0000000 + i (host/analog.h).  The
+ * ranges [2^31, 2^31 + 1e9] and [0xC0000000, …) never meet. */
+#define POLMC_TAIL_BLOCK 0x80000000u
+#define POLMC_TAIL_WORD_ORDER 0
+#define POLMC_TAIL_WORD_IMAGE 1
+
 static inline philox4x32_ctr_t polmc_rng_block(polmc_u64 seed, polmc_u64 history, polmc_u32 block)
 {
     philox4x32_ctr_t c;

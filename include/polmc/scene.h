@@ -19,6 +19,12 @@ enum polmc_face {
 /* SPEC §3.2 / §3.3 */
 enum polmc_specular_model { POLMC_FRESNEL = 0, POLMC_FRESNEL_NORMALIZED = 1 };
 
+/* How the image series of SPEC §5 beyond order K is handled (README "The
+ * image series").  0 is deterministic, so that a scene built by memset and
+ * field assignments keeps the truncated series it always had; scene files
+ * and the built-in scene default to the stochastic (unbiased) one. */
+enum polmc_image_series { POLMC_SERIES_DETERMINISTIC = 0, POLMC_SERIES_STOCHASTIC = 1 };
+
 #define POLMC_NAME_MAX 64
 #define POLMC_MAX_DETECTORS 4096
 #define POLMC_MAX_IMAGE_ORDER 64
@@ -49,7 +55,12 @@ typedef struct {
     } source;
     int ndet;
     polmc_detector *det;            /* ndet entries, owned */
-    int image_order;                /* K of SPEC §5 */
+    int image_order;                /* K of SPEC §5: the orders summed exactly */
+    int image_series;               /* enum polmc_image_series */
+    double image_tail_ratio;        /* q of the stochastic tail, (0, 0.99]; 0 = auto,
+                                       resolved by polmc_scene_tail_ratio()
+                                       (host/image_tail.h).  Ignored when
+                                       deterministic. */
     double roulette_threshold;      /* w_min / w0 */
     long max_events;                /* cap of collisions per history */
     double near_wall_radius;        /* ε of the bounded local estimate near faces

@@ -26,7 +26,9 @@ enum polmc_det_channel {
     POLMC_D_IMG_SCA,      /* ... scalar weight */
     POLMC_D_DIF_POL,      /* local estimate at collisions, polarized */
     POLMC_D_DIF_SCA,      /* ... scalar */
-    POLMC_D_IMGK_POL,     /* the part of IMG_POL from chains of the highest order K */
+    POLMC_D_IMGK_POL,     /* deterministic series: the part of IMG_POL from the chains of
+                             the highest order K; stochastic series: the part from the
+                             sampled tail, orders > K (README "The image series") */
     POLMC_D_IMGK_SCA,
     POLMC_D_TOT_POL,      /* DIRECT + IMG_POL + DIF_POL */
     POLMC_D_TOT_SCA,      /* DIRECT + IMG_SCA + DIF_SCA */
@@ -84,8 +86,14 @@ typedef struct {
     polmc_estimate E_pol, E_sca, rel_diff;
     polmc_estimate direct, images_pol, images_sca, diffuse_pol, diffuse_sca;
     polmc_estimate imgK_pol, imgK_sca;
-    double truncation_share;      /* |E_K,pol| / E_images,pol ... see tally.c */
+    double truncation_share;      /* the IMGK channels' share of E (order K, or the sampled
+                                     tail), the larger of pol and sca; see tally.c */
     double truncation_share_se;
+    /* Deterministic series only (0 otherwise): order K's part of Δ,
+     * (P_K − (P/S)·S_K)/S, and |that|/SE(Δ) (+inf when SE(Δ) = 0 and it is not 0).
+     * The orders beyond K that the series leaves out are of this size or
+     * less when the orders decay by 1/2 or faster (issue 10). */
+    double delta_truncation, delta_truncation_over_se;
 } polmc_det_result;
 
 typedef struct {
@@ -102,10 +110,17 @@ typedef struct {
     polmc_estimate events_per_history;
     polmc_estimate absorbed_total, absorbed_total_sca;
     double image_truncation_share, image_truncation_share_se; /* the worst detector */
+    double delta_truncation_over_se;  /* the worst detector's (deterministic series) */
+    int delta_truncation_worst;       /* its index */
     int ndet;
     polmc_det_result *det;        /* [ndet] */
     polmc_face_result face[POLMC_NFACES];
 } polmc_results;
+
+/* Above this |order K's part of Δ| / SE(Δ) a run with the deterministic
+ * series warns that Δ is truncated; above this share of E, that E is. */
+#define POLMC_DELTA_TRUNCATION_WARN 0.1
+#define POLMC_E_TRUNCATION_WARN 1e-3
 
 /* Means, standard errors, Δ with its delta-method error. */
 int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_results *r);
