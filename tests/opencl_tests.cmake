@@ -35,23 +35,27 @@ polmc_cl_test(test_opencl_determinism)
 polmc_cl_test(test_opencl_accum)
 
 # `polmc check` exit codes, and the CLI's JSON bitwise independent of the
-# local size and launch split.  A missing device skips (77).
+# local size and launch split.  A missing device skips (77).  The kernel does
+# not draw the stochastic image tail yet, so these runs ask for the
+# deterministic series (${_det}); the refusal itself is tested in
+# cli/opencl_errors.sh.
 set(_polmc $<TARGET_FILE:polmc>)
+set(_det "--set estimator.image_series=deterministic")
 set(_nodev "$0 devices >/dev/null 2>&1 || { echo 'SKIP: no OpenCL device'; exit 77; }")
 add_test(NAME opencl_check_agrees
-  COMMAND sh -c "${_nodev}; $0 check --photons 3000" ${_polmc})
+  COMMAND sh -c "${_nodev}; $0 check --photons 3000 ${_det}" ${_polmc})
 add_test(NAME opencl_check_detects_disagreement
-  COMMAND sh -c "${_nodev}; $0 check --photons 500 --tolerance 1e-12; test $? -eq 1" ${_polmc})
+  COMMAND sh -c "${_nodev}; $0 check --photons 500 --tolerance 1e-12 ${_det}; test $? -eq 1" ${_polmc})
 add_test(NAME opencl_check_bad_input
   COMMAND sh -c "$0 check --photons lots; test $? -eq 2" ${_polmc})
 add_test(NAME opencl_check_no_such_device
-  COMMAND sh -c "${_nodev}; $0 check --photons 100 --device 999; test $? -eq 3" ${_polmc})
+  COMMAND sh -c "${_nodev}; $0 check --photons 100 --device 999 ${_det}; test $? -eq 3" ${_polmc})
 add_test(NAME opencl_devices_lists
   COMMAND sh -c "${_nodev}; $0 devices | grep -q 'device 0:'" ${_polmc})
 add_test(NAME opencl_run_json_deterministic
   COMMAND sh -c "${_nodev}; d=$(mktemp -d) || exit 1; \
-POLMC_CL_LOCAL_SIZE=3 POLMC_CL_LAUNCH_SIZE=777 $0 run --photons 20000 --quiet --json $d/a.json || exit 1; \
-POLMC_CL_LOCAL_SIZE=32 POLMC_CL_HPW=5 $0 run --photons 20000 --quiet --json $d/b.json || exit 1; \
+POLMC_CL_LOCAL_SIZE=3 POLMC_CL_LAUNCH_SIZE=777 $0 run --photons 20000 --quiet ${_det} --json $d/a.json || exit 1; \
+POLMC_CL_LOCAL_SIZE=32 POLMC_CL_HPW=5 $0 run --photons 20000 --quiet ${_det} --json $d/b.json || exit 1; \
 grep -q '\"engine\":.*\"opencl\"' $d/a.json || exit 1; \
 for f in a b; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; \
 cmp $d/a.txt $d/b.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
@@ -63,6 +67,6 @@ set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement
 # lowers the kernel's range check to 2^40 units; real scores never reach the
 # real limit, see engine_opencl.c)
 add_test(NAME opencl_range_overflow_detected
-  COMMAND sh -c "${_nodev}; out=$(POLMC_CL_TEST_XLIM=40 $0 run --photons 2000 --quiet 2>&1); rc=$?; \
+  COMMAND sh -c "${_nodev}; out=$(POLMC_CL_TEST_XLIM=40 $0 run --photons 2000 --quiet ${_det} 2>&1); rc=$?; \
 echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'out of the fixed-point range'" ${_polmc})
 set_tests_properties(opencl_range_overflow_detected PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)

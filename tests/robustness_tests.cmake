@@ -14,6 +14,12 @@ add_test(NAME cli_bad_inputs
           ${POLMC_CLI}/bad)
 set_tests_properties(cli_bad_inputs PROPERTIES TIMEOUT 120)
 
+# The image series in the run's output: Δ's truncation with the
+# deterministic series (JSON keys, warnings), none with the stochastic one
+add_test(NAME cli_image_series
+  COMMAND bash ${POLMC_CLI}/series.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
+set_tests_properties(cli_image_series PROPERTIES TIMEOUT 120)
+
 # OpenCL failures (device out of range, kernel build failure): skipped without a device
 add_test(NAME cli_opencl_errors
   COMMAND bash ${POLMC_CLI}/opencl_errors.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)

@@ -45,6 +45,10 @@ expect 2 "--set room.size: the value is not valid JSON: [1,1" -- "${ref[@]}" --s
 expect 2 "materials.paper.ior: must be > 1 (got 0.5)" -- "${ref[@]}" --set materials.paper.ior=0.5
 expect 2 "materials.paper.specular_fraction: must be <= 1 (got 3)" \
   -- "${ref[@]}" --set materials.paper.specular_fraction=3
+expect 2 'estimator.image_series: must be "stochastic" or "deterministic" (got "exact")' \
+  -- "${ref[@]}" --set estimator.image_series=exact
+expect 2 "estimator.image_tail_ratio: must be <= 0.99 (got 1)" \
+  -- "${ref[@]}" --set estimator.image_tail_ratio=1
 expect 2 "source: disk of radius 0.05 at (0.99, 0.5) does not fit" \
   -- "${ref[@]}" --set 'source.center=[0.99,0.5,1]'
 expect 2 "out/no/such/dir/r.json: cannot write: No such file or directory" \

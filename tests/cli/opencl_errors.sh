@@ -16,22 +16,33 @@ if ! "$polmc" devices >/dev/null 2>&1; then
 fi
 . "$(dirname "$(realpath "$0")")/lib.sh"
 
-expect 3 "99" -- run --engine opencl --device 99 --photons 10 --quiet --json out/r.json
-expect 3 "polmc-no-such-device" -- run --device polmc-no-such-device --photons 10 --quiet
-expect 3 "99" -- check --device 99 --photons 10
+# the kernel does not draw the stochastic image tail yet: it says so (and
+# runs the deterministic series, or a scene without specular faces)
+expect 2 'estimator.image_series: the OpenCL engine does not implement the "stochastic" series yet' \
+  -- run --photons 10 --quiet --json out/r.json
+expect 2 'estimator.image_series: the OpenCL engine does not implement the "stochastic" series yet' \
+  -- check --photons 10
+det=(--set estimator.image_series=deterministic)
+expect 3 "99" -- run --engine opencl --device 99 --photons 10 --quiet "${det[@]}" --json out/r.json
+expect 3 "polmc-no-such-device" -- run --device polmc-no-such-device --photons 10 --quiet "${det[@]}"
+expect 3 "99" -- check --device 99 --photons 10 "${det[@]}"
 if "$polmc" devices 2>/dev/null | grep -qi "portable computing language\|pocl"; then
   # PoCL appends these flags to every kernel build: the kernel calls a
   # function that does not exist, and the build fails
   expect POCL_EXTRA_BUILD_FLAGS=-Dget_global_id=polmc_forced_build_error POCL_KERNEL_CACHE=0 \
-    3 "polmc_forced_build_error" lines=any -- run --photons 10 --quiet --json out/r.json
+    3 "polmc_forced_build_error" lines=any -- run --photons 10 --quiet "${det[@]}" --json out/r.json
 else
   echo "note: not PoCL; the forced kernel build failure is not tried"
 fi
 nbad=$n
 
-expect 0 "" -- run --engine opencl --photons 20000 --seed 5 --quiet --json out/r.json
+expect 0 "" -- run --engine opencl --photons 20000 --seed 5 --quiet "${det[@]}" --json out/r.json
 "$json_check" out/r.json engine='"opencl"' photons=20000 partial=false nonull 'detectors#=9' \
-  'detectors[*].E_pol>0' || fail "the JSON of an OpenCL run"
+  'detectors[*].E_pol>0' image_series='"deterministic"' || fail "the JSON of an OpenCL run"
+expect 0 "" -- run --engine opencl --photons 2000 --quiet --set materials.paper.specular_fraction=0 \
+  --json out/r.json
+"$json_check" out/r.json image_series='"stochastic"' 'detectors[*].E_pol>0' ||
+  fail "a stochastic scene without specular faces runs on OpenCL"
 
 echo "opencl_errors: $nbad bad inputs, $n cases in all, $failed failed"
 [ "$failed" -eq 0 ]

@@ -257,6 +257,7 @@ static void during_build(void)
         return;
     }
     char *argv[] = { (char *)polmc, "run", "--engine", "opencl", "--photons", "100000000",
+                     "--set", "estimator.image_series=deterministic",   /* until the kernel has the tail */
                      "--json", json, "--quiet", NULL };
     child c;
     child_env = "POCL_KERNEL_CACHE";
