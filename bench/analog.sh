@@ -46,7 +46,8 @@ CSV=$OUT/analog.csv
 first=1
 for c in "${CASES[@]}"; do
     IFS='|' read -r label sets n <<< "$c"
-    args=()
+    # The deterministic series (image orders 1..K): what the committed results used.
+    args=(--set estimator.image_series=deterministic)
     for s in $sets; do args+=(--set "$s"); done
     for r in $RADII; do
         echo "analog.sh: $label r_v=$r, local $n histories" >&2

@@ -41,7 +41,9 @@ field() {
 echo "a,engine,kernel,device,photons,seconds,histories_per_second,speedup_vs_reference,cold_start_seconds,build_seconds,cpu,cores,load_average,date" > "$csv"
 printf '%-4s %-10s %-12s %10s %8s %14s %8s %8s\n' a engine kernel photons seconds "histories/s" speedup "cold(s)"
 for a in 0 0.6 1; do
-    set_a="--set materials.paper.specular_fraction=$a"
+    # The deterministic series (image orders 1..K): what the committed results used; the
+    # OpenCL kernel does not draw the stochastic tail yet (README "The image series").
+    set_a="--set materials.paper.specular_fraction=$a --set estimator.image_series=deterministic"
     ref_rate=
     for cfg in reference opencl:specialised opencl:generic; do
         engine=${cfg%%:*}

@@ -27,7 +27,7 @@ mkdir -p "$OUT"
 for engine in reference opencl; do
     echo "convergence.sh: $engine, ${SECONDS_PER_RUN}s, a=$A" >&2
     "$POLMC" run --engine $engine --quiet --seed 4 --time-limit "$SECONDS_PER_RUN" \
-        --set "materials.paper.specular_fraction=$A" \
+        --set "materials.paper.specular_fraction=$A" --set estimator.image_series=deterministic \
         --convergence "$OUT/convergence_$engine.csv" --json "$OUT/convergence_$engine.json"
 done
 

@@ -55,7 +55,8 @@ for engine in $ENGINES; do
     [ "$engine" = opencl ] && N=$N_OPENCL
     echo "near_wall.sh: $engine, eps $eps, $N histories" >&2
     if ! "$POLMC" run "$tmp/scene.json" --engine "$engine" --quiet --seed "$SEED" --photons "$N" \
-            --set estimator.near_wall_radius="$eps" --json "$tmp/$engine.json"; then
+            --set estimator.near_wall_radius="$eps" --set estimator.image_series=deterministic \
+            --json "$tmp/$engine.json"; then
         echo "near_wall.sh: $engine did not run; skipped" >&2
         continue
     fi

@@ -51,7 +51,7 @@ for model in fresnel fresnel-normalized; do
         read -r K N <<< "$(plan_for $model $a)"
         N=$(awk -v n="$N" -v s="$SCALE" 'BEGIN { n = int(n * s); print n < 100 ? 100 : n }')
         sets=(--set "materials.paper.specular_fraction=$a" --set "materials.paper.specular_model=\"$model\""
-              --set "estimator.image_order=$K")
+              --set "estimator.image_order=$K" --set estimator.image_series=deterministic)
         [ $model = fresnel-normalized ] && sets+=(--set "materials.paper.specular_reflectance=0.5")
         json=$OUT/paper_runs/${model}_a$a.json
         echo "paper.sh: $model a=$a K=$K N=$N ($ENGINE)" >&2
