@@ -57,15 +57,6 @@ static double rel_diff(double a, double b)
     return isnan(r) ? INFINITY : r;
 }
 
-int polmc_cl_refuses_scene(const polmc_scene *s, char *err, size_t errlen)
-{
-    if (s->image_series != POLMC_SERIES_STOCHASTIC || !polmc_scene_has_specular(s)) return 0;
-    snprintf(err, errlen, "estimator.image_series: the OpenCL engine does not implement the "
-                          "\"stochastic\" series yet; use --set estimator.image_series=deterministic, "
-                          "or polmc run --engine reference");
-    return 1;
-}
-
 int polmc_cmd_check(int argc, char **argv)
 {
     char err[1024];
@@ -148,11 +139,6 @@ int polmc_cmd_check(int argc, char **argv)
         fprintf(stderr, "polmc check: no OpenCL device found (install an OpenCL driver, e.g. "
                         "pocl-opencl-icd); nothing to check\n");
         rc = CHECK_DEVICE;
-        goto done;
-    }
-    if (polmc_cl_refuses_scene(&s, err, sizeof err)) {
-        fprintf(stderr, "polmc check: %s\n", err);
-        rc = CHECK_INPUT;
         goto done;
     }
     cl = polmc_cl_create(&s, &o, err, sizeof err);

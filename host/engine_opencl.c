@@ -63,6 +63,7 @@
 #include <time.h>
 #include <CL/cl.h>
 #include "engine_opencl.h"
+#include "image_tail.h"
 #include "near_wall.h"
 
 extern const char polmc_kernel_source[];
@@ -359,7 +360,7 @@ static int select_device(const char *want, dev_entry *out, char *err, size_t err
 /* Layout of the generic kernel's parameter buffers. */
 enum { P_L = 0, P_SRC = 3, P_WMIN = 6, P_AREA = 7, P_A = 13, P_RHO_D = 19, P_DR = 25, P_KD = 31,
        P_N = 37, P_RHO_S = 43, P_INVN2 = 49, P_NEAR_EPS2 = 55, P_COUNT = 56 };
-enum { IP_NDET = 0, IP_K = 1, IP_ABSORBING = 2, IP_MODEL = 3, IP_T = 9, IP_COUNT = 15 };
+enum { IP_NDET = 0, IP_K = 1, IP_ABSORBING = 2, IP_MODEL = 3, IP_T = 9, IP_TAIL = 15, IP_COUNT = 16 };
 
 /* T = #{m in [0, 2^24): (m + 0.5)·2^-24 < a}: the kernel's "m < T" is the
  * reference's double comparison u0 < a exactly. */
@@ -489,6 +490,8 @@ struct polmc_cl {
     cl_kernel ktrace, kscore, khist;
     cl_mem acc, cnt, P, IP, DET, SC;
     cl_mem REC, TAG, NREC, OVF;   /* the collision records of a launch (see the kernel) */
+    cl_mem TT;                    /* the image tail's threshold table */
+    polmc_tail *tail;             /* the image tail (host/image_tail.h): on, q, table */
     uint32_t cap;                 /* records per history */
     uint32_t overflowed;          /* histories of the last launch whose records did not fit */
     uint64_t nh;                  /* histories per launch the record buffers hold */
@@ -532,7 +535,7 @@ void polmc_cl_free(polmc_cl *e)
 {
     if (!e) return;
     cl_mem *mems[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG, &e->NREC,
-                       &e->OVF };
+                       &e->OVF, &e->TT };
     for (size_t i = 0; i < sizeof mems / sizeof *mems; i++)
         if (*mems[i]) clReleaseMemObject(*mems[i]);
     cl_kernel ks[] = { e->ktrace, e->kscore, e->khist };
@@ -541,6 +544,7 @@ void polmc_cl_free(polmc_cl *e)
     if (e->prog) clReleaseProgram(e->prog);
     if (e->q) clReleaseCommandQueue(e->q);
     if (e->ctx) clReleaseContext(e->ctx);
+    free(e->tail);
     free(e->E);
     free(e->host_words);
     free(e->sum);
@@ -691,13 +695,11 @@ static int near_rows(const polmc_scene *s, size_t lanes, double *rows)
  * (x + 0 = x); `off` keeps every index (the test of that claim). */
 static void chain_index_bounds(const polmc_scene *s, int off, int lo[3], int hi[3])
 {
-    int K = s->image_order;
+    const int none = 1 << 30;   /* no bound (the image tail goes beyond K) */
     for (int k = 0; k < 3; k++) {
         int a0 = s->face[2 * k].a > 0, a1 = s->face[2 * k + 1].a > 0;
-        hi[k] = off ? K : (a1 ? (a0 ? K : 1) : 0);
-        lo[k] = off ? -K : (a0 ? (a1 ? -K : -1) : 0);
-        if (hi[k] > K) hi[k] = K;
-        if (lo[k] < -K) lo[k] = -K;
+        hi[k] = off ? none : (a1 ? (a0 ? none : 1) : 0);
+        lo[k] = off ? -none : (a0 ? (a1 ? -none : -1) : 0);
     }
 }
 
@@ -721,8 +723,8 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
                   P_L, P_SRC, P_WMIN, P_AREA, P_A, P_RHO_D, P_DR, P_KD, P_N, P_RHO_S, P_INVN2,
                   P_NEAR_EPS2);
         sb_printf(&b, "#define IP_NDET %d\n#define IP_K %d\n#define IP_ABSORBING %d\n"
-                      "#define IP_MODEL %d\n#define IP_T %d\n",
-                  IP_NDET, IP_K, IP_ABSORBING, IP_MODEL, IP_T);
+                      "#define IP_MODEL %d\n#define IP_T %d\n#define IP_TAIL %d\n",
+                  IP_NDET, IP_K, IP_ABSORBING, IP_MODEL, IP_T, IP_TAIL);
         return b.oom ? (free(b.s), NULL) : b.s;
     }
     /* the tables below come before the kernel's typedef of real */
@@ -735,9 +737,9 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
             const_mat = 0;
     sb_printf(&b, "#define S_NDET %d\n#define S_NCHUNK %d\n#define S_HAS_SPEC %d\n#define S_IMAGES %d\n"
                   "#define S_K %d\n#define S_CONST_MAT %d\n#define S_ABSORBING %d\n"
-                  "#define S_MAX_EVENTS %ldL\n",
+                  "#define S_MAX_EVENTS %ldL\n#define S_TAIL %d\n",
               s->ndet, e->nchunk, e->act_sca, e->act_img, s->image_order, const_mat,
-              s->source.absorbing ? 1 : 0, s->max_events);
+              s->source.absorbing ? 1 : 0, s->max_events, e->tail->on);
     const char *names[] = { "S_LX", "S_LY", "S_LZ" };
     for (int i = 0; i < 3; i++) {
         sb_printf(&b, "#define %s ", names[i]);
@@ -860,6 +862,7 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
     IP[IP_NDET] = s->ndet;
     IP[IP_K] = s->image_order;
     IP[IP_ABSORBING] = s->source.absorbing ? 1 : 0;
+    IP[IP_TAIL] = e->tail->on;
 
     e->DET = make_real_buffer(e, det, 12 * lanes, &rc);
     free(det);
@@ -874,6 +877,15 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
     if (!e->P) return cl_fail(err, errlen, "clCreateBuffer (parameters)", rc);
     e->IP = clCreateBuffer(e->ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof IP, IP, &rc);
     if (!e->IP) return cl_fail(err, errlen, "clCreateBuffer (parameters)", rc);
+    /* the image tail's threshold table (two entries when the tail is off) */
+    {
+        cl_uint T2[2] = { 16777216u, 0 };
+        const cl_uint *T = e->tail->on ? e->tail->T : T2;
+        size_t len = e->tail->on ? (size_t)e->tail->len : 2;
+        e->TT = clCreateBuffer(e->ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, len * sizeof(cl_uint),
+                               (void *)T, &rc);
+        if (!e->TT) return cl_fail(err, errlen, "clCreateBuffer (image tail)", rc);
+    }
     e->acc = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, 2 * e->nslot * sizeof(cl_ulong), NULL, &rc);
     if (!e->acc) return cl_fail(err, errlen, "clCreateBuffer (tallies)", rc);
     e->cnt = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, 4 * sizeof(cl_uint), NULL, &rc);
@@ -975,8 +987,13 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     e->nchan = polmc_nchan(s->ndet);
     e->flux = s->source.flux;
     e->max_events = s->max_events;
+    e->tail = malloc(sizeof *e->tail);
+    if (!e->tail || polmc_tail_init(e->tail, s) != 0) {
+        set_err(err, errlen, "estimator.image_tail_ratio: no threshold table for this ratio");
+        goto fail;
+    }
     e->act_sca = e->generic || polmc_scene_has_specular(s);
-    e->act_img = e->generic || (e->act_sca && s->image_order > 0);
+    e->act_img = e->generic || (e->act_sca && (s->image_order > 0 || e->tail->on));
     if (!has_extension(e->dev, "cl_khr_int64_base_atomics")) {
         set_err(err, errlen, "OpenCL device %s lacks cl_khr_int64_base_atomics, which the exact "
                              "fixed-point tallies need; pick another device (polmc devices) or use "
@@ -1161,10 +1178,10 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     size_t M = sizeof(cl_mem);
     if (e->fused) {
         cl_uint from_list = 0;
-        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF,
+        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
                             &cseed, &cfirst, &ccount, &chpw, &cmax, &from_list };
-        size_t z[] = { M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4 };
-        if (set_args(e->khist, "polmc_histories", 13, z, v, err, errlen)) return -1;
+        size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4 };
+        if (set_args(e->khist, "polmc_histories", 14, z, v, err, errlen)) return -1;
         uint64_t items = (n + hpw - 1) / hpw;
         size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
@@ -1195,9 +1212,9 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
         if (hps > 0xffffffffu) hps = 0xffffffffu;
         cl_uint chps = (cl_uint)hps;
         const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG,
-                            &e->NREC, &cseed, &cfirst, &ccount, &chps, &ccap, &cnh };
-        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8 };
-        if (set_args(e->kscore, "polmc_score", 15, z, v, err, errlen)) return -1;
+                            &e->NREC, &e->TT, &cseed, &cfirst, &ccount, &chps, &ccap, &cnh };
+        size_t z[] = { M, M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8 };
+        if (set_args(e->kscore, "polmc_score", 16, z, v, err, errlen)) return -1;
         uint64_t items = (n + hps - 1) / hps;
         size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
@@ -1211,10 +1228,10 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     if (cnt[2] > 0) {
         cl_ulong novf = cnt[2];
         cl_uint h1 = 1, from_list = 1;
-        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF,
+        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
                             &cseed, &cfirst, &novf, &h1, &cmax, &from_list };
-        size_t z[] = { M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4 };
-        if (set_args(e->khist, "polmc_histories", 13, z, v, err, errlen)) return -1;
+        size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4 };
+        if (set_args(e->khist, "polmc_histories", 14, z, v, err, errlen)) return -1;
         size_t gsz[2] = { (size_t)((novf + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),

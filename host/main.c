@@ -319,10 +319,6 @@ static int cmd_run(int argc, char **argv)
             rc = fail(EXIT_DEVICE, "no OpenCL device found (install pocl-opencl-icd, or use --engine reference)");
             goto done;
         }
-        if (polmc_cl_refuses_scene(&s, err, sizeof err)) {
-            rc = fail(EXIT_INPUT, err);
-            goto done;
-        }
         cl = polmc_cl_create(&s, &a.cl, err, sizeof err);
         if (!cl) { rc = fail(EXIT_DEVICE, err); goto done; }
         e.name = "opencl";

@@ -64,6 +64,7 @@
 #endif
 
 #include "polmc/rng_layout.h"
+#include "polmc/image_tail.h"
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
@@ -130,8 +131,9 @@ typedef CAT(ulong, VW) ulongv;
 #define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
 #define NEAR 1
 #define NEAR_EPS2 (P[P_NEAR_EPS2])
-#define ILO(a) (-KORD)
-#define IHI(a) (KORD)
+#define ILO(a) (-(1 << 30))   /* no bound: every chain is computed */
+#define IHI(a) (1 << 30)
+#define TAIL (IP[IP_TAIL])
 #define NEARK(f, c) DETP(6 + (f), c)
 #else
 #define HAS_SPEC S_HAS_SPEC
@@ -170,6 +172,7 @@ typedef CAT(ulong, VW) ulongv;
 #endif
 #define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
 #define NEAR S_NEAR
+#define TAIL S_TAIL
 #define ILO(a) ((a) == 0 ? S_ILO0 : (a) == 1 ? S_ILO1 : S_ILO2)
 #define IHI(a) ((a) == 0 ? S_IHI0 : (a) == 1 ? S_IHI1 : S_IHI2)
 #if S_NEAR
@@ -475,6 +478,184 @@ static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)
  * together).  V never feeds back into I, and the first rotation acts on
  * (1,0,0,0), so the state is (I, Q, U) and the first reflection needs no
  * rotation. */
+typedef struct { realv pol, sca; } image_term;
+
+/* The chain of image (i, j, k), 1 <= |i|+|j|+|k| = order, from p (on face
+ * axis pa, plane side pside, normal sgn·e_a) to all lanes: chain·cos_p·cos_d/D²
+ * for the polarized and the scalar weight (polmc_image_chain_one); 0 in the
+ * lanes where the image is behind p, the detector does not face it, the
+ * crossing count is wrong or the black disk blocks it. */
+static inline image_term image_one(const real *p, int pa, int pside, real sgn, int i, int j, int k,
+                                   const detv *d SC_DECL)
+{
+    const image_term z = { RV(0), RV(0) };
+    int ai = abs(i), aj = abs(j), ak = abs(k);
+    int order = ai + aj + ak;
+    int idx[3] = { i, j, k };
+    /* Behind the emitter for every detector: the reference skips
+     * these by cos_p <= 0 (p lies exactly on its plane). */
+    if (pside == 0 ? idx[pa] < 0 : idx[pa] > 0) return z;
+    realv q0 = image_coord_v(i, LSIZE(0), d->px);
+    realv q1 = image_coord_v(j, LSIZE(1), d->py);
+    realv q2 = image_coord_v(k, LSIZE(2), d->pz);
+    realv u0 = q0 - p[0], u1 = q1 - p[1], u2 = q2 - p[2];
+    /* A quick look before the square root: no detector is in
+     * front of p, or none faces the final direction (signs of the
+     * unnormalised vectors; the exact test follows). */
+    {
+        realv e0 = (ai & 1) ? -u0 : u0, e1 = (aj & 1) ? -u1 : u1, e2 = (ak & 1) ? -u2 : u2;
+        maskv pre = (sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2)) > 0) &
+                    (d->nx * e0 + d->ny * e1 + d->nz * e2 < 0);
+        if (!any(pre)) return z;
+    }
+    realv D2 = u0 * u0 + u1 * u1 + u2 * u2, D = sqrt(D2);
+    realv invD = (real)1 / D;
+    u0 *= invD, u1 *= invD, u2 *= invD;
+    realv cos_p = sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2));
+    maskv ok = cos_p > 0;
+    /* Crossing count = |i|+|j|+|k| (find_crossings): on an axis
+     * with index n > 0 iff p_a < L and q_a > n·L; n < 0 iff
+     * p_a > 0 and q_a < (n+1)·L; in terms of the detector
+     * coordinate r: n even > 0 or odd < 0 need r > 0, the
+     * others r < L (exact, also when r lies on a plane). */
+    for (int a = 0; a < 3; a++) {
+        int n = idx[a];
+        if (n == 0) continue;
+        real L = LSIZE(a);
+        realv ra = a == 0 ? d->px : (a == 1 ? d->py : d->pz);
+        if (n > 0 ? !(p[a] < L) : !(p[a] > 0)) ok = MV(0);
+        int need_pos = (n > 0) == (n % 2 == 0);
+        ok &= need_pos ? (ra > 0) : (ra < L);
+    }
+    /* cos_d with the final folded direction (the chain flips
+     * component a exactly |idx_a| times; negation is exact) */
+    realv f0 = (ai & 1) ? -u0 : u0, f1 = (aj & 1) ? -u1 : u1, f2 = (ak & 1) ? -u2 : u2;
+    realv cos_d = -(d->nx * f0 + d->ny * f1 + d->nz * f2);
+    ok &= cos_d > 0;
+    if (!any(ok)) return z;
+
+#if CONST_MAT
+    /* the block of each reflecting axis, once */
+    fblockv F0, F1, F2;
+    const realv nn = RV(MAT_N(0)), in2 = RV(MAT_INVN2(0));
+    const maskv normm = MV(MAT_MODEL(0) == 1 ? -1 : 0);
+    if (ai) {
+        F0 = fresnel_v(fmin(fabs(u0), RV(1)), nn, in2);
+        if (MAT_MODEL(0) == 1) F0 = normalize_block(F0, RV(MAT_RHO_S(0)), normm);
+    }
+    if (aj) {
+        F1 = fresnel_v(fmin(fabs(u1), RV(1)), nn, in2);
+        if (MAT_MODEL(0) == 1) F1 = normalize_block(F1, RV(MAT_RHO_S(0)), normm);
+    }
+    if (ak) {
+        F2 = fresnel_v(fmin(fabs(u2), RV(1)), nn, in2);
+        if (MAT_MODEL(0) == 1) F2 = normalize_block(F2, RV(MAT_RHO_S(0)), normm);
+    }
+    const real af = MAT_A(0);
+#endif
+    /* Follow the chain in every lane. */
+    realv I = RV(1), Q = RV(0), U = RV(0), w = RV(1);
+    realv v0 = u0, v1 = u1, v2 = u2;
+    realv sp0 = RV(0), sp1 = RV(0), sp2 = RV(0);
+    maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(ak);
+    /* Next crossing per axis: planes m·L, m from 1 upwards
+     * (index > 0) or from 0 downwards (index < 0); only the
+     * order of the crossings matters (and, for a black disk,
+     * where they are), so 1/u replaces the reference's division. */
+    const int m0i = i > 0 ? 1 : 0, m1i = j > 0 ? 1 : 0, m2i = k > 0 ? 1 : 0;
+    const int st0 = i > 0 ? 1 : -1, st1 = j > 0 ? 1 : -1, st2 = k > 0 ? 1 : -1;
+    realv iu0 = RV(0), iu1 = RV(0), iu2 = RV(0);
+    realv t0 = RV(R_HUGE), t1 = RV(R_HUGE), t2 = RV(R_HUGE);
+    if (ai) iu0 = (real)1 / u0, t0 = ((real)m0i * LSIZE(0) - p[0]) * iu0;
+    if (aj) iu1 = (real)1 / u1, t1 = ((real)m1i * LSIZE(1) - p[1]) * iu1;
+    if (ak) iu2 = (real)1 / u2, t2 = ((real)m2i * LSIZE(2) - p[2]) * iu2;
+    maskv c0 = MV(0), c1 = MV(0), c2 = MV(0);   /* crossings consumed per axis */
+    const int naxes = (ai != 0) + (aj != 0) + (ak != 0);
+    for (int rr = 0; rr < order; rr++) {
+        maskv isx, isy, isz;
+        if (naxes == 1) {
+            isx = MV(ai ? -1 : 0), isy = MV(aj ? -1 : 0), isz = MV(ak ? -1 : 0);
+        } else {
+            realv T0 = select(RV(R_HUGE), t0, rem0 > 0);
+            realv T1 = select(RV(R_HUGE), t1, rem1 > 0);
+            realv T2 = select(RV(R_HUGE), t2, rem2 > 0);
+            isx = (T0 <= T1) & (T0 <= T2) & (rem0 > 0);
+            isy = ~isx & (T1 <= T2) & (rem1 > 0);
+            isz = ~isx & ~isy & (rem2 > 0);
+        }
+        realv va = select(select(v2, v1, isy), v0, isx);
+        maskv side = va > 0;
+#if CONST_MAT
+        realv A = select(select(F2.A, F1.A, isy), F0.A, isx);
+        realv B = select(select(F2.B, F1.B, isy), F0.B, isx);
+        realv C = select(select(F2.C, F1.C, isy), F0.C, isx);
+#else
+        maskv fv = select(select(MV(4), MV(2), isy), MV(0), isx) + (side & 1);
+        realv af = FACE_SEL(MAT_A, fv);
+        fblockv F = fresnel_v(fmin(fabs(va), RV(1)), FACE_SEL(MAT_N, fv),
+                              FACE_SEL(MAT_INVN2, fv));
+        maskv norm = FACE_SEL(MODEL_R, fv) == 1;
+        if (any(norm)) F = normalize_block(F, FACE_SEL(MAT_RHO_S, fv), norm);
+        realv A = F.A, B = F.B, C = F.C;
+#endif
+#if POLMC_GENERIC || S_ABSORBING
+        if (ABSORBING) {
+            /* a reflection inside the black source disk blocks the chain */
+            maskv on_ceil = isz & side;
+            if (any(on_ceil & ok)) {
+                realv x0 = fold_v(p[0] + t2 * u0, LSIZE(0));
+                realv x1 = fold_v(p[1] + t2 * u1, LSIZE(1));
+                realv dx = x0 - SRC_X, dy = x1 - SRC_Y;
+                ok &= ~(on_ceil & (dx * dx + dy * dy <= SRC_R * SRC_R));
+            }
+        }
+#endif
+        /* s̃ = v × e_a */
+        realv s0 = select(select(v1, -v2, isy), RV(0), isx);
+        realv s1 = select(select(-v0, RV(0), isy), v2, isx);
+        realv s2 = select(select(RV(0), v0, isy), -v1, isx);
+        if (rr > 0) {
+            realv cc = sp0 * s0 + sp1 * s1 + sp2 * s2;
+            realv x0 = sp1 * s2 - sp2 * s1;
+            realv x1 = sp2 * s0 - sp0 * s2;
+            realv x2 = sp0 * s1 - sp1 * s0;
+            realv ss = x0 * v0 + x1 * v1 + x2 * v2;
+            realv r2 = cc * cc + ss * ss;
+            maskv deg = !(r2 > 0);   /* normal incidence: no rotation */
+            realv ir2 = (real)1 / select(r2, RV(1), deg);
+            realv cos2 = select((cc * cc - ss * ss) * ir2, RV(1), deg);
+            realv sin2 = select((2 * cc * ss) * ir2, RV(0), deg);
+            realv Qr = cos2 * Q + sin2 * U;
+            U = -sin2 * Q + cos2 * U;
+            Q = Qr;
+        }
+        realv In = A * I + B * Q;
+        realv Qn = B * I + A * Q;
+        I = In * af;
+        Q = Qn * af;
+        U = (U * C) * af;
+        w *= af * A;
+        sp0 = s0, sp1 = s1, sp2 = s2;
+        /* flip the reflected component, advance that axis */
+        v0 = select(v0, -v0, isx);
+        v1 = select(v1, -v1, isy);
+        v2 = select(v2, -v2, isz);
+        if (naxes > 1 && rr + 1 < order) {
+            rem0 -= isx & 1, rem1 -= isy & 1, rem2 -= isz & 1;
+            c0 += isx & 1, c1 += isy & 1, c2 += isz & 1;
+            if (ai) t0 = select(t0, (CONVERT_REALV(c0 * st0 + m0i) * LSIZE(0) - p[0]) * iu0, isx);
+            if (aj) t1 = select(t1, (CONVERT_REALV(c1 * st1 + m1i) * LSIZE(1) - p[1]) * iu1, isy);
+            if (ak) t2 = select(t2, (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2, isz);
+        } else if (ABSORBING && ak && rr + 1 < order) {
+            c2 += isz & 1;
+            t2 = (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2;
+        }
+    }
+    realv g = cos_p * cos_d / D2;
+    image_term t = { select(RV(0), I * g, ok), select(RV(0), w * g, ok) };
+    return t;
+}
+
 static image_sums image_chains(const real *p, int pa, int pside, real sgn, const detv *d SC_DECL)
 {
     image_sums r = { RV(0), RV(0), RV(0), RV(0) };
@@ -490,173 +671,12 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
                 int ak = abs(k);
                 int order = ai + aj + ak;
                 if (order == 0) continue;
-                int idx[3] = { i, j, k };
-                /* Behind the emitter for every detector: the reference skips
-                 * these by cos_p <= 0 (p lies exactly on its plane). */
-                if (pside == 0 ? idx[pa] < 0 : idx[pa] > 0) continue;
-                realv q0 = image_coord_v(i, LSIZE(0), d->px);
-                realv q1 = image_coord_v(j, LSIZE(1), d->py);
-                realv q2 = image_coord_v(k, LSIZE(2), d->pz);
-                realv u0 = q0 - p[0], u1 = q1 - p[1], u2 = q2 - p[2];
-                /* A quick look before the square root: no detector is in
-                 * front of p, or none faces the final direction (signs of the
-                 * unnormalised vectors; the exact test follows). */
-                {
-                    realv e0 = (ai & 1) ? -u0 : u0, e1 = (aj & 1) ? -u1 : u1, e2 = (ak & 1) ? -u2 : u2;
-                    maskv pre = (sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2)) > 0) &
-                                (d->nx * e0 + d->ny * e1 + d->nz * e2 < 0);
-                    if (!any(pre)) continue;
-                }
-                realv D2 = u0 * u0 + u1 * u1 + u2 * u2, D = sqrt(D2);
-                realv invD = (real)1 / D;
-                u0 *= invD, u1 *= invD, u2 *= invD;
-                realv cos_p = sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2));
-                maskv ok = cos_p > 0;
-                /* Crossing count = |i|+|j|+|k| (find_crossings): on an axis
-                 * with index n > 0 iff p_a < L and q_a > n·L; n < 0 iff
-                 * p_a > 0 and q_a < (n+1)·L; in terms of the detector
-                 * coordinate r: n even > 0 or odd < 0 need r > 0, the
-                 * others r < L (exact, also when r lies on a plane). */
-                for (int a = 0; a < 3; a++) {
-                    int n = idx[a];
-                    if (n == 0) continue;
-                    real L = LSIZE(a);
-                    realv ra = a == 0 ? d->px : (a == 1 ? d->py : d->pz);
-                    if (n > 0 ? !(p[a] < L) : !(p[a] > 0)) ok = MV(0);
-                    int need_pos = (n > 0) == (n % 2 == 0);
-                    ok &= need_pos ? (ra > 0) : (ra < L);
-                }
-                /* cos_d with the final folded direction (the chain flips
-                 * component a exactly |idx_a| times; negation is exact) */
-                realv f0 = (ai & 1) ? -u0 : u0, f1 = (aj & 1) ? -u1 : u1, f2 = (ak & 1) ? -u2 : u2;
-                realv cos_d = -(d->nx * f0 + d->ny * f1 + d->nz * f2);
-                ok &= cos_d > 0;
-                if (!any(ok)) continue;
-
-#if CONST_MAT
-                /* the block of each reflecting axis, once */
-                fblockv F0, F1, F2;
-                const realv nn = RV(MAT_N(0)), in2 = RV(MAT_INVN2(0));
-                const maskv normm = MV(MAT_MODEL(0) == 1 ? -1 : 0);
-                if (ai) {
-                    F0 = fresnel_v(fmin(fabs(u0), RV(1)), nn, in2);
-                    if (MAT_MODEL(0) == 1) F0 = normalize_block(F0, RV(MAT_RHO_S(0)), normm);
-                }
-                if (aj) {
-                    F1 = fresnel_v(fmin(fabs(u1), RV(1)), nn, in2);
-                    if (MAT_MODEL(0) == 1) F1 = normalize_block(F1, RV(MAT_RHO_S(0)), normm);
-                }
-                if (ak) {
-                    F2 = fresnel_v(fmin(fabs(u2), RV(1)), nn, in2);
-                    if (MAT_MODEL(0) == 1) F2 = normalize_block(F2, RV(MAT_RHO_S(0)), normm);
-                }
-                const real af = MAT_A(0);
-#endif
-                /* Follow the chain in every lane. */
-                realv I = RV(1), Q = RV(0), U = RV(0), w = RV(1);
-                realv v0 = u0, v1 = u1, v2 = u2;
-                realv sp0 = RV(0), sp1 = RV(0), sp2 = RV(0);
-                maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(ak);
-                /* Next crossing per axis: planes m·L, m from 1 upwards
-                 * (index > 0) or from 0 downwards (index < 0); only the
-                 * order of the crossings matters (and, for a black disk,
-                 * where they are), so 1/u replaces the reference's division. */
-                const int m0i = i > 0 ? 1 : 0, m1i = j > 0 ? 1 : 0, m2i = k > 0 ? 1 : 0;
-                const int st0 = i > 0 ? 1 : -1, st1 = j > 0 ? 1 : -1, st2 = k > 0 ? 1 : -1;
-                realv iu0 = RV(0), iu1 = RV(0), iu2 = RV(0);
-                realv t0 = RV(R_HUGE), t1 = RV(R_HUGE), t2 = RV(R_HUGE);
-                if (ai) iu0 = (real)1 / u0, t0 = ((real)m0i * LSIZE(0) - p[0]) * iu0;
-                if (aj) iu1 = (real)1 / u1, t1 = ((real)m1i * LSIZE(1) - p[1]) * iu1;
-                if (ak) iu2 = (real)1 / u2, t2 = ((real)m2i * LSIZE(2) - p[2]) * iu2;
-                maskv c0 = MV(0), c1 = MV(0), c2 = MV(0);   /* crossings consumed per axis */
-                const int naxes = (ai != 0) + (aj != 0) + (ak != 0);
-                for (int rr = 0; rr < order; rr++) {
-                    maskv isx, isy, isz;
-                    if (naxes == 1) {
-                        isx = MV(ai ? -1 : 0), isy = MV(aj ? -1 : 0), isz = MV(ak ? -1 : 0);
-                    } else {
-                        realv T0 = select(RV(R_HUGE), t0, rem0 > 0);
-                        realv T1 = select(RV(R_HUGE), t1, rem1 > 0);
-                        realv T2 = select(RV(R_HUGE), t2, rem2 > 0);
-                        isx = (T0 <= T1) & (T0 <= T2) & (rem0 > 0);
-                        isy = ~isx & (T1 <= T2) & (rem1 > 0);
-                        isz = ~isx & ~isy & (rem2 > 0);
-                    }
-                    realv va = select(select(v2, v1, isy), v0, isx);
-                    maskv side = va > 0;
-#if CONST_MAT
-                    realv A = select(select(F2.A, F1.A, isy), F0.A, isx);
-                    realv B = select(select(F2.B, F1.B, isy), F0.B, isx);
-                    realv C = select(select(F2.C, F1.C, isy), F0.C, isx);
-#else
-                    maskv fv = select(select(MV(4), MV(2), isy), MV(0), isx) + (side & 1);
-                    realv af = FACE_SEL(MAT_A, fv);
-                    fblockv F = fresnel_v(fmin(fabs(va), RV(1)), FACE_SEL(MAT_N, fv),
-                                          FACE_SEL(MAT_INVN2, fv));
-                    maskv norm = FACE_SEL(MODEL_R, fv) == 1;
-                    if (any(norm)) F = normalize_block(F, FACE_SEL(MAT_RHO_S, fv), norm);
-                    realv A = F.A, B = F.B, C = F.C;
-#endif
-#if POLMC_GENERIC || S_ABSORBING
-                    if (ABSORBING) {
-                        /* a reflection inside the black source disk blocks the chain */
-                        maskv on_ceil = isz & side;
-                        if (any(on_ceil & ok)) {
-                            realv x0 = fold_v(p[0] + t2 * u0, LSIZE(0));
-                            realv x1 = fold_v(p[1] + t2 * u1, LSIZE(1));
-                            realv dx = x0 - SRC_X, dy = x1 - SRC_Y;
-                            ok &= ~(on_ceil & (dx * dx + dy * dy <= SRC_R * SRC_R));
-                        }
-                    }
-#endif
-                    /* s̃ = v × e_a */
-                    realv s0 = select(select(v1, -v2, isy), RV(0), isx);
-                    realv s1 = select(select(-v0, RV(0), isy), v2, isx);
-                    realv s2 = select(select(RV(0), v0, isy), -v1, isx);
-                    if (rr > 0) {
-                        realv cc = sp0 * s0 + sp1 * s1 + sp2 * s2;
-                        realv x0 = sp1 * s2 - sp2 * s1;
-                        realv x1 = sp2 * s0 - sp0 * s2;
-                        realv x2 = sp0 * s1 - sp1 * s0;
-                        realv ss = x0 * v0 + x1 * v1 + x2 * v2;
-                        realv r2 = cc * cc + ss * ss;
-                        maskv deg = !(r2 > 0);   /* normal incidence: no rotation */
-                        realv ir2 = (real)1 / select(r2, RV(1), deg);
-                        realv cos2 = select((cc * cc - ss * ss) * ir2, RV(1), deg);
-                        realv sin2 = select((2 * cc * ss) * ir2, RV(0), deg);
-                        realv Qr = cos2 * Q + sin2 * U;
-                        U = -sin2 * Q + cos2 * U;
-                        Q = Qr;
-                    }
-                    realv In = A * I + B * Q;
-                    realv Qn = B * I + A * Q;
-                    I = In * af;
-                    Q = Qn * af;
-                    U = (U * C) * af;
-                    w *= af * A;
-                    sp0 = s0, sp1 = s1, sp2 = s2;
-                    /* flip the reflected component, advance that axis */
-                    v0 = select(v0, -v0, isx);
-                    v1 = select(v1, -v1, isy);
-                    v2 = select(v2, -v2, isz);
-                    if (naxes > 1 && rr + 1 < order) {
-                        rem0 -= isx & 1, rem1 -= isy & 1, rem2 -= isz & 1;
-                        c0 += isx & 1, c1 += isy & 1, c2 += isz & 1;
-                        if (ai) t0 = select(t0, (CONVERT_REALV(c0 * st0 + m0i) * LSIZE(0) - p[0]) * iu0, isx);
-                        if (aj) t1 = select(t1, (CONVERT_REALV(c1 * st1 + m1i) * LSIZE(1) - p[1]) * iu1, isy);
-                        if (ak) t2 = select(t2, (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2, isz);
-                    } else if (ABSORBING && ak && rr + 1 < order) {
-                        c2 += isz & 1;
-                        t2 = (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2;
-                    }
-                }
-                realv g = cos_p * cos_d / D2;
-                realv cp = select(RV(0), I * g, ok), cs = select(RV(0), w * g, ok);
-                r.pol += cp;
-                r.sca += cs;
-                if (order == K) {
-                    r.polK += cp;
-                    r.scaK += cs;
+                image_term t = image_one(p, pa, pside, sgn, i, j, k, d SC_PASS);
+                r.pol += t.pol;
+                r.sca += t.sca;
+                if (!TAIL && order == K) {
+                    r.polK += t.pol;
+                    r.scaK += t.sca;
                 }
             }
         }
@@ -809,16 +829,57 @@ typedef struct {
 #define MAX_EVENTS ((long)S_MAX_EVENTS)
 #endif
 
+/* The stream of the scoring event being scored (the image tail's draws):
+ * the history, its event number (0 the emission) and the tail's threshold
+ * table (include/polmc/image_tail.h). */
+typedef struct {
+    ulong seed, index;
+    uint event;
+} event_id;
+#define TT_DECL , __constant uint *TT
+#define TT_PASS , TT
+
+/* The image chains from p with the emitter factors f_pol, f_sca: orders
+ * 1..K exactly, then, with the stochastic series (TAIL), one image of order
+ * n > K drawn from block POLMC_TAIL_BLOCK + event, times its weight W, the
+ * same image for every lane (the reference's score_images).  The IMGK
+ * channels get order K, or the drawn tail. */
 static inline void add_images(const real *p, int pa, int pside, real sgn, real f_pol, real f_sca,
-                              const detv *d, dscores *x SC_DECL)
+                              const detv *d, dscores *x, event_id id TT_DECL SC_DECL)
 {
 #if IMAGES
-    if (KORD == 0 || (f_pol == 0 && f_sca == 0)) return;
-    image_sums is = image_chains(p, pa, pside, sgn, d SC_PASS);
-    x->det[D_IMG_POL] += f_pol * is.pol;
-    x->det[D_IMG_SCA] += f_sca * is.sca;
-    x->det[D_IMGK_POL] += f_pol * is.polK;
-    x->det[D_IMGK_SCA] += f_sca * is.scaK;
+    if (f_pol == 0 && f_sca == 0) return;
+    if (KORD > 0) {
+        image_sums is = image_chains(p, pa, pside, sgn, d SC_PASS);
+        x->det[D_IMG_POL] += f_pol * is.pol;
+        x->det[D_IMG_SCA] += f_sca * is.sca;
+        if (!TAIL) {
+            x->det[D_IMGK_POL] += f_pol * is.polK;
+            x->det[D_IMGK_SCA] += f_sca * is.scaK;
+        }
+    }
+    if (TAIL) {
+        philox4x32_ctr_t v = polmc_rng_block(id.seed, id.index, POLMC_TAIL_BLOCK + id.event);
+        int M = polmc_tail_order(polmc_tail_m(v.v[POLMC_TAIL_WORD_ORDER]), TT);
+        uint n = (uint)KORD + 1u + (uint)M;
+        uint C = polmc_tail_count(n);
+        uint t = polmc_tail_pick(polmc_tail_m(v.v[POLMC_TAIL_WORD_IMAGE]), C);
+        uint kt = polmc_tail_kt(t, C);
+        int idx[3];
+        polmc_tail_image(n, t, pa, pside ? -1 : 1, idx);
+        /* a chain through a face with a = 0 is exactly 0 (left out: x + 0 = x) */
+        int live = 1;
+        for (int a = 0; a < 3; a++) live &= idx[a] >= ILO(a) && idx[a] <= IHI(a);
+        if (live) {
+            real W = ((real)16777216 / (real)(TT[M] - TT[M + 1])) * ((real)16777216 / (real)kt);
+            image_term it = image_one(p, pa, pside, sgn, idx[0], idx[1], idx[2], d SC_PASS);
+            realv sp = f_pol * (W * it.pol), ss = f_sca * (W * it.sca);
+            x->det[D_IMG_POL] += sp;
+            x->det[D_IMG_SCA] += ss;
+            x->det[D_IMGK_POL] += sp;
+            x->det[D_IMGK_SCA] += ss;
+        }
+    }
 #endif
 }
 
@@ -827,9 +888,10 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
  * estimate through the diffuse part, factors kd·I and kd·w), then the image
  * chains from it.  The one function both the record path and the fused path
  * call, so that they give bitwise the same scores. */
-static inline void score_event(const real *p, int face, int emission, real fp, real fs,
-                               const detv *d, dscores *x SC_DECL)
+static inline void score_event(const real *p, int face, event_id id, real fp, real fs,
+                               const detv *d, dscores *x TT_DECL SC_DECL)
 {
+    const int emission = id.event == 0;
     int k = face / 2, side = face % 2;
     real sgn = side ? -1 : 1;
     realv g = geometry_v(p, k, sgn, d);
@@ -842,7 +904,7 @@ static inline void score_event(const real *p, int face, int emission, real fp, r
         x->det[D_DIF_POL] += fp * g;
         x->det[D_DIF_SCA] += fs * g;
     }
-    add_images(p, k, side, sgn, fp, fs, d, x SC_PASS);
+    add_images(p, k, side, sgn, fp, fs, d, x, id TT_PASS SC_PASS);
 }
 
 /* Flight to the first face hit; the hit point is put exactly on the plane. */
@@ -896,7 +958,7 @@ enum { MODE_TRACE = 0, MODE_FUSED = 1 };
  * fit); MODE_FUSED scores them at once for the lanes d into xd. */
 static void history(ulong seed, ulong index, int mode, const detv *d, long maxev, dscores *xd,
                     fscores *xf, __global real *REC, __global uint *TAG, uint cap, ulong nh,
-                    ulong hl, uint *nrec SC_DECL)
+                    ulong hl, uint *nrec TT_DECL SC_DECL)
 {
     if (mode == MODE_FUSED)
         for (int c = 0; c < D_NCHAN; c++) xd->det[c] = RV(0);
@@ -906,7 +968,8 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
 #define SCORING_EVENT(P_, FACE_, FP_, FS_, EV_)                                            \
     do {                                                                                   \
         if (mode == MODE_FUSED) {                                                          \
-            score_event(P_, FACE_, (EV_) == 0, FP_, FS_, d, xd SC_PASS);                   \
+            event_id id_ = { seed, index, (uint)(EV_) };                                   \
+            score_event(P_, FACE_, id_, FP_, FS_, d, xd TT_PASS SC_PASS);                  \
         } else {                                                                           \
             if (nr < cap) {                                                                \
                 REC[REC_AT(nr, 0)] = (P_)[0], REC[REC_AT(nr, 1)] = (P_)[1];                \
@@ -1155,7 +1218,8 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
         dscores xd;
         fscores x;
         uint nrec;
-        history(seed, first + h, MODE_TRACE, (const detv *)0, maxev, &xd, &x, REC, TAG, cap, nh, h, &nrec SC_PASS);
+        history(seed, first + h, MODE_TRACE, (const detv *)0, maxev, &xd, &x, REC, TAG, cap, nh, h, &nrec,
+                (__constant uint *)0 SC_PASS);
         NREC[h] = nrec;
         if (nrec > cap) OVF[atomic_inc(&cnt[2])] = (uint)h;
         capped += (uint)x.capped;
@@ -1172,8 +1236,8 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
 __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant real *P,
                           __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                           __global const real *REC, __global const uint *TAG,
-                          __global const uint *NREC, ulong seed, ulong first, ulong count, uint hps,
-                          uint cap, ulong nh)
+                          __global const uint *NREC, __constant uint *TT, ulong seed, ulong first,
+                          ulong count, uint hps, uint cap, ulong nh)
 {
     const int chunk = (int)get_global_id(1);
     const ulong begin = (ulong)get_global_id(0) * hps;
@@ -1182,7 +1246,6 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
 #if !POLMC_GENERIC
     (void)P, (void)IP;
 #endif
-    (void)seed, (void)first, (void)TAG;
     detv d = load_lanes(DET, chunk SC_PASS);
     realv sc[DSLOTS];
     dacc A;
@@ -1196,7 +1259,8 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
         for (uint r = 0; r < n; r++) {
             real p[3] = { REC[REC_AT(r, 0)], REC[REC_AT(r, 1)], REC[REC_AT(r, 2)] };
             int face = (int)REC[REC_AT(r, 5)];
-            score_event(p, face, r == 0, REC[REC_AT(r, 3)], REC[REC_AT(r, 4)], &d, &x SC_PASS);
+            event_id id = { seed, first + hl, TAG[TAG_AT(r)] };
+            score_event(p, face, id, REC[REC_AT(r, 3)], REC[REC_AT(r, 4)], &d, &x TT_PASS SC_PASS);
         }
         totals(&x);
         dacc_add(&A, &x, sc, &bad);
@@ -1215,8 +1279,8 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
  * traffic). */
 __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constant real *P,
                               __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
-                              __global const uint *OVF, ulong seed, ulong first, ulong n,
-                              uint hpw, long maxev, uint from_list)
+                              __global const uint *OVF, __constant uint *TT, ulong seed, ulong first,
+                              ulong n, uint hpw, long maxev, uint from_list)
 {
     const int chunk = (int)get_global_id(1);
     const ulong begin = (ulong)get_global_id(0) * hpw;
@@ -1241,7 +1305,7 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constan
         uint nrec;
         ulong h = from_list ? (ulong)OVF[i] : i;
         history(seed, first + h, MODE_FUSED, &d, maxev, &x, &xf, (__global real *)0, (__global uint *)0,
-                0, 0, 0, &nrec SC_PASS);
+                0, 0, 0, &nrec TT_PASS SC_PASS);
         totals(&x);
         dacc_add(&A, &x, sc, &bad);
         if (do_fg) {

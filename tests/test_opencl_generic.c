@@ -63,6 +63,11 @@ int main(void)
     sv.source.absorbing = 1;
     sv.source.radius = 0.15;
     same("per-face materials, black disk", &sv, 10000);
+    /* the stochastic image tail, with a = 0 on wall_x0: the specialised
+     * kernel leaves the chains through it out, the generic one computes them */
+    sv.image_series = POLMC_SERIES_STOCHASTIC;
+    sv.image_order = 1;
+    same("per-face materials, black disk, stochastic tail", &sv, 10000);
     polmc_scene_free(&s0);
     polmc_scene_free(&s6);
     polmc_scene_free(&sv);

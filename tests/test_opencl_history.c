@@ -11,8 +11,9 @@
  * engine_opencl.c): the highest-order image scores of a history can be 1e-6 σ
  * and below, their squares keep only some 20 bits, and the sum of squares of
  * that channel differs by ~1e-8 (float cannot see this: its own squares are
- * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | double
- * (near: the bounded local estimate near faces, float and double).
+ * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | tail | double
+ * (near: the bounded local estimate near faces, float and double; tail: the
+ * stochastic image series).
  * Exit 77 (skip) without an OpenCL device. */
 #include <math.h>
 #include <stdio.h>
@@ -198,6 +199,27 @@ int main(int argc, char **argv)
         o.double_precision = 1;
         compare("near-wall remedy (eps 0.02) double", &s, 5000, 7, 1e-9, &o);
         polmc_scene_free(&s);
+    } else if (!strcmp(which, "tail")) {
+        /* the stochastic image tail (include/polmc/image_tail.h): the same
+         * image drawn at every scoring event, in float and in double */
+        polmc_scene s = fixture_paper_room(0.5, 1.0, 1.5, POLMC_FRESNEL, 0);
+        s.image_series = POLMC_SERIES_STOCHASTIC;
+        compare("tail: a = 1 fresnel, K = 3", &s, 20000, 11, 1e-4, &o);
+        polmc_scene t = fixture_paper_room(0.5, 0.8, 1.5, POLMC_FRESNEL_NORMALIZED, 0.5);
+        t.image_series = POLMC_SERIES_STOCHASTIC;
+        t.image_order = 1;
+        t.image_tail_ratio = 0.9;
+        compare("tail: a = 0.8 fresnel-normalized, K = 1, q = 0.9", &t, 5000, 12, 1e-4, &o);
+        polmc_scene v = varied_scene();
+        v.image_series = POLMC_SERIES_STOCHASTIC;
+        v.image_order = 0;
+        compare("tail: varied scene, K = 0 (every order sampled)", &v, 5000, 13, 1e-4, &o);
+        o.double_precision = 1;
+        v.image_order = 2;
+        compare("tail: varied scene, K = 2, double", &v, 2000, 14, 1e-9, &o);
+        polmc_scene_free(&s);
+        polmc_scene_free(&t);
+        polmc_scene_free(&v);
     } else if (!strcmp(which, "double")) {
         o.double_precision = 1;
         polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
@@ -207,7 +229,7 @@ int main(int argc, char **argv)
         compare("varied scene double", &t, 2000, 4, 1e-9, &o);
         polmc_scene_free(&t);
     } else {
-        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|double\n");
+        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|tail|double\n");
         return 2;
     }
     return check_finish("test_opencl_history");

@@ -172,6 +172,11 @@ int main(void)
         if (f != POLMC_FLOOR) g.face[f].a = 0;
     g.near_wall_radius = 0.05;
     paths_agree("floor-only glossy, K = 3, near-wall 0.05", &g, 3000);
+    g.image_series = POLMC_SERIES_STOCHASTIC;
+    g.image_order = 1;
+    paths_agree("floor-only glossy, K = 1 + stochastic tail", &g, 3000);
+    s.image_series = POLMC_SERIES_STOCHASTIC;
+    paths_agree("paper room a = 0.6, K = 2 + stochastic tail", &s, 2000);
     /* long histories (rho_d 0.9: ~60 events) overflow the default capacity */
     polmc_scene l = grid_scene(20, 0.3, 1);
     for (int f = 0; f < POLMC_NFACES; f++) l.face[f].rho_d = 0.9;
