@@ -1021,5 +1021,5 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt,
         for (int c = 0; c < 2 * FG_NCHAN; c++)
             atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
     if (bad) atomic_add(&cnt[0], bad);
-    if (capped) atomic_add(&cnt[1], capped);
+    if (capped && chunk == 0) atomic_add(&cnt[1], capped);   /* every chunk traces the same histories */
 }

@@ -33,6 +33,8 @@ polmc_cl_test(test_opencl_generic)
 polmc_cl_test(test_opencl_determinism)
 # exact fixed-point accumulation
 polmc_cl_test(test_opencl_accum)
+# histories capped by max_events counted once, whatever the detector chunks
+polmc_cl_test(test_opencl_capped)
 
 # `polmc check` exit codes, and the CLI's JSON bitwise independent of the
 # local size and launch split.  A missing device skips (77).
