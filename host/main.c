@@ -172,7 +172,7 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
             if (parse_u64(o, v, &a->photons, err, n)) return -1;
             photons_given = 1;
         }
-        else if (!strcmp(o, "--seed")) { if (parse_u64(o, v, &a->seed, err, n)) return -1; }
+        else if (!strcmp(o, "--seed")) { if (polmc_parse_seed(o, v, &a->seed, err, n)) return -1; }
         else if (!strcmp(o, "--set")) {
             if (a->nsets == 256) { snprintf(err, n, "--set: at most 256"); return -1; }
             a->sets[a->nsets++] = v;

@@ -111,7 +111,11 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddStringToObject(j, "engine", r->engine);
     cJSON_AddStringToObject(j, "device", r->device);
     cJSON_AddNumberToObject(j, "photons", (double)r->photons);
-    cJSON_AddNumberToObject(j, "seed", (double)r->seed);
+    /* A cJSON number is a double, which would round seeds above 2^53 to
+     * another stream: the seed is written as its exact integer token. */
+    char seed[24];
+    snprintf(seed, sizeof seed, "%llu", (unsigned long long)r->seed);
+    cJSON_AddRawToObject(j, "seed", seed);
     cJSON_AddBoolToObject(j, "partial", r->partial);
     cJSON_AddNumberToObject(j, "seconds", r->seconds);
     cJSON_AddNumberToObject(j, "histories_per_second",

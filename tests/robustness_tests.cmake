@@ -14,6 +14,10 @@ add_test(NAME cli_bad_inputs
           ${POLMC_CLI}/bad)
 set_tests_properties(cli_bad_inputs PROPERTIES TIMEOUT 120)
 
+# --seed: 64-bit integers exactly (2^53 + 1 is its own stream), bad seeds refused
+add_test(NAME cli_seed COMMAND bash ${POLMC_CLI}/seed.sh $<TARGET_FILE:polmc>)
+set_tests_properties(cli_seed PROPERTIES TIMEOUT 60)
+
 # OpenCL failures (device out of range, kernel build failure): skipped without a device
 add_test(NAME cli_opencl_errors
   COMMAND bash ${POLMC_CLI}/opencl_errors.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
