@@ -4,7 +4,8 @@
  * outcome is fixed; for a random choice of seeds each comparison would fail
  * by chance with probability 6.3e-5, the 48 of them together with at most
  * 3.0e-3 (Bonferroni; less, since the symmetry and face-sum comparisons
- * use conservative errors).  Exit 77 (skip) without an OpenCL device. */
+ * use conservative errors).  The exact a = 0 checks (Δ = 0) cannot fail by
+ * chance.  Exit 77 (skip) without an OpenCL device. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -28,6 +29,31 @@ static polmc_estimate exact(double v)
 {
     polmc_estimate e = { v, 0 };
     return e;
+}
+
+/* The number of polarized/scalar channel pairs (detector parts and totals,
+ * sums and sums of squares; face E_avg and absorbed; absorbed total) whose
+ * tallies are not bitwise equal, plus the detectors with Σ(x_pol − x_sca)² ≠ 0. */
+static int unequal_pairs(const polmc_tally *t)
+{
+    static const int pol[] = { POLMC_D_IMG_POL, POLMC_D_DIF_POL, POLMC_D_IMGK_POL, POLMC_D_TOT_POL };
+    static const int sca[] = { POLMC_D_IMG_SCA, POLMC_D_DIF_SCA, POLMC_D_IMGK_SCA, POLMC_D_TOT_SCA };
+    int nbad = 0;
+    for (int d = 0; d < t->ndet; d++) {
+        for (int i = 0; i < 4; i++) {
+            int cp = polmc_chan_det(d, pol[i]), cs = polmc_chan_det(d, sca[i]);
+            if (t->sum[cp] != t->sum[cs] || t->sumsq[cp] != t->sumsq[cs]) nbad++;
+        }
+        if (t->cross[d] != 0) nbad++;
+    }
+    for (int f = 0; f < POLMC_NFACES; f++)
+        for (int c = POLMC_F_INC_POL; c < POLMC_F_NCHAN; c += 2) {
+            int cp = polmc_chan_face(t->ndet, f, c), cs = cp + 1;
+            if (t->sum[cp] != t->sum[cs] || t->sumsq[cp] != t->sumsq[cs]) nbad++;
+        }
+    int gp = polmc_chan_global(t->ndet, POLMC_G_ABS_POL), gs = polmc_chan_global(t->ndet, POLMC_G_ABS_SCA);
+    if (t->sum[gp] != t->sum[gs] || t->sumsq[gp] != t->sumsq[gs]) nbad++;
+    return nbad;
 }
 
 int main(void)
@@ -87,8 +113,8 @@ int main(void)
         polmc_scene_free(&s);
     }
     /* 2. All faces Lambertian with one rho_d (a = 0): sum_f A_f E_avg,f =
-     *    flux/(1 - rho_d) = 2 exactly (SPEC §10); Δ = 0 exactly; detectors at
-     *    x and 1 - x agree within error. */
+     *    flux/(1 - rho_d) = 2 exactly (SPEC §10); detectors at x and 1 - x
+     *    agree within error. */
     {
         polmc_scene s = fixture_paper_room(0.5, 0, 1.5, POLMC_FRESNEL, 0);
         polmc_tally tc;
@@ -110,9 +136,6 @@ int main(void)
         }
         printf("a = 0: sum A E_avg = %.6f +- %.1e (exact 2)\n", tot.mean, tot.se);
         within("sum A_f E_avg,f = flux/(1 - rho_d)", tot, exact(2.0));
-        for (int d = 0; d < s.ndet; d++)
-            CHECK(rc.det[d].rel_diff.mean == 0 && rc.det[d].E_pol.mean == rc.det[d].E_sca.mean,
-                  "a = 0 must give delta = 0 exactly (%s: %.3e)", s.det[d].name, rc.det[d].rel_diff.mean);
         for (int d = 0; d < 4; d++) {
             snprintf(what, sizeof what, "symmetry %s / %s", s.det[d].name, s.det[8 - d].name);
             within(what, rc.det[d].E_pol, rc.det[8 - d].E_pol);
@@ -120,6 +143,52 @@ int main(void)
         polmc_results_free(&rc);
         polmc_cl_free(cl);
         polmc_tally_free(&tc);
+        polmc_scene_free(&s);
+    }
+    /* 3. a = 0 gives Δ = 0 exactly (SPEC §6).  The specialised kernel cannot
+     *    show it: with no specular face it computes no scalar channel, and the
+     *    host copies the polarized one into it (engine_opencl.c, fill_tally,
+     *    act_sca = 0).  The generic kernel computes both weights (act_sca = 1)
+     *    by the same operations in the same order, so every polarized channel
+     *    must equal its scalar twin bitwise, and Σ(x_pol − x_sca)² must be 0. */
+    {
+        polmc_scene s = fixture_paper_room(0.5, 0, 1.5, POLMC_FRESNEL, 0);
+        polmc_cl_options og = o;
+        og.generic = 1;
+        polmc_tally t;
+        polmc_tally_init(&t, s.ndet);
+        polmc_cl *cl = polmc_cl_create(&s, &og, err, sizeof err);
+        CHECK(cl != NULL, "%s", err);
+        if (!cl) return check_finish("test_opencl_stats");
+        CHECK(polmc_cl_run(cl, 22, 0, 20000, &t, err, sizeof err) == 0, "%s", err);
+        int nbad = unequal_pairs(&t);
+        CHECK(nbad == 0, "generic kernel, a = 0: %d polarized/scalar channel pairs differ", nbad);
+        /* not vacuous: the channels carry light */
+        CHECK(t.sum[polmc_chan_det(4, POLMC_D_DIF_SCA)] > 0, "generic kernel, a = 0: no diffuse light");
+        polmc_results rc;
+        polmc_results_from_tally(&s, &t, &rc);
+        for (int d = 0; d < s.ndet; d++)
+            CHECK(rc.det[d].rel_diff.mean == 0 && rc.det[d].rel_diff.se == 0,
+                  "generic kernel, a = 0 must give delta = 0 exactly (%s: %.3e +- %.1e)",
+                  s.det[d].name, rc.det[d].rel_diff.mean, rc.det[d].rel_diff.se);
+        printf("generic kernel, a = 0: E_pol == E_sca bitwise in every channel pair (%s)\n",
+               nbad ? "NO" : "yes");
+        polmc_results_free(&rc);
+        polmc_cl_free(cl);
+        polmc_tally_free(&t);
+        polmc_scene_free(&s);
+        /* the control: the same comparison sees the pairs part at a = 0.6 */
+        s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+        polmc_tally_init(&t, s.ndet);
+        cl = polmc_cl_create(&s, &og, err, sizeof err);
+        CHECK(cl != NULL, "%s", err);
+        if (!cl) return check_finish("test_opencl_stats");
+        CHECK(polmc_cl_run(cl, 22, 0, 2000, &t, err, sizeof err) == 0, "%s", err);
+        nbad = unequal_pairs(&t);
+        CHECK(nbad > 9 * 5, "generic kernel, a = 0.6: only %d channel pairs differ", nbad);
+        printf("generic kernel, a = 0.6 (control): %d channel pairs differ\n", nbad);
+        polmc_cl_free(cl);
+        polmc_tally_free(&t);
         polmc_scene_free(&s);
     }
     return check_finish("test_opencl_stats");
