@@ -7,9 +7,12 @@
  * test's own: it finds each image path by tracing the ray with specular
  * reflections through the box (not by sorting plane crossings) and applies
  * explicit 4×4 Mueller and rotation matrices built with trigonometry (not
- * the reference's block form and c/s rotation).  The reference's Monte Carlo
- * estimate must agree within 4 SE (a fixed seed; by chance one comparison in
- * ~16000 would fail, ~0.1% for the whole file).
+ * the reference's block form and c/s rotation).  A chain that reflects on
+ * the ceiling inside an absorbing source disk is blocked (SPEC §5): the tracer
+ * tests the reflection point it reaches, the reference folds unfolded
+ * coordinates.  The reference's Monte Carlo estimate must agree within 4 SE
+ * (a fixed seed; by chance one comparison in ~16000 would fail, ~0.1% for the
+ * whole file).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -73,9 +76,14 @@ static void fresnel_matrix(double cos_i, const polmc_material *m, mat4 M)
     }
 }
 
+/* Ceiling reflections of the traced chains: inside an absorbing disk (the
+ * chain is dropped) and elsewhere; so that a test can tell that both occur. */
+static long tracer_blocked, tracer_ceiling_passed;
+
 /* Traces from p along u for the distance D with specular reflections,
- * applying a·Mueller at each; returns the number of reflections, the I of
- * the polarized chain and the scalar chain, and the final direction. */
+ * applying a·Mueller at each; returns the number of reflections (−1 when the
+ * chain reflects inside an absorbing source disk), the I of the polarized
+ * chain and the scalar chain, and the final direction. */
 static int trace_chain(const polmc_scene *s, const double p0[3], const double u0[3], double D,
                        double *pol, double *sca, double vout[3])
 {
@@ -98,6 +106,14 @@ static int trace_chain(const polmc_scene *s, const double p0[3], const double u0
         left -= t;
         int f = 2 * axis + (v[axis] > 0);
         const polmc_material *m = &s->face[f];
+        if (f == POLMC_CEILING) {
+            double dx = x[0] - s->source.center[0], dy = x[1] - s->source.center[1];
+            if (s->source.absorbing && dx * dx + dy * dy <= s->source.radius * s->source.radius) {
+                tracer_blocked++;
+                return -1;
+            }
+            tracer_ceiling_passed++;
+        }
         double N[3] = { 0, 0, 0 };
         N[axis] = (f % 2) ? -1 : 1;
         double cos_i = -dot(N, v), sv[3], pv[3], vr[3];
@@ -122,11 +138,10 @@ static int trace_chain(const polmc_scene *s, const double p0[3], const double u0
 
 /* Direct + image sum at detector d from an emitter point p (normal −z), by
  * the test's own tracer; the same image set (1 ≤ |i|+|j|+|k| ≤ K). */
-static void point_value(const polmc_scene *s, const double p[3], const polmc_detector *d,
-                        double *pol, double *sca)
+static void point_value_from(const polmc_scene *s, const double p[3], const double Np[3],
+                             const polmc_detector *d, double *pol, double *sca)
 {
     int K = s->image_order;
-    double Np[3] = { 0, 0, -1 };
     *pol = *sca = 0;
     for (int i = -K; i <= K; i++)
         for (int j = -K; j <= K; j++)
@@ -149,6 +164,14 @@ static void point_value(const polmc_scene *s, const double p[3], const polmc_det
                 *pol += cp * g;
                 *sca += cs * g;
             }
+}
+
+/* The same from a point of the source (normal −z). */
+static void point_value(const polmc_scene *s, const double p[3], const polmc_detector *d,
+                        double *pol, double *sca)
+{
+    static const double Np[3] = { 0, 0, -1 };
+    point_value_from(s, p, Np, d, pol, sca);
 }
 
 /* 16-point Gauss–Legendre on [0,1]. */
@@ -210,14 +233,15 @@ static void check_scene(polmc_scene *s, const char *label, uint64_t N, int deman
     polmc_tally_free(&t);
 }
 
-/* The reference's chain sum from one point equals the tracer's. */
-static void check_pointwise(polmc_scene *s, const char *label)
+/* The reference's chain sum from the point p (a Lambertian emitter with
+ * normal Np, on a face) equals the tracer's. */
+static void check_pointwise_from(polmc_scene *s, const char *label, const double p[3],
+                                 const double Np[3])
 {
-    double p[3] = { 0.47, 0.52, 1.0 }, Np[3] = { 0, 0, -1 };
     for (int d = 0; d < s->ndet; d++) {
         polmc_image_sum is = polmc_image_chains(s, p, Np, &s->det[d]);
         double vp, vs;
-        point_value(s, p, &s->det[d], &vp, &vs);
+        point_value_from(s, p, Np, &s->det[d], &vp, &vs);
         const polmc_detector *dd = &s->det[d];
         double u[3] = { dd->pos[0] - p[0], dd->pos[1] - p[1], dd->pos[2] - p[2] };
         double r2 = dot(u, u), cp = dot(Np, u) / sqrt(r2), cd = -dot(dd->normal, u) / sqrt(r2);
@@ -226,6 +250,56 @@ static void check_pointwise(polmc_scene *s, const char *label)
               "%s det %d: chains %.15g/%.15g vs tracer %.15g/%.15g", label, d, is.pol / PI + g,
               is.sca / PI + g, vp, vs);
     }
+}
+
+/* From a point of the source. */
+static void check_pointwise(polmc_scene *s, const char *label)
+{
+    static const double p[3] = { 0.47, 0.52, 1.0 }, Np[3] = { 0, 0, -1 };
+    check_pointwise_from(s, label, p, Np);
+}
+
+/* An absorbing disk of radius 0.3 (fresnel-normalized, a = 1, K = 3, so
+ * that the chains that reflect on the ceiling carry weight): from the source
+ * and from points on the floor and a wall some chains reflect inside the disk
+ * and are dropped, others reflect on the ceiling beside it.  The reference
+ * must match the tracer, differ from the same scene with a reflecting disk,
+ * and the Monte Carlo (photons that reach the disk are absorbed) must match
+ * the quadrature over the source.  The points are chosen so that no chain
+ * runs through an edge of the box: there the tracer would reflect once and
+ * the image method twice (a measure-zero set, but (0, 0.45, 0.7) hits one). */
+static void check_absorbing_disk(void)
+{
+    polmc_scene s = fixture_paper_room(0.5, 1.0, 1.5, POLMC_FRESNEL_NORMALIZED, 0.5);
+    s.image_order = 3;
+    s.source.radius = 0.3;
+    s.source.absorbing = 1;
+    static const double pts[3][3] = { { 0.47, 0.52, 1.0 }, { 0.353, 0.612, 0.0 }, { 0.0, 0.437, 0.713 } };
+    static const double nps[3][3] = { { 0, 0, -1 }, { 0, 0, 1 }, { 1, 0, 0 } };
+    tracer_blocked = tracer_ceiling_passed = 0;
+    int differs = 0;
+    for (int i = 0; i < 3; i++) {
+        char label[64];
+        snprintf(label, sizeof label, "absorbing disk, from point %d", i);
+        check_pointwise_from(&s, label, pts[i], nps[i]);
+        for (int d = 0; d < s.ndet; d++) {
+            polmc_image_sum black = polmc_image_chains(&s, pts[i], nps[i], &s.det[d]);
+            s.source.absorbing = 0;
+            polmc_image_sum white = polmc_image_chains(&s, pts[i], nps[i], &s.det[d]);
+            s.source.absorbing = 1;
+            if (!check_rel(black.pol, white.pol, 1e-6, 0) && !check_rel(black.sca, white.sca, 1e-6, 0))
+                differs++;
+        }
+    }
+    printf("absorbing disk: the tracer dropped %ld chains and passed %ld ceiling reflections beside "
+           "the disk; %d of 27 point/detector sums change when the disk reflects\n",
+           tracer_blocked, tracer_ceiling_passed, differs);
+    CHECK(tracer_blocked > 0 && tracer_ceiling_passed > 0,
+          "absorbing disk: test too weak (%ld blocked, %ld ceiling reflections beside the disk)",
+          tracer_blocked, tracer_ceiling_passed);
+    CHECK(differs >= 9, "absorbing disk: only %d sums depend on the disk", differs);
+    check_scene(&s, "absorbing disk", 4000, 1);
+    polmc_scene_free(&s);
 }
 
 int main(void)
@@ -245,8 +319,7 @@ int main(void)
     check_pointwise(&s, "normalized K=4");
     check_scene(&s, "normalized K=4", 4000, 1);
     polmc_scene_free(&s);
-    /* Detectors off the floor and on walls, an absorbing disk (does not block
-     * these floor-to-ceiling chains unless they reflect inside it). */
+    /* Detectors off the floor and on walls. */
     s = fixture_paper_room(0.5, 1.0, 1.5, POLMC_FRESNEL, 0);
     s.image_order = 3;
     const double pos[4][3] = { { 0.3, 0.7, 0.8 }, { 0.0, 0.4, 0.5 }, { 0.6, 1.0, 0.3 }, { 0.2, 0.2, 0.4 } };
@@ -255,5 +328,6 @@ int main(void)
     check_pointwise(&s, "walls");
     check_scene(&s, "walls", 4000, 0);
     polmc_scene_free(&s);
+    check_absorbing_disk();
     return check_finish("test_images");
 }
