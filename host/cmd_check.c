@@ -8,6 +8,8 @@
  * (default 1e-4 relative: the float kernel and the double reference differ
  * only by rounding, ~1e-7, and by an ulp in sin/log/acos; a logic error shows
  * up as a difference of the order of the statistical error, 1e-3 and more).
+ * Δ = E_pol/E_sca − 1 and its SE are gated on their own scale (see
+ * delta_diff below).
  *
  * Exit status: 0 the engines agree, 1 they do not (or a run failed), 2 bad
  * input, 3 no usable OpenCL device or kernel build failure.
@@ -78,6 +80,30 @@ static double rel_diff(double a, double b)
     double m = fmax(fabs(a), fabs(b));
     if (m == 0) return 0;
     double r = fabs(a - b) / m;
+    return isnan(r) ? INFINITY : r;
+}
+
+/* Δ = E_pol/E_sca − 1 is a small difference of two channels, and the bound on
+ * the channels says little about it: E_pol and E_sca within tol each allow
+ * |Δ_cl − Δ_ref| up to 2·tol·(1 + |Δ|) ≈ 2e-4, more than |Δ| itself with
+ * physical Fresnel at n = 1.5 (|Δ| ≤ 2e-3 in the paper's room), so an error
+ * in the polarization algebra alone (a sign of r_s·r_p, a rotation) could
+ * pass them.  So Δ and its SE are compared relative to themselves,
+ *     |x_cl − x_ref| / max(|x_ref|, DELTA_FLOOR) ≤ tol,
+ * down to a floor where rounding takes over: for |Δ| below DELTA_FLOOR = 1 %
+ * the bound is on E_pol − E_sca, tol·1 % of E_sca.  The float kernel's Δ
+ * differs from the double reference's by at most 4.1e-8 and Δ's SE by 7.5e-8
+ * (measured: paper's room, a = 0.05 … 1, fresnel and fresnel-normalized,
+ * 100 to 10^4 histories, 8 seeds; heavy-tailed, a typical run gives 1e-9),
+ * 13× below tol·DELTA_FLOOR = 1e-6 at the default tol: a floor of 1e-3
+ * would leave a margin of 1.3 only.  That is still 200× tighter than what
+ * the channel bound implies.  (Relative to itself Δ's SE agrees only to
+ * 6e-2 at a = 1, where it is ~1e-6: the per-history x_pol − x_sca is a
+ * float difference of nearly equal numbers.)  Returns ∞ for NaN. */
+#define DELTA_FLOOR 1e-2
+static double delta_diff(double ref, double cl)
+{
+    double r = fabs(cl - ref) / fmax(fabs(ref), DELTA_FLOOR);
     return isnan(r) ? INFINITY : r;
 }
 
@@ -202,13 +228,17 @@ int polmc_cmd_check(int argc, char **argv)
     printf("  opencl:    %s, %s, %s kernel   %8.3f s (build %.2f s)\n", polmc_cl_device_name(cl),
            o.double_precision ? "double" : "float", o.generic ? "generic" : "specialised", t_cl,
            polmc_cl_compile_seconds(cl));
-    printf("  bound: relative difference <= %.0e for E_pol, E_sca and every component\n\n", tol);
-    printf("%-16s %12s %12s %9s %9s %9s %9s %9s %9s %9s %9s  %s\n", "detector", "E_pol(ref)",
+    printf("  bound: relative difference <= %.0e for E_pol, E_sca and every component; for\n"
+           "         delta = E_pol/E_sca - 1 and its SE, |cl - ref| / max(|ref|, %.0e) <= %.0e\n\n",
+           tol, DELTA_FLOOR, tol);
+    printf("%-16s %12s %12s %9s %9s %9s %9s %9s %9s %9s %9s %9s %9s  %s\n", "detector", "E_pol(ref)",
            "E_pol(cl)", "E_pol", "E_sca", "direct", "img_pol", "img_sca", "dif_pol", "dif_sca",
-           "imgK", "");
+           "imgK", "delta", "delta_se", "");
     double worst = 0;
     const char *worst_what = "", *worst_det = "";
-    int nbad = 0;
+    int nbad = 0, dbad = 0;
+    double dworst[2] = { 0, 0 };   /* Δ, its SE */
+    const char *dworst_det[2] = { "", "" };
     for (int d = 0; d < s.ndet; d++) {
         const polmc_det_result *a = &rr.det[d], *b = &rcl.det[d];
         struct { const char *name; double x; } c[] = {
@@ -221,6 +251,8 @@ int polmc_cmd_check(int argc, char **argv)
             { "diffuse_sca", rel_diff(a->diffuse_sca.mean, b->diffuse_sca.mean) },
             { "imgK", fmax(rel_diff(a->imgK_pol.mean, b->imgK_pol.mean),
                            rel_diff(a->imgK_sca.mean, b->imgK_sca.mean)) },
+            { "delta", delta_diff(a->rel_diff.mean, b->rel_diff.mean) },
+            { "delta_se", delta_diff(a->rel_diff.se, b->rel_diff.se) },
         };
         int bad = 0;
         for (size_t i = 0; i < sizeof c / sizeof *c; i++) {
@@ -232,9 +264,12 @@ int polmc_cmd_check(int argc, char **argv)
             }
         }
         nbad += bad;
-        printf("%-16.16s %12.8g %12.8g %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e  %s\n",
+        for (int i = 0; i < 2; i++)
+            if (!(c[8 + i].x <= dworst[i])) dworst[i] = c[8 + i].x, dworst_det[i] = s.det[d].name;
+        dbad += !(c[8].x <= tol) || !(c[9].x <= tol);
+        printf("%-16.16s %12.8g %12.8g %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e %9.1e  %s\n",
                s.det[d].name, a->E_pol.mean, b->E_pol.mean, c[0].x, c[1].x, c[2].x, c[3].x, c[4].x,
-               c[5].x, c[6].x, c[7].x, bad ? "DISAGREE" : "ok");
+               c[5].x, c[6].x, c[7].x, c[8].x, c[9].x, bad ? "DISAGREE" : "ok");
     }
     /* faces and totals */
     double fworst = 0;
@@ -255,6 +290,9 @@ int polmc_cmd_check(int argc, char **argv)
            "capped histories: %llu vs %llu  %s\n", fworst, ab, ev,
            (unsigned long long)rr.truncated_histories, (unsigned long long)rcl.truncated_histories,
            tot_bad ? "DISAGREE" : "ok");
+    printf("delta (E_pol/E_sca - 1): worst |cl - ref| / max(|ref|, %.0e) %.1e at %s, of its SE "
+           "%.1e at %s  %s\n", DELTA_FLOOR, dworst[0], dworst_det[0], dworst[1], dworst_det[1],
+           dbad ? "DISAGREE" : "ok");
     if (s.ndet > 0) {
         const polmc_det_result *a = &rr.det[0];
         printf("for scale: the statistical error of E_pol at %s is %.1e relative; "

@@ -40,10 +40,18 @@ polmc_cl_test(test_opencl_capped)
 # local size and launch split.  A missing device skips (77).
 set(_polmc $<TARGET_FILE:polmc>)
 set(_nodev "$0 devices >/dev/null 2>&1 || { echo 'SKIP: no OpenCL device'; exit 77; }")
+# (agrees: also Δ and its SE, gated on their own scale, see cmd_check.c; the
+# tiny tolerance must make the Δ gate itself report the disagreement)
+set(_delta_line "^delta (E_pol/E_sca - 1): worst")
 add_test(NAME opencl_check_agrees
-  COMMAND sh -c "${_nodev}; $0 check --photons 3000" ${_polmc})
+  COMMAND sh -c "${_nodev}; out=$($0 check --photons 3000) || { echo \"$out\"; exit 1; }; echo \"$out\"; \
+echo \"$out\" | grep -q '${_delta_line}.* ok$'" ${_polmc})
 add_test(NAME opencl_check_detects_disagreement
   COMMAND sh -c "${_nodev}; $0 check --photons 500 --tolerance 1e-12; test $? -eq 1" ${_polmc})
+add_test(NAME opencl_check_gates_delta
+  COMMAND sh -c "${_nodev}; out=$($0 check --photons 500 --tolerance 1e-12 \
+--set materials.paper.specular_model='\"fresnel-normalized\"' --set materials.paper.specular_reflectance=0.5); \
+rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q '${_delta_line}.* DISAGREE$'" ${_polmc})
 add_test(NAME opencl_check_bad_input
   COMMAND sh -c "$0 check --photons lots; test $? -eq 2" ${_polmc})
 add_test(NAME opencl_check_no_such_device
@@ -57,7 +65,7 @@ POLMC_CL_LOCAL_SIZE=32 POLMC_CL_HPW=5 $0 run --photons 20000 --quiet --json $d/b
 grep -q '\"engine\":.*\"opencl\"' $d/a.json || exit 1; \
 for f in a b; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; \
 cmp $d/a.txt $d/b.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
-set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement
+set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement opencl_check_gates_delta
   opencl_check_no_such_device opencl_devices_lists opencl_run_json_deterministic
   PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
