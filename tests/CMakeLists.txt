@@ -11,6 +11,7 @@ polmc_test(test_mueller)
 polmc_test(test_scene_json)
 polmc_test(test_reference_physics)
 polmc_test(test_images)
+polmc_test(test_jones)
 polmc_test(test_convergence)
 
 # OpenCL engine tests
