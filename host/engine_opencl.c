@@ -1202,3 +1202,55 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
     e->ct_next = first + count;
     return 0;
 }
+
+/* ---- the source without a device (polmc kernel-source) --------------------------- */
+
+/* The complete OpenCL C source polmc_cl_create would build for this scene
+ * and these options: the generated prelude followed by the embedded kernel.
+ * Only the fields build_prelude reads are filled, as polmc_cl_create fills
+ * them (vector width, chunks, active code paths, precision, the test
+ * overrides of the range checks); no device is touched.  constant_limit is
+ * the device's CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE the source is meant for (0:
+ * 65536, OpenCL's minimum); this engine does not use it yet (its detector
+ * table is always a program-scope __constant array).  Returns a malloc'd
+ * string, or NULL with err set. */
+char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, size_t constant_limit,
+                               char *err, size_t errlen)
+{
+    polmc_cl_options def;
+    memset(&def, 0, sizeof def);
+    if (!o) o = &def;
+    (void)constant_limit;
+    if (s->ndet < 1) {
+        set_err(err, errlen, "the scene has no detectors");
+        return NULL;
+    }
+    polmc_cl e;
+    memset(&e, 0, sizeof e);
+    e.dbl = o->double_precision ? 1 : 0;
+    e.generic = o->generic ? 1 : 0;
+    e.ndet = s->ndet;
+    e.act_sca = e.generic || polmc_scene_has_specular(s);
+    e.act_img = e.generic || (e.act_sca && s->image_order > 0);
+    e.vw = s->ndet <= 4 ? 4 : (s->ndet <= 8 ? 8 : 16);
+    e.nchunk = (s->ndet + e.vw - 1) / e.vw;
+    e.xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
+    if (e.xlim > XLIM) e.xlim = XLIM;
+    e.sq_fine = (int)env_count("POLMC_CL_TEST_SQ_FINE", XLIM);
+    if (e.sq_fine > XLIM) e.sq_fine = XLIM;
+    kscene k;
+    kernel_scene(s, &k);
+    char *prelude = build_prelude(&e, s, &k);
+    size_t n = prelude ? strlen(prelude) : 0;
+    char *src = prelude ? malloc(n + polmc_kernel_source_len + 1) : NULL;
+    if (!src) {
+        free(prelude);
+        set_err(err, errlen, "out of memory");
+        return NULL;
+    }
+    memcpy(src, prelude, n);
+    memcpy(src + n, polmc_kernel_source, polmc_kernel_source_len);
+    src[n + polmc_kernel_source_len] = '\0';
+    free(prelude);
+    return src;
+}

@@ -33,4 +33,11 @@ const char *polmc_cl_device_name(const polmc_cl *e);
 double polmc_cl_compile_seconds(const polmc_cl *e);
 void polmc_cl_free(polmc_cl *e);
 
+/* The complete OpenCL C source (generated prelude + embedded kernel) that
+ * polmc_cl_create would build for s and o, without a device; constant_limit
+ * is the target device's constant buffer size in bytes (0: 65536).  A
+ * malloc'd string, or NULL with err set (`polmc kernel-source`). */
+char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, size_t constant_limit,
+                               char *err, size_t errlen);
+
 #endif

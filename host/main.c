@@ -384,6 +384,66 @@ static int cmd_scene(int argc, char **argv)
     return rc;
 }
 
+/* Hidden (not in --help): `polmc kernel-source [SCENE.json] [--set P=V]...
+ * [--generic] [--precision float|double] [--constant-limit BYTES]` prints the
+ * complete OpenCL C source the engine would build for the scene (generated
+ * prelude + embedded kernel) without a device, for offline compile checks
+ * (tests/portability.sh). */
+static int cmd_kernel_source(int argc, char **argv)
+{
+    char err[1024];
+    const char *file = NULL;
+    const char *sets[256];
+    int nsets = 0;
+    polmc_cl_options o;
+    memset(&o, 0, sizeof o);
+    uint64_t climit = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--set") || !strcmp(a, "--precision") || !strcmp(a, "--constant-limit")) {
+            if (!v) {
+                snprintf(err, sizeof err, "%s: missing value", a);
+                return fail(EXIT_INPUT, err);
+            }
+            i++;
+            if (!strcmp(a, "--set")) {
+                if (nsets == 256) return fail(EXIT_INPUT, "--set: at most 256");
+                sets[nsets++] = v;
+            } else if (!strcmp(a, "--precision")) {
+                if (!strcmp(v, "double")) o.double_precision = 1;
+                else if (strcmp(v, "float")) {
+                    snprintf(err, sizeof err, "--precision: '%s' is not one of float, double", v);
+                    return fail(EXIT_INPUT, err);
+                }
+            } else if (parse_u64(a, v, &climit, err, sizeof err) != 0) {
+                return fail(EXIT_INPUT, err);
+            }
+        } else if (!strcmp(a, "--generic")) {
+            o.generic = 1;
+        } else if (a[0] != '-' && !file) {
+            file = a;
+        } else {
+            snprintf(err, sizeof err, "%s: unexpected argument for 'kernel-source'", a);
+            return fail(EXIT_INPUT, err);
+        }
+    }
+    cJSON *tree = load_scene_tree(file, sets, nsets, err, sizeof err);
+    if (!tree) return fail(EXIT_INPUT, err);
+    polmc_scene s;
+    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
+        cJSON_Delete(tree);
+        return fail(EXIT_INPUT, err);
+    }
+    int rc = 0;
+    char *src = polmc_cl_generate_source(&s, &o, (size_t)climit, err, sizeof err);
+    if (!src) rc = fail(EXIT_RUN, err);
+    else if (fputs(src, stdout) == EOF || fflush(stdout) != 0) rc = fail(EXIT_INPUT, "stdout: write failed");
+    free(src);
+    polmc_scene_free(&s);
+    cJSON_Delete(tree);
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -400,6 +460,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "run")) return cmd_run(argc - 1, argv + 1);
     if (!strcmp(cmd, "scene")) return cmd_scene(argc - 1, argv + 1);
     if (!strcmp(cmd, "check")) return polmc_cmd_check(argc - 1, argv + 1);
+    if (!strcmp(cmd, "kernel-source")) return cmd_kernel_source(argc - 1, argv + 1);
     if (!strcmp(cmd, "devices")) return polmc_cl_list_devices(stdout) > 0 ? 0 : EXIT_DEVICE;
     fprintf(stderr, "polmc: '%s' is not a command (run, scene, check, devices, --help)\n", cmd);
     return EXIT_INPUT;
