@@ -32,6 +32,7 @@
 # adds polmc options to the OpenCL runs of both builds (e.g. "--device 1").
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=bench/lib.sh disable=SC2154
 . "$here/lib.sh"
 usage() {
     echo "usage: bench/bench_throughput.sh [--baseline COMMIT | --no-baseline] [--baseline-build DIR]"

@@ -1,3 +1,4 @@
+# shellcheck shell=sh disable=SC2034
 # Shared by the benchmark scripts (sourced, POSIX sh): JSON fields of polmc
 # reports, arithmetic, the machine's description.  Needs only awk and sed;
 # uses jq or python3 for JSON when one is installed.

@@ -33,6 +33,7 @@
 # efficiency_images counts ndet·(1 + images)·events evaluations instead.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=bench/lib.sh disable=SC2154
 . "$here/lib.sh"
 build=${1:-build}
 out_dir=${2:-$here/results}
@@ -135,12 +136,11 @@ one() {
                                 $1, $2, $5, $6, $7, $8, $10, $12, $13, $14, $17 }'
 }
 
-for eng in $engines; do
-    for rho in $rhos; do one rho "$eng" "" 9 3 0 "$rho"; done
-    for K in $ks; do one K "$eng" "" 9 "$K" 0.6 0.5; done
-    for n in $ndets; do one ndet "$eng" "$tmp/grid$n.json" "$n" 3 0 0.5; done
-    for n in $ndets_spec; do one ndet_a0.6 "$eng" "$tmp/grid$n.json" "$n" 3 0.6 0.5; done
-done
+# the engines side by side at every point (a budget cuts the same points of both)
+for rho in $rhos; do for eng in $engines; do one rho "$eng" "" 9 3 0 "$rho"; done; done
+for K in $ks; do for eng in $engines; do one K "$eng" "" 9 "$K" 0.6 0.5; done; done
+for n in $ndets; do for eng in $engines; do one ndet "$eng" "$tmp/grid$n.json" "$n" 3 0 0.5; done; done
+for n in $ndets_spec; do for eng in $engines; do one ndet_a0.6 "$eng" "$tmp/grid$n.json" "$n" 3 0.6 0.5; done; done
 
 # ---- the fit: least squares on the relative residuals (weights 1/t^2),
 # columns scaled to unit maximum, Gaussian elimination with partial
