@@ -21,7 +21,9 @@
 # (extra polmc options for the OpenCL runs, e.g. "--device NVIDIA"),
 # SCALING_BUDGET (seconds: start no run after that; default no limit),
 # LIMIT_SECONDS (the limit loop's time per detector count, default 0.3),
-# CC (for the limit loop; without a compiler the efficiency is left empty).
+# CC (for the limit loop; without a compiler the efficiency is left empty),
+# SCALING_REFIT=1 (no runs: fit, summary and plot again from OUT_DIR's
+# scaling.csv and limit.csv).
 #
 # Cost: t_hist = cores/(histories/s) in µs·core (cores: the OpenCL device's
 # compute units; 1 for the reference).  Model, least squares on the relative
@@ -54,6 +56,19 @@ csv=$out_dir/scaling.csv
 t_start=$(date +%s)
 bench_machine
 
+if [ "${SCALING_REFIT:-0}" = 1 ]; then
+    # only the fit, the summary and the plot, from OUT_DIR/scaling.csv
+    [ -s "$csv" ] || { echo "scaling.sh: SCALING_REFIT=1 but no $csv" >&2; exit 2; }
+    cut -d, -f1-22 "$csv" > "$tmp/raw.csv" && cp "$tmp/raw.csv" "$csv"
+    bench_cpu=$(awk -F, 'NR == 2 { print $20 }' "$csv")
+    bench_load=$(awk -F, 'NR == 2 { print $21 }' "$csv")
+    bench_date=$(awk -F, 'NR == 2 { print $22 }' "$csv")
+    bench_cores=?
+    cl_cores=$(awk -F, 'NR > 1 && $2 == "opencl" && $4 != "" { print $4; exit }' "$csv")
+    limit_ok=0
+    [ -s "$out_dir/limit.csv" ] && limit_ok=1
+    failures=0
+else
 # ---- the limit loop, at every detector count used below ----
 limit_nds=$(printf '%s\n' 9 $ndets $ndets_spec | sort -n -u | tr '\n' ' ')
 limit_ok=0
@@ -142,9 +157,12 @@ for K in $ks; do for eng in $engines; do one K "$eng" "" 9 "$K" 0.6 0.5; done; d
 for n in $ndets; do for eng in $engines; do one ndet "$eng" "$tmp/grid$n.json" "$n" 3 0 0.5; done; done
 for n in $ndets_spec; do for eng in $engines; do one ndet_a0.6 "$eng" "$tmp/grid$n.json" "$n" 3 0.6 0.5; done; done
 
-# ---- the fit: least squares on the relative residuals (weights 1/t^2),
-# columns scaled to unit maximum, Gaussian elimination with partial
-# pivoting; a column without data (e.g. no a > 0 row) gets 0 ----
+fi   # SCALING_REFIT
+
+# ---- the fit: least squares on the relative residuals (minimise
+# sum((model/t - 1)^2): the design x/t, its columns scaled to unit maximum),
+# Gaussian elimination with partial pivoting; a column without data (e.g. no
+# a > 0 row) gets 0 ----
 fit=$out_dir/scaling_fit.csv
 awk -F, -v cpu="$bench_cpu" -v date="$bench_date" '
 NR > 1 && $19 == "ok" {
@@ -153,7 +171,8 @@ NR > 1 && $19 == "ok" {
     rows[e]++; n++
     en[n] = e; t[n] = $14
     x[n, 1] = 1; x[n, 2] = ev; x[n, 3] = $5 * ev; x[n, 4] = $5 * $9 * ev
-    for (j = 1; j <= 4; j++) if (x[n, j] > sc[e, j]) sc[e, j] = x[n, j]
+    # the weighted design x/t; its columns scaled to unit maximum
+    for (j = 1; j <= 4; j++) if (x[n, j] / t[n] > sc[e, j]) sc[e, j] = x[n, j] / t[n]
 }
 END {
     print "engine,c0_us_core,c1_us_core_per_event,c2_ns_core_per_detector_event,c3_ns_core_per_detector_image_event,rows,rms_rel_residual,cpu,date"
@@ -162,10 +181,10 @@ END {
         for (j = 1; j <= 4; j++) if (sc[e, j] == 0) sc[e, j] = 1
         for (j = 1; j <= 4; j++) { b[j] = 0; for (k = 1; k <= 4; k++) A[j, k] = 0 }
         for (i = 1; i <= n; i++) if (en[i] == e) {
-            w = 1 / (t[i] * t[i])
             for (j = 1; j <= 4; j++) {
-                b[j] += w * t[i] * x[i, j] / sc[e, j]
-                for (k = 1; k <= 4; k++) A[j, k] += w * x[i, j] * x[i, k] / (sc[e, j] * sc[e, k])
+                z = x[i, j] / (t[i] * sc[e, j])
+                b[j] += z
+                for (k = 1; k <= 4; k++) A[j, k] += z * x[i, k] / (t[i] * sc[e, k])
             }
         }
         # elimination; a pivot ~0 (no data for that column) fixes its coefficient at 0
