@@ -248,11 +248,14 @@ fi
 # plot_pair SWEEP ENGINE XCOL TITLE POINTTYPE COLOUR DASH: measured points and the model line
 plot_pair() {
     printf '"%s" using (strcol(1) eq "%s" && strcol(2) eq "%s" ? $%s : 1/0):14 with points pt %s lc %s title "%s", ' \
-        "$csv" "$1" "$2" "$3" "$5" "$6" "$4"
+        "$plot_csv" "$1" "$2" "$3" "$5" "$6" "$4"
     printf '"%s" using (strcol(1) eq "%s" && strcol(2) eq "%s" ? $%s : 1/0):23 with lines lc %s dt %s notitle' \
-        "$csv" "$1" "$2" "$3" "$6" "$7"
+        "$plot_csv" "$1" "$2" "$3" "$6" "$7"
 }
 if command -v gnuplot > /dev/null 2>&1; then
+    # one engine's rows of a sweep consecutive (gnuplot breaks lines at skipped rows)
+    plot_csv=$tmp/plot.csv
+    { head -1 "$csv"; tail -n +2 "$csv" | sort -t, -k1,1 -k2,2 -s; } > "$plot_csv"
     {
         echo 'set terminal pngcairo size 1400,1000 font "sans,10"'
         echo "set output \"$out_dir/scaling.png\""
@@ -273,7 +276,7 @@ if command -v gnuplot > /dev/null 2>&1; then
         echo 'set logscale x 2'
         echo 'set xlabel "floor detectors (a = 0)"'
         echo 'set ylabel "scoring efficiency (evaluations/s/core over the limit loop)"'
-        echo "plot \"$csv\" using (strcol(1) eq \"ndet\" && strcol(2) eq \"opencl\" ? \$5 : 1/0):17 with linespoints pt 7 lc 1 title \"OpenCL\", \"$csv\" using (strcol(1) eq \"ndet\" && strcol(2) eq \"reference\" ? \$5 : 1/0):17 with linespoints pt 7 lc 2 title \"reference\""
+        echo "plot \"$plot_csv\" using (strcol(1) eq \"ndet\" && strcol(2) eq \"opencl\" ? \$5 : 1/0):17 with linespoints pt 7 lc 1 title \"OpenCL\", \"$plot_csv\" using (strcol(1) eq \"ndet\" && strcol(2) eq \"reference\" ? \$5 : 1/0):17 with linespoints pt 7 lc 2 title \"reference\""
         echo 'unset multiplot'
     } > "$tmp/plot.gp"
     if gnuplot "$tmp/plot.gp" > "$tmp/gp.log" 2>&1; then
