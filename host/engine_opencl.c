@@ -963,6 +963,62 @@ static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errl
     return 0;
 }
 
+/* What the kernel is built for, from the scene, the options and two device
+ * facts (a GPU or not; its constant buffer size): the fields build_prelude()
+ * reads and the path and lane choices.  Shared by polmc_cl_create and
+ * polmc_cl_generate_source, so that `polmc kernel-source` prints exactly the
+ * source a device of that kind builds.  Returns 0, or −1 with err set. */
+static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *o, int gpu,
+                     uint64_t constant_bytes, char *err, size_t errlen)
+{
+    e->dbl = o->double_precision ? 1 : 0;
+    e->generic = o->generic ? 1 : 0;
+    e->gpu = gpu;
+    e->ndet = s->ndet;
+    e->nchan = polmc_nchan(s->ndet);
+    e->flux = s->source.flux;
+    e->max_events = s->max_events;
+    e->tail = malloc(sizeof *e->tail);
+    if (!e->tail || polmc_tail_init(e->tail, s) != 0) {
+        set_err(err, errlen, "estimator.image_tail_ratio: no threshold table for this ratio");
+        return -1;
+    }
+    e->act_sca = e->generic || polmc_scene_has_specular(s);
+    e->act_img = e->generic || (e->act_sca && (s->image_order > 0 || e->tail->on));
+    /* Detector lanes: wide vectors on a CPU device (PoCL maps them onto its
+     * SIMD registers), 4 on a GPU, where a work-item is one SIMT lane and
+     * wide vectors only cost registers; more chunks then run as more
+     * work-items.  POLMC_CL_VW overrides (4, 8 or 16). */
+    uint64_t vw = env_count("POLMC_CL_VW", 0);
+    if (vw == 4 || vw == 8 || vw == 16) e->vw = (int)vw;
+    else if (gpu) e->vw = 4;
+    else e->vw = s->ndet <= 4 ? 4 : (s->ndet <= 8 ? 8 : 16);
+    e->nchunk = (s->ndet + e->vw - 1) / e->vw;
+    e->nslot = (size_t)e->nchunk * DSLOTS * (size_t)e->vw + 2 * FG_NCHAN;
+    /* The detector table (12 rows of lanes) in constant memory only where
+     * it fits beside the other constant arguments; else global memory. */
+    size_t es = e->dbl ? sizeof(double) : sizeof(float);
+    size_t det_bytes = 12 * (size_t)e->nchunk * (size_t)e->vw * es;
+    size_t other = P_COUNT * es + IP_COUNT * sizeof(cl_int) + POLMC_TAIL_TABLE_MAX * sizeof(cl_uint);
+    e->det_constant = det_bytes + other <= constant_bytes && !getenv("POLMC_CL_DET_GLOBAL");
+    e->no_chain_skip = getenv("POLMC_CL_NO_CHAIN_SKIP") != NULL;
+    /* One chunk of detectors: trace and score in one pass (records would
+     * only add memory traffic); more: trace once, score the records per
+     * chunk.  POLMC_CL_PATH=fused|records overrides (the tests compare the
+     * two: the tallies are bitwise the same). */
+    const char *path = getenv("POLMC_CL_PATH");
+    e->fused = path && !strcmp(path, "fused")     ? 1
+               : path && !strcmp(path, "records") ? 0
+                                                  : e->nchunk == 1;
+    e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
+    if (e->xlim > XLIM) e->xlim = XLIM;
+    /* POLMC_CL_TEST_SQ_FINE lowers the squares' fine range, so that a test
+     * can send most squares through the coarse one */
+    e->sq_fine = (int)env_count("POLMC_CL_TEST_SQ_FINE", XLIM);
+    if (e->sq_fine > XLIM) e->sq_fine = XLIM;
+    return 0;
+}
+
 polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char *err, size_t errlen)
 {
     polmc_cl_options def;
@@ -981,47 +1037,36 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     }
     e->dev = de.device;
     dev_string(e->dev, CL_DEVICE_NAME, e->name, sizeof e->name);
-    e->dbl = o->double_precision ? 1 : 0;
-    e->generic = o->generic ? 1 : 0;
-    e->ndet = s->ndet;
-    e->nchan = polmc_nchan(s->ndet);
-    e->flux = s->source.flux;
-    e->max_events = s->max_events;
-    e->tail = malloc(sizeof *e->tail);
-    if (!e->tail || polmc_tail_init(e->tail, s) != 0) {
-        set_err(err, errlen, "estimator.image_tail_ratio: no threshold table for this ratio");
-        goto fail;
-    }
-    e->act_sca = e->generic || polmc_scene_has_specular(s);
-    e->act_img = e->generic || (e->act_sca && (s->image_order > 0 || e->tail->on));
     if (!has_extension(e->dev, "cl_khr_int64_base_atomics")) {
         set_err(err, errlen, "OpenCL device %s lacks cl_khr_int64_base_atomics, which the exact "
                              "fixed-point tallies need; pick another device (polmc devices) or use "
                              "--engine reference", e->name);
         goto fail;
     }
+    if (o->double_precision && !has_extension(e->dev, "cl_khr_fp64")) {
+        set_err(err, errlen, "--precision double: OpenCL device %s has no double precision "
+                             "(cl_khr_fp64); use --precision float", e->name);
+        goto fail;
+    }
     cl_device_type type = 0;
     cl_uint cu = 1;
+    cl_ulong cmax = 0, amax = 0;
+    size_t maxwg = 0;
     cl_int qrc = clGetDeviceInfo(e->dev, CL_DEVICE_TYPE, sizeof type, &type, NULL);
     if (qrc == CL_SUCCESS) qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof cu, &cu, NULL);
+    if (qrc == CL_SUCCESS)
+        qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE, sizeof cmax, &cmax, NULL);
+    if (qrc == CL_SUCCESS)
+        qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof amax, &amax, NULL);
+    if (qrc == CL_SUCCESS)
+        qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_WORK_GROUP_SIZE, sizeof maxwg, &maxwg, NULL);
     if (qrc != CL_SUCCESS) {
         cl_fail(err, errlen, "clGetDeviceInfo", qrc);
         goto fail;
     }
     int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
-    e->gpu = gpu;
-    /* Detector lanes: wide vectors on a CPU device (PoCL maps them onto its
-     * SIMD registers), 4 on a GPU, where a work-item is one SIMT lane and
-     * wide vectors only cost registers; more chunks then run as more
-     * work-items.  POLMC_CL_VW overrides (4, 8 or 16). */
-    {
-        uint64_t vw = env_count("POLMC_CL_VW", 0);
-        if (vw == 4 || vw == 8 || vw == 16) e->vw = (int)vw;
-        else if (gpu) e->vw = 4;
-        else e->vw = s->ndet <= 4 ? 4 : (s->ndet <= 8 ? 8 : 16);
-    }
-    e->nchunk = (s->ndet + e->vw - 1) / e->vw;
-    e->nslot = (size_t)e->nchunk * DSLOTS * (size_t)e->vw + 2 * FG_NCHAN;
+    if (configure(e, s, o, gpu, cmax, err, errlen) != 0) goto fail;
+    e->cu = cu > 0 ? cu : 1;
     e->E = calloc(e->nslot, sizeof *e->E);
     e->host_words = calloc(2 * e->nslot, sizeof *e->host_words);
     e->sum = calloc(e->nslot, sizeof *e->sum);
@@ -1031,24 +1076,6 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     if (!e->E || !e->host_words || !e->sum || !e->base || !e->snap) {
         set_err(err, errlen, "out of memory");
         goto fail;
-    }
-    if (e->dbl && !has_extension(e->dev, "cl_khr_fp64")) {
-        set_err(err, errlen, "--precision double: OpenCL device %s has no double precision "
-                             "(cl_khr_fp64); use --precision float", e->name);
-        goto fail;
-    }
-    e->cu = cu > 0 ? cu : 1;
-    /* The detector table (12 rows of lanes) in constant memory only where
-     * it fits beside the parameter buffers; else global memory. */
-    {
-        cl_ulong cmax = 0;
-        size_t es = e->dbl ? sizeof(double) : sizeof(float);
-        size_t det_bytes = 12 * (size_t)e->nchunk * (size_t)e->vw * es;
-        size_t other = P_COUNT * es + IP_COUNT * sizeof(cl_int);
-        if (clGetDeviceInfo(e->dev, CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE, sizeof cmax, &cmax, NULL) !=
-            CL_SUCCESS)
-            cmax = 0;
-        e->det_constant = det_bytes + other <= cmax && !getenv("POLMC_CL_DET_GLOBAL");
     }
     /* Correctly rounded float division and square root where the device
      * offers them (an OpenCL device may otherwise round them to 2.5 ulp, and
@@ -1061,34 +1088,13 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
             snprintf(e->build_options, sizeof e->build_options,
                      "-cl-fp32-correctly-rounded-divide-sqrt");
     }
-    e->no_chain_skip = getenv("POLMC_CL_NO_CHAIN_SKIP") != NULL;
-    /* One chunk of detectors: trace and score in one pass (records would
-     * only add memory traffic); more: trace once, score the records per
-     * chunk.  POLMC_CL_PATH=fused|records overrides (the tests compare the
-     * two: the tallies are bitwise the same). */
-    {
-        const char *path = getenv("POLMC_CL_PATH");
-        e->fused = path && !strcmp(path, "fused")     ? 1
-                   : path && !strcmp(path, "records") ? 0
-                                                      : e->nchunk == 1;
-    }
     /* Records per history: POLMC_CL_RECORD_CAP (the tests force the fused
-     * path with 1), else 32, doubled while more than 1 % of the histories
-     * of a launch overflow (run()). */
+     * fallback with 1), else 32, doubled while more than 1 % of the
+     * histories of a launch overflow (polmc_cl_run). */
     e->cap = (uint32_t)env_count("POLMC_CL_RECORD_CAP", 32);
-    {
-        cl_ulong amax = 0;
-        if (clGetDeviceInfo(e->dev, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof amax, &amax, NULL) != CL_SUCCESS)
-            amax = 1u << 27;
-        e->rec_budget = amax / 2 < (64u << 20) ? (size_t)(amax / 2) : (size_t)(64u << 20);
-        if (e->fused) e->rec_budget = 0;   /* no records: the smallest buffers */
-    }
-    e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
-    if (e->xlim > XLIM) e->xlim = XLIM;
-    /* POLMC_CL_TEST_SQ_FINE lowers the squares' fine range, so that a test
-     * can send most squares through the coarse one */
-    e->sq_fine = (int)env_count("POLMC_CL_TEST_SQ_FINE", XLIM);
-    if (e->sq_fine > XLIM) e->sq_fine = XLIM;
+    if (amax == 0) amax = 1u << 27;
+    e->rec_budget = amax / 2 < (64u << 20) ? (size_t)(amax / 2) : (size_t)(64u << 20);
+    if (e->fused) e->rec_budget = 0;   /* no records: the smallest buffers */
     /* Tuning knobs (and the determinism tests' handles): POLMC_CL_LOCAL_SIZE,
      * POLMC_CL_LAUNCH_SIZE, POLMC_CL_HPW (histories per work-item) apply
      * where the options leave the choice to the engine. */
@@ -1097,12 +1103,6 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     e->hpw = (uint32_t)env_count("POLMC_CL_HPW", gpu ? 2 : 16);
     e->launch_fixed = o->launch_size ? o->launch_size : env_count("POLMC_CL_LAUNCH_SIZE", 0);
     if (e->launch_fixed > MAX_LAUNCH) e->launch_fixed = MAX_LAUNCH;
-    size_t maxwg = 0;
-    qrc = clGetDeviceInfo(e->dev, CL_DEVICE_MAX_WORK_GROUP_SIZE, sizeof maxwg, &maxwg, NULL);
-    if (qrc != CL_SUCCESS) {
-        cl_fail(err, errlen, "clGetDeviceInfo", qrc);
-        goto fail;
-    }
     if (maxwg && e->local > maxwg) {
         set_err(err, errlen, "local size %zu exceeds the device's maximum work-group size %zu",
                 e->local, maxwg);
@@ -1134,9 +1134,11 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     free(prelude);
     if (brc != 0) goto fail;
     if (getenv("POLMC_CL_VERBOSE"))
-        fprintf(stderr, "polmc: %s kernel (%s, %d detector lanes x %d chunks) built in %.2f s on %s\n",
+        fprintf(stderr, "polmc: %s kernel (%s, %d detector lanes x %d chunks, %s path, detectors in "
+                        "%s memory) built in %.2f s on %s\n",
                 e->generic ? "generic" : "specialised", e->dbl ? "double" : "float", e->vw,
-                e->nchunk, e->compile_seconds, e->name);
+                e->nchunk, e->fused ? "fused" : "records", e->det_constant ? "constant" : "global",
+                e->compile_seconds, e->name);
     return e;
 fail:
     polmc_cl_free(e);
@@ -1409,4 +1411,49 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
     e->ct_seed = seed;
     e->ct_next = first + count;
     return 0;
+}
+
+/* ---- the source without a device (polmc kernel-source) --------------------------- */
+
+/* The complete OpenCL C source polmc_cl_create would build for this scene
+ * and these options: the generated prelude followed by the embedded kernel.
+ * Only the fields build_prelude reads are filled, as polmc_cl_create fills
+ * them (vector width, chunks, active code paths, precision, the test
+ * overrides of the range checks); no device is touched.  constant_limit is
+ * the device's CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE the source is meant for (0:
+ * 65536, OpenCL's minimum); this engine does not use it yet (its detector
+ * table is always a program-scope __constant array).  Returns a malloc'd
+ * string, or NULL with err set. */
+char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, size_t constant_limit,
+                               int gpu, char *err, size_t errlen)
+{
+    polmc_cl_options def;
+    memset(&def, 0, sizeof def);
+    if (!o) o = &def;
+    if (s->ndet < 1) {
+        set_err(err, errlen, "the scene has no detectors");
+        return NULL;
+    }
+    polmc_cl e;
+    memset(&e, 0, sizeof e);
+    if (configure(&e, s, o, gpu, constant_limit, err, errlen) != 0) {
+        free(e.tail);
+        return NULL;
+    }
+    kscene k;
+    kernel_scene(s, &k);
+    char *prelude = build_prelude(&e, s, &k);
+    free(e.tail);
+    size_t n = prelude ? strlen(prelude) : 0;
+    char *src = prelude ? malloc(n + polmc_kernel_source_len + 1) : NULL;
+    if (!src) {
+        free(prelude);
+        set_err(err, errlen, "out of memory");
+        return NULL;
+    }
+    memcpy(src, prelude, n);
+    memcpy(src + n, polmc_kernel_source, polmc_kernel_source_len);
+    src[n + polmc_kernel_source_len] = '\0';
+    free(prelude);
+    return src;
 }
