@@ -750,11 +750,15 @@ static inline void acc_s(ulong *lo, long *hi, real X, uint *bad)
  * fractional part, scaled by a power of two), and rint(l) does not wrap. */
 static inline void acc_pos(ulongv *lo, longv *hi, realv Y)
 {
-    realv h = floor(Y);
+    /* floor(Y) by truncation to an integer (Y >= 0; one conversion
+     * instruction where floor of a vector is emulated), and back: the
+     * integer part of a float is a float, so h is exact */
+    ulongv hq = CONVERT_ULONGV(Y);
+    realv h = CONVERT_REALV(hq);
     ulongv l = CONVERT_ULONGV_RTE((Y - h) * (real)0x1p64);
     ulongv nl = *lo + l;
     longv carry = AS_LONGV(nl < *lo);   /* -1 where the low word wrapped */
-    *hi = *hi + CONVERT_LONGV(h) - carry;
+    *hi = *hi + AS_LONGV(hq) - carry;
     *lo = nl;
 }
 
