@@ -1,4 +1,7 @@
-/* polmc: the photon-history kernel (SPEC §4–7), one work-item per history.
+/* polmc: the photon-history kernels (SPEC §4–7): polmc_trace (one
+ * work-item per history: transport, face and global tallies, collision
+ * records), polmc_score (records × detector chunks) and polmc_histories (the
+ * fused path: trace and score in one pass); see "one history" below.
  *
  * The host prepends a generated prelude of #defines (see engine_opencl.c,
  * build_prelude()):
@@ -6,15 +9,21 @@
  *   POLMC_GENERIC  0/1   1: the unspecialised kernel, every scene value read
  *                        from the parameter buffers at run time
  *   VW             4/8/16  detectors per vector (one lane per detector)
+ *   DET_SPACE      __constant when the detector table fits the device's
+ *                  constant buffer (else __global, the default)
+ *   POLMC_REC_SOA  0/1   the records' layout (1 on GPUs: coalesced)
  *   P_*, IP_*      layout of the parameter buffers (generic kernel)
  * and, for the specialised kernel (SPEC §9), the scene as constants:
  *   S_NDET, S_NCHUNK, S_HAS_SPEC (some a > 0: Fresnel / polarization code),
- *   S_IMAGES (image chains: K > 0 and some a > 0), S_K, S_CONST_MAT (all
- *   faces share one material), S_ABSORBING, room, source, w_min, areas,
- *   materials, and the detector positions/normals as a __constant array;
- *   S_NEAR (the bounded local estimate near faces, estimator.near_wall_radius
- *   > 0 with some near region not empty), S_NEAR_EPS2 (ε²) and S_NEARK (the
- *   regions' mean kernels Ω_f/A_f per face and lane, −1 where empty).
+ *   S_IMAGES (image chains: some a > 0 and K > 0 or the tail on), S_K,
+ *   S_TAIL (the stochastic image tail, include/polmc/image_tail.h),
+ *   S_ILO0..2, S_IHI0..2 (the image indices whose chains reflect on
+ *   specular faces only), S_CONST_MAT (all faces share one material),
+ *   S_ABSORBING, room, source, w_min, areas, materials; S_NEAR (the bounded
+ *   local estimate near faces, estimator.near_wall_radius > 0 with some near
+ *   region not empty) and S_NEAR_EPS2 (ε²).  The detector positions and
+ *   normals, and the near regions' mean kernels Ω_f/A_f per face and lane
+ *   (−1 where empty), are rows of the buffer DET in both kernels.
  * Everything else is common code, so that the specialised and the generic
  * kernels perform the same floating-point operations in the same order and
  * give bitwise identical scores (the specialisation only removes code whose
@@ -26,10 +35,8 @@
  * unit source flux; the host multiplies the tallies by Φ (sums) and Φ²
  * (squares and cross moments).
  *
- * Detectors are vector lanes: each work-item scores one chunk of VW
- * detectors (global id 1); with more detectors than VW the history is traced
- * again for every chunk (the path costs little next to the scoring), and the
- * face and global channels come from chunk 0 only.
+ * Detectors are vector lanes: a scoring work-item scores one chunk of VW
+ * detectors (global id 1) for its histories.
  *
  * Accumulation (why fixed point, why it is exact and deterministic):
  * every per-history score x of slot s becomes the integer X = rint(x·2^E_s)
