@@ -23,10 +23,12 @@
  *    the collisions (observer hook), the draws of polmc_tail_draw and
  *    polmc_image_chain_one, and IMG − IMGK must be the deterministic run's IMG.
  * 4. End to end: paper room, physical Fresnel, a = 1 (where K = 3 truncates
- *    Δ by ~100 SE), the stochastic estimate at K = 3 against the
- *    deterministic one at K = 8 (orders > 8 are < 1e-9 of order 4) on the same
- *    histories: E_pol, E_sca and Δ within 4 SE of their paired difference;
- *    and the deterministic K = 3 must be far off (the test can fail).
+ *    Δ by ~100 of its own SEs), the stochastic estimate at K = 3 against
+ *    the deterministic one at K = 8 (orders > 8 are < 1e-9 of order 4) on
+ *    the same 8000 histories: E_pol, E_sca and Δ within 4 SE of their paired
+ *    difference; and the deterministic K = 3 must be > 10 SE off in E (so the
+ *    comparison can tell a missing tail).  In Δ the tail's own noise at
+ *    K = 3 is of the size of the truncation at this N (printed, not checked).
  *
  * Fixed seeds.  The 4-SE checks: 108 in part 2, 9 in part 4; a correct code
  * fails one by chance with probability 6.3e-5, so the file about 0.7 % of
