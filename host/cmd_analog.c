@@ -17,6 +17,7 @@
 #include <string.h>
 #include "analog.h"
 #include "cmd_analog.h"
+#include "image_tail.h"
 #include "report.h"
 #include "runner.h"
 #include "scene_json.h"
@@ -139,6 +140,7 @@ int polmc_cmd_analog(int argc, char **argv)
     int rc = polmc_scene_build(tree, &s, err, sizeof err);
     cJSON_Delete(tree);
     if (rc != 0) { fprintf(stderr, "polmc: %s\n", err); return 2; }
+    polmc_scene_resolve_tail_ratio(&s);   /* once, not at every history */
     polmc_analog an;
     if (polmc_analog_init(&an, &s, a.r_v, err, sizeof err) != 0) {
         fprintf(stderr, "polmc: %s\n", err);

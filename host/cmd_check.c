@@ -20,6 +20,7 @@
 #include "cmd_check.h"
 #include "engine_opencl.h"
 #include "engine_reference.h"
+#include "image_tail.h"
 #include "runner.h"
 #include "scene_json.h"
 
@@ -135,6 +136,7 @@ int polmc_cmd_check(int argc, char **argv)
         return input_error(err);
     }
     cJSON_Delete(tree);
+    polmc_scene_resolve_tail_ratio(&s);   /* "auto": chosen once, read by both engines */
 
     int rc = CHECK_OK;
     polmc_cl *cl = NULL;

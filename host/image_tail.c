@@ -80,6 +80,12 @@ double polmc_scene_tail_ratio(const polmc_scene *s)
     return s->image_tail_ratio > 0 ? s->image_tail_ratio : polmc_tail_ratio_auto(s);
 }
 
+void polmc_scene_resolve_tail_ratio(polmc_scene *s)
+{
+    if (s->image_series == POLMC_SERIES_STOCHASTIC && s->image_tail_ratio == 0)
+        s->image_tail_ratio = polmc_tail_ratio_auto(s);
+}
+
 int polmc_tail_init(polmc_tail *t, const polmc_scene *s)
 {
     memset(t, 0, sizeof *t);

@@ -43,9 +43,15 @@ double polmc_tail_weight(const uint32_t *T, int M, uint32_t kt);
 double polmc_tail_ratio_auto(const polmc_scene *s);
 
 /* The q both engines use: s->image_tail_ratio when > 0, else the auto rule
- * (for scenes built in C with the field left 0; scene files store the auto
- * value when they are built). */
+ * (0 is "auto": what a scene file without the key, or with "auto", builds
+ * to, and what a scene built in C has by memset). */
 double polmc_scene_tail_ratio(const polmc_scene *s);
+
+/* Stores the auto q in s when the series is stochastic and q is 0, so that
+ * every history, batch, engine and report of a run reads the one value
+ * without choosing it again (the command line calls it once, after building
+ * the scene). */
+void polmc_scene_resolve_tail_ratio(polmc_scene *s);
 
 /* What a run needs to draw tails: on = stochastic series and some face
  * specular (else the tail is never drawn), q and its table. */

@@ -17,6 +17,7 @@
 #include "cmd_analog.h"
 #include "cmd_check.h"
 #include "engine_opencl.h"
+#include "image_tail.h"
 #include "report.h"
 #include "runner.h"
 #include "scene_json.h"
@@ -294,6 +295,7 @@ static int cmd_run(int argc, char **argv)
         cJSON_Delete(tree);
         return fail(EXIT_INPUT, err);
     }
+    polmc_scene_resolve_tail_ratio(&s);   /* "auto": chosen once, read by both engines */
     int rc = 0;
     FILE *conv = NULL;
     polmc_cl *cl = NULL;

@@ -7,7 +7,7 @@
  * "<dotted.path>: <problem>", with no trailing newline.
  */
 #include "scene_json.h"
-#include "image_tail.h"
+#include "polmc/image_tail.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -615,7 +615,9 @@ static int parse_series(errbuf *e, const cJSON *est, int *series)
 }
 
 /* estimator.image_tail_ratio: q in (0, 0.99], or "auto" (the default: 0
- * here, chosen at the end of build_estimator, once the scene is complete).  Allowed, and
+ * here; a run chooses it once, polmc_scene_resolve_tail_ratio in
+ * host/image_tail.h, which is physics and costs ~0.3 ms: not the parser's
+ * job, and it would cut the fuzzer's rate twentyfold).  Allowed, and
  * ignored, with the deterministic series, so that switching the series by
  * --set needs no other edit.  Why not up to 1: the threshold table grows
  * like 17/(1 − q) entries (include/polmc/image_tail.h). */
@@ -666,10 +668,6 @@ static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
         return fail(e, "estimator.near_wall_radius",
                     "must be < half the smallest room dimension, %s (got %s)", fmtnum(half).s,
                     fmtnum(out->near_wall_radius).s);
-    /* "auto": chosen now, from the finished scene, and stored, so that both
-     * engines read the same q (host/image_tail.h gives the rule). */
-    if (out->image_series == POLMC_SERIES_STOCHASTIC && out->image_tail_ratio == 0)
-        out->image_tail_ratio = polmc_tail_ratio_auto(out);
     return 0;
 }
 

@@ -17,6 +17,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include "check.h"
+#include "image_tail.h"
 #include "scene_json.h"
 
 /* ---- tree helpers (independent of scene_json's own walk) ------------------ */
@@ -624,9 +625,11 @@ static void test_builtin(void)
           "source");
     CHECK(s.image_order == 3 && s.roulette_threshold == 1e-3 && s.max_events == 100000,
           "estimator");
-    /* the stochastic series by default, with the auto q stored (fresnel at
-     * a = 0.6 decays ~0.05 per order: the clamp's lower end) */
-    CHECK(s.image_series == POLMC_SERIES_STOCHASTIC && s.image_tail_ratio == 0.5,
+    /* the stochastic series by default, q "auto" (0), which chooses 0.5
+     * here (fresnel at a = 0.6 decays ~0.05 per order: the clamp's lower
+     * end) */
+    CHECK(s.image_series == POLMC_SERIES_STOCHASTIC && s.image_tail_ratio == 0 &&
+              polmc_scene_tail_ratio(&s) == 0.5,
           "builtin series %d, q %g", s.image_series, s.image_tail_ratio);
 
     /* round trip: print (formatted and not), parse, build: the same tree and scene */
@@ -670,7 +673,8 @@ static void test_minimal_and_defaults(void)
               s.near_wall_radius == 0,
           "estimator defaults");
     /* no specular face: the tail is never drawn, and auto gives 0.5 */
-    CHECK(s.image_series == POLMC_SERIES_STOCHASTIC && s.image_tail_ratio == 0.5,
+    CHECK(s.image_series == POLMC_SERIES_STOCHASTIC && s.image_tail_ratio == 0 &&
+              polmc_scene_tail_ratio(&s) == 0.5,
           "series defaults (%d, %g)", s.image_series, s.image_tail_ratio);
     polmc_scene_free(&s);
 
@@ -729,6 +733,8 @@ static void test_series(void)
     if (build_ok(root, &s, "deterministic") == 0) {
         CHECK(s.image_series == POLMC_SERIES_DETERMINISTIC && s.image_tail_ratio == 0,
               "deterministic, auto: q stays 0 (%g)", s.image_tail_ratio);
+        polmc_scene_resolve_tail_ratio(&s);
+        CHECK(s.image_tail_ratio == 0, "deterministic: resolving leaves q 0 (%g)", s.image_tail_ratio);
         polmc_scene_free(&s);
     }
     set_ok(root, "estimator.image_tail_ratio=0.7");
@@ -761,6 +767,8 @@ static void test_series(void)
     set_ok(root, "materials.paper.specular_reflectance=0.5");
     set_ok(root, "materials.paper.specular_fraction=1");
     if (build_ok(root, &s, "auto normalized") == 0) {
+        CHECK(s.image_tail_ratio == 0, "auto builds to 0 (%g)", s.image_tail_ratio);
+        polmc_scene_resolve_tail_ratio(&s);
         CHECK(s.image_tail_ratio > 0.88 && s.image_tail_ratio < 0.9, "auto q = %.4f at a = 1 normalized",
               s.image_tail_ratio);
         polmc_scene_free(&s);

@@ -58,7 +58,8 @@ typedef struct {
     int image_order;                /* K of SPEC §5: the orders summed exactly */
     int image_series;               /* enum polmc_image_series */
     double image_tail_ratio;        /* q of the stochastic tail, (0, 0.99]; 0 = auto,
-                                       resolved by polmc_scene_tail_ratio()
+                                       which polmc_scene_tail_ratio() chooses and
+                                       polmc_scene_resolve_tail_ratio() stores
                                        (host/image_tail.h).  Ignored when
                                        deterministic. */
     double roulette_threshold;      /* w_min / w0 */
