@@ -50,7 +50,7 @@
 
 static void test_counts_exhaustive(void)
 {
-    static uint32_t hits[POLMC_TAIL_ONE / 16];
+    uint32_t hits[128];   /* C_6 = 85 */
     for (uint32_t n = 1; n <= 6; n++) {
         uint32_t C = polmc_tail_count(n);
         memset(hits, 0, sizeof hits);
