@@ -498,6 +498,8 @@ struct polmc_cl {
     int det_constant;             /* the detector table fits the device's constant memory */
     int gpu;                      /* CL_DEVICE_TYPE_GPU */
     int fused;                    /* trace and score in one pass (one detector chunk) */
+    int lanes, hw;                /* the fused walk with hw histories as vector lanes */
+    cl_kernel klanes;
     int no_chain_skip;            /* POLMC_CL_NO_CHAIN_SKIP: keep the zero image chains */
     size_t rec_budget;            /* bytes for the record buffers */
     char name[256];
@@ -538,8 +540,8 @@ void polmc_cl_free(polmc_cl *e)
                        &e->OVF, &e->TT };
     for (size_t i = 0; i < sizeof mems / sizeof *mems; i++)
         if (*mems[i]) clReleaseMemObject(*mems[i]);
-    cl_kernel ks[] = { e->ktrace, e->kscore, e->khist };
-    for (size_t i = 0; i < 3; i++)
+    cl_kernel ks[] = { e->ktrace, e->kscore, e->khist, e->klanes };
+    for (size_t i = 0; i < 4; i++)
         if (ks[i]) clReleaseKernel(ks[i]);
     if (e->prog) clReleaseProgram(e->prog);
     if (e->q) clReleaseCommandQueue(e->q);
@@ -716,6 +718,7 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
               d, e->generic, e->vw, xlim, xlim - 64, e->sq_fine - 64);
     if (e->det_constant) sb_printf(&b, "#define DET_SPACE __constant\n");
     sb_printf(&b, "#define POLMC_REC_SOA %d\n", e->gpu);
+    if (e->lanes) sb_printf(&b, "#define HW %d\n", e->hw);
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
                       "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
@@ -942,9 +945,9 @@ static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errl
                 e->name, cl_error_name(rc), (int)rc);
         return -1;
     }
-    const char *names[3] = { "polmc_trace", "polmc_score", "polmc_histories" };
-    cl_kernel *ks[3] = { &e->ktrace, &e->kscore, &e->khist };
-    for (int i = 0; i < 3; i++) {
+    const char *names[4] = { "polmc_trace", "polmc_score", "polmc_histories", "polmc_lanes" };
+    cl_kernel *ks[4] = { &e->ktrace, &e->kscore, &e->khist, &e->klanes };
+    for (int i = 0; i < (e->lanes ? 4 : 3); i++) {
         *ks[i] = clCreateKernel(e->prog, names[i], &rc);
         if (!*ks[i]) return cl_fail(err, errlen, "clCreateKernel", rc);
         /* a kernel's own limit (registers) can be below the device's */
@@ -1010,6 +1013,14 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     e->fused = path && !strcmp(path, "fused")     ? 1
                : path && !strcmp(path, "records") ? 0
                                                   : e->nchunk == 1;
+    /* The fused walk with histories as vector lanes (polmc_lanes), for the
+     * specialised kernel of a scene without specular faces, black disk or
+     * near-wall remedy, on a CPU device; POLMC_CL_LANES=0 turns it off (the
+     * tests compare). */
+    const char *lv = getenv("POLMC_CL_LANES");
+    e->lanes = e->fused && !e->generic && !gpu && !polmc_scene_has_specular(s) && !s->source.absorbing &&
+               s->near_wall_radius == 0 && e->nchunk == 1 && !(lv && !strcmp(lv, "0"));
+    e->hw = e->lanes ? (e->dbl ? 8 : 16) : 1;
     e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
     if (e->xlim > XLIM) e->xlim = XLIM;
     /* POLMC_CL_TEST_SQ_FINE lowers the squares' fine range, so that a test
@@ -1137,7 +1148,8 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
         fprintf(stderr, "polmc: %s kernel (%s, %d detector lanes x %d chunks, %s path, detectors in "
                         "%s memory) built in %.2f s on %s\n",
                 e->generic ? "generic" : "specialised", e->dbl ? "double" : "float", e->vw,
-                e->nchunk, e->fused ? "fused" : "records", e->det_constant ? "constant" : "global",
+                e->nchunk, e->lanes ? "fused, histories as lanes" : e->fused ? "fused" : "records",
+                e->det_constant ? "constant" : "global",
                 e->compile_seconds, e->name);
     return e;
 fail:
@@ -1178,6 +1190,22 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     cl_uint chpw = hpw, ccap = e->cap, cnchunk = (cl_uint)e->nchunk;
     cl_long cmax = e->max_events;
     size_t M = sizeof(cl_mem);
+    if (e->lanes) {
+        /* groups of hw histories per work-item: as many as leave every
+         * compute unit a few work groups (each work-item flushes once) */
+        uint64_t per = n / ((uint64_t)e->local * e->cu * 4 * (uint64_t)e->hw);
+        cl_uint groups = per < 1 ? 1 : (per > 4096 ? 4096 : (cl_uint)per);
+        const void *v[] = { &e->acc, &e->cnt, &e->DET, &e->SC, &cseed, &cfirst, &ccount, &groups };
+        size_t z[] = { M, M, M, M, 8, 8, 8, 4 };
+        if (set_args(e->klanes, "polmc_lanes", 8, z, v, err, errlen)) return -1;
+        uint64_t per_item = (uint64_t)groups * (uint64_t)e->hw;
+        uint64_t items = (n + per_item - 1) / per_item;
+        size_t gsz = (size_t)((items + e->local - 1) / e->local * e->local), lsz = e->local;
+        CL_CHECK(clEnqueueNDRangeKernel(e->q, e->klanes, 1, NULL, &gsz, &lsz, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel (polmc_lanes)");
+        e->overflowed = 0;
+        return finish_launch(e, first, n, err, errlen);
+    }
     if (e->fused) {
         cl_uint from_list = 0;
         const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,

@@ -1330,3 +1330,361 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constan
     if (bad) atomic_add(&cnt[0], bad);
     if (capped && chunk == 0) atomic_add(&cnt[1], capped);   /* every chunk traces the same histories */
 }
+
+/* ---- histories as vector lanes: the walk of a scene without specular faces ----
+ *
+ * PoCL runs a work-item's scalar code on one SIMD lane (it does not vectorise
+ * across work-items: the history loop stops its loop vectoriser), so the
+ * bare random walk of a Lambertian room — no Fresnel, no polarization, no
+ * image chains — runs as fast as serial C.  Here a work-item walks HW
+ * histories at once, one per lane of a vector, with a mask for the lanes
+ * whose history has ended; every lane performs the scalar walk's operations
+ * in the scalar walk's order (history(), score_event(), fg_add()), so its
+ * scores, and the tallies, are bitwise those of the other paths (tested:
+ * test_opencl_paths, test_opencl_generic).  Only for the specialised kernel
+ * of a scene with no specular face, no black disk and no near-wall remedy,
+ * and one detector chunk (engine_opencl.c chooses; on a GPU each lane is a
+ * work-item anyway, so HW = 1 there and this path is not built). */
+#if !POLMC_GENERIC && !S_HAS_SPEC && !S_ABSORBING && !S_NEAR && S_NCHUNK == 1 && defined(HW) && HW > 1
+#if POLMC_DOUBLE
+typedef CAT(double, HW) realh;
+typedef CAT(long, HW) maskh;
+#define CONVERT_REALH CAT(convert_double, HW)
+#else
+typedef CAT(float, HW) realh;
+typedef CAT(int, HW) maskh;
+#define CONVERT_REALH CAT(convert_float, HW)
+#endif
+typedef CAT(uint, HW) uinth;
+typedef CAT(int, HW) inth;
+typedef CAT(long, HW) longh;
+typedef CAT(ulong, HW) ulongh;
+#define RH(x) ((realh)(x))
+#define CONVERT_UINTH CAT(convert_uint, HW)
+#define CONVERT_INTH CAT(convert_int, HW)
+#define CONVERT_LONGH CAT(convert_long, HW)
+#define CONVERT_LONGH_RTE CAT(CAT(convert_long, HW), _rte)
+#define CONVERT_ULONGH CAT(convert_ulong, HW)
+#define CONVERT_ULONGH_RTE CAT(CAT(convert_ulong, HW), _rte)
+#define AS_LONGH CAT(as_long, HW)
+#define AS_ULONGH CAT(as_ulong, HW)
+#define VSTOREH CAT(vstore, HW)
+/* a comparison of realh as a mask of the integer lanes the walk keeps */
+#if POLMC_DOUBLE
+#define MASK_I(m) CONVERT_INTH(m)
+#else
+#define MASK_I(m) (m)
+#endif
+
+/* Random123's philox4x32-10 (polmc_rng_block's layout, SPEC §7) in every lane:
+ * counter (h_lo, h_hi, block, 0), key (seed_lo, seed_hi). */
+static inline void philox_h(uinth c0, uinth c1, uinth c2, ulong seed, uinth out[4])
+{
+    uinth c3 = (uinth)(0);
+    uint k0 = (uint)(seed & 0xffffffffu), k1 = (uint)(seed >> 32);
+    for (int r = 0; r < 10; r++) {
+        if (r > 0) k0 += 0x9E3779B9u, k1 += 0xBB67AE85u;
+        uinth hi0 = mul_hi((uinth)(0xD2511F53u), c0), lo0 = (uinth)(0xD2511F53u) * c0;
+        uinth hi1 = mul_hi((uinth)(0xCD9E8D57u), c2), lo1 = (uinth)(0xCD9E8D57u) * c2;
+        c0 = hi1 ^ c1 ^ (uinth)(k0);
+        c1 = lo1;
+        c2 = hi0 ^ c3 ^ (uinth)(k1);
+        c3 = lo0;
+    }
+    out[0] = c0, out[1] = c1, out[2] = c2, out[3] = c3;
+}
+
+/* u01 of every lane, as the scalar u01 */
+static inline realh u01_h(uinth x)
+{
+#if POLMC_DOUBLE
+    return (CONVERT_REALH(x >> 8) + 0.5) * (1.0 / 16777216.0);
+#else
+    realh u = CONVERT_REALH(x >> 8) * (1.0f / 16777216.0f) + (0.5f / 16777216.0f);
+    return fmin(u, RH(0x1.fffffep-1f));
+#endif
+}
+
+/* a per-face constant of the lanes' faces (fl: face index per lane) */
+#define FACE_H(MAC, fl)                                                                    \
+    select(select(select(select(select(RH(MAC(5)), RH(MAC(4)), MASK_H(fl == 4)), RH(MAC(3)), \
+                                MASK_H(fl == 3)), RH(MAC(2)), MASK_H(fl == 2)), RH(MAC(1)),  \
+                  MASK_H(fl == 1)), RH(MAC(0)), MASK_H(fl == 0))
+#if POLMC_DOUBLE
+#define MASK_H(m) CONVERT_LONGH(m)
+#else
+#define MASK_H(m) (m)
+#endif
+
+/* cosine_direction() in every lane (axis k, sign per lane) */
+static inline void cosine_direction_h(inth k, realh sign, realh u_cos, realh u_az, realh *l)
+{
+    realh ct = sqrt(u_cos), st = sqrt((real)1 - u_cos);
+    realh c = cospi(2 * u_az), s = sinpi(2 * u_az);
+    realh n = sign * ct, t1 = st * c, t2 = st * s;
+    l[0] = select(select(t2, t1, MASK_H(k == 2)), n, MASK_H(k == 0));
+    l[1] = select(select(t2, t1, MASK_H(k == 0)), n, MASK_H(k == 1));
+    l[2] = select(select(t2, t1, MASK_H(k == 1)), n, MASK_H(k == 2));
+}
+
+/* geometry_v() for lane points p (axis a, sign sgn per lane) and one detector */
+static inline realh geometry_h(const realh *p, inth a, realh sgn, real dx, real dy, real dz, real nx,
+                               real ny, real nz)
+{
+    realh ux = dx - p[0], uy = dy - p[1], uz = dz - p[2];
+    realh r2 = ux * ux + uy * uy + uz * uz;
+    realh ua = select(select(uz, uy, MASK_H(a == 1)), ux, MASK_H(a == 0));
+    realh np = sgn * ua;
+    realh nd = -(nx * ux + ny * uy + nz * uz);
+    maskh ok = (np > 0) & (nd > 0) & (r2 != 0);
+    return select(RH(0), (np * nd) / (r2 * r2), ok);
+}
+
+/* acc_v, acc_pos and acc_sq of the lanes (the same integers per lane) */
+static inline void acc_h(ulongh *lo, longh *hi, realh X, uint *bad)
+{
+    realh ax = fabs(X);
+    maskh range_ok = ax < (real)POLMC_XLIM_VALUE;
+    if (!all(range_ok)) {
+        *bad += 1;
+        X = select(RH(0), X, range_ok);
+        ax = fabs(X);
+    }
+    maskh big = ax >= (real)0x1p63;
+    realh Xs = select(X, RH(0), big);
+    longh q = CONVERT_LONGH_RTE(Xs);
+    longh qh = q >> 63;
+    if (any(big)) {
+        realh h = floor(X * (real)0x1p-64);
+        realh l = X - h * (real)0x1p64;
+        h = select(RH(0), h, big);
+        l = select(RH(0), l, big);
+        longh bigm = CONVERT_LONGH(big);
+#if POLMC_DOUBLE
+        bigm = big;
+#endif
+        q = select(q, AS_LONGH(CONVERT_ULONGH(l)), bigm);
+        qh = select(qh, CONVERT_LONGH(h), bigm);
+    }
+    ulongh nl = *lo + AS_ULONGH(q);
+    longh carry = AS_LONGH(nl < *lo);
+    *hi = *hi + qh - carry;
+    *lo = nl;
+}
+
+static inline void acc_pos_h(ulongh *lo, longh *hi, realh Y)
+{
+    ulongh hq = CONVERT_ULONGH(Y);
+    realh h = CONVERT_REALH(hq);
+    ulongh l = CONVERT_ULONGH_RTE((Y - h) * (real)0x1p64);
+    ulongh nl = *lo + l;
+    longh carry = AS_LONGH(nl < *lo);
+    *hi = *hi + AS_LONGH(hq) - carry;
+    *lo = nl;
+}
+
+static inline void acc_sq_h(ulongh *flo, longh *fhi, ulongh *clo, longh *chi, realh x2, real sf, real sc,
+                            uint *bad)
+{
+    realh Y = x2 * sf;
+    maskh fine = Y < (real)POLMC_SQ_FINE_LIM;
+    if (!all(fine)) {
+        realh Yc = select(x2 * sc, RH(0), fine);
+        maskh ok = Yc < (real)POLMC_SQ_XLIM_VALUE;
+        if (!all(ok)) {
+            *bad += 1;
+            Yc = select(RH(0), Yc, ok);
+        }
+        acc_pos_h(clo, chi, Yc);
+        Y = select(RH(0), Y, fine);
+    }
+    acc_pos_h(flo, fhi, Y);
+}
+
+/* Adds the lanes' 128-bit values and the result atomically to slot p. */
+static inline void flush_h(__global ulong *p, ulongh lo, longh hi)
+{
+    ulong l[HW];
+    long h[HW];
+    VSTOREH(lo, 0, l);
+    VSTOREH(hi, 0, h);
+    ulong slo = 0;
+    long shi = 0;
+    for (int i = 0; i < HW; i++) {
+        ulong nl = slo + l[i];
+        shi += h[i] + (nl < slo ? 1 : 0);
+        slo = nl;
+    }
+    atomic_add128(p, slo, shi);
+}
+
+#define LANE_CH 3   /* the channels a walk without specular faces tallies */
+
+/* Launch histories [g·hpw·HW, min((g+1)·hpw·HW, n)) in groups of HW lanes:
+ * the detector slots of chunk 0 and the face and global slots (the fused
+ * path's tallies, polmc_histories with from_list 0). */
+__kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, DET_SPACE const real *DET,
+                          __global const real *SC, ulong seed, ulong first, ulong n, uint hpw)
+{
+    const ulong begin = (ulong)get_global_id(0) * hpw * HW;
+    if (begin >= n) return;
+    const ulong end = min(begin + (ulong)hpw * HW, n);
+    const int chn[LANE_CH] = { D_DIRECT, D_DIF_POL, D_TOT_POL };
+    const int fgbase = NCHUNK * DSLOTS * VW;
+    /* per detector and channel: the sum, the square's fine and coarse ranges */
+    ulongh dlo[S_NDET][LANE_CH][3];
+    longh dhi[S_NDET][LANE_CH][3];
+    for (int d = 0; d < S_NDET; d++)
+        for (int c = 0; c < LANE_CH; c++)
+            for (int r = 0; r < 3; r++) dlo[d][c][r] = (ulongh)(0), dhi[d][c][r] = (longh)(0);
+    ulongh flo[2 * FG_NCHAN];
+    longh fhi[2 * FG_NCHAN];
+    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
+    uint bad = 0, capped = 0;
+    const real w_min = W_MIN;
+
+    for (ulong h0 = begin; h0 < end; h0 += HW) {
+        /* lanes beyond end are dead from the start and tally nothing */
+        ulongh hidx;
+        inth live;
+        {
+            ulong ix[HW];
+            int lv[HW];
+            for (int i = 0; i < HW; i++) {
+                ix[i] = first + h0 + (ulong)i;
+                lv[i] = h0 + (ulong)i < end ? -1 : 0;
+            }
+            hidx = CAT(vload, HW)(0, ix);
+            live = CAT(vload, HW)(0, lv);
+        }
+        const maskh valid = MASK_H(live);
+        uinth c0 = CONVERT_UINTH(hidx & 0xffffffffu), c1 = CONVERT_UINTH(hidx >> 32);
+        realh dir[S_NDET], dif[S_NDET];
+        realh fg[FG_NCHAN];
+        for (int d = 0; d < S_NDET; d++) dir[d] = RH(0), dif[d] = RH(0);
+        for (int c = 0; c < FG_NCHAN; c++) fg[c] = RH(0);
+        inth capd = (inth)(0);
+
+        /* emission (block 0) and the direct score */
+        realh x[3], l[3], I;
+        {
+            uinth r[4];
+            philox_h(c0, c1, (uinth)(0), seed, r);
+            realh rr = SRC_R * sqrt(u01_h(r[POLMC_EMIT_RADIUS]));
+            realh ua = u01_h(r[POLMC_EMIT_ANGLE]);
+            realh ca = cospi(2 * ua), sa = sinpi(2 * ua);
+            x[0] = SRC_X + rr * ca;
+            x[1] = SRC_Y + rr * sa;
+            x[2] = RH(LSIZE(2));
+            cosine_direction_h((inth)(2), RH(-1), u01_h(r[POLMC_EMIT_COS]), u01_h(r[POLMC_EMIT_AZIMUTH]), l);
+            I = RH(1);
+            for (int d = 0; d < S_NDET; d++) {
+                realh g = geometry_h(x, (inth)(2), RH(-1), DET[0 * VW + d], DET[1 * VW + d],
+                                     DET[2 * VW + d], DET[3 * VW + d], DET[4 * VW + d], DET[5 * VW + d]);
+                dir[d] += select(RH(0), ((real)1 / R_PI) * g, valid);
+            }
+        }
+        inth events = (inth)(0);
+        while (any(live)) {
+            inth cap_now = live & (events >= (int)S_MAX_EVENTS);
+            capd |= cap_now;
+            live &= ~cap_now;
+            if (!any(live)) break;
+            /* fly() */
+            realh tmin = RH(R_HUGE);
+            inth face = (inth)(-1);
+            for (int k = 0; k < 3; k++) {
+                maskh nz = l[k] != 0;
+                maskh side = l[k] > 0;
+                realh t = (select(RH(0), RH(LSIZE(k)), side) - x[k]) / l[k];
+                maskh upd = nz & (t < tmin);
+                tmin = select(tmin, t, upd);
+                face = select(face, 2 * k + (MASK_I(side) & 1), MASK_I(upd));
+            }
+            tmin = select(tmin, RH(0), tmin < 0);
+            for (int k = 0; k < 3; k++) {
+                realh xn = x[k] + tmin * l[k];
+                xn = select(xn, RH(0), xn < 0);
+                xn = select(xn, RH(LSIZE(k)), xn > LSIZE(k));
+                maskh on = MASK_H((face >> 1) == k);
+                realh hit = select(RH(0), RH(LSIZE(k)), MASK_H((face & 1) == 1));
+                x[k] = select(x[k], select(xn, hit, on), MASK_H(live));
+            }
+            events += live & 1;
+            uinth r[4];
+            philox_h(c0, c1, CONVERT_UINTH(events), seed, r);
+            inth k = face >> 1, sd = face & 1;
+            realh A = FACE_H(AREA, face);
+            realh Il = select(RH(0), I, MASK_H(live));
+            /* score_collision(): face and global channels (a = 0: the
+             * specular terms a·x are 0·0) */
+            realh a = FACE_H(MAT_A, face), dr = FACE_H(MAT_DR, face);
+            realh inc = Il / A;
+            realh absd = Il - (a * RH(0) + dr * Il);
+            for (int f = 0; f < 6; f++) {
+                maskh on = MASK_H(face == f) & MASK_H(live);
+                fg[f * F_NCHAN + F_INC_POL] += select(RH(0), inc, on);
+                fg[f * F_NCHAN + F_ABS_POL] += select(RH(0), absd, on);
+            }
+            fg[G_ABS_POL] += select(RH(0), absd, MASK_H(live));
+            realh sgn = select(RH(1), RH(-1), MASK_H(sd == 1));
+            realh fp = FACE_H(MAT_KD, face) * Il;
+            if (any(fp != 0))
+                for (int d = 0; d < S_NDET; d++) {
+                    realh g = geometry_h(x, k, sgn, DET[0 * VW + d], DET[1 * VW + d], DET[2 * VW + d],
+                                         DET[3 * VW + d], DET[4 * VW + d], DET[5 * VW + d]);
+                    dif[d] += fp * g;
+                }
+            /* reflect_diffuse() and the roulette */
+            realh ln[3];
+            cosine_direction_h(k, sgn, u01_h(r[POLMC_HIT_COS]), u01_h(r[POLMC_HIT_AZIMUTH]), ln);
+            for (int q = 0; q < 3; q++) l[q] = select(l[q], ln[q], MASK_H(live));
+            I = select(I, I * FACE_H(MAT_RHO_D, face), MASK_H(live));
+            maskh low = !(I >= w_min);
+            realh pr = I / w_min;
+            maskh dies = MASK_H(live) & low & !(u01_h(r[POLMC_HIT_ROULETTE]) < pr);
+            live &= ~MASK_I(dies);
+            I = select(I, I / pr, MASK_H(live) & low);
+        }
+        {
+            int cv[HW];
+            CAT(vstore, HW)(capd, 0, cv);
+            for (int j = 0; j < HW; j++) capped += cv[j] ? 1u : 0u;
+        }
+        /* the totals and the exact sums (totals(), dacc_add(), fg_add()) */
+        for (int d = 0; d < S_NDET; d++) {
+            realh tot = (dir[d] + RH(0)) + dif[d];
+            realh v[LANE_CH] = { dir[d], dif[d], tot };
+            for (int c = 0; c < LANE_CH; c++) {
+                const int s = (0 * DSLOTS) * VW + d;   /* chunk 0, lane d */
+                const int q = D_NCHAN + chn[c], qc = SQ_COARSE + q;
+                acc_h(&dlo[d][c][0], &dhi[d][c][0], v[c] * SC[s + chn[c] * VW], &bad);
+                acc_sq_h(&dlo[d][c][1], &dhi[d][c][1], &dlo[d][c][2], &dhi[d][c][2], v[c] * v[c],
+                         SC[s + q * VW], SC[s + qc * VW], &bad);
+            }
+        }
+        for (int c = 0; c < G_EVENTS; c++) {
+            if (!FACT(c)) continue;
+            acc_h(&flo[c], &fhi[c], fg[c] * SC[fgbase + c], &bad);
+            acc_h(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + FG_NCHAN + c], &bad);
+        }
+        ulongh ev = CONVERT_ULONGH(CONVERT_LONGH(events));
+        ulongh nl = flo[G_EVENTS] + ev;
+        fhi[G_EVENTS] -= AS_LONGH(nl < flo[G_EVENTS]);
+        flo[G_EVENTS] = nl;
+        nl = flo[FG_NCHAN + G_EVENTS] + ev * ev;
+        fhi[FG_NCHAN + G_EVENTS] -= AS_LONGH(nl < flo[FG_NCHAN + G_EVENTS]);
+        flo[FG_NCHAN + G_EVENTS] = nl;
+    }
+    for (int d = 0; d < S_NDET; d++)
+        for (int c = 0; c < LANE_CH; c++) {
+            const int q = D_NCHAN + chn[c], qc = SQ_COARSE + q;
+            flush_h(acc + 2 * (chn[c] * VW + d), dlo[d][c][0], dhi[d][c][0]);
+            flush_h(acc + 2 * (q * VW + d), dlo[d][c][1], dhi[d][c][1]);
+            flush_h(acc + 2 * (qc * VW + d), dlo[d][c][2], dhi[d][c][2]);
+        }
+    for (int c = 0; c < 2 * FG_NCHAN; c++) flush_h(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    if (bad) atomic_add(&cnt[0], bad);
+    if (capped) atomic_add(&cnt[1], capped);
+}
+#endif

@@ -8,7 +8,9 @@
  * with the zero image chains (chains through a face with a = 0) left out or
  * computed.  Then the records path against the reference, history by history
  * (every channel to 1e-4 relative, as test_opencl_history), at 1, 9, 1024
- * and 4096 detectors.  Deterministic: no chance failures.  Exit 77 (skip)
+ * and 4096 detectors.  And, for scenes without specular faces, the walk with
+ * histories as vector lanes (polmc_lanes) against the scalar walk and the
+ * records, float and double.  Deterministic: no chance failures.  Exit 77 (skip)
  * without an OpenCL device. */
 #include <math.h>
 #include <stdio.h>
@@ -33,7 +35,7 @@ static int run_with(const polmc_scene *s, const char *const *env, uint64_t n, po
                     const polmc_cl_options *o)
 {
     static const char *knobs[] = { "POLMC_CL_PATH", "POLMC_CL_RECORD_CAP", "POLMC_CL_NO_CHAIN_SKIP",
-                                   "POLMC_CL_DET_GLOBAL", NULL };
+                                   "POLMC_CL_DET_GLOBAL", "POLMC_CL_LANES", NULL };
     for (int i = 0; knobs[i]; i++) unsetenv(knobs[i]);
     for (int i = 0; env && env[i]; i += 2) setenv(env[i], env[i + 1], 1);
     char err[1024];
@@ -67,6 +69,33 @@ static polmc_scene grid_scene(int n, double a, int K)
     free(nrm);
     s.image_order = K;
     return s;
+}
+
+/* The walk with histories as vector lanes (scenes without specular faces)
+ * against the scalar walk, float and double, an odd history count. */
+static void lanes_agree(const char *label, const polmc_scene *s, uint64_t n)
+{
+    const char *v_lanes[] = { NULL };
+    const char *v_scalar[] = { "POLMC_CL_LANES", "0", NULL };
+    const char *v_records[] = { "POLMC_CL_PATH", "records", NULL };
+    for (int dbl = 0; dbl < 2; dbl++) {
+        polmc_cl_options o;
+        memset(&o, 0, sizeof o);
+        o.double_precision = dbl;
+        polmc_tally t[3];
+        const char *const *vs[] = { v_lanes, v_scalar, v_records };
+        for (int i = 0; i < 3; i++) {
+            polmc_tally_init(&t[i], s->ndet);
+            run_with(s, vs[i], n, &t[i], &o);
+        }
+        CHECK(same_tally(&t[0], &t[1]), "%s (%s): lanes and scalar walk differ (E_pol det 0: %.17g vs %.17g)",
+              label, dbl ? "double" : "float", t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)],
+              t[1].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
+        CHECK(same_tally(&t[0], &t[2]), "%s (%s): lanes and records differ", label, dbl ? "double" : "float");
+        printf("%s (%s): %llu histories, %llu capped: lanes, scalar walk and records compared bitwise\n",
+               label, dbl ? "double" : "float", (unsigned long long)n, (unsigned long long)t[0].truncated);
+        for (int i = 0; i < 3; i++) polmc_tally_free(&t[i]);
+    }
 }
 
 static void paths_agree(const char *label, const polmc_scene *s, uint64_t n)
@@ -181,6 +210,14 @@ int main(void)
     polmc_scene l = grid_scene(20, 0.3, 1);
     for (int f = 0; f < POLMC_NFACES; f++) l.face[f].rho_d = 0.9;
     paths_agree("rho_d 0.9, a = 0.3, K = 1", &l, 1000);
+
+    /* no specular face: the walk with histories as vector lanes */
+    polmc_scene z = fixture_paper_room(0.5, 0, 1.5, POLMC_FRESNEL, 0);
+    lanes_agree("paper room a = 0", &z, 20011);
+    z.max_events = 4;   /* some histories capped */
+    z.face[POLMC_FLOOR].rho_d = 0.8;
+    lanes_agree("paper room a = 0, floor rho_d 0.8, max_events 4", &z, 5003);
+    polmc_scene_free(&z);
 
     const int counts[] = { 1, 9, 1024, 4096 };
     const uint64_t hist[] = { 20000, 5000, 100, 30 };
