@@ -17,7 +17,7 @@
 # Image order and run length per point (fixed, so that the figures are
 # reproducible; SECONDS_PER_RUN only guards against a slow device):
 # physical Fresnel at n = 1.5 converges by K = 3 (the share of order 3 is
-# ~6e-5 of E), 10^6 histories.  fresnel-normalized decays slowly (SPEC §5):
+# ~6e-5 of E), 10^6 histories.  fresnel-normalized decays slowly (METHOD §5):
 # the order-K share of E is kept ≲ 3e-4 with K = 5 (a ≤ 0.3), 8 (≤ 0.6),
 # 12 (≤ 0.8), 20 (0.9), 30 (1); the per-order ratio measured at a = 1 is
 # 0.87, so the tail beyond K is ≈ share·0.87/0.13 (README).  Higher orders

@@ -1,17 +1,17 @@
-/* The analog (direct-simulation) estimator of SPEC §5, for validation only.
+/* The analog (direct-simulation) estimator of METHOD §5, for validation only.
  *
  * Around every floor detector d (on z = 0, facing +z) lies a horizontal disk
  * of radius r_v.  The analog score of a history is the incoming weight I of
  * each of its floor hits inside the disk, divided by π r_v²: an unbiased
  * estimate of the illuminance averaged over the disk.  It shares nothing with
- * the local estimates of SPEC §5 (no geometry factor, no image chains), so it
+ * the local estimates of METHOD §5 (no geometry factor, no image chains), so it
  * validates all of them at once, image chains included.
  *
  * The local estimate comparable with it is the same disk average, estimated
  * without bias by the local estimate at a point drawn uniformly in the disk,
  * anew for every history ("jittered" detectors).  The jitter takes its
  * random numbers from blocks of the history's own Philox counter space that
- * the photon never uses (SPEC §7 layout: key (seed_lo, seed_hi), counter
+ * the photon never uses (METHOD §7 layout: key (seed_lo, seed_hi), counter
  * (history_lo, history_hi, block, 0)): block POLMC_JITTER_BLOCK + i/2 holds
  * detector i's two uniforms in words 2(i%2), 2(i%2)+1.  Photon blocks are 0
  * (emission) and 1..max_events (collisions), and max_events ≤ 1e9 <
@@ -63,7 +63,7 @@ int polmc_analog_run_analog(polmc_analog *a, const polmc_scene *s, uint64_t seed
                             uint64_t count);
 
 /* Local pass: the same histories' local estimates (direct + image chains +
- * diffuse, SPEC §5) at the jittered detectors, into local_pol/local_sca. */
+ * diffuse, METHOD §5) at the jittered detectors, into local_pol/local_sca. */
 int polmc_analog_run_local(polmc_analog *a, const polmc_scene *s, uint64_t seed, uint64_t first,
                            uint64_t count);
 

@@ -1,4 +1,4 @@
-/* `polmc run --validate-analog R`: the analog estimator of SPEC §5 beside the
+/* `polmc run --validate-analog R`: the analog estimator of METHOD §5 beside the
  * local estimate averaged over the same floor disks (see analog.h). */
 #ifndef POLMC_CMD_ANALOG_H
 #define POLMC_CMD_ANALOG_H

@@ -2,7 +2,7 @@
  *               [--generic] [--precision float|double] [--tolerance T]`
  *
  * The cross-check a user runs on their own device: the reference engine and
- * the OpenCL engine trace the same histories of the same stream (SPEC §7),
+ * the OpenCL engine trace the same histories of the same stream (METHOD §7),
  * and every detector's E_pol, E_sca and components (direct, images, diffuse,
  * highest image order), the face and global tallies must agree to the bound
  * (default 1e-4 relative: the float kernel and the double reference differ

@@ -1,5 +1,5 @@
-/* The OpenCL engine: one work-item per photon history (SPEC §4–7), kernels
- * compiled for the scene (SPEC §9), tallies accumulated on the device. */
+/* The OpenCL engine: one work-item per photon history (METHOD §4–7), kernels
+ * compiled for the scene (METHOD §9), tallies accumulated on the device. */
 #ifndef POLMC_ENGINE_OPENCL_H
 #define POLMC_ENGINE_OPENCL_H
 

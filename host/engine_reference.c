@@ -1,8 +1,9 @@
-/* The serial reference engine: SPEC §4 (photon history), §5 (estimators),
+/* The serial reference engine: METHOD §4 (photon history), §5 (estimators),
  * §6 (scalar companion), §7 (random numbers), in double precision.
  *
- * It is the yardstick for the OpenCL engine, so it is written from the SPEC,
- * in the SPEC's order, and kept plain: no specialisation, no tricks.
+ * It is the yardstick for the OpenCL engine, so it is written from the method
+ * document (docs/METHOD.md), in its order, and kept plain: no
+ * specialisation, no tricks.
  */
 #include <math.h>
 #include <string.h>
@@ -18,21 +19,21 @@
 static const double PI = 3.14159265358979323846;
 
 /* A photon: position, direction l, reference vector e, Stokes S (polarized
- * weight) and the scalar weight w riding on the same path (SPEC §6). */
+ * weight) and the scalar weight w riding on the same path (METHOD §6). */
 typedef struct {
     double x[3], l[3], e[3];
     double S[4];
     double w;
 } photon;
 
-/* Four uniforms of block `block` of history `index` (SPEC §7). */
+/* Four uniforms of block `block` of history `index` (METHOD §7). */
 static void draw(uint64_t seed, uint64_t index, uint32_t block, double u[4])
 {
     philox4x32_ctr_t r = polmc_rng_block(seed, index, block);
     for (int i = 0; i < 4; i++) u[i] = polmc_u01(r.v[i]);
 }
 
-/* Cosine-distributed direction about the unit normal N = ±e_k (SPEC §7):
+/* Cosine-distributed direction about the unit normal N = ±e_k (METHOD §7):
  * cosθ = √u_cos, azimuth 2π·u_az in the frame t1 = e_{(k+1)%3}, t2 = e_{(k+2)%3}. */
 static void cosine_direction(int k, double sign, double u_cos, double u_az, double l[3])
 {
@@ -42,7 +43,7 @@ static void cosine_direction(int k, double sign, double u_cos, double u_az, doub
     l[(k + 2) % 3] = st * sin(psi);
 }
 
-/* G(p→d) = cos_p·cos_d/|r_d − p|², zero unless both cosines are positive (SPEC §5). */
+/* G(p→d) = cos_p·cos_d/|r_d − p|², zero unless both cosines are positive (METHOD §5). */
 static double geometry_factor(const double p[3], const double Np[3], const polmc_detector *d)
 {
     double u[3] = { d->pos[0] - p[0], d->pos[1] - p[1], d->pos[2] - p[2] };
@@ -123,7 +124,7 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int face, u
     }
 }
 
-/* Step 1 of SPEC §4 with the direct (n = 0) estimate and the image chains
+/* Step 1 of METHOD §4 with the direct (n = 0) estimate and the image chains
  * from the emission point.  The source normal is −z. */
 static void emit(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
 {
@@ -248,7 +249,7 @@ static int roulette(double w_min, double u, photon *ph)
     return 1;
 }
 
-/* One history (SPEC §4) with its tail table given. */
+/* One history (METHOD §4) with its tail table given. */
 static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, uint64_t index,
                    double *x, polmc_hit_fn hook, void *ctx)
 {

@@ -1,4 +1,4 @@
-/* The serial reference engine: SPEC §2–8 in double precision, plain. */
+/* The serial reference engine: METHOD §2–8 in double precision, plain. */
 #ifndef POLMC_ENGINE_REFERENCE_H
 #define POLMC_ENGINE_REFERENCE_H
 
@@ -12,13 +12,13 @@
 int polmc_reference_history(const polmc_scene *s, uint64_t seed, uint64_t index, double *x);
 
 /* One collision as an observer sees it (validation only: the analog
- * estimator of SPEC §5, the escape checks of the stiff-case tests): called at
+ * estimator of METHOD §5, the escape checks of the stiff-case tests): called at
  * every face hit, after the flight and before any scoring or reflection. */
 typedef struct {
     long event;          /* 1 for the first collision of the history */
     int face;            /* enum polmc_face */
     const double *from;  /* where the flight started: emission point or previous hit */
-    const double *raw;   /* from + t·l as computed, before SPEC §4 step 2 put it on the face */
+    const double *raw;   /* from + t·l as computed, before METHOD §4 step 2 put it on the face */
     const double *x;     /* the hit point, on the face plane */
     const double *l;     /* direction of the flight (unit) */
     const double *S;     /* incoming Stokes vector (the polarized weight) */

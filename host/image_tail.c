@@ -7,7 +7,7 @@
 
 /* #{v in [0, 2^24): (v + 0.5)·2^-24 < x}, the count a draw m = v >> 8 is
  * compared with: "m < T" is then exactly the double comparison u < x of
- * SPEC §7's u = (m + 0.5)·2^-24 (the same rule as the kernel's specular
+ * METHOD §7's u = (m + 0.5)·2^-24 (the same rule as the kernel's specular
  * threshold in engine_opencl.c). */
 static uint32_t threshold(double x)
 {

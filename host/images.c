@@ -1,4 +1,4 @@
-/* Specular image chains (SPEC §5).  See images.h. */
+/* Specular image chains (METHOD §5).  See images.h. */
 #include <math.h>
 #include <stdlib.h>
 #include "images.h"

@@ -1,4 +1,4 @@
-/* Specular image chains (SPEC §5), reference engine, double.
+/* Specular image chains (METHOD §5), reference engine, double.
  *
  * The paths from a point p (a Lambertian emitter or re-emitter with unit
  * normal Np) that reach detector d through 1…K specular reflections on the

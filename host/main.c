@@ -84,7 +84,7 @@ static void install_signal_handlers(void)
 }
 
 /* Limits (issue 6): enormous image orders or detector counts are allowed,
- * but the cost is said up front.  The image chains of SPEC §5 visit every
+ * but the cost is said up front.  The image chains of METHOD §5 visit every
  * image of order 1..K of every detector at every collision (the reference
  * engine does so even when every face has a = 0 and they add nothing). */
 static void warn_cost(const polmc_scene *s, int reference)

@@ -1,4 +1,4 @@
-/* Stokes and Mueller algebra (SPEC §2, §3); conventions in mueller.h. */
+/* Stokes and Mueller algebra (METHOD §2, §3); conventions in mueller.h. */
 #include <math.h>
 #include "mueller.h"
 #include "vec3.h"
@@ -78,7 +78,7 @@ double polmc_reflect_specular(const polmc_material *m, const double N[3], double
         v3_scale(s, 1.0 / ns);
         v3_cross(s, l, p);
     } else {
-        /* Normal incidence: any s ⊥ l will do (SPEC §3.2); take p = e so that
+        /* Normal incidence: any s ⊥ l will do (METHOD §3.2); take p = e so that
          * no rotation is needed, and s = l × p to keep (p, s, l) right-handed. */
         v3_copy(p, e);
         v3_cross(l, p, s);

@@ -1,6 +1,6 @@
-/* Stokes and Mueller algebra for the reference engine (SPEC §2, §3), double.
+/* Stokes and Mueller algebra for the reference engine (METHOD §2, §3), double.
  *
- * Conventions (SPEC §2): a ray has direction l, Stokes vector S = (I,Q,U,V)
+ * Conventions (METHOD §2): a ray has direction l, Stokes vector S = (I,Q,U,V)
  * and a unit reference vector e ⊥ l.  Q = I∥ − I⊥ relative to the plane
  * (e, l); (e, l×e, l) is right-handed; angles about l are positive
  * counter-clockwise looking towards the source.
@@ -19,18 +19,18 @@ typedef struct {
 } polmc_fresnel_block;
 
 /* Amplitude coefficients r_s, r_p for incidence cosine cos_i ∈ [0,1] from air
- * onto index n > 1 (SPEC §3.2). */
+ * onto index n > 1 (METHOD §3.2). */
 void polmc_fresnel_amplitudes(double cos_i, double n, double *r_s, double *r_p);
 
-/* Physical Fresnel block (SPEC §3.2). */
+/* Physical Fresnel block (METHOD §3.2). */
 polmc_fresnel_block polmc_fresnel_mueller(double cos_i, double n);
 
 /* The specular Mueller block of a material: physical Fresnel, or for
- * fresnel-normalized rho_s·M_F/M_F[0][0] (SPEC §3.3). */
+ * fresnel-normalized rho_s·M_F/M_F[0][0] (METHOD §3.3). */
 polmc_fresnel_block polmc_specular_mueller(const polmc_material *m, double cos_i);
 
 /* S := R(φ) S for the rotation of the reference vector from e to e2, both ⊥ l
- * (SPEC §2), without trigonometry. */
+ * (METHOD §2), without trigonometry. */
 void polmc_rotate_stokes(double S[4], const double e[3], const double e2[3], const double l[3]);
 
 /* S := M S for a block in the plane-of-incidence frame. */

@@ -67,7 +67,7 @@ typedef struct {
 polmc_near_region polmc_near_region_of(const polmc_scene *s, const polmc_detector *d, int f,
                                        double eps);
 
-/* G(p → d) of SPEC §5 for a point p of face f (0 unless both cosines are positive). */
+/* G(p → d) of METHOD §5 for a point p of face f (0 unless both cosines are positive). */
 double polmc_geometry_kernel(const polmc_detector *d, int f, const double p[3]);
 
 /* The bounded kernel: Ω_f/A_f when p lies in the near region reg (|p − r_d| < eps),

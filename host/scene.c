@@ -1,4 +1,4 @@
-/* Scene geometry helpers (SPEC §1). */
+/* Scene geometry helpers (METHOD §1). */
 #include <stdlib.h>
 #include <string.h>
 #include "polmc/scene.h"

@@ -1,4 +1,4 @@
-/* Scene files: JSON text <-> cJSON tree <-> validated polmc_scene (SPEC §1, §3).
+/* Scene files: JSON text <-> cJSON tree <-> validated polmc_scene (METHOD §1, §3).
  *
  * One schema table (below) lists the keys allowed in every object; it drives
  * the unknown-key checks of polmc_scene_build(), their "did you mean"
@@ -696,7 +696,7 @@ int polmc_scene_build(const cJSON *root, polmc_scene *out, char *err, size_t err
     return -1;
 }
 
-/* ---- the built-in scene (SPEC §1) ------------------------------------------------ */
+/* ---- the built-in scene (METHOD §1) ------------------------------------------------ */
 
 #define BUILTIN_DET(x) \
     "    {\"name\": \"x" x "\", \"position\": [" x ", 0.5, 0], \"normal\": [0, 0, 1]}"

@@ -12,7 +12,7 @@
 #include <cjson/cJSON.h>
 #include "polmc/scene.h"
 
-/* The paper's room (SPEC §1) with specular_fraction 0.6 and nine floor detectors. */
+/* The paper's room (METHOD §1) with specular_fraction 0.6 and nine floor detectors. */
 cJSON *polmc_scene_builtin(void);
 
 /* Reads and parses a file; NULL and a message with line and column on error. */

@@ -1,4 +1,4 @@
-/* Tallies and their statistics (SPEC §8). */
+/* Tallies and their statistics (METHOD §8). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

@@ -26,7 +26,7 @@ static inline void v3_copy(double dst[3], const double src[3])
     dst[0] = src[0], dst[1] = src[1], dst[2] = src[2];
 }
 
-/* The inward unit normal of face f (SPEC §1). */
+/* The inward unit normal of face f (METHOD §1). */
 static inline void v3_face_normal(int f, double n[3])
 {
     n[0] = n[1] = n[2] = 0;

@@ -6,7 +6,7 @@
 #include <string.h>
 #include "polmc/scene.h"
 
-/* The paper's room (SPEC §1): 1×1×1, R = 0.05 at the ceiling centre, nine
+/* The paper's room (METHOD §1): 1×1×1, R = 0.05 at the ceiling centre, nine
  * floor detectors at (x, 0.5, 0), x = 0.1 … 0.9, facing +z. */
 static inline polmc_scene fixture_paper_room(double rho_d, double a, double n, int model,
                                              double rho_s)

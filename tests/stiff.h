@@ -4,7 +4,7 @@
  *   reference, stream A, histories [0, n_ref): every collision is watched by
  *     a hook (polmc_reference_history_hook) that counts a photon as escaped
  *     when its flight ends outside the box by more than 1e-9·L (before
- *     SPEC §4 step 2 puts it on the face), when it arrives at a face from
+ *     METHOD §4 step 2 puts it on the face), when it arrives at a face from
  *     outside (N·l ≥ 0), when it left the previous face outwards, when its
  *     flight is not along its direction, or when its direction is not a unit
  *     vector; it also checks that I ≥ 0, w ≥ 0, the Stokes vector is
@@ -479,7 +479,7 @@ static void stiff_free(stiff_out *out)
         }                                                                                    \
     } while (0)
 
-/* SPEC §10: direct illuminance of the disk at a point of a parallel plane. */
+/* METHOD §10: direct illuminance of the disk at a point of a parallel plane. */
 static double direct_disk(double flux, double R, double h, double s)
 {
     double h2 = h * h, s2 = s * s, R2 = R * R;

@@ -1,4 +1,4 @@
-/* The analog estimator (SPEC §5, validation only) against the local estimate
+/* The analog estimator (METHOD §5, validation only) against the local estimate
  * averaged over the same floor disks (host/analog.h), in the paper's room at
  * a = 0.3, 0.6, 1 for both specular models.  The two passes run on disjoint
  * history ranges of one stream, so they are independent and the difference
@@ -8,7 +8,7 @@
  * 6.8e-3 (Bonferroni; polarized and scalar are strongly correlated, so less)
  * for a random choice of seeds — with the fixed seeds here the outcome is fixed.
  *
- * The local estimate truncates the image chains at order K (SPEC §5), the
+ * The local estimate truncates the image chains at order K (METHOD §5), the
  * analog estimate does not.  The test computes a bound on the truncation bias
  * (truncation_bound below) and demands that it be below 0.1 of the SE of the
  * difference, so that the comparison tests the estimators and not K:
@@ -31,7 +31,7 @@
  *     point of this unit room (the direct part is at most 1/(π(1+R²)) =
  *     0.318; the largest illuminances measured are below 0.6).
  * For fresnel-normalized the polarized series decays slowly (up to a·2·rho_s
- * per order, SPEC §5), so the cases at a = 0.6 and 1 take a smaller rho_s
+ * per order, METHOD §5), so the cases at a = 0.6 and 1 take a smaller rho_s
  * (0.35 and 0.25) and deeper K (7 and 8): see main().
  */
 #include <math.h>

@@ -1,4 +1,4 @@
-/* Specular image chains (SPEC §5) against an independent calculation.
+/* Specular image chains (METHOD §5) against an independent calculation.
  *
  * At a = 1 no history ever reflects diffusely, so the whole estimate is the
  * direct term plus the image chains from the emission point, averaged over
@@ -8,7 +8,7 @@
  * reflections through the box (not by sorting plane crossings) and applies
  * explicit 4×4 Mueller and rotation matrices built with trigonometry (not
  * the reference's block form and c/s rotation).  A chain that reflects on
- * the ceiling inside an absorbing source disk is blocked (SPEC §5): the tracer
+ * the ceiling inside an absorbing source disk is blocked (METHOD §5): the tracer
  * tests the reflection point it reaches, the reference folds unfolded
  * coordinates.  The reference's Monte Carlo estimate must agree within 4 SE
  * (a fixed seed; by chance one comparison in ~16000 would fail, ~0.1% for the

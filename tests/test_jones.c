@@ -116,7 +116,7 @@ typedef struct {
     double l[3], x[3];
 } bounce;
 
-/* The image coordinate of r for index i on an axis of length L (SPEC §5). */
+/* The image coordinate of r for index i on an axis of length L (METHOD §5). */
 static double image_coord(int i, double L, double r) { return (i % 2 == 0) ? i * L + r : (i + 1) * L - r; }
 
 /* Walks the unfolded segment from p (in the room, cell (0,0,0)) along the unit
@@ -191,7 +191,7 @@ static void jones_chains(const polmc_scene *s, const double p[3], const double N
                 double v[3];
                 int n = walk_image(s->size, p, u, q, D, b, KMAX + 1, v);
                 if (n < 0) { out->edges++; continue; }
-                if (n != order) continue;   /* the detector on a reflecting plane (SPEC §5) */
+                if (n != order) continue;   /* the detector on a reflecting plane (METHOD §5) */
                 double cos_d = -dot3(d->normal, v);
                 if (cos_d <= 0) continue;
                 /* two orthonormal input fields ⊥ u */

@@ -1,4 +1,4 @@
-/* Stokes/Mueller algebra (SPEC §2, §3, §10): facts a physicist would check. */
+/* Stokes/Mueller algebra (METHOD §2, §3, §10): facts a physicist would check. */
 #include <math.h>
 #include <stdlib.h>
 #include "check.h"
@@ -38,7 +38,7 @@ static void test_rotation(void)
             polmc_rotate_stokes(T, e, e2, l);
             CHECK(fabs(S[1] - T[1]) < 1e-13 && fabs(S[2] - T[2]) < 1e-13, "composition a=%g b=%g", a, b);
             CHECK(S[0] == S0[0] && S[3] == S0[3], "rotation changed I or V");
-            /* Against the matrix of SPEC §2 with the angle itself. */
+            /* Against the matrix of METHOD §2 with the angle itself. */
             double c = cos(2 * (a + b)), s = sin(2 * (a + b));
             CHECK(fabs(T[1] - (c * S0[1] + s * S0[2])) < 1e-13 &&
                   fabs(T[2] - (-s * S0[1] + c * S0[2])) < 1e-13, "R(φ) matrix at φ=%g", a + b);
@@ -109,7 +109,7 @@ static void test_normalized(void)
     for (double ci = 0.001; ci <= 1; ci += 0.01) {
         polmc_fresnel_block M = polmc_specular_mueller(&m, ci);
         CHECK(fabs(M.A - 0.5) < 1e-15, "normalized A = rho_s");
-        /* Never more light out than in: A + |B| ≤ 1 when rho_s ≤ 0.5 (SPEC §3.3). */
+        /* Never more light out than in: A + |B| ≤ 1 when rho_s ≤ 0.5 (METHOD §3.3). */
         CHECK(M.A + fabs(M.B) <= 1 + 1e-12, "normalized model gains energy at cos=%g", ci);
     }
     polmc_fresnel_block M = polmc_specular_mueller(&m, cos(atan(1.5)));
@@ -145,7 +145,7 @@ static void test_physical(void)
 }
 
 /* At exactly normal incidence the reflected result does not depend on the
- * choice of s (SPEC §3.2): compare two reference vectors. */
+ * choice of s (METHOD §3.2): compare two reference vectors. */
 static void test_normal_incidence(void)
 {
     polmc_material m = fresnel(1.5);

@@ -1,4 +1,4 @@
-/* Specialised and generic kernels (SPEC §9) on the same seed give bitwise
+/* Specialised and generic kernels (METHOD §9) on the same seed give bitwise
  * identical tallies: they share every line that computes a score; the
  * specialisation only removes code whose result is known (a·x with a = 0,
  * chains through a = 0 faces, the polarized weight when no face is

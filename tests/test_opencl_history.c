@@ -1,5 +1,5 @@
 /* History by history: the OpenCL engine against the reference on the same
- * seed and the same histories (SPEC §7).  Every tally channel (per detector:
+ * seed and the same histories (METHOD §7).  Every tally channel (per detector:
  * direct, images, diffuse, highest image order, totals; per face: E_avg and
  * absorbed; absorbed total, events) must agree to 1e-4 relative, and the
  * sums of squares too.  The engines differ only by rounding (float kernel,

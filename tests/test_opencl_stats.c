@@ -1,6 +1,6 @@
 /* Statistical agreement: the OpenCL engine and the reference on independent
  * streams agree within 4 combined standard errors, and the OpenCL engine
- * meets the known answers of SPEC §10 within 4 SE.  With fixed seeds the
+ * meets the known answers of METHOD §10 within 4 SE.  With fixed seeds the
  * outcome is fixed; for a random choice of seeds each comparison would fail
  * by chance with probability 6.3e-5, the 48 of them together with at most
  * 3.0e-3 (Bonferroni; less, since the symmetry and face-sum comparisons
@@ -101,7 +101,7 @@ int main(void)
         }
         within("events per history", rc.events_per_history, rr.events_per_history);
         within("absorbed total", rc.absorbed_total, rr.absorbed_total);
-        /* SPEC §10: energy, and the direct illuminance under the centre */
+        /* METHOD §10: energy, and the direct illuminance under the centre */
         within("absorbed total = flux", rc.absorbed_total, exact(1.0));
         double R = 0.05;
         within("direct at x0.5 (exact)", rc.det[4].direct, exact(1 / (PI_ * (1 + R * R))));
@@ -113,7 +113,7 @@ int main(void)
         polmc_scene_free(&s);
     }
     /* 2. All faces Lambertian with one rho_d (a = 0): sum_f A_f E_avg,f =
-     *    flux/(1 - rho_d) = 2 exactly (SPEC §10); detectors at x and 1 - x
+     *    flux/(1 - rho_d) = 2 exactly (METHOD §10); detectors at x and 1 - x
      *    agree within error. */
     {
         polmc_scene s = fixture_paper_room(0.5, 0, 1.5, POLMC_FRESNEL, 0);
@@ -145,7 +145,7 @@ int main(void)
         polmc_tally_free(&tc);
         polmc_scene_free(&s);
     }
-    /* 3. a = 0 gives Δ = 0 exactly (SPEC §6).  The specialised kernel cannot
+    /* 3. a = 0 gives Δ = 0 exactly (METHOD §6).  The specialised kernel cannot
      *    show it: with no specular face it computes no scalar channel, and the
      *    host copies the polarized one into it (engine_opencl.c, fill_tally,
      *    act_sca = 0).  The generic kernel computes both weights (act_sca = 1)

@@ -1,4 +1,4 @@
-/* The reference engine against the known answers of SPEC §10.
+/* The reference engine against the known answers of METHOD §10.
  *
  * Every statistical check compares a Monte Carlo mean with an exact value (or
  * zero) within 4 standard errors, on fixed seeds.  For a normal error a single
@@ -42,7 +42,7 @@ static void check_within(const char *what, const acc *a, double expected)
           se, expected, (m - expected) / se);
 }
 
-/* SPEC §10: direct illuminance of a Lambertian disk (radius R, flux Φ) at a
+/* METHOD §10: direct illuminance of a Lambertian disk (radius R, flux Φ) at a
  * point of a parallel plane at distance h, lateral offset s from the axis. */
 static double direct_exact(double flux, double R, double h, double s)
 {
@@ -90,7 +90,7 @@ static void test_direct(void)
         snprintf(what, sizeof what, "direct at (%.3g,%.3g,%.3g)", pos[d][0], pos[d][1], pos[d][2]);
         check_within(what, &a[d], exact);
     }
-    /* SPEC §10's quoted value under the centre. */
+    /* METHOD §10's quoted value under the centre. */
     CHECK(fabs(direct_exact(1, 0.05, 1, 0) - 0.317516) < 5e-7, "E/Φ under the centre = %.7f",
           direct_exact(1, 0.05, 1, 0));
     free(x);
@@ -145,7 +145,7 @@ static void test_energy(void)
     }
 }
 
-/* SPEC §10: an all-Lambertian room of reflectance ρ with a reflecting disk has
+/* METHOD §10: an all-Lambertian room of reflectance ρ with a reflecting disk has
  * Σ_f A_f E_avg,f = Φ/(1−ρ) (every unit of flux hits 1/(1−ρ) times). */
 static void test_enclosure(void)
 {

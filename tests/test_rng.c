@@ -1,4 +1,4 @@
-/* The random number layout (SPEC §7): Philox4x32-10 known answers from
+/* The random number layout (METHOD §7): Philox4x32-10 known answers from
  * Random123's kat_vectors, the counter/key layout and the (0,1) mapping. */
 #include <stdint.h>
 #include "check.h"

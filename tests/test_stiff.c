@@ -1,5 +1,5 @@
 /* Stiff and extreme scenes (issue 5 item 3), each on both engines with the
- * assertions of stiff.h, plus the exact answers of SPEC §10 (and a few more
+ * assertions of stiff.h, plus the exact answers of METHOD §10 (and a few more
  * derived here) where they exist.  Usage: test_stiff CASE, CASE one of
  *   grazing normal brewster ior reflectance a1_K10 tiny_source long_room
  *   thin_room detectors
@@ -102,7 +102,7 @@ static void case_detectors(void)
  * float represents exactly (1 − 1e-6 it rounds by 3%, so the float engine
  * would see another detector: a float32 hazard of detector positions, not
  * of the engines' arithmetic).
- * (2) Photon flights within 1e-6 of a face plane: with SPEC §7's 24-bit
+ * (2) Photon flights within 1e-6 of a face plane: with METHOD §7's 24-bit
  * uniforms a direction component |l_k| < 1e-6 comes only from an azimuth a
  * few grid steps from ±π/2, about once in 1e6 flights, so such histories
  * are found by scanning stream 303 with the watch and then traced on both
@@ -191,7 +191,7 @@ static void case_grazing(void)
  * a = 1 (no diffuse part: the estimate is the direct part and the image
  * chains from the emission point).  With K = 1 a detector on the axis at
  * height h facing down sees only the floor's image, at distance 1 + h,
- * through one reflection at normal incidence (SPEC eq. 8):
+ * through one reflection at normal incidence (paper eq. 8, METHOD §3):
  *   E = Φ·((n−1)/(n+1))²/(π(1+h)²),  Δ = 0,
  * up to O((R/(1+h))²) = 1e-18 for the disk's size.  The floor centre facing
  * up has the direct part Φ/(π(1+R²)).  With K = 3 the engines are compared. */
@@ -286,7 +286,7 @@ static double brewster_exact(const polmc_scene *s, const polmc_detector *d, int 
 static void case_brewster(void)
 {
     const double n = 1.5, tB = atan(n), cB = cos(tB), sB = sin(tB);
-    /* unit level: M_F at θ_B (SPEC §3.2): R_p = 0, B = −A, C = 0, R_s = cos²2θ_B,
+    /* unit level: M_F at θ_B (METHOD §3.2): R_p = 0, B = −A, C = 0, R_s = cos²2θ_B,
      * and unpolarized light leaves fully s-polarized, Q = −I */
     {
         polmc_fresnel_block M = polmc_fresnel_mueller(cB, n);
@@ -302,7 +302,7 @@ static void case_brewster(void)
         polmc_reflect_specular(&m, N, l, e, S);
         CHECK(fabs(S[1] + S[0]) < 1e-15 && fabs(S[2]) < 1e-15 && fabs(S[3]) < 1e-15,
               "reflected at Brewster: S = (%g, %g, %g, %g), want Q = -I", S[0], S[1], S[2], S[3]);
-        /* grazing (SPEC §10): R_s, R_p -> 1, and the block stays finite at cos 0 */
+        /* grazing (METHOD §10): R_s, R_p -> 1, and the block stays finite at cos 0 */
         polmc_fresnel_block G = polmc_fresnel_mueller(1e-9, n), G0 = polmc_fresnel_mueller(0, n);
         CHECK(fabs(G.A - 1) < 1e-8 && fabs(G.B) < 1e-8 && isfinite(G0.A) && fabs(G0.A - 1) < 1e-15,
               "grazing block A %.12g B %.3g (cos 0: A %.17g)", G.A, G.B, G0.A);

@@ -50,7 +50,7 @@
 #define POLMC_TAIL_TABLE_MAX 2048
 #define POLMC_TAIL_Q_MAX 0.99
 
-/* The 24-bit integer of a Philox word (the u of SPEC §7 is (m + 0.5)·2^-24). */
+/* The 24-bit integer of a Philox word (the u of METHOD §7 is (m + 0.5)·2^-24). */
 static inline polmc_u32 polmc_tail_m(polmc_u32 v)
 {
     return v >> 8;

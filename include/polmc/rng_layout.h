@@ -1,9 +1,9 @@
-/* The random number layout of SPEC §7, identical by definition in both engines.
+/* The random number layout of METHOD §7, identical by definition in both engines.
  *
  * Philox4x32-10, key (seed_lo, seed_hi), counter (history_lo, history_hi,
  * block, 0).  Block 0 is the emission, block b >= 1 the b-th collision.
- * Every 32-bit word x becomes u = ((x >> 8) + 0.5)·2^-24: 24 significant bits,
- * exactly representable in float, and strictly inside (0,1) so that log(u),
+ * Every 32-bit word x becomes u = ((x >> 8) + 0.5)·2^-24: exact in double (in
+ * float only below 0.5, see polmc_u01), and strictly inside (0,1) so that log(u),
  * sqrt(1-u) and friends never see 0 or 1.
  *
  * Usable unchanged from C11 and OpenCL C (the kernel build embeds Random123's
@@ -23,7 +23,7 @@ typedef uint64_t polmc_u64;
 typedef uint32_t polmc_u32;
 #endif
 
-/* Random block component indices (SPEC §7). */
+/* Random block component indices (METHOD §7). */
 #define POLMC_EMIT_RADIUS 0
 #define POLMC_EMIT_ANGLE 1
 #define POLMC_EMIT_COS 2
@@ -57,8 +57,8 @@ static inline philox4x32_ctr_t polmc_rng_block(polmc_u64 seed, polmc_u64 history
 }
 
 /* u = ((x >> 8) + 0.5)·2^-24 = (2m+1)·2^-25 with m = x >> 8.
- * In double this is exact, so 2^-25 <= u <= 1 - 2^-25.  SPEC §7 calls it
- * "exactly representable in float", which holds only for m < 2^23: above it
+ * In double this is exact, so 2^-25 <= u <= 1 - 2^-25.  In float it is exact
+ * only for m < 2^23 (the float caveat of METHOD §7): above it
  * the value needs 25 significant bits, float rounds it (by at most 2^-25), and
  * m = 2^24-1 would round to exactly 1.0f.  The float version therefore clamps
  * to the largest float below 1; the two engines differ by <= 2^-25 in u, far

@@ -1,6 +1,6 @@
 /* The scene: room, materials, source, detectors, estimator settings.
  *
- * Shared by both engines by definition (SPEC §1).  Units: metres, the flux in
+ * Shared by both engines by definition (METHOD §1).  Units: metres, the flux in
  * whatever unit the user likes (lm gives lx).  Faces are numbered so that
  * face f lies on the plane x_k = side·L_k with k = f/2, side = f%2, and its
  * inward normal is +e_k (side 0) or −e_k (side 1).
@@ -16,10 +16,10 @@ enum polmc_face {
     POLMC_FLOOR, POLMC_CEILING, POLMC_NFACES
 };
 
-/* SPEC §3.2 / §3.3 */
+/* METHOD §3.2 / §3.3 */
 enum polmc_specular_model { POLMC_FRESNEL = 0, POLMC_FRESNEL_NORMALIZED = 1 };
 
-/* How the image series of SPEC §5 beyond order K is handled (README "The
+/* How the image series of METHOD §5 beyond order K is handled (README "The
  * image series").  0 is deterministic, so that a scene built by memset and
  * field assignments keeps the truncated series it always had; scene files
  * and the built-in scene default to the stochastic (unbiased) one. */
@@ -55,7 +55,7 @@ typedef struct {
     } source;
     int ndet;
     polmc_detector *det;            /* ndet entries, owned */
-    int image_order;                /* K of SPEC §5: the orders summed exactly */
+    int image_order;                /* K of METHOD §5: the orders summed exactly */
     int image_series;               /* enum polmc_image_series */
     double image_tail_ratio;        /* q of the stochastic tail, (0, 0.99]; 0 = auto,
                                        which polmc_scene_tail_ratio() chooses and

@@ -1,8 +1,8 @@
-/* Per-history tallies and the statistics made from them (SPEC §5, §6, §8).
+/* Per-history tallies and the statistics made from them (METHOD §5, §6, §8).
  *
  * Every history starts with weight w0 = Φ and produces one score x_c per
  * channel c; the estimate is the mean over histories and its standard error
- * sqrt((<x²> - <x>²)/N).  (SPEC §4 writes w0 = Φ/N and sums; the two are the
+ * sqrt((<x²> - <x>²)/N).  (Summing with w0 = Φ/N, METHOD §4, is the
  * same estimator, and the mean form lets a run stop at any N.)
  *
  * Both engines fill the same polmc_tally: sums of x_c and x_c² per channel,
