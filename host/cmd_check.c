@@ -224,7 +224,7 @@ int polmc_cmd_check(int argc, char **argv)
         goto done;
     }
 
-    printf("polmc check: %llu histories of stream %llu, the same in both engines (SPEC §7)\n",
+    printf("polmc check: %llu histories of stream %llu, the same in both engines (METHOD §7)\n",
            (unsigned long long)photons, (unsigned long long)seed);
     printf("  reference: host CPU, serial, double      %8.3f s\n", t_ref);
     printf("  opencl:    %s, %s, %s kernel   %8.3f s (build %.2f s)\n", polmc_cl_device_name(cl),

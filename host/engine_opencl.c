@@ -3,7 +3,7 @@
  * Kernel build.  The embedded kernel source (kernels/polmc_history.cl with
  * Random123's philox.h and polmc/rng_layout.h inlined at build time) is
  * compiled at run time behind a generated prelude.  The specialised prelude
- * (SPEC §9) turns the scene into constants: the detector count and
+ * (METHOD §9) turns the scene into constants: the detector count and
  * positions, the room, the source, the materials (one set when all faces
  * agree), and switches off the Fresnel/polarization code when no face is
  * specular, the image chains when K = 0 or no face is specular, and the

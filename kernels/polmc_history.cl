@@ -1,4 +1,4 @@
-/* polmc: the photon-history kernels (SPEC §4–7): polmc_trace (one
+/* polmc: the photon-history kernels (METHOD §4–7): polmc_trace (one
  * work-item per history: transport, face and global tallies, collision
  * records), polmc_score (records × detector chunks) and polmc_histories (the
  * fused path: trace and score in one pass); see "one history" below.
@@ -13,7 +13,7 @@
  *                  constant buffer (else __global, the default)
  *   POLMC_REC_SOA  0/1   the records' layout (1 on GPUs: coalesced)
  *   P_*, IP_*      layout of the parameter buffers (generic kernel)
- * and, for the specialised kernel (SPEC §9), the scene as constants:
+ * and, for the specialised kernel (METHOD §9), the scene as constants:
  *   S_NDET, S_NCHUNK, S_HAS_SPEC (some a > 0: Fresnel / polarization code),
  *   S_IMAGES (image chains: some a > 0 and K > 0 or the tail on), S_K,
  *   S_TAIL (the stochastic image tail, include/polmc/image_tail.h),
@@ -92,10 +92,9 @@ typedef CAT(int, VW) maskv;
 #define CONVERT_REALV CAT(convert_float, VW)
 #define R_PI M_PI_F
 #define R_HUGE HUGE_VALF
-/* rng_layout.h's float mapping: 24 bits, rounded above 1/2 and clamped to
- * 0x1.fffffep-1f so that u is never 0 or 1 (SPEC §7 calls u "exactly
- * representable in float", which is wrong for u >= 1/2, where (2m+1)·2^-25
- * needs 25 significant bits). */
+/* rng_layout.h's float mapping: 24 bits, rounded above 1/2 (where
+ * (2m+1)·2^-25 needs 25 significant bits) and clamped to 0x1.fffffep-1f so
+ * that u is never 0 or 1 (METHOD §7). */
 #define u01 polmc_u01
 #endif
 typedef CAT(long, VW) longv;
@@ -230,8 +229,8 @@ typedef float4 real4;
 
 typedef struct {
     real x[3], l[3], e[3];
-    real4 S;     /* Stokes vector (I, Q, U, V) relative to e (SPEC §2) */
-    real w;      /* the scalar companion weight (SPEC §6) */
+    real4 S;     /* Stokes vector (I, Q, U, V) relative to e (METHOD §2) */
+    real w;      /* the scalar companion weight (METHOD §6) */
 } photon;
 
 /* ---- small helpers (mirroring host/vec3.h and host/mueller.c) ---------------- */
@@ -257,7 +256,7 @@ static inline void any_perpendicular(const real *l, real *e)
     scale3(e, (real)1 / sqrt(dot3(e, e)));
 }
 
-/* Cosine-distributed direction about ±e_k (SPEC §7). */
+/* Cosine-distributed direction about ±e_k (METHOD §7). */
 /* The azimuth's cosine and sine are cospi/sinpi of 2u, whose argument
  * reduction is exact (sincos(2πu) needs a general reduction, and 2π·u is
  * rounded first); the components are written by selection rather than by
@@ -296,7 +295,7 @@ static inline fblock specular_block(int f, real cos_i SC_DECL)
 
 /* Stokes vectors of the transported photon are real4 (float4, or double4
  * with POLMC_DOUBLE) and the reflection acts on them as a 4×4 Mueller
- * matrix, rows r[0..3] (SPEC §2–3).  The image chains (the hot loop) keep
+ * matrix, rows r[0..3] (METHOD §2–3).  The image chains (the hot loop) keep
  * only the three distinct numbers of the Fresnel block and (I, Q, U) per
  * detector lane; see image_chains(). */
 typedef struct { real4 r[4]; } mueller4;
@@ -306,7 +305,7 @@ static inline real4 mueller_apply(const mueller4 *M, real4 S)
     return (real4)(dot(M->r[0], S), dot(M->r[1], S), dot(M->r[2], S), dot(M->r[3], S));
 }
 
-/* R(φ) of SPEC §2 for the turn of the reference vector from e to e2 about
+/* R(φ) of METHOD §2 for the turn of the reference vector from e to e2 about
  * l, without trigonometry: c = e·e2, s = (e×e2)·l, normalised by c²+s². */
 static inline mueller4 rotation_mueller(const real *e, const real *e2, const real *l)
 {
@@ -323,7 +322,7 @@ static inline mueller4 rotation_mueller(const real *e, const real *e2, const rea
     return R;
 }
 
-/* M_F of SPEC §3.2 (or its normalised form, §3.3) in the p → p' frame. */
+/* M_F of METHOD §3.2 (or its normalised form, §3.3) in the p → p' frame. */
 static inline mueller4 fresnel_mueller(fblock F)
 {
     mueller4 M;
@@ -1376,7 +1375,7 @@ typedef CAT(ulong, HW) ulongh;
 #define MASK_I(m) (m)
 #endif
 
-/* Random123's philox4x32-10 (polmc_rng_block's layout, SPEC §7) in every lane:
+/* Random123's philox4x32-10 (polmc_rng_block's layout, METHOD §7) in every lane:
  * counter (h_lo, h_hi, block, 0), key (seed_lo, seed_hi). */
 static inline void philox_h(uinth c0, uinth c1, uinth c2, ulong seed, uinth out[4])
 {

@@ -29,7 +29,7 @@ int main(void)
     philox4x32_key_t k = { { 0x89abcdefu, 0x01234567u } };
     philox4x32_ctr_t want = philox4x32(c, k), got = polmc_rng_block(seed, hist, 7);
     CHECK(want.v[0] == got.v[0] && want.v[1] == got.v[1] && want.v[2] == got.v[2] &&
-          want.v[3] == got.v[3], "polmc_rng_block does not follow the SPEC §7 layout");
+          want.v[3] == got.v[3], "polmc_rng_block does not follow the METHOD §7 layout");
 
     /* u = ((x >> 8) + 0.5)·2^-24: the extremes stay strictly inside (0,1). */
     CHECK(polmc_u01(0) == 0.5 / 16777216.0, "u(0) = %.17g", polmc_u01(0));
