@@ -150,13 +150,22 @@ grid=$work/grid4096.json
 "$src/bench/grid_scene.sh" 4096 > "$grid"
 
 seen=
-for scene in builtin grid4096; do
+# builtin and grid4096 in every kind and precision; then the feature
+# variants the host generates besides (specialised, float): a room without
+# specular faces as a CPU device builds it (the walk with histories as
+# lanes), the near-wall remedy, the black source disk with the
+# deterministic series
+for scene in builtin grid4096 a0cpu near black; do
     for kind in specialised generic; do
         for prec in float double; do
+            case $scene in builtin|grid4096) ;; *) [ "$kind$prec" = specialisedfloat ] || continue ;; esac
             tag=$scene-$kind-$prec
             label="$scene,$kind,$prec"
             set --
             [ "$scene" = grid4096 ] && set -- "$grid"
+            [ "$scene" = a0cpu ] && set -- --set materials.paper.specular_fraction=0 --device-type cpu
+            [ "$scene" = near ] && set -- --set estimator.near_wall_radius=0.15
+            [ "$scene" = black ] && set -- --set source.absorbing=true --set estimator.image_series='"deterministic"'
             [ "$kind" = generic ] && set -- "$@" --generic
             set -- "$@" --precision "$prec" --constant-limit "$limit"
             cl=$work/$tag.cl
