@@ -499,6 +499,7 @@ struct polmc_cl {
     int gpu;                      /* CL_DEVICE_TYPE_GPU */
     int fused;                    /* trace and score in one pass (one detector chunk) */
     int lanes, hw;                /* the fused walk with hw histories as vector lanes */
+    int wg_reduce;                /* exact sums reduced per work group (local memory) */
     cl_kernel klanes;
     int no_chain_skip;            /* POLMC_CL_NO_CHAIN_SKIP: keep the zero image chains */
     size_t rec_budget;            /* bytes for the record buffers */
@@ -717,7 +718,7 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
                   "#define POLMC_SQ_XLIM_VALUE 0x1p%d\n#define POLMC_SQ_FINE_LIM 0x1p%d\n",
               d, e->generic, e->vw, xlim, xlim - 64, e->sq_fine - 64);
     if (e->det_constant) sb_printf(&b, "#define DET_SPACE __constant\n");
-    sb_printf(&b, "#define POLMC_REC_SOA %d\n", e->gpu);
+    sb_printf(&b, "#define POLMC_REC_SOA %d\n#define POLMC_WG_REDUCE %d\n", e->gpu, e->wg_reduce);
     if (e->lanes) sb_printf(&b, "#define HW %d\n", e->hw);
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
@@ -1021,6 +1022,11 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     e->lanes = e->fused && !e->generic && !gpu && !polmc_scene_has_specular(s) && !s->source.absorbing &&
                s->near_wall_radius == 0 && e->nchunk == 1 && !(lv && !strcmp(lv, "0"));
     e->hw = e->lanes ? (e->dbl ? 8 : 16) : 1;
+    /* Exact sums reduced per work group in local memory on a GPU (many
+     * work-items, few histories each); per work-item on a CPU, where a
+     * work-item takes many histories.  POLMC_CL_WG_REDUCE=0|1 overrides. */
+    const char *wr = getenv("POLMC_CL_WG_REDUCE");
+    e->wg_reduce = wr ? strcmp(wr, "0") != 0 : gpu;
     e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
     if (e->xlim > XLIM) e->xlim = XLIM;
     /* POLMC_CL_TEST_SQ_FINE lowers the squares' fine range, so that a test
@@ -1190,6 +1196,9 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     cl_uint chpw = hpw, ccap = e->cap, cnchunk = (cl_uint)e->nchunk;
     cl_long cmax = e->max_events;
     size_t M = sizeof(cl_mem);
+    /* the work-group reduction's local memory: 2·WG_SLOTS (16) words per
+     * work-item (kernel: wg_flush) */
+    size_t lbytes = e->local * 2 * 16 * sizeof(cl_ulong);
     if (e->lanes) {
         /* groups of hw histories per work-item: as many as leave every
          * compute unit a few work groups (each work-item flushes once) */
@@ -1209,9 +1218,9 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     if (e->fused) {
         cl_uint from_list = 0;
         const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
-                            &cseed, &cfirst, &ccount, &chpw, &cmax, &from_list };
-        size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4 };
-        if (set_args(e->khist, "polmc_histories", 14, z, v, err, errlen)) return -1;
+                            &cseed, &cfirst, &ccount, &chpw, &cmax, &from_list, NULL };
+        size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
+        if (set_args(e->khist, "polmc_histories", 15, z, v, err, errlen)) return -1;
         uint64_t items = (n + hpw - 1) / hpw;
         size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
@@ -1222,9 +1231,9 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     }
     {
         const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->SC, &e->REC, &e->TAG, &e->NREC,
-                            &e->OVF, &cseed, &cfirst, &ccount, &chpw, &cmax, &ccap, &cnh, &cnchunk };
-        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, 8, 4 };
-        if (set_args(e->ktrace, "polmc_trace", 17, z, v, err, errlen)) return -1;
+                            &e->OVF, &cseed, &cfirst, &ccount, &chpw, &cmax, &ccap, &cnh, &cnchunk, NULL };
+        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, 8, 4, lbytes };
+        if (set_args(e->ktrace, "polmc_trace", 18, z, v, err, errlen)) return -1;
         uint64_t items = (n + hpw - 1) / hpw;
         size_t gsz = (size_t)((items + e->local - 1) / e->local * e->local), lsz = e->local;
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->ktrace, 1, NULL, &gsz, &lsz, 0, NULL, NULL),
@@ -1242,9 +1251,9 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
         if (hps > 0xffffffffu) hps = 0xffffffffu;
         cl_uint chps = (cl_uint)hps;
         const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG,
-                            &e->NREC, &e->TT, &cseed, &cfirst, &ccount, &chps, &ccap, &cnh };
-        size_t z[] = { M, M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8 };
-        if (set_args(e->kscore, "polmc_score", 16, z, v, err, errlen)) return -1;
+                            &e->NREC, &e->TT, &cseed, &cfirst, &ccount, &chps, &ccap, &cnh, NULL };
+        size_t z[] = { M, M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8, lbytes };
+        if (set_args(e->kscore, "polmc_score", 17, z, v, err, errlen)) return -1;
         uint64_t items = (n + hps - 1) / hps;
         size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
@@ -1259,9 +1268,9 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
         cl_ulong novf = cnt[2];
         cl_uint h1 = 1, from_list = 1;
         const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
-                            &cseed, &cfirst, &novf, &h1, &cmax, &from_list };
-        size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4 };
-        if (set_args(e->khist, "polmc_histories", 14, z, v, err, errlen)) return -1;
+                            &cseed, &cfirst, &novf, &h1, &cmax, &from_list, NULL };
+        size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
+        if (set_args(e->khist, "polmc_histories", 15, z, v, err, errlen)) return -1;
         size_t gsz[2] = { (size_t)((novf + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),

@@ -1151,7 +1151,37 @@ static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *ba
     }
 }
 
-static inline void dacc_flush(__global ulong *acc, const dacc *A, int chunk SC_DECL)
+#define WG_SLOTS 16   /* slots per reduction: L holds 2·WG_SLOTS words per work-item */
+
+/* Work-group reduction (POLMC_WG_REDUCE, on GPUs): the 128-bit values of
+ * nv <= WG_SLOTS slots (one per lane) of every work-item of the group are
+ * added in local memory L (2·nv·local_size words) and flushed with one atomic add per slot
+ * and group — instead of one per slot and work-item.  Integer addition, so
+ * the tallies are bitwise those of the per-work-item flush (tested).  Every
+ * work-item of the group must call it (it has barriers). */
+static inline void wg_flush(__global ulong *const *dst, const ulong *lo, const long *hi, int nv,
+                            __local ulong *L)
+{
+    const int lid = (int)get_local_id(0), n = (int)get_local_size(0);
+    for (int k = 0; k < nv; k++) {
+        L[2 * (lid * nv + k)] = lo[k];
+        L[2 * (lid * nv + k) + 1] = (ulong)hi[k];
+    }
+    barrier(CLK_LOCAL_MEM_FENCE);
+    for (int k = lid; k < nv; k += n) {
+        ulong slo = 0;
+        long shi = 0;
+        for (int i = 0; i < n; i++) {
+            ulong nl = slo + L[2 * (i * nv + k)];
+            shi += (long)L[2 * (i * nv + k) + 1] + (nl < slo ? 1 : 0);
+            slo = nl;
+        }
+        if (dst[k]) atomic_add128(dst[k], slo, shi);
+    }
+    barrier(CLK_LOCAL_MEM_FENCE);
+}
+
+static inline void dacc_flush(__global ulong *acc, const dacc *A, int chunk, __local ulong *L SC_DECL)
 {
     for (int s = 0; s < DSLOTS; s++) {
         /* the channel of slot s (-1: the squared difference); slots of
@@ -1166,10 +1196,36 @@ static inline void dacc_flush(__global ulong *acc, const dacc *A, int chunk SC_D
         long hi[VW];
         VSTORE(A->lo[s], 0, lo);
         VSTORE(A->hi[s], 0, hi);
+#if POLMC_WG_REDUCE
+        __global ulong *dst[VW];
+        for (int l = 0; l < VW; l++)
+            dst[l] = chunk * VW + l < NDET ? acc + 2 * ((chunk * DSLOTS + s) * VW + l) : (__global ulong *)0;
+        wg_flush(dst, lo, hi, VW, L);
+#else
+        (void)L;
         for (int l = 0; l < VW; l++)
             if (chunk * VW + l < NDET)
                 atomic_add128(acc + 2 * ((chunk * DSLOTS + s) * VW + l), lo[l], hi[l]);
+#endif
     }
+}
+
+/* The face and global slots' flush (per work-item, or per group). */
+static inline void fg_flush(__global ulong *acc, int fgbase, const ulong *flo, const long *fhi,
+                            __local ulong *L)
+{
+#if POLMC_WG_REDUCE
+    /* in groups of at most WG_SLOTS slots (the size of L) */
+    for (int c0 = 0; c0 < 2 * FG_NCHAN; c0 += WG_SLOTS) {
+        int nv = min(WG_SLOTS, 2 * FG_NCHAN - c0);
+        __global ulong *dst[WG_SLOTS];
+        for (int k = 0; k < nv; k++) dst[k] = acc + 2 * (fgbase + c0 + k);
+        wg_flush(dst, flo + c0, fhi + c0, nv, L);
+    }
+#else
+    (void)L;
+    for (int c = 0; c < 2 * FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+#endif
 }
 
 static inline void dacc_init(dacc *A, realv *sc, __global const real *SC, int chunk)
@@ -1211,10 +1267,11 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
                           __constant int *IP, __global const real *SC, __global real *REC,
                           __global uint *TAG, __global uint *NREC, __global uint *OVF, ulong seed,
                           ulong first, ulong count, uint hpw, long maxev, uint cap, ulong nh,
-                          uint nchunk)
+                          uint nchunk, __local ulong *L)
 {
-    const ulong begin = (ulong)get_global_id(0) * hpw;
-    if (begin >= count) return;
+    /* no early return: with POLMC_WG_REDUCE every work-item reaches the
+     * group's barriers (an idle one adds zeros) */
+    const ulong begin = min((ulong)get_global_id(0) * hpw, count);
     const ulong end = min(begin + hpw, count);
 #if !POLMC_GENERIC
     (void)P, (void)IP;
@@ -1235,7 +1292,7 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
         capped += (uint)x.capped;
         fg_add(flo, fhi, &x, SC, fgbase, &bad);
     }
-    for (int c = 0; c < 2 * FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    fg_flush(acc, fgbase, flo, fhi, L);
     if (bad) atomic_add(&cnt[0], bad);
     if (capped) atomic_add(&cnt[1], capped);
 }
@@ -1247,11 +1304,10 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
                           __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                           __global const real *REC, __global const uint *TAG,
                           __global const uint *NREC, __constant uint *TT, ulong seed, ulong first,
-                          ulong count, uint hps, uint cap, ulong nh)
+                          ulong count, uint hps, uint cap, ulong nh, __local ulong *L)
 {
     const int chunk = (int)get_global_id(1);
-    const ulong begin = (ulong)get_global_id(0) * hps;
-    if (begin >= count) return;
+    const ulong begin = min((ulong)get_global_id(0) * hps, count);   /* no early return: see polmc_trace */
     const ulong end = min(begin + hps, count);
 #if !POLMC_GENERIC
     (void)P, (void)IP;
@@ -1275,7 +1331,7 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
         totals(&x);
         dacc_add(&A, &x, sc, &bad);
     }
-    dacc_flush(acc, &A, chunk SC_PASS);
+    dacc_flush(acc, &A, chunk, L SC_PASS);
     if (bad) atomic_add(&cnt[0], bad);
 }
 
@@ -1290,11 +1346,10 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
 __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constant real *P,
                               __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                               __global const uint *OVF, __constant uint *TT, ulong seed, ulong first,
-                              ulong n, uint hpw, long maxev, uint from_list)
+                              ulong n, uint hpw, long maxev, uint from_list, __local ulong *L)
 {
     const int chunk = (int)get_global_id(1);
-    const ulong begin = (ulong)get_global_id(0) * hpw;
-    if (begin >= n) return;
+    const ulong begin = min((ulong)get_global_id(0) * hpw, n);   /* no early return: see polmc_trace */
     const ulong end = min(begin + hpw, n);
 #if !POLMC_GENERIC
     (void)P, (void)IP;
@@ -1323,9 +1378,10 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constan
             fg_add(flo, fhi, &xf, SC, fgbase, &bad);
         }
     }
-    dacc_flush(acc, &A, chunk SC_PASS);
-    if (do_fg)
-        for (int c = 0; c < 2 * FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    dacc_flush(acc, &A, chunk, L SC_PASS);
+    /* chunk 0 of the walk of launch histories tallies the face and global
+     * slots (uniform over a work group: a group lies in one chunk) */
+    if (!from_list && chunk == 0) fg_flush(acc, fgbase, flo, fhi, L);
     if (bad) atomic_add(&cnt[0], bad);
     if (capped && chunk == 0) atomic_add(&cnt[1], capped);   /* every chunk traces the same histories */
 }

@@ -6,8 +6,10 @@
  * tallies must be bitwise identical: whatever the path, the record capacity
  * (1 record: every history but the shortest takes the fused fallback), and
  * with the zero image chains (chains through a face with a = 0) left out or
- * computed.  Then the records path against the reference, history by history
- * (every channel to 1e-4 relative, as test_opencl_history), at 1, 9, 1024
+ * computed, and with the exact sums reduced per work group in local memory
+ * (the GPU default) or flushed per work-item.  Then the records path against
+ * the reference, history by history (every channel to 1e-4 relative, as
+ * test_opencl_history), at 1, 9, 1024
  * and 4096 detectors.  And, for scenes without specular faces, the walk with
  * histories as vector lanes (polmc_lanes) against the scalar walk and the
  * records, float and double.  Deterministic: no chance failures.  Exit 77 (skip)
@@ -35,7 +37,7 @@ static int run_with(const polmc_scene *s, const char *const *env, uint64_t n, po
                     const polmc_cl_options *o)
 {
     static const char *knobs[] = { "POLMC_CL_PATH", "POLMC_CL_RECORD_CAP", "POLMC_CL_NO_CHAIN_SKIP",
-                                   "POLMC_CL_DET_GLOBAL", "POLMC_CL_LANES", NULL };
+                                   "POLMC_CL_DET_GLOBAL", "POLMC_CL_LANES", "POLMC_CL_WG_REDUCE", NULL };
     for (int i = 0; knobs[i]; i++) unsetenv(knobs[i]);
     for (int i = 0; env && env[i]; i += 2) setenv(env[i], env[i + 1], 1);
     char err[1024];
@@ -106,15 +108,20 @@ static void paths_agree(const char *label, const polmc_scene *s, uint64_t n)
     const char *v_cap1[] = { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", "1", NULL };
     const char *v_cap3[] = { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", "3", NULL };
     const char *v_noskip[] = { "POLMC_CL_NO_CHAIN_SKIP", "1", "POLMC_CL_DET_GLOBAL", "1", NULL };
-    const char *const *vs[] = { v_default, v_fused, v_records, v_cap1, v_cap3, v_noskip };
+    const char *v_wg_rec[] = { "POLMC_CL_WG_REDUCE", "1", "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP",
+                               "3", NULL };
+    const char *v_wg_fused[] = { "POLMC_CL_WG_REDUCE", "1", "POLMC_CL_PATH", "fused", NULL };
+    const char *const *vs[] = { v_default, v_fused, v_records, v_cap1, v_cap3, v_noskip, v_wg_rec, v_wg_fused };
     const char *names[] = { "default", "fused", "records", "records, capacity 1", "records, capacity 3",
-                            "zero chains computed, detectors in global memory" };
-    polmc_tally t[6];
-    for (int i = 0; i < 6; i++) {
+                            "zero chains computed, detectors in global memory",
+                            "records, capacity 3, work-group reduction", "fused, work-group reduction" };
+    enum { NV = 8 };
+    polmc_tally t[NV];
+    for (int i = 0; i < NV; i++) {
         polmc_tally_init(&t[i], s->ndet);
         run_with(s, vs[i], n, &t[i], NULL);
     }
-    for (int i = 1; i < 6; i++) {
+    for (int i = 1; i < NV; i++) {
         int eq = same_tally(&t[0], &t[i]);
         CHECK(eq, "%s: %s differs from the default run (E_pol det 0: %.17g vs %.17g)", label, names[i],
               t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)], t[i].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
@@ -122,9 +129,9 @@ static void paths_agree(const char *label, const polmc_scene *s, uint64_t n)
     double img = 0;
     for (int d = 0; d < s->ndet; d++) img += t[0].sum[polmc_chan_det(d, POLMC_D_IMG_POL)];
     printf("%s: %d detectors, %llu histories: default, fused, records, capacity 1 and 3, zero chains "
-           "computed: compared bitwise (image sum %.6g)\n",
+           "computed, work-group reduction: compared bitwise (image sum %.6g)\n",
            label, s->ndet, (unsigned long long)n, img);
-    for (int i = 0; i < 6; i++) polmc_tally_free(&t[i]);
+    for (int i = 0; i < NV; i++) polmc_tally_free(&t[i]);
 }
 
 static double rel(double a, double b)
