@@ -42,8 +42,9 @@ static const char *usage =
     "                             --time-limit: no limit unless given)\n"
     "  --seed S                   random stream (default 1)\n"
     "  --set PATH=VALUE           override a scene value, e.g. materials.paper.specular_fraction=0.3\n"
-    "  --json FILE, --csv FILE    write results\n"
-    "  --convergence FILE         CSV log of estimates and errors at increasing N\n"
+    "  --json FILE, --csv FILE    write results ('-': standard output; the table then goes\n"
+    "                             to stderr)\n"
+    "  --convergence FILE         CSV log of estimates and errors at increasing N ('-': stdout)\n"
     "  --target-rse R             stop when every detector's relative SE <= R\n"
     "  --time-limit SECONDS       stop after this time (within one batch)\n"
     "  --device D                 OpenCL device: index or name substring\n"
@@ -158,6 +159,8 @@ typedef struct {
     int quiet;
 } run_args;
 
+static int is_stdout(const char *path) { return path && !strcmp(path, "-"); }
+
 static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t n)
 {
     memset(a, 0, sizeof *a);
@@ -203,6 +206,17 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         snprintf(err, n, "--photons: %llu is absurd (at most 1e14); use --target-rse or --time-limit",
                  (unsigned long long)a->photons);
         return -1;
+    }
+    {
+        const char *names[3] = { "--json", "--csv", "--convergence" };
+        const char *paths[3] = { a->json, a->csv, a->convergence };
+        for (int i = 0; i < 3; i++)
+            for (int k = 0; k < i; k++)
+                if (is_stdout(paths[i]) && is_stdout(paths[k])) {
+                    snprintf(err, n, "%s: '-' (standard output) is already taken by %s", names[i],
+                             names[k]);
+                    return -1;
+                }
     }
     if (a->engine && strcmp(a->engine, "reference") && strcmp(a->engine, "opencl")) {
         snprintf(err, n, "--engine: '%s' is not one of reference, opencl", a->engine);
@@ -262,25 +276,9 @@ static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_re
     return 0;
 }
 
-/* Output paths are checked before the run, so an hour of work is not lost to a typo. */
-static int check_writable(const char *path, char *err, size_t n)
+static int uses_stdout(const run_args *a)
 {
-    if (!path) return 0;
-    struct stat st;
-    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
-        snprintf(err, n, "%s: cannot write: %s", path, strerror(EISDIR));
-        return -1;
-    }
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        snprintf(err, n, "%s: cannot write: %s", path, strerror(errno));
-        return -1;
-    }
-    fclose(f);
-    remove(tmp);
-    return 0;
+    return is_stdout(a->json) || is_stdout(a->csv) || is_stdout(a->convergence);
 }
 
 static int cmd_run(int argc, char **argv)
@@ -300,11 +298,15 @@ static int cmd_run(int argc, char **argv)
     FILE *conv = NULL;
     polmc_cl *cl = NULL;
     warn_cost(&s, a.engine && !strcmp(a.engine, "reference"));
-    if (check_writable(a.json, err, sizeof err) || check_writable(a.csv, err, sizeof err)) {
+    /* Output paths are checked before the run, so an hour of work is not lost to a typo. */
+    if (polmc_check_output_path(a.json, err, sizeof err) ||
+        polmc_check_output_path(a.csv, err, sizeof err)) {
         rc = fail(EXIT_INPUT, err);
         goto done;
     }
-    if (a.convergence && !(conv = fopen(a.convergence, "w"))) {
+    if (a.convergence && !strcmp(a.convergence, "-")) {
+        conv = stdout;
+    } else if (a.convergence && !(conv = fopen(a.convergence, "w"))) {
         snprintf(err, sizeof err, "%s: cannot write: %s", a.convergence, strerror(errno));
         rc = fail(EXIT_INPUT, err);
         goto done;
@@ -337,7 +339,8 @@ static int cmd_run(int argc, char **argv)
         rc = fail(EXIT_RUN, err);
         goto done;
     }
-    if (!a.quiet) polmc_report_table(stdout, &s, &r);
+    /* With an output on standard output ("-"), the table goes to stderr. */
+    if (!a.quiet) polmc_report_table(uses_stdout(&a) ? stderr : stdout, &s, &r);
     polmc_report_warnings(stderr, &s, &r);
     rc = write_outputs(&a, &s, &r, tree);
     if (rc == 0 && r.partial) {
@@ -350,7 +353,7 @@ static int cmd_run(int argc, char **argv)
                 (unsigned long long)r.truncated_histories);
     polmc_results_free(&r);
 done:
-    if (conv) fclose(conv);
+    if (conv && conv != stdout) fclose(conv);
     if (cl) polmc_cl_free(cl);
     polmc_scene_free(&s);
     cJSON_Delete(tree);

@@ -23,8 +23,15 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
 /* One CSV row per detector. */
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r);
 
-/* Writes text to path via path.tmp + rename; 0 on success, else a message in err. */
+/* Writes text to an output path; 0 on success, else a message in err.
+ * "-" is standard output; a path that exists and is not a regular file (a
+ * device, a FIFO, a symlink to one) is written in place; otherwise the file
+ * (a symlink's resolved target, so that the link stays a link) is replaced
+ * atomically: written to FILE.tmp next to it, flushed, renamed onto it. */
 int polmc_write_file_atomic(const char *path, const char *text, char *err, size_t errlen);
+
+/* Before a run: can path be written as above?  0, or −1 with a message. */
+int polmc_check_output_path(const char *path, char *err, size_t errlen);
 
 /* 1/(RSE²·T) of E_pol at detector d; 0 when undefined. */
 double polmc_figure_of_merit(const polmc_det_result *d, double seconds);

@@ -20,6 +20,12 @@ add_test(NAME cli_image_series
   COMMAND bash ${POLMC_CLI}/series.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
 set_tests_properties(cli_image_series PROPERTIES TIMEOUT 120)
 
+# What a run writes and where (issue 11): "-" as standard output, FIFOs,
+# symlinks, units, version, per-command help, the effective defaults
+add_test(NAME cli_output
+  COMMAND bash ${POLMC_CLI}/output.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
+set_tests_properties(cli_output PROPERTIES TIMEOUT 120)
+
 # --seed: 64-bit integers exactly (2^53 + 1 is its own stream), bad seeds refused
 add_test(NAME cli_seed COMMAND bash ${POLMC_CLI}/seed.sh $<TARGET_FILE:polmc>)
 set_tests_properties(cli_seed PROPERTIES TIMEOUT 60)

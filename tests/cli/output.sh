@@ -1,0 +1,49 @@
+#!/bin/bash
+# What a run writes, and where (issue 11):
+#   output.sh POLMC JSON_CHECK
+# "-" is standard output for --json, --csv and --convergence (and then the
+# table goes to stderr); a FIFO is written in place; a symlink to a regular
+# file stays a symlink and its target is replaced.  All in a scratch folder.
+set -u
+polmc=$(realpath "$1")
+json_check=$(realpath "$2")
+[ -x "$polmc" ] && [ -x "$json_check" ] || { echo "usage: $0 POLMC JSON_CHECK"; exit 2; }
+. "$(dirname "$(realpath "$0")")/lib.sh"
+ref=(run --engine reference --photons 200)
+
+# ---- item 1: "-" is standard output; FIFOs and symlinks -----------------------
+n=$((n + 1))
+"$polmc" "${ref[@]}" --json - >j.out 2>j.err || fail "--json -: exit $?"
+"$json_check" j.out photons=200 'detectors#=9' || fail "--json -: stdout is not the JSON alone: $(head -c 200 j.out)"
+grep -q "E polarized" j.err || fail "--json -: the table is not on stderr"
+[ ! -e ./- ] || fail "--json - created a file named '-'"
+n=$((n + 1))
+"$polmc" "${ref[@]}" --csv - >c.out 2>c.err || fail "--csv -: exit $?"
+grep -q '^detector,' c.out || fail "--csv -: no CSV header on stdout"
+grep -q "E polarized" c.out && fail "--csv -: the table is on stdout"
+[ ! -e ./- ] || fail "--csv - created a file named '-'"
+n=$((n + 1))
+"$polmc" "${ref[@]}" --quiet --convergence - >v.out 2>/dev/null || fail "--convergence -: exit $?"
+grep -q '^histories,seconds,detector' v.out || fail "--convergence -: no log on stdout"
+[ ! -e ./- ] || fail "--convergence - created a file named '-'"
+expect 2 "--csv: '-' (standard output) is already taken by --json" -- "${ref[@]}" --json - --csv -
+n=$((n + 1))
+mkfifo fifo
+cat fifo >fifo.out &
+reader=$!
+"$polmc" "${ref[@]}" --quiet --json fifo 2>fifo.err || fail "--json FIFO: exit $?: $(cat fifo.err)"
+wait "$reader"
+[ -p fifo ] || fail "--json FIFO: the FIFO was replaced"
+"$json_check" fifo.out photons=200 || fail "--json FIFO: the reader got no valid JSON"
+[ ! -e fifo.tmp ] || fail "--json FIFO: left fifo.tmp"
+n=$((n + 1))
+mkdir target
+echo old >target/real.json
+ln -s target/real.json link.json
+"$polmc" "${ref[@]}" --quiet --json link.json 2>l.err || fail "--json SYMLINK: exit $?: $(cat l.err)"
+[ -L link.json ] || fail "--json SYMLINK: the symlink was replaced by a regular file"
+"$json_check" target/real.json photons=200 || fail "--json SYMLINK: the target was not updated"
+[ -z "$(ls target | grep '\.tmp$')" ] && [ ! -e link.json.tmp ] || fail "--json SYMLINK: temporary left"
+
+echo "output: $n cases, $failed failed"
+[ "$failed" -eq 0 ]
