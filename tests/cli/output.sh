@@ -29,10 +29,11 @@ grep -q '^histories,seconds,detector' v.out || fail "--convergence -: no log on 
 expect 2 "--csv: '-' (standard output) is already taken by --json" -- "${ref[@]}" --json - --csv -
 n=$((n + 1))
 mkfifo fifo
-cat fifo >fifo.out &
+timeout 20 cat fifo >fifo.out &
 reader=$!
 "$polmc" "${ref[@]}" --quiet --json fifo 2>fifo.err || fail "--json FIFO: exit $?: $(cat fifo.err)"
-wait "$reader"
+# replaced by a file, nobody writes the FIFO: do not wait for the reader
+if [ -p fifo ]; then wait "$reader"; else kill "$reader" 2>/dev/null; wait "$reader" 2>/dev/null; fi
 [ -p fifo ] || fail "--json FIFO: the FIFO was replaced"
 "$json_check" fifo.out photons=200 || fail "--json FIFO: the reader got no valid JSON"
 [ ! -e fifo.tmp ] || fail "--json FIFO: left fifo.tmp"
