@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(polmc C)
+project(polmc VERSION 0.1.0 LANGUAGES C)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -43,6 +43,21 @@ add_library(polmc_core STATIC
   host/report.c
 )
 target_include_directories(polmc_core PUBLIC include host ${RANDOM123_INCLUDE_DIR})
+# `polmc --version` and the run JSON: the version and the commit it was built
+# from (git describe at configure time; "unknown" outside a git checkout)
+set(POLMC_COMMIT "unknown")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+    OUTPUT_VARIABLE polmc_describe OUTPUT_STRIP_TRAILING_WHITESPACE
+    RESULT_VARIABLE polmc_describe_rc ERROR_QUIET)
+  if(polmc_describe_rc EQUAL 0 AND polmc_describe)
+    set(POLMC_COMMIT "${polmc_describe}")
+  endif()
+endif()
+target_compile_definitions(polmc_core PUBLIC POLMC_VERSION="${PROJECT_VERSION}"
+                                             POLMC_COMMIT="${POLMC_COMMIT}")
 target_link_libraries(polmc_core PUBLIC PkgConfig::CJSON m)
 
 # ---- OpenCL engine (kernels embedded at build time) -------------------------

@@ -35,7 +35,7 @@ static const char *usage =
     "                                          analog estimator on floor disks of radius R beside\n"
     "                                          the local estimate averaged over them (reference engine)\n"
     "       polmc devices                      list OpenCL platforms and devices\n"
-    "       polmc --help\n"
+    "       polmc --help, polmc --version, polmc COMMAND --help\n"
     "run options:\n"
     "  --engine reference|opencl  (default: opencl)\n"
     "  --photons N                histories (default 100000; with --target-rse or\n"
@@ -52,6 +52,23 @@ static const char *usage =
     "  --precision float|double   OpenCL arithmetic (double needs cl_khr_fp64)\n"
     "  --quiet                    no table on stdout\n"
     "Without SCENE.json the built-in scene (the paper's room) is used.\n";
+
+static const char *usage_scene =
+    "usage: polmc scene [SCENE.json] [--set PATH=VALUE]...\n"
+    "  prints the scene as JSON with every default filled in (the scene a run uses);\n"
+    "  without SCENE.json the built-in scene (the paper's room)\n";
+
+static const char *usage_check =
+    "usage: polmc check [SCENE.json] [options]\n"
+    "  runs the OpenCL engine and the reference on the same histories and compares\n"
+    "  them history by history; exit 1 if they disagree, 3 without an OpenCL device\n"
+    "  --photons N                histories (default 10000, at most 1e8)\n"
+    "  --seed S                   random stream (default 1)\n"
+    "  --set PATH=VALUE           override a scene value\n"
+    "  --device D                 OpenCL device: index or name substring\n"
+    "  --generic                  the unspecialised kernel\n"
+    "  --precision float|double   OpenCL arithmetic\n"
+    "  --tolerance T              relative tolerance (default 1e-4)\n";
 
 static volatile sig_atomic_t stop_requested = 0;
 
@@ -470,6 +487,19 @@ int main(int argc, char **argv)
         fputs(usage, stdout);
         return 0;
     }
+    if (!strcmp(cmd, "--version")) {
+        printf("polmc %s (commit %s)\n", POLMC_VERSION, POLMC_COMMIT);
+        return 0;
+    }
+    /* polmc COMMAND --help (or -h) anywhere after the command: its usage */
+    for (int i = 2; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            if (!strcmp(cmd, "run")) fputs(usage, stdout);
+            else if (!strcmp(cmd, "scene")) fputs(usage_scene, stdout);
+            else if (!strcmp(cmd, "check")) fputs(usage_check, stdout);
+            else break;
+            return 0;
+        }
     if (!strcmp(cmd, "run") && polmc_cmd_analog_requested(argc - 1, argv + 1))
         return polmc_cmd_analog(argc - 1, argv + 1);
     if (!strcmp(cmd, "run")) return cmd_run(argc - 1, argv + 1);

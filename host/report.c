@@ -193,6 +193,8 @@ static cJSON *vec3_json(const double v[3])
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree)
 {
     cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "version", POLMC_VERSION);
+    cJSON_AddStringToObject(j, "commit", POLMC_COMMIT);
     cJSON_AddStringToObject(j, "engine", r->engine);
     cJSON_AddStringToObject(j, "device", r->device);
     cJSON_AddNumberToObject(j, "photons", (double)r->photons);

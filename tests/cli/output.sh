@@ -46,5 +46,19 @@ ln -s target/real.json link.json
 "$json_check" target/real.json photons=200 || fail "--json SYMLINK: the target was not updated"
 [ -z "$(ls target | grep '\.tmp$')" ] && [ ! -e link.json.tmp ] || fail "--json SYMLINK: temporary left"
 
+# ---- item 6: --version, per-command --help, version in the JSON ---------------
+n=$((n + 1))
+"$polmc" --version >ver.out 2>ver.err || fail "polmc --version: exit $?: $(cat ver.err)"
+grep -Eq '^polmc [0-9]+\.[0-9]+\.[0-9]+ \(commit [^)]+\)$' ver.out || fail "polmc --version: $(cat ver.out)"
+for c in run check scene; do
+  n=$((n + 1))
+  "$polmc" $c --help >h.out 2>h.err || fail "polmc $c --help: exit $?: $(cat h.err)"
+  grep -q "usage: polmc $c" h.out || fail "polmc $c --help: no usage of '$c' on stdout: $(head -c 200 h.out)"
+  [ -s h.err ] && fail "polmc $c --help: wrote on stderr: $(cat h.err)"
+done
+n=$((n + 1))
+"$json_check" j.out 'version="'"$(sed 's/^polmc \([^ ]*\) .*/\1/' ver.out)"'"' \
+  'commit="'"$(sed 's/.*(commit \(.*\))$/\1/' ver.out)"'"' || fail "the run JSON lacks version and commit"
+
 echo "output: $n cases, $failed failed"
 [ "$failed" -eq 0 ]
