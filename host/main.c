@@ -255,6 +255,7 @@ static cJSON *load_scene_tree(const char *file, const char *const *sets, int nse
 {
     cJSON *root = file ? polmc_scene_read_file(file, err, n) : polmc_scene_builtin();
     if (!root) return NULL;
+    polmc_scene_fill_defaults(root);   /* so that --set reaches a key left to its default */
     for (int i = 0; i < nsets; i++)
         if (polmc_scene_set(root, sets[i], err, n) != 0) {
             cJSON_Delete(root);
@@ -311,6 +312,7 @@ static int cmd_run(int argc, char **argv)
         return fail(EXIT_INPUT, err);
     }
     polmc_scene_resolve_tail_ratio(&s);   /* "auto": chosen once, read by both engines */
+    polmc_scene_fill_defaults(tree);      /* the JSON's "scene": every default written out */
     int rc = 0;
     FILE *conv = NULL;
     polmc_cl *cl = NULL;
@@ -398,6 +400,7 @@ static int cmd_scene(int argc, char **argv)
     if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
         rc = fail(EXIT_INPUT, err);
     } else {
+        polmc_scene_fill_defaults(tree);   /* again: a --set may have replaced a whole object */
         char *text = cJSON_Print(tree);
         if (text) puts(text);
         free(text);

@@ -727,6 +727,50 @@ cJSON *polmc_scene_builtin(void)
     return cJSON_Parse(builtin_json);
 }
 
+/* ---- the defaults, written out --------------------------------------------------- */
+
+static void add_default(cJSON *obj, const char *key, cJSON *value)
+{
+    if (cJSON_IsObject(obj) && !cJSON_GetObjectItemCaseSensitive(obj, key))
+        cJSON_AddItemToObject(obj, key, value);
+    else
+        cJSON_Delete(value);
+}
+
+void polmc_scene_fill_defaults(cJSON *root)
+{
+    if (!cJSON_IsObject(root)) return;
+    cJSON *m, *d;
+    cJSON *mats = cJSON_GetObjectItemCaseSensitive(root, "materials");
+    if (cJSON_IsObject(mats))
+        cJSON_ArrayForEach(m, mats) {
+            add_default(m, "specular_fraction", cJSON_CreateNumber(0));
+            add_default(m, "ior", cJSON_CreateNumber(1.5));
+            add_default(m, "specular_model", cJSON_CreateString("fresnel"));
+        }
+    cJSON *src = cJSON_GetObjectItemCaseSensitive(root, "source");
+    add_default(src, "flux", cJSON_CreateNumber(1));
+    add_default(src, "absorbing", cJSON_CreateFalse());
+    cJSON *dets = cJSON_GetObjectItemCaseSensitive(root, "detectors");
+    if (cJSON_IsArray(dets)) {
+        int i = 0;
+        cJSON_ArrayForEach(d, dets) {
+            char name[16];
+            snprintf(name, sizeof name, "d%d", ++i);
+            if (cJSON_IsObject(d) && !cJSON_GetObjectItemCaseSensitive(d, "name"))
+                cJSON_AddItemToObject(d, "name", cJSON_CreateString(name));
+        }
+    }
+    add_default(root, "estimator", cJSON_CreateObject());
+    cJSON *est = cJSON_GetObjectItemCaseSensitive(root, "estimator");
+    add_default(est, "image_order", cJSON_CreateNumber(3));
+    add_default(est, "image_series", cJSON_CreateString("stochastic"));
+    add_default(est, "image_tail_ratio", cJSON_CreateString("auto"));
+    add_default(est, "roulette_threshold", cJSON_CreateNumber(1e-3));
+    add_default(est, "max_events", cJSON_CreateNumber(100000));
+    add_default(est, "near_wall_radius", cJSON_CreateNumber(0));
+}
+
 /* ---- reading a file ------------------------------------------------------------ */
 
 /* The whole stream, NUL-terminated; NULL (errno set) on a read error. */

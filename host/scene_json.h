@@ -27,6 +27,14 @@ cJSON *polmc_scene_parse(const char *text, size_t len, const char *name, char *e
  * The path must already exist in the tree; 0 on success. */
 int polmc_scene_set(cJSON *root, const char *assignment, char *err, size_t errlen);
 
+/* Adds every key the tree leaves out with its default value (the
+ * materials' specular_fraction, ior, specular_model; source.flux and
+ * .absorbing; detector names; the whole estimator block), so that what
+ * `polmc scene` prints is the scene a run uses, and --set can reach a key
+ * the file omits.  Keys present are left alone; parts of the wrong type are
+ * skipped (polmc_scene_build reports them). */
+void polmc_scene_fill_defaults(cJSON *root);
+
 /* Validates the tree and fills *out (caller frees with polmc_scene_free); 0 on success. */
 int polmc_scene_build(const cJSON *root, polmc_scene *out, char *err, size_t errlen);
 

@@ -60,5 +60,28 @@ n=$((n + 1))
 "$json_check" j.out 'version="'"$(sed 's/^polmc \([^ ]*\) .*/\1/' ver.out)"'"' \
   'commit="'"$(sed 's/.*(commit \(.*\))$/\1/' ver.out)"'"' || fail "the run JSON lacks version and commit"
 
+# ---- item 7: polmc scene prints every default ---------------------------------
+cat >min.json <<'JSON'
+{"room": {"size": [1, 1, 1]}, "materials": {"p": {"diffuse_reflectance": 0.5}},
+ "faces": {"all": "p"}, "source": {"center": [0.5, 0.5, 1], "radius": 0.05},
+ "detectors": [{"position": [0.5, 0.5, 0], "normal": [0, 0, 1]}]}
+JSON
+n=$((n + 1))
+"$polmc" scene min.json >eff.json 2>eff.err || fail "polmc scene min.json: exit $?: $(cat eff.err)"
+"$json_check" eff.json materials.p.specular_fraction=0 materials.p.ior=1.5 \
+  'materials.p.specular_model="fresnel"' source.flux=1 source.absorbing=false \
+  'detectors[0].name="d1"' estimator.image_order=3 'estimator.image_series="stochastic"' \
+  'estimator.image_tail_ratio="auto"' estimator.roulette_threshold=0.001 \
+  estimator.max_events=100000 estimator.near_wall_radius=0 || fail "polmc scene: defaults not filled in"
+n=$((n + 1))
+"$polmc" scene min.json --set materials.p.ior=2 --set estimator.image_order=1 >eff2.json 2>eff.err ||
+  fail "--set of a key left to its default: $(cat eff.err)"
+"$json_check" eff2.json materials.p.ior=2 estimator.image_order=1 estimator.max_events=100000 ||
+  fail "--set of a default key"
+n=$((n + 1))
+"$polmc" run --engine reference --photons 10 --quiet --json r7.json min.json 2>/dev/null || fail "run min.json"
+"$json_check" r7.json scene.materials.p.ior=1.5 'scene.estimator.image_series="stochastic"' ||
+  fail "the run JSON's scene lacks the defaults"
+
 echo "output: $n cases, $failed failed"
 [ "$failed" -eq 0 ]
