@@ -88,6 +88,15 @@ void polmc_report_warnings(FILE *err, const polmc_scene *s, const polmc_results 
                 K, r->delta_truncation_over_se, s->det[w].name);
 }
 
+static const char *stop_reason_text(const char *reason)
+{
+    if (!strcmp(reason, "histories")) return "histories (the requested count was reached)";
+    if (!strcmp(reason, "target_rse")) return "target_rse (every detector reached --target-rse)";
+    if (!strcmp(reason, "time_limit")) return "time_limit (--time-limit reached)";
+    if (!strcmp(reason, "interrupted")) return "interrupted (a signal; results are partial)";
+    return reason;
+}
+
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
 {
     fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
@@ -141,6 +150,7 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
             (unsigned long long)r->truncated_histories);
     fprintf(out, "time %.3f s, %.4g histories/s\n", r->seconds,
             r->seconds > 0 ? (double)r->photons / r->seconds : 0.0);
+    fprintf(out, "stopped by: %s\n", stop_reason_text(r->stop_reason));
 }
 
 static void add_est(cJSON *o, const char *key, polmc_estimate e)
@@ -204,6 +214,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     snprintf(seed, sizeof seed, "%llu", (unsigned long long)r->seed);
     cJSON_AddRawToObject(j, "seed", seed);
     cJSON_AddBoolToObject(j, "partial", r->partial);
+    cJSON_AddStringToObject(j, "stop_reason", r->stop_reason);
     cJSON_AddNumberToObject(j, "seconds", r->seconds);
     cJSON_AddNumberToObject(j, "histories_per_second",
                             r->seconds > 0 ? (double)r->photons / r->seconds : 0);

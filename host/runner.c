@@ -108,12 +108,13 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
      * image orders) cannot overrun a time limit by a whole min_batch. */
     uint64_t batch = e->min_batch >= 16 ? e->min_batch / 16 : 1;
     int stopped = 0, rc = 0;
+    const char *reason = "histories";
     /* Checkpoints of the log grow geometrically (×1.25) whatever the batch
      * sizes; the final state is always logged. */
     uint64_t next_log = 0, logged = 0;
     double elapsed = 0;
     while (t.histories < c->photons) {
-        if (c->stop_flag && *c->stop_flag) { stopped = 1; break; }
+        if (c->stop_flag && *c->stop_flag) { stopped = 1; reason = "interrupted"; break; }
         uint64_t n = batch;
         if (n > c->photons - t.histories) n = c->photons - t.histories;
         if (e->run(e->ctx, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
@@ -129,9 +130,14 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
          * ≳ 1/sqrt(2N), worse for heavy-tailed scores): the target rule waits
          * for POLMC_TARGET_MIN_HISTORIES before it may stop a run. */
         if (c->target_rse > 0 && t.histories >= POLMC_TARGET_MIN_HISTORIES &&
-            polmc_worst_rse(s, &t) <= c->target_rse)
+            polmc_worst_rse(s, &t) <= c->target_rse) {
+            reason = "target_rse";
             break;
-        if (c->time_limit > 0 && elapsed >= c->time_limit) break;
+        }
+        if (c->time_limit > 0 && elapsed >= c->time_limit) {
+            reason = "time_limit";
+            break;
+        }
         /* Geometric checkpoints (×1.25 per batch), at most max_batch, and
          * at most ~0.25 s of work at the rate measured so far so that a
          * signal or a time limit is honoured promptly; with a time limit the
@@ -162,6 +168,7 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
         r->seed = c->seed;
         r->seconds = seconds;
         r->partial = stopped;
+        snprintf(r->stop_reason, sizeof r->stop_reason, "%s", reason);
     }
     polmc_tally_free(&t);
     return rc;

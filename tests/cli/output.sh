@@ -83,5 +83,16 @@ n=$((n + 1))
 "$json_check" r7.json scene.materials.p.ior=1.5 'scene.estimator.image_series="stochastic"' ||
   fail "the run JSON's scene lacks the defaults"
 
+# ---- item 8: why the run stopped ----------------------------------------------
+n=$((n + 1))
+"$json_check" j.out 'stop_reason="histories"' || fail "stop_reason of a run of N histories"
+grep -q "stopped by: histories" j.err || fail "the table does not say why the run stopped"
+n=$((n + 1))
+"$polmc" run --engine reference --quiet --time-limit 0.2 --json t8.json 2>/dev/null || fail "--time-limit run"
+"$json_check" t8.json 'stop_reason="time_limit"' || fail "stop_reason of a --time-limit run"
+n=$((n + 1))
+"$polmc" run --engine reference --quiet --target-rse 0.2 --json r8.json 2>/dev/null || fail "--target-rse run"
+"$json_check" r8.json 'stop_reason="target_rse"' || fail "stop_reason of a --target-rse run"
+
 echo "output: $n cases, $failed failed"
 [ "$failed" -eq 0 ]

@@ -185,6 +185,9 @@ static void graceful(int sig, const char *tag, double after)
         const cJSON *photons = cJSON_GetObjectItem(root, "photons");
         const cJSON *dets = cJSON_GetObjectItem(root, "detectors");
         CHECK(cJSON_IsTrue(partial), "%s: \"partial\" is not true", tag);
+        const cJSON *why = cJSON_GetObjectItem(root, "stop_reason");
+        CHECK(cJSON_IsString(why) && !strcmp(why->valuestring, "interrupted"),
+              "%s: \"stop_reason\" is not \"interrupted\"", tag);
         CHECK(cJSON_IsNumber(photons) && photons->valuedouble == (double)done,
               "%s: \"photons\" is not the %llu histories completed", tag, done);
         CHECK(cJSON_GetArraySize(dets) == 9, "%s: %d detectors", tag, cJSON_GetArraySize(dets));
