@@ -44,6 +44,7 @@ static const char *usage =
     "  --set PATH=VALUE           override a scene value, e.g. materials.paper.specular_fraction=0.3\n"
     "  --json FILE, --csv FILE    write results ('-': standard output; the table then goes\n"
     "                             to stderr)\n"
+    "  --faces-csv FILE           write the faces (E_avg, absorbed flux) as CSV\n"
     "  --convergence FILE         CSV log of estimates and errors at increasing N ('-': stdout)\n"
     "  --target-rse R             stop when every detector's relative SE <= R\n"
     "  --time-limit SECONDS       stop after this time (within one batch)\n"
@@ -166,7 +167,7 @@ static int parse_pos_double(const char *opt, const char *v, double *out, char *e
 typedef struct {
     const char *scene_file;
     const char *engine;
-    const char *json, *csv, *convergence;
+    const char *json, *csv, *faces_csv, *convergence;
     const char *sets[256];
     int nsets;
     uint64_t photons, seed;
@@ -200,6 +201,7 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         }
         else if (!strcmp(o, "--json")) a->json = v;
         else if (!strcmp(o, "--csv")) a->csv = v;
+        else if (!strcmp(o, "--faces-csv")) a->faces_csv = v;
         else if (!strcmp(o, "--convergence")) a->convergence = v;
         else if (!strcmp(o, "--target-rse")) { if (parse_pos_double(o, v, &a->target_rse, err, n)) return -1; }
         else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
@@ -225,9 +227,9 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         return -1;
     }
     {
-        const char *names[3] = { "--json", "--csv", "--convergence" };
-        const char *paths[3] = { a->json, a->csv, a->convergence };
-        for (int i = 0; i < 3; i++)
+        const char *names[4] = { "--json", "--csv", "--convergence", "--faces-csv" };
+        const char *paths[4] = { a->json, a->csv, a->convergence, a->faces_csv };
+        for (int i = 0; i < 4; i++)
             for (int k = 0; k < i; k++)
                 if (is_stdout(paths[i]) && is_stdout(paths[k])) {
                     snprintf(err, n, "%s: '-' (standard output) is already taken by %s", names[i],
@@ -291,12 +293,20 @@ static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_re
         free(text);
         if (bad) return fail(EXIT_INPUT, err);
     }
+    if (a->faces_csv) {
+        char *text = polmc_report_faces_csv(s, r);
+        int bad = !text || polmc_write_file_atomic(a->faces_csv, text, err, sizeof err) != 0;
+        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->faces_csv);
+        free(text);
+        if (bad) return fail(EXIT_INPUT, err);
+    }
     return 0;
 }
 
 static int uses_stdout(const run_args *a)
 {
-    return is_stdout(a->json) || is_stdout(a->csv) || is_stdout(a->convergence);
+    return is_stdout(a->json) || is_stdout(a->csv) || is_stdout(a->convergence) ||
+           is_stdout(a->faces_csv);
 }
 
 static int cmd_run(int argc, char **argv)
@@ -317,9 +327,11 @@ static int cmd_run(int argc, char **argv)
     FILE *conv = NULL;
     polmc_cl *cl = NULL;
     warn_cost(&s, a.engine && !strcmp(a.engine, "reference"));
+    polmc_scene_warn(stderr, &s);
     /* Output paths are checked before the run, so an hour of work is not lost to a typo. */
     if (polmc_check_output_path(a.json, err, sizeof err) ||
-        polmc_check_output_path(a.csv, err, sizeof err)) {
+        polmc_check_output_path(a.csv, err, sizeof err) ||
+        polmc_check_output_path(a.faces_csv, err, sizeof err)) {
         rc = fail(EXIT_INPUT, err);
         goto done;
     }
@@ -400,6 +412,7 @@ static int cmd_scene(int argc, char **argv)
     if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
         rc = fail(EXIT_INPUT, err);
     } else {
+        polmc_scene_warn(stderr, &s);
         polmc_scene_fill_defaults(tree);   /* again: a --set may have replaced a whole object */
         char *text = cJSON_Print(tree);
         if (text) puts(text);

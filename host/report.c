@@ -18,6 +18,9 @@ double polmc_figure_of_merit(const polmc_det_result *d, double seconds)
     return 1.0 / (rse * rse * seconds);
 }
 
+/* Δ is undefined where E scalar is 0 (a detector that sees nothing). */
+static int delta_defined(const polmc_det_result *o) { return o->E_sca.mean != 0; }
+
 static const char *model_name(const polmc_material *m)
 {
     return m->model == POLMC_FRESNEL_NORMALIZED ? "fresnel-normalized" : "fresnel";
@@ -222,6 +225,15 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddNumberToObject(j, "truncated_histories", (double)r->truncated_histories);
     cJSON_AddNumberToObject(j, "image_order", s->image_order);
     add_series(j, s, r);
+    cJSON *units = cJSON_AddObjectToObject(j, "units");
+    cJSON_AddStringToObject(units, "E", "lx");
+    cJSON_AddStringToObject(units, "rel_diff", "fraction");
+    cJSON_AddStringToObject(units, "flux", "lm");
+    cJSON_AddStringToObject(units, "absorbed", "lm");
+    cJSON_AddStringToObject(units, "length", "m");
+    cJSON_AddStringToObject(units, "seconds", "s");
+    cJSON_AddStringToObject(units, "note", "E in lx and fluxes in lm when source.flux is in lm; "
+                                           "with the default flux 1, per unit of source flux");
     cJSON_AddNumberToObject(j, "flux", s->source.flux);
     add_est(j, "absorbed_total", r->absorbed_total);
     add_est(j, "absorbed_total_sca", r->absorbed_total_sca);
@@ -234,7 +246,12 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         cJSON_AddItemToObject(x, "normal", vec3_json(s->det[d].normal));
         add_est(x, "E_pol", o->E_pol);
         add_est(x, "E_sca", o->E_sca);
-        add_est(x, "rel_diff", o->rel_diff);
+        if (delta_defined(o)) {
+            add_est(x, "rel_diff", o->rel_diff);
+        } else {   /* undefined: E_sca = 0 */
+            cJSON_AddNullToObject(x, "rel_diff");
+            cJSON_AddNullToObject(x, "rel_diff_se");
+        }
         add_est(x, "E_direct", o->direct);
         add_est(x, "E_images", o->images_pol);
         add_est(x, "E_images_sca", o->images_sca);
@@ -261,24 +278,65 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     return j;
 }
 
+/* The run's metadata as '#' comment lines (CSV readers: skip lines that start with '#'). */
+static size_t csv_meta(char *buf, size_t cap, const polmc_scene *s, const polmc_results *r)
+{
+    return (size_t)snprintf(
+        buf, cap,
+        "# polmc %s (commit %s); engine %s; device %s\n"
+        "# photons %llu; seed %llu; seconds %.6g; stop_reason %s; partial %s; image_series %s, "
+        "image_order %d\n"
+        "# units: E lx (source.flux %.6g, in lm), absorbed flux lm, position m; rel_diff = "
+        "E_pol/E_sca - 1 as a fraction (not %%), empty where E_sca = 0\n",
+        POLMC_VERSION, POLMC_COMMIT, r->engine, r->device, (unsigned long long)r->photons,
+        (unsigned long long)r->seed, r->seconds, r->stop_reason, r->partial ? "true" : "false",
+        s->image_series == POLMC_SERIES_STOCHASTIC ? "stochastic" : "deterministic",
+        s->image_order, s->source.flux);
+}
+
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
 {
-    size_t cap = 512 + (size_t)s->ndet * 1024, len = 0; /* a row is < 600 chars: names ≤ 63 */
+    size_t cap = 2048 + (size_t)s->ndet * 1024, len = 0; /* a row is < 700 chars: names ≤ 63 */
     char *buf = malloc(cap);
     if (!buf) return NULL;
+    len += csv_meta(buf, cap, s, r);
     len += (size_t)snprintf(buf + len, cap - len,
-                            "detector,x,y,z,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se,"
+                            "detector,x,y,z,nx,ny,nz,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se,"
                             "E_direct,E_direct_se,E_images,E_images_se,E_diffuse,E_diffuse_se\n");
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];
+        const double *p = s->det[d].pos, *nv = s->det[d].normal;
+        char delta[64] = ",";
+        if (delta_defined(o))
+            snprintf(delta, sizeof delta, "%.8g,%.4g", o->rel_diff.mean, o->rel_diff.se);
         len += (size_t)snprintf(buf + len, cap - len,
-                                "%s,%.9g,%.9g,%.9g,%.10g,%.4g,%.10g,%.4g,%.8g,%.4g,%.10g,%.4g,"
+                                "%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.10g,%.4g,%.10g,%.4g,%s,%.10g,%.4g,"
                                 "%.10g,%.4g,%.10g,%.4g\n",
-                                s->det[d].name, s->det[d].pos[0], s->det[d].pos[1], s->det[d].pos[2],
-                                o->E_pol.mean, o->E_pol.se, o->E_sca.mean, o->E_sca.se,
-                                o->rel_diff.mean, o->rel_diff.se, o->direct.mean, o->direct.se,
-                                o->images_pol.mean, o->images_pol.se, o->diffuse_pol.mean,
-                                o->diffuse_pol.se);
+                                s->det[d].name, p[0], p[1], p[2], nv[0], nv[1], nv[2], o->E_pol.mean,
+                                o->E_pol.se, o->E_sca.mean, o->E_sca.se, delta, o->direct.mean,
+                                o->direct.se, o->images_pol.mean, o->images_pol.se,
+                                o->diffuse_pol.mean, o->diffuse_pol.se);
+    }
+    return buf;
+}
+
+char *polmc_report_faces_csv(const polmc_scene *s, const polmc_results *r)
+{
+    size_t cap = 4096, len = 0;
+    char *buf = malloc(cap);
+    if (!buf) return NULL;
+    len += csv_meta(buf, cap, s, r);
+    len += (size_t)snprintf(buf + len, cap - len,
+                            "face,material,E_avg,E_avg_se,E_avg_sca,E_avg_sca_se,absorbed,"
+                            "absorbed_se,absorbed_sca,absorbed_sca_se\n");
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_face_result *o = &r->face[f];
+        len += (size_t)snprintf(buf + len, cap - len,
+                                "%s,%s,%.10g,%.4g,%.10g,%.4g,%.10g,%.4g,%.10g,%.4g\n",
+                                polmc_face_names[f], s->face[f].name, o->E_avg_pol.mean,
+                                o->E_avg_pol.se, o->E_avg_sca.mean, o->E_avg_sca.se,
+                                o->absorbed_pol.mean, o->absorbed_pol.se, o->absorbed_sca.mean,
+                                o->absorbed_sca.se);
     }
     return buf;
 }

@@ -20,8 +20,12 @@ void polmc_report_warnings(FILE *err, const polmc_scene *s, const polmc_results 
 /* The results as a JSON tree (scene_tree, if given, is embedded as "scene"). */
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree);
 
-/* One CSV row per detector. */
+/* One CSV row per detector (with its normal), after '#' comment lines with the
+ * run's metadata and units; rel_diff is empty where it is undefined (E_sca = 0). */
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r);
+
+/* One CSV row per face (E_avg, absorbed flux, polarized and scalar), after the same comments. */
+char *polmc_report_faces_csv(const polmc_scene *s, const polmc_results *r);
 
 /* Writes text to an output path; 0 on success, else a message in err.
  * "-" is standard output; a path that exists and is not a regular file (a

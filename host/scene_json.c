@@ -727,6 +727,34 @@ cJSON *polmc_scene_builtin(void)
     return cJSON_Parse(builtin_json);
 }
 
+/* ---- warnings ------------------------------------------------------------------ */
+
+int polmc_scene_warn(FILE *err, const polmc_scene *s)
+{
+    int n = 0;
+    for (int i = 0; i < s->ndet; i++) {
+        const polmc_detector *d = &s->det[i];
+        for (int k = 0; k < 3; k++)
+            for (int side = 0; side < 2; side++) {
+                double plane = side ? s->size[k] : 0;
+                if (d->pos[k] != plane) continue;
+                double inward = side ? -d->normal[k] : d->normal[k];   /* n · inward normal */
+                if (!(inward < 0)) continue;
+                static const char *const axis = "xyz";
+                /* face names: wall_x0, wall_x1, wall_y0, wall_y1, floor, ceiling */
+                const char *face = polmc_face_names[2 * k + side];
+                fprintf(err,
+                        "polmc: warning: detectors[%d].normal: detector '%s' lies on the %s "
+                        "(%c = %s) and its normal points out of the room through it: %s\n",
+                        i, d->name, face, axis[k], fmtnum(plane).s,
+                        inward <= -1 + 1e-6 ? "it sees nothing and reads 0"
+                                            : "it sees only part of the room");
+                n++;
+            }
+    }
+    return n;
+}
+
 /* ---- the defaults, written out --------------------------------------------------- */
 
 static void add_default(cJSON *obj, const char *key, cJSON *value)

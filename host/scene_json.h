@@ -9,6 +9,7 @@
 #define POLMC_SCENE_JSON_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include <cjson/cJSON.h>
 #include "polmc/scene.h"
 
@@ -26,6 +27,11 @@ cJSON *polmc_scene_parse(const char *text, size_t len, const char *name, char *e
 /* Applies "dotted.path=VALUE" (VALUE parsed as JSON; a bare word is a string).
  * The path must already exist in the tree; 0 on success. */
 int polmc_scene_set(cJSON *root, const char *assignment, char *err, size_t errlen);
+
+/* Warnings about a valid scene, one line each on err ("polmc: warning:
+ * detectors[i].normal: …"): a detector on a face whose normal points out of
+ * the room through that face.  Returns their number. */
+int polmc_scene_warn(FILE *err, const polmc_scene *s);
 
 /* Adds every key the tree leaves out with its default value (the
  * materials' specular_fraction, ior, specular_model; source.flux and

@@ -141,7 +141,7 @@ expect 0 "" -- "${ref[@]}" --photons 300 --seed 3 --json out/r.json --csv out/r.
 "$json_check" out/r.json engine='"reference"' photons=300 seed=3 partial=false nonull \
   'detectors#=9' 'faces#=6' 'detectors[*].E_pol>0' 'detectors[*].E_pol_se>0' \
   'detectors[4].name="x0.5"' || fail "the JSON of a good run"
-[ "$(wc -l <out/r.csv)" -eq 10 ] || fail "the CSV of a good run has $(wc -l <out/r.csv) lines"
+[ "$(grep -vc '^#' out/r.csv)" -eq 10 ] || fail "the CSV of a good run has $(grep -vc '^#' out/r.csv) rows"
 [ -z "$(ls out | grep '\.tmp$')" ] || fail "temporary files left by a good run: $(ls out)"
 # a second run over the same files replaces them whole
 expect 0 "" -- "${ref[@]}" --photons 200 --seed 4 --json out/r.json --csv out/r.csv

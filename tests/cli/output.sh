@@ -94,5 +94,34 @@ n=$((n + 1))
 "$polmc" run --engine reference --quiet --target-rse 0.2 --json r8.json 2>/dev/null || fail "--target-rse run"
 "$json_check" r8.json 'stop_reason="target_rse"' || fail "stop_reason of a --target-rse run"
 
+# ---- items 3, 5, 9: units, undefined delta, CSV metadata, normals, faces CSV -------
+n=$((n + 1))
+"$json_check" j.out 'units.E="lx"' 'units.rel_diff="fraction"' 'units.flux="lm"' 'units.length="m"' ||
+  fail "the JSON has no units"
+grep -q '^# units: .*rel_diff.*fraction' c.out || fail "the CSV does not give the units"
+for k in engine device photons seed seconds image_series; do
+  grep -q "^#.*$k" c.out || fail "the CSV metadata lacks $k"
+done
+grep -q "^# polmc [0-9]" c.out || fail "the CSV metadata lacks the version"
+grep -q '^detector,x,y,z,nx,ny,nz,E_pol' c.out || fail "the CSV has no normals: $(grep -m1 '^detector' c.out)"
+grep -q '^x0.1,0.1,0.5,0,0,0,1,' c.out || fail "the CSV row of x0.1 lacks its normal"
+[ "$(grep -vc '^#' c.out)" -eq 10 ] || fail "the CSV has $(grep -vc '^#' c.out) rows, expected 10"
+n=$((n + 1))
+out_normal=(--set 'detectors[0].normal=[0,0,-1]')
+"$polmc" "${ref[@]}" "${out_normal[@]}" --json o5.json --csv o5.csv >o5.out 2>o5.err || fail "run with an outward detector: exit $?"
+grep -q "warning: detectors\[0\].normal: detector 'x0.1' lies on the floor (z = 0) and its normal points out of the room" o5.err ||
+  fail "no warning for a detector whose normal points out of the room: $(cat o5.err)"
+[ "$(grep -c 'detectors\[' o5.err)" -eq 1 ] || fail "more than one warning line: $(cat o5.err)"
+"$json_check" o5.json 'detectors[0].rel_diff=null' 'detectors[0].rel_diff_se=null' 'detectors[1].rel_diff<0' ||
+  fail "an undefined delta is not null in the JSON"
+grep -q '^x0.1,0.1,0.5,0,0,0,-1,0,0,0,0,,,' o5.csv || fail "an undefined delta is not empty in the CSV: $(grep '^x0.1' o5.csv)"
+"$polmc" scene "${out_normal[@]}" >/dev/null 2>o5s.err
+grep -q "warning: detectors\[0\].normal" o5s.err || fail "polmc scene does not warn of the outward detector"
+n=$((n + 1))
+"$polmc" "${ref[@]}" --quiet --faces-csv f9.csv 2>/dev/null || fail "--faces-csv: exit $?"
+grep -q '^face,material,E_avg,E_avg_se' f9.csv || fail "--faces-csv: no header"
+[ "$(grep -vc '^#' f9.csv)" -eq 7 ] || fail "--faces-csv: $(grep -vc '^#' f9.csv) rows, expected 7"
+grep -q '^floor,paper,' f9.csv || fail "--faces-csv: no floor row"
+
 echo "output: $n cases, $failed failed"
 [ "$failed" -eq 0 ]

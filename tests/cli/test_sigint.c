@@ -130,12 +130,17 @@ static int exists(const char *path)
     return stat(path, &st) == 0;
 }
 
+/* Lines that are not '#' comments (the CSV's run metadata). */
 static int count_lines(const char *path)
 {
     FILE *f = fopen(path, "r");
-    int n = 0, ch;
+    int n = 0, ch, start = 1, comment = 0;
     if (!f) return -1;
-    while ((ch = fgetc(f)) != EOF) n += ch == '\n';
+    while ((ch = fgetc(f)) != EOF) {
+        if (start) comment = ch == '#';
+        start = ch == '\n';
+        n += start && !comment;
+    }
     fclose(f);
     return n;
 }
