@@ -51,6 +51,8 @@ static const char *usage =
     "  --device D                 OpenCL device: index or name substring\n"
     "  --generic                  OpenCL: the unspecialised kernel\n"
     "  --precision float|double   OpenCL arithmetic (double needs cl_khr_fp64)\n"
+    "  --components               the table also gives the direct, image-chain and\n"
+    "                             diffuse-collision parts of E\n"
     "  --quiet                    no table on stdout\n"
     "Without SCENE.json the built-in scene (the paper's room) is used.\n";
 
@@ -174,7 +176,7 @@ typedef struct {
     double time_limit, target_rse;
     polmc_cl_options cl;
     const char *precision;
-    int quiet;
+    int quiet, components;
 } run_args;
 
 static int is_stdout(const char *path) { return path && !strcmp(path, "-"); }
@@ -209,6 +211,7 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         else if (!strcmp(o, "--precision")) a->precision = v;
         else if (!strcmp(o, "--generic")) { a->cl.generic = 1; takes = 0; }
         else if (!strcmp(o, "--quiet")) { a->quiet = 1; takes = 0; }
+        else if (!strcmp(o, "--components")) { a->components = 1; takes = 0; }
         else if (o[0] == '-' && o[1] == '-') { snprintf(err, n, "%s: unknown option (see polmc --help)", o); return -1; }
         else if (!a->scene_file) { a->scene_file = o; takes = 0; }
         else { snprintf(err, n, "%s: unexpected argument (one scene file at most)", o); return -1; }
@@ -371,7 +374,7 @@ static int cmd_run(int argc, char **argv)
         goto done;
     }
     /* With an output on standard output ("-"), the table goes to stderr. */
-    if (!a.quiet) polmc_report_table(uses_stdout(&a) ? stderr : stdout, &s, &r);
+    if (!a.quiet) polmc_report_table(uses_stdout(&a) ? stderr : stdout, &s, &r, a.components);
     polmc_report_warnings(stderr, &s, &r);
     rc = write_outputs(&a, &s, &r, tree);
     if (rc == 0 && r.partial) {

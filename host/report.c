@@ -48,28 +48,28 @@ static void report_series(FILE *out, const polmc_scene *s, const polmc_results *
     if (!polmc_scene_has_specular(s)) return;
     if (s->image_series == POLMC_SERIES_STOCHASTIC) {
         fprintf(out, "image chains: orders 1..%d exact, orders > %d sampled (tail ratio q = %.4g), "
-                     "unbiased series; share of the sampled tail in E: %.2e ± %.1e\n",
+                     "unbiased series;\n  share of the sampled tail in E: %.2e ± %.1e\n",
                 K, K, polmc_scene_tail_ratio(s), r->image_truncation_share,
                 r->image_truncation_share_se);
         return;
     }
     if (K == 0) {
-        fprintf(out, "image chains: none (estimator.image_order 0, deterministic series)  "
-                     "WARNING: every specular path to a detector is missing\n");
+        fprintf(out, "image chains: none (estimator.image_order 0, deterministic series)\n"
+                     "  WARNING: every specular path to a detector is missing\n");
         return;
     }
     fprintf(out, "image chains to order %d (deterministic series, truncated); share of order %d "
                  "in E: %.2e ± %.1e%s\n",
             K, K, r->image_truncation_share, r->image_truncation_share_se,
             r->image_truncation_share > POLMC_E_TRUNCATION_WARN
-                ? "  WARNING: raise estimator.image_order" : "");
+                ? "\n  WARNING: raise estimator.image_order" : "");
     if (r->ndet > 0) {
         int w = r->delta_truncation_worst;
         fprintf(out, "order %d's part of delta: up to %.3g SE(delta) (%s: %.3e against SE %.1e)%s\n",
                 K, r->delta_truncation_over_se, s->det[w].name, r->det[w].delta_truncation,
                 r->det[w].rel_diff.se,
                 r->delta_truncation_over_se > POLMC_DELTA_TRUNCATION_WARN
-                    ? "  WARNING: delta is truncated: raise estimator.image_order or set "
+                    ? "\n  WARNING: delta is truncated: raise estimator.image_order or set "
                       "estimator.image_series=\"stochastic\""
                     : "");
     }
@@ -100,52 +100,96 @@ static const char *stop_reason_text(const char *reason)
     return reason;
 }
 
-void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
+/* Columns on a terminal: UTF-8 continuation bytes take none ("±" is one). */
+static int display_width(const char *t)
+{
+    int w = 0;
+    for (; *t; t++) w += ((unsigned char)*t & 0xC0) != 0x80;
+    return w;
+}
+
+/* t left-aligned in width columns, then one space. */
+static void cell(FILE *out, const char *t, int width)
+{
+    fputs(t, out);
+    for (int w = display_width(t); w < width + 1; w++) fputc(' ', out);
+}
+
+#define COL 21   /* "mean ± se" */
+
+void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components)
 {
     fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
             (unsigned long long)r->photons, (unsigned long long)r->seed,
             r->partial ? "  [PARTIAL: interrupted]" : "");
+    int mw = 8;
+    for (int f = 0; f < POLMC_NFACES; f++)
+        if ((int)strlen(s->face[f].name) > mw) mw = (int)strlen(s->face[f].name);
     for (int f = 0; f < POLMC_NFACES; f++) {
         const polmc_material *m = &s->face[f];
         int first = 1;
         for (int g = 0; g < f; g++)
             if (strcmp(s->face[g].name, m->name) == 0) first = 0;
         if (!first) continue;
-        fprintf(out, "material %-12s rho_d %.4g  a %.4g  n %.4g  %s", m->name, m->rho_d, m->a, m->n,
-                model_name(m));
+        fprintf(out, "material %-*s rho_d %.4g  a %.4g  n %.4g  %s", mw, m->name, m->rho_d, m->a,
+                m->n, model_name(m));
         if (m->model == POLMC_FRESNEL_NORMALIZED) fprintf(out, " rho_s %.4g", m->rho_s);
         fprintf(out, "\n");
     }
-    fprintf(out, "\nIlluminance per unit of the source's flux unit (lx for lm); ± one standard error\n");
-    fprintf(out, "%-10s %-24s %-24s %-22s %-22s %-22s %-22s %s\n", "detector", "E polarized",
-            "E scalar", "delta = Epol/Esca-1 [%]", "direct", "image chains (pol)",
-            "diffuse coll. (pol)", "FOM 1/(RSE^2 T)");
+    /* The unit that applies: lx for a flux in lm; with Φ = 1, a normalisation. */
+    if (s->source.flux == 1)
+        fprintf(out, "\nE in lx per lm of source flux (source.flux = 1: a normalisation); "
+                     "absorbed flux in lm per lm; ± one standard error\n");
+    else
+        fprintf(out, "\nE in lx (source flux %.6g lm); absorbed flux in lm; ± one standard error\n",
+                s->source.flux);
+    int nw = 8;   /* the longest detector name */
+    for (int d = 0; d < s->ndet; d++)
+        if (display_width(s->det[d].name) > nw) nw = display_width(s->det[d].name);
+    cell(out, "detector", nw);
+    cell(out, "E polarized", COL);
+    cell(out, "E scalar", COL);
+    cell(out, "delta [%]", COL);
+    if (components) {
+        cell(out, "direct", COL);
+        cell(out, "image chains (pol)", COL);
+        cell(out, "diffuse coll. (pol)", COL);
+    }
+    fprintf(out, "FOM 1/(RSE^2 T)\n");
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];
         char b[6][80];
         fmt_est(b[0], sizeof b[0], o->E_pol.mean, o->E_pol.se, 1);
         fmt_est(b[1], sizeof b[1], o->E_sca.mean, o->E_sca.se, 1);
-        fmt_est(b[2], sizeof b[2], o->rel_diff.mean, o->rel_diff.se, 100);
+        if (delta_defined(o)) fmt_est(b[2], sizeof b[2], o->rel_diff.mean, o->rel_diff.se, 100);
+        else snprintf(b[2], sizeof b[2], "n/a (E scalar = 0)");
         fmt_est(b[3], sizeof b[3], o->direct.mean, o->direct.se, 1);
         fmt_est(b[4], sizeof b[4], o->images_pol.mean, o->images_pol.se, 1);
         fmt_est(b[5], sizeof b[5], o->diffuse_pol.mean, o->diffuse_pol.se, 1);
-        fprintf(out, "%-10s %-24s %-24s %-22s %-22s %-22s %-22s %.3g\n", s->det[d].name, b[0], b[1],
-                b[2], b[3], b[4], b[5], polmc_figure_of_merit(o, r->seconds));
+        cell(out, s->det[d].name, nw);
+        for (int k = 0; k < (components ? 6 : 3); k++) cell(out, b[k], COL);
+        fprintf(out, "%.3g\n", polmc_figure_of_merit(o, r->seconds));
     }
-    fprintf(out, "\n%-10s %-24s %-24s %-24s\n", "face", "E_avg polarized", "E_avg scalar",
-            "absorbed flux");
+    fprintf(out, "\n");
+    cell(out, "face", nw);
+    cell(out, "E_avg polarized", COL);
+    cell(out, "E_avg scalar", COL);
+    fprintf(out, "absorbed flux\n");
     for (int f = 0; f < POLMC_NFACES; f++) {
         const polmc_face_result *o = &r->face[f];
         char b[3][80];
         fmt_est(b[0], sizeof b[0], o->E_avg_pol.mean, o->E_avg_pol.se, 1);
         fmt_est(b[1], sizeof b[1], o->E_avg_sca.mean, o->E_avg_sca.se, 1);
         fmt_est(b[2], sizeof b[2], o->absorbed_pol.mean, o->absorbed_pol.se, 1);
-        fprintf(out, "%-10s %-24s %-24s %-24s\n", polmc_face_names[f], b[0], b[1], b[2]);
+        cell(out, polmc_face_names[f], nw);
+        cell(out, b[0], COL);
+        cell(out, b[1], COL);
+        fprintf(out, "%s\n", b[2]);
     }
     {
         char b[80];
         fmt_est(b, sizeof b, r->absorbed_total.mean, r->absorbed_total.se, 1);
-        fprintf(out, "\nabsorbed total %s (source flux %.6g)\n", b, s->source.flux);
+        fprintf(out, "\nabsorbed total %s lm (source flux %.6g lm)\n", b, s->source.flux);
     }
     report_series(out, s, r);
     fprintf(out, "histories %llu, events/history %.4f ± %.4f, truncated histories %llu\n",

@@ -9,7 +9,10 @@
 #include "polmc/scene.h"
 #include "polmc/tally.h"
 
-void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r);
+/* The human table, ≤ 100 columns for detector names of ≤ 8 characters
+ * (aligned on the longest); components: also the direct, image-chain and
+ * diffuse-collision parts of E polarized (--components). */
+void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components);
 
 /* The truncation warnings of a run with the deterministic series (E: order
  * K's share above POLMC_E_TRUNCATION_WARN; Δ: order K's part above

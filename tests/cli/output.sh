@@ -115,6 +115,7 @@ grep -q "warning: detectors\[0\].normal: detector 'x0.1' lies on the floor (z = 
 "$json_check" o5.json 'detectors[0].rel_diff=null' 'detectors[0].rel_diff_se=null' 'detectors[1].rel_diff<0' ||
   fail "an undefined delta is not null in the JSON"
 grep -q '^x0.1,0.1,0.5,0,0,0,-1,0,0,0,0,,,' o5.csv || fail "an undefined delta is not empty in the CSV: $(grep '^x0.1' o5.csv)"
+grep -q '^x0.1 .*n/a' o5.out || fail "an undefined delta is not n/a in the table: $(grep '^x0.1' o5.out)"
 "$polmc" scene "${out_normal[@]}" >/dev/null 2>o5s.err
 grep -q "warning: detectors\[0\].normal" o5s.err || fail "polmc scene does not warn of the outward detector"
 n=$((n + 1))
@@ -122,6 +123,31 @@ n=$((n + 1))
 grep -q '^face,material,E_avg,E_avg_se' f9.csv || fail "--faces-csv: no header"
 [ "$(grep -vc '^#' f9.csv)" -eq 7 ] || fail "--faces-csv: $(grep -vc '^#' f9.csv) rows, expected 7"
 grep -q '^floor,paper,' f9.csv || fail "--faces-csv: no floor row"
+
+# ---- items 2, 11: the table's units, width and alignment -------------------------
+n=$((n + 1))
+"$polmc" "${ref[@]}" --set source.flux=3000 >t2.out 2>/dev/null || fail "run with flux 3000"
+grep -q "E in lx (source flux 3000 lm); absorbed flux in lm" t2.out || fail "the table does not say lx and lm: $(grep -i 'lx' t2.out)"
+grep -q "per unit of the source's flux unit" t2.out && fail "the table says 'per unit of flux' for 3000 lm"
+grep -q "E in lx per lm of source flux (source.flux = 1: a normalisation)" j.err ||
+  fail "with flux 1 the table does not say it is a normalisation"
+n=$((n + 1))
+wide=$(sed 's/±/+/g' t2.out | awk 'length > 100' | head -3)
+[ -z "$wide" ] || fail "the default table is wider than 100 columns: $wide"
+grep -q "direct" t2.out && fail "the default table has the components"
+"$polmc" "${ref[@]}" --components >t11.out 2>/dev/null || fail "--components: exit $?"
+grep -q "image chains (pol)" t11.out || fail "--components: no components in the table"
+n=$((n + 1))
+"$polmc" "${ref[@]}" --set 'detectors[3].name="a_rather_long_detector_name"' >t11b.out 2>/dev/null || fail "long name run"
+# every row's columns start where the header's do
+sed 's/±/+/g' t11b.out | awk '
+  /^detector / { h = $0; c1 = index(h, "E scalar"); c2 = index(h, "delta"); next }
+  h != "" && NF >= 8 && $0 !~ /^$/ && !/^face/ {
+    if (substr($0, c1 - 1, 1) != " " || substr($0, c1, 1) == " " ||
+        substr($0, c2 - 1, 1) != " " || substr($0, c2, 1) == " ") { print "misaligned: " $0; bad = 1 }
+  }
+  /^$/ && h != "" { h = "" }
+  END { exit bad }' || fail "the table columns are not aligned with a long detector name"
 
 echo "output: $n cases, $failed failed"
 [ "$failed" -eq 0 ]
