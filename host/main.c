@@ -368,6 +368,10 @@ static int cmd_run(int argc, char **argv)
     }
     polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
                            isatty(STDERR_FILENO) };
+    /* once the engine is up (a failure before is its one line alone) */
+    if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence)
+        fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv or "
+                        "--convergence: the results are not printed or written anywhere\n");
     polmc_results r;
     if (polmc_run(&s, &e, &c, &r, err, sizeof err) != 0) {
         rc = fail(EXIT_RUN, err);

@@ -149,5 +149,12 @@ sed 's/±/+/g' t11b.out | awk '
   /^$/ && h != "" { h = "" }
   END { exit bad }' || fail "the table columns are not aligned with a long detector name"
 
+# ---- item 10: --quiet with no output file warns, and still runs ------------------
+n=$((n + 1))
+"$polmc" "${ref[@]}" --quiet >q.out 2>q.err || fail "--quiet alone: exit $?"
+[ "$(grep -c "warning: --quiet without --json" q.err)" -eq 1 ] || fail "--quiet alone does not warn: $(cat q.err)"
+"$polmc" "${ref[@]}" --quiet --json q.json >q.out 2>q.err || fail "--quiet --json: exit $?"
+grep -q "warning: --quiet" q.err && fail "--quiet with --json warns"
+
 echo "output: $n cases, $failed failed"
 [ "$failed" -eq 0 ]
