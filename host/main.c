@@ -24,7 +24,7 @@
 
 enum { EXIT_RUN = 1, EXIT_INPUT = 2, EXIT_DEVICE = 3, EXIT_INTERRUPTED = 130 };
 
-#define MAX_PHOTONS 100000000000000ULL   /* 1e14: beyond that a run takes years */
+#define MAX_PHOTONS POLMC_MAX_PHOTONS   /* 1e14: beyond that a run takes years */
 
 static const char *usage =
     "usage: polmc run [SCENE.json] [options]   trace photons, print illuminance\n"

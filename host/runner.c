@@ -57,18 +57,39 @@ static void log_checkpoint(FILE *f, const polmc_scene *s, const polmc_tally *t, 
     polmc_results_free(&r);
 }
 
+/* One line, redrawn: elapsed time (against --time-limit), histories
+ * (against the count when one was asked for), the rate, the worst RSE
+ * (against --target-rse) and the time left to whichever rule stops first. */
 static void show_progress(const polmc_scene *s, const polmc_tally *t, const polmc_run_config *c,
                           double elapsed)
 {
     double rate = elapsed > 0 ? (double)t->histories / elapsed : 0;
     double rse = polmc_worst_rse(s, t);
-    fprintf(stderr, "\r%llu/%llu histories, %.3g /s, worst RSE %.3g",
-            (unsigned long long)t->histories, (unsigned long long)c->photons, rate, rse);
-    if (c->target_rse > 0 && rse > 0 && isfinite(rse)) {
-        /* RSE ∝ T^−½: the time to reach the target from here. */
-        double eta = elapsed * ((rse / c->target_rse) * (rse / c->target_rse) - 1);
-        if (eta > 0) fprintf(stderr, ", ~%.0f s to target", eta);
+    double eta = INFINITY;
+    fprintf(stderr, "\r");
+    if (c->time_limit > 0) {
+        fprintf(stderr, "%.1f/%.4g s, ", elapsed, c->time_limit);
+        eta = fmax(c->time_limit - elapsed, 0);
+    } else {
+        fprintf(stderr, "%.1f s, ", elapsed);
     }
+    if (c->photons < POLMC_MAX_PHOTONS) {
+        fprintf(stderr, "%llu/%llu histories", (unsigned long long)t->histories,
+                (unsigned long long)c->photons);
+        if (rate > 0) eta = fmin(eta, (double)(c->photons - t->histories) / rate);
+    } else {
+        fprintf(stderr, "%llu histories", (unsigned long long)t->histories);
+    }
+    fprintf(stderr, ", %.3g /s, worst RSE %.3g", rate, rse);
+    if (c->target_rse > 0) {
+        fprintf(stderr, " (target %.3g)", c->target_rse);
+        if (rse > 0 && isfinite(rse)) {
+            /* RSE ∝ T^−½: the time to reach the target from here. */
+            double to_target = elapsed * ((rse / c->target_rse) * (rse / c->target_rse) - 1);
+            eta = fmin(eta, fmax(to_target, 0));
+        }
+    }
+    if (isfinite(eta)) fprintf(stderr, ", ETA ~%.0f s", eta);
     fprintf(stderr, "   ");
 }
 

@@ -24,6 +24,11 @@ typedef struct {
     uint64_t max_batch;   /* keeps one batch well under a second */
 } polmc_engine;
 
+/* The most histories a run may ask for (1e14: beyond that a run takes
+ * years); a run with a stopping rule and no count runs up to it, and its
+ * progress line shows no count. */
+#define POLMC_MAX_PHOTONS 100000000000000ULL
+
 /* --target-rse never stops a run before this many histories. */
 #define POLMC_TARGET_MIN_HISTORIES 1000
 

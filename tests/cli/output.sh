@@ -156,5 +156,22 @@ n=$((n + 1))
 "$polmc" "${ref[@]}" --quiet --json q.json >q.out 2>q.err || fail "--quiet --json: exit $?"
 grep -q "warning: --quiet" q.err && fail "--quiet with --json warns"
 
+# ---- item 4: the progress line (on a terminal: script(1) gives one) ----------------
+if command -v script >/dev/null && script -qc true /dev/null >/dev/null 2>&1; then
+  n=$((n + 1))
+  script -qc "'$polmc' run --engine reference --quiet --time-limit 0.5 --json p4.json" /dev/null |
+    tr '\r' '\n' >p4.out
+  grep -q "100000000000000" p4.out && fail "the progress line shows the internal cap: $(grep -m1 histories p4.out)"
+  grep -Eq '^[0-9.]+/0\.5 s, [0-9]+ histories, .* worst RSE .*ETA ~[0-9]+ s' p4.out ||
+    fail "the progress line lacks the time against the limit or the ETA: $(grep -m1 histories p4.out)"
+  n=$((n + 1))
+  script -qc "'$polmc' run --engine reference --quiet --target-rse 0.001 --photons 3000 --json p4.json" /dev/null |
+    tr '\r' '\n' >p4b.out
+  grep -Eq '[0-9]+/3000 histories, .* worst RSE [0-9.e+-]+ \(target 0\.001\), ETA' p4b.out ||
+    fail "the progress line lacks the count, the target or the ETA: $(grep -m1 histories p4b.out)"
+else
+  echo "note: no script(1): the progress line is not tested"
+fi
+
 echo "output: $n cases, $failed failed"
 [ "$failed" -eq 0 ]
