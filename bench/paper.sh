@@ -11,8 +11,9 @@
 # the 22 runs, default 120), OUT (default bench/results).
 # Writes $OUT/paper.csv (one row per model, a, detector), $OUT/paper.png
 # (E along the detector line, polarized solid, scalar dashed, and Δ(a) with
-# error bars) and $OUT/paper_runs/*.json.  Needs jq and gnuplot (Debian:
-# jq gnuplot-nox); installs nothing.
+# error bars) and $OUT/paper_runs/*.json.  Needs jq; gnuplot (Debian:
+# gnuplot-nox) only for the figure: without it the CSV and the JSON are
+# still written and the plot is skipped with a note.  Installs nothing.
 #
 # Image order and run length per point (fixed, so that the figures are
 # reproducible; SECONDS_PER_RUN only guards against a slow device):
@@ -31,9 +32,12 @@ ENGINE=${ENGINE:-opencl}
 SECONDS_PER_RUN=${SECONDS_PER_RUN:-120}
 SCALE=${SCALE:-1}   # multiplies every run's histories (e.g. 0.01 for a smoke test)
 OUT=${OUT:-bench/results}
-for tool in jq gnuplot; do
-    command -v $tool >/dev/null || { echo "paper.sh: needs $tool (apt-get install jq gnuplot-nox)" >&2; exit 2; }
-done
+command -v jq >/dev/null || { echo "paper.sh: needs jq (apt-get install jq)" >&2; exit 2; }
+have_gnuplot=1
+command -v gnuplot >/dev/null || {
+    have_gnuplot=0
+    echo "paper.sh: note: no gnuplot (apt-get install gnuplot-nox): the CSV is written, the figure is not" >&2
+}
 [ -x "$POLMC" ] || { echo "paper.sh: $POLMC not built (cmake --build $BUILD)" >&2; exit 2; }
 mkdir -p "$OUT/paper_runs"
 
@@ -70,6 +74,10 @@ for model in fresnel fresnel-normalized; do
 done
 mv "$CSV.tmp" "$CSV"
 
+if [ $have_gnuplot = 0 ]; then
+    echo "paper.sh: wrote $CSV (no figure: gnuplot is missing)" >&2
+    exit 0
+fi
 gnuplot <<EOF
 set terminal pngcairo size 1400,1000 font "sans,11"
 set output "$OUT/paper.png"
