@@ -24,7 +24,7 @@
 
 enum { EXIT_RUN = 1, EXIT_INPUT = 2, EXIT_DEVICE = 3, EXIT_INTERRUPTED = 130 };
 
-#define MAX_PHOTONS 100000000000000ULL   /* 1e14: beyond that a run takes years */
+#define MAX_PHOTONS POLMC_MAX_PHOTONS   /* 1e14: beyond that a run takes years */
 
 static const char *usage =
     "usage: polmc run [SCENE.json] [options]   trace photons, print illuminance\n"
@@ -35,22 +35,43 @@ static const char *usage =
     "                                          analog estimator on floor disks of radius R beside\n"
     "                                          the local estimate averaged over them (reference engine)\n"
     "       polmc devices                      list OpenCL platforms and devices\n"
-    "       polmc --help\n"
+    "       polmc --help, polmc --version, polmc COMMAND --help\n"
     "run options:\n"
     "  --engine reference|opencl  (default: opencl)\n"
     "  --photons N                histories (default 100000; with --target-rse or\n"
     "                             --time-limit: no limit unless given)\n"
     "  --seed S                   random stream (default 1)\n"
     "  --set PATH=VALUE           override a scene value, e.g. materials.paper.specular_fraction=0.3\n"
-    "  --json FILE, --csv FILE    write results\n"
-    "  --convergence FILE         CSV log of estimates and errors at increasing N\n"
+    "  --json FILE, --csv FILE    write results ('-': standard output; the table then goes\n"
+    "                             to stderr)\n"
+    "  --faces-csv FILE           write the faces (E_avg, absorbed flux) as CSV\n"
+    "  --convergence FILE         CSV log of estimates and errors at increasing N ('-': stdout)\n"
     "  --target-rse R             stop when every detector's relative SE <= R\n"
     "  --time-limit SECONDS       stop after this time (within one batch)\n"
     "  --device D                 OpenCL device: index or name substring\n"
     "  --generic                  OpenCL: the unspecialised kernel\n"
     "  --precision float|double   OpenCL arithmetic (double needs cl_khr_fp64)\n"
+    "  --components               the table also gives the direct, image-chain and\n"
+    "                             diffuse-collision parts of E\n"
     "  --quiet                    no table on stdout\n"
     "Without SCENE.json the built-in scene (the paper's room) is used.\n";
+
+static const char *usage_scene =
+    "usage: polmc scene [SCENE.json] [--set PATH=VALUE]...\n"
+    "  prints the scene as JSON with every default filled in (the scene a run uses);\n"
+    "  without SCENE.json the built-in scene (the paper's room)\n";
+
+static const char *usage_check =
+    "usage: polmc check [SCENE.json] [options]\n"
+    "  runs the OpenCL engine and the reference on the same histories and compares\n"
+    "  them history by history; exit 1 if they disagree, 3 without an OpenCL device\n"
+    "  --photons N                histories (default 10000, at most 1e8)\n"
+    "  --seed S                   random stream (default 1)\n"
+    "  --set PATH=VALUE           override a scene value\n"
+    "  --device D                 OpenCL device: index or name substring\n"
+    "  --generic                  the unspecialised kernel\n"
+    "  --precision float|double   OpenCL arithmetic\n"
+    "  --tolerance T              relative tolerance (default 1e-4)\n";
 
 static volatile sig_atomic_t stop_requested = 0;
 
@@ -148,15 +169,17 @@ static int parse_pos_double(const char *opt, const char *v, double *out, char *e
 typedef struct {
     const char *scene_file;
     const char *engine;
-    const char *json, *csv, *convergence;
+    const char *json, *csv, *faces_csv, *convergence;
     const char *sets[256];
     int nsets;
     uint64_t photons, seed;
     double time_limit, target_rse;
     polmc_cl_options cl;
     const char *precision;
-    int quiet;
+    int quiet, components;
 } run_args;
+
+static int is_stdout(const char *path) { return path && !strcmp(path, "-"); }
 
 static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t n)
 {
@@ -180,6 +203,7 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         }
         else if (!strcmp(o, "--json")) a->json = v;
         else if (!strcmp(o, "--csv")) a->csv = v;
+        else if (!strcmp(o, "--faces-csv")) a->faces_csv = v;
         else if (!strcmp(o, "--convergence")) a->convergence = v;
         else if (!strcmp(o, "--target-rse")) { if (parse_pos_double(o, v, &a->target_rse, err, n)) return -1; }
         else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
@@ -187,6 +211,7 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         else if (!strcmp(o, "--precision")) a->precision = v;
         else if (!strcmp(o, "--generic")) { a->cl.generic = 1; takes = 0; }
         else if (!strcmp(o, "--quiet")) { a->quiet = 1; takes = 0; }
+        else if (!strcmp(o, "--components")) { a->components = 1; takes = 0; }
         else if (o[0] == '-' && o[1] == '-') { snprintf(err, n, "%s: unknown option (see polmc --help)", o); return -1; }
         else if (!a->scene_file) { a->scene_file = o; takes = 0; }
         else { snprintf(err, n, "%s: unexpected argument (one scene file at most)", o); return -1; }
@@ -203,6 +228,17 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         snprintf(err, n, "--photons: %llu is absurd (at most 1e14); use --target-rse or --time-limit",
                  (unsigned long long)a->photons);
         return -1;
+    }
+    {
+        const char *names[4] = { "--json", "--csv", "--convergence", "--faces-csv" };
+        const char *paths[4] = { a->json, a->csv, a->convergence, a->faces_csv };
+        for (int i = 0; i < 4; i++)
+            for (int k = 0; k < i; k++)
+                if (is_stdout(paths[i]) && is_stdout(paths[k])) {
+                    snprintf(err, n, "%s: '-' (standard output) is already taken by %s", names[i],
+                             names[k]);
+                    return -1;
+                }
     }
     if (a->engine && strcmp(a->engine, "reference") && strcmp(a->engine, "opencl")) {
         snprintf(err, n, "--engine: '%s' is not one of reference, opencl", a->engine);
@@ -224,6 +260,7 @@ static cJSON *load_scene_tree(const char *file, const char *const *sets, int nse
 {
     cJSON *root = file ? polmc_scene_read_file(file, err, n) : polmc_scene_builtin();
     if (!root) return NULL;
+    polmc_scene_fill_defaults(root);   /* so that --set reaches a key left to its default */
     for (int i = 0; i < nsets; i++)
         if (polmc_scene_set(root, sets[i], err, n) != 0) {
             cJSON_Delete(root);
@@ -259,28 +296,20 @@ static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_re
         free(text);
         if (bad) return fail(EXIT_INPUT, err);
     }
+    if (a->faces_csv) {
+        char *text = polmc_report_faces_csv(s, r);
+        int bad = !text || polmc_write_file_atomic(a->faces_csv, text, err, sizeof err) != 0;
+        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->faces_csv);
+        free(text);
+        if (bad) return fail(EXIT_INPUT, err);
+    }
     return 0;
 }
 
-/* Output paths are checked before the run, so an hour of work is not lost to a typo. */
-static int check_writable(const char *path, char *err, size_t n)
+static int uses_stdout(const run_args *a)
 {
-    if (!path) return 0;
-    struct stat st;
-    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
-        snprintf(err, n, "%s: cannot write: %s", path, strerror(EISDIR));
-        return -1;
-    }
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        snprintf(err, n, "%s: cannot write: %s", path, strerror(errno));
-        return -1;
-    }
-    fclose(f);
-    remove(tmp);
-    return 0;
+    return is_stdout(a->json) || is_stdout(a->csv) || is_stdout(a->convergence) ||
+           is_stdout(a->faces_csv);
 }
 
 static int cmd_run(int argc, char **argv)
@@ -296,15 +325,22 @@ static int cmd_run(int argc, char **argv)
         return fail(EXIT_INPUT, err);
     }
     polmc_scene_resolve_tail_ratio(&s);   /* "auto": chosen once, read by both engines */
+    polmc_scene_fill_defaults(tree);      /* the JSON's "scene": every default written out */
     int rc = 0;
     FILE *conv = NULL;
     polmc_cl *cl = NULL;
     warn_cost(&s, a.engine && !strcmp(a.engine, "reference"));
-    if (check_writable(a.json, err, sizeof err) || check_writable(a.csv, err, sizeof err)) {
+    polmc_scene_warn(stderr, &s);
+    /* Output paths are checked before the run, so an hour of work is not lost to a typo. */
+    if (polmc_check_output_path(a.json, err, sizeof err) ||
+        polmc_check_output_path(a.csv, err, sizeof err) ||
+        polmc_check_output_path(a.faces_csv, err, sizeof err)) {
         rc = fail(EXIT_INPUT, err);
         goto done;
     }
-    if (a.convergence && !(conv = fopen(a.convergence, "w"))) {
+    if (a.convergence && !strcmp(a.convergence, "-")) {
+        conv = stdout;
+    } else if (a.convergence && !(conv = fopen(a.convergence, "w"))) {
         snprintf(err, sizeof err, "%s: cannot write: %s", a.convergence, strerror(errno));
         rc = fail(EXIT_INPUT, err);
         goto done;
@@ -332,12 +368,17 @@ static int cmd_run(int argc, char **argv)
     }
     polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
                            isatty(STDERR_FILENO) };
+    /* once the engine is up (a failure before is its one line alone) */
+    if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence)
+        fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv or "
+                        "--convergence: the results are not printed or written anywhere\n");
     polmc_results r;
     if (polmc_run(&s, &e, &c, &r, err, sizeof err) != 0) {
         rc = fail(EXIT_RUN, err);
         goto done;
     }
-    if (!a.quiet) polmc_report_table(stdout, &s, &r);
+    /* With an output on standard output ("-"), the table goes to stderr. */
+    if (!a.quiet) polmc_report_table(uses_stdout(&a) ? stderr : stdout, &s, &r, a.components);
     polmc_report_warnings(stderr, &s, &r);
     rc = write_outputs(&a, &s, &r, tree);
     if (rc == 0 && r.partial) {
@@ -350,7 +391,7 @@ static int cmd_run(int argc, char **argv)
                 (unsigned long long)r.truncated_histories);
     polmc_results_free(&r);
 done:
-    if (conv) fclose(conv);
+    if (conv && conv != stdout) fclose(conv);
     if (cl) polmc_cl_free(cl);
     polmc_scene_free(&s);
     cJSON_Delete(tree);
@@ -378,6 +419,8 @@ static int cmd_scene(int argc, char **argv)
     if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
         rc = fail(EXIT_INPUT, err);
     } else {
+        polmc_scene_warn(stderr, &s);
+        polmc_scene_fill_defaults(tree);   /* again: a --set may have replaced a whole object */
         char *text = cJSON_Print(tree);
         if (text) puts(text);
         free(text);
@@ -467,6 +510,19 @@ int main(int argc, char **argv)
         fputs(usage, stdout);
         return 0;
     }
+    if (!strcmp(cmd, "--version")) {
+        printf("polmc %s (commit %s)\n", POLMC_VERSION, POLMC_COMMIT);
+        return 0;
+    }
+    /* polmc COMMAND --help (or -h) anywhere after the command: its usage */
+    for (int i = 2; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            if (!strcmp(cmd, "run")) fputs(usage, stdout);
+            else if (!strcmp(cmd, "scene")) fputs(usage_scene, stdout);
+            else if (!strcmp(cmd, "check")) fputs(usage_check, stdout);
+            else break;
+            return 0;
+        }
     if (!strcmp(cmd, "run") && polmc_cmd_analog_requested(argc - 1, argv + 1))
         return polmc_cmd_analog(argc - 1, argv + 1);
     if (!strcmp(cmd, "run")) return cmd_run(argc - 1, argv + 1);

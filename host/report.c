@@ -1,9 +1,12 @@
 /* Reports; see report.h. */
+/* realpath(3) is XSI in glibc's headers */
+#define _XOPEN_SOURCE 700
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include "image_tail.h"
 #include "report.h"
@@ -14,6 +17,9 @@ double polmc_figure_of_merit(const polmc_det_result *d, double seconds)
     double rse = d->E_pol.se / fabs(d->E_pol.mean);
     return 1.0 / (rse * rse * seconds);
 }
+
+/* Δ is undefined where E scalar is 0 (a detector that sees nothing). */
+static int delta_defined(const polmc_det_result *o) { return o->E_sca.mean != 0; }
 
 static const char *model_name(const polmc_material *m)
 {
@@ -42,28 +48,28 @@ static void report_series(FILE *out, const polmc_scene *s, const polmc_results *
     if (!polmc_scene_has_specular(s)) return;
     if (s->image_series == POLMC_SERIES_STOCHASTIC) {
         fprintf(out, "image chains: orders 1..%d exact, orders > %d sampled (tail ratio q = %.4g), "
-                     "unbiased series; share of the sampled tail in E: %.2e ± %.1e\n",
+                     "unbiased series;\n  share of the sampled tail in E: %.2e ± %.1e\n",
                 K, K, polmc_scene_tail_ratio(s), r->image_truncation_share,
                 r->image_truncation_share_se);
         return;
     }
     if (K == 0) {
-        fprintf(out, "image chains: none (estimator.image_order 0, deterministic series)  "
-                     "WARNING: every specular path to a detector is missing\n");
+        fprintf(out, "image chains: none (estimator.image_order 0, deterministic series)\n"
+                     "  WARNING: every specular path to a detector is missing\n");
         return;
     }
     fprintf(out, "image chains to order %d (deterministic series, truncated); share of order %d "
                  "in E: %.2e ± %.1e%s\n",
             K, K, r->image_truncation_share, r->image_truncation_share_se,
             r->image_truncation_share > POLMC_E_TRUNCATION_WARN
-                ? "  WARNING: raise estimator.image_order" : "");
+                ? "\n  WARNING: raise estimator.image_order" : "");
     if (r->ndet > 0) {
         int w = r->delta_truncation_worst;
         fprintf(out, "order %d's part of delta: up to %.3g SE(delta) (%s: %.3e against SE %.1e)%s\n",
                 K, r->delta_truncation_over_se, s->det[w].name, r->det[w].delta_truncation,
                 r->det[w].rel_diff.se,
                 r->delta_truncation_over_se > POLMC_DELTA_TRUNCATION_WARN
-                    ? "  WARNING: delta is truncated: raise estimator.image_order or set "
+                    ? "\n  WARNING: delta is truncated: raise estimator.image_order or set "
                       "estimator.image_series=\"stochastic\""
                     : "");
     }
@@ -85,52 +91,105 @@ void polmc_report_warnings(FILE *err, const polmc_scene *s, const polmc_results 
                 K, r->delta_truncation_over_se, s->det[w].name);
 }
 
-void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
+static const char *stop_reason_text(const char *reason)
+{
+    if (!strcmp(reason, "histories")) return "histories (the requested count was reached)";
+    if (!strcmp(reason, "target_rse")) return "target_rse (every detector reached --target-rse)";
+    if (!strcmp(reason, "time_limit")) return "time_limit (--time-limit reached)";
+    if (!strcmp(reason, "interrupted")) return "interrupted (a signal; results are partial)";
+    return reason;
+}
+
+/* Columns on a terminal: UTF-8 continuation bytes take none ("±" is one). */
+static int display_width(const char *t)
+{
+    int w = 0;
+    for (; *t; t++) w += ((unsigned char)*t & 0xC0) != 0x80;
+    return w;
+}
+
+/* t left-aligned in width columns, then one space. */
+static void cell(FILE *out, const char *t, int width)
+{
+    fputs(t, out);
+    for (int w = display_width(t); w < width + 1; w++) fputc(' ', out);
+}
+
+#define COL 21   /* "mean ± se" */
+
+void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components)
 {
     fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
             (unsigned long long)r->photons, (unsigned long long)r->seed,
             r->partial ? "  [PARTIAL: interrupted]" : "");
+    int mw = 8;
+    for (int f = 0; f < POLMC_NFACES; f++)
+        if ((int)strlen(s->face[f].name) > mw) mw = (int)strlen(s->face[f].name);
     for (int f = 0; f < POLMC_NFACES; f++) {
         const polmc_material *m = &s->face[f];
         int first = 1;
         for (int g = 0; g < f; g++)
             if (strcmp(s->face[g].name, m->name) == 0) first = 0;
         if (!first) continue;
-        fprintf(out, "material %-12s rho_d %.4g  a %.4g  n %.4g  %s", m->name, m->rho_d, m->a, m->n,
-                model_name(m));
+        fprintf(out, "material %-*s rho_d %.4g  a %.4g  n %.4g  %s", mw, m->name, m->rho_d, m->a,
+                m->n, model_name(m));
         if (m->model == POLMC_FRESNEL_NORMALIZED) fprintf(out, " rho_s %.4g", m->rho_s);
         fprintf(out, "\n");
     }
-    fprintf(out, "\nIlluminance per unit of the source's flux unit (lx for lm); ± one standard error\n");
-    fprintf(out, "%-10s %-24s %-24s %-22s %-22s %-22s %-22s %s\n", "detector", "E polarized",
-            "E scalar", "delta = Epol/Esca-1 [%]", "direct", "image chains (pol)",
-            "diffuse coll. (pol)", "FOM 1/(RSE^2 T)");
+    /* The unit that applies: lx for a flux in lm; with Φ = 1, a normalisation. */
+    if (s->source.flux == 1)
+        fprintf(out, "\nE in lx per lm of source flux (source.flux = 1: a normalisation); "
+                     "absorbed flux in lm per lm; ± one standard error\n");
+    else
+        fprintf(out, "\nE in lx (source flux %.6g lm); absorbed flux in lm; ± one standard error\n",
+                s->source.flux);
+    int nw = 8;   /* the longest detector name */
+    for (int d = 0; d < s->ndet; d++)
+        if (display_width(s->det[d].name) > nw) nw = display_width(s->det[d].name);
+    cell(out, "detector", nw);
+    cell(out, "E polarized", COL);
+    cell(out, "E scalar", COL);
+    cell(out, "delta [%]", COL);
+    if (components) {
+        cell(out, "direct", COL);
+        cell(out, "image chains (pol)", COL);
+        cell(out, "diffuse coll. (pol)", COL);
+    }
+    fprintf(out, "FOM 1/(RSE^2 T)\n");
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];
         char b[6][80];
         fmt_est(b[0], sizeof b[0], o->E_pol.mean, o->E_pol.se, 1);
         fmt_est(b[1], sizeof b[1], o->E_sca.mean, o->E_sca.se, 1);
-        fmt_est(b[2], sizeof b[2], o->rel_diff.mean, o->rel_diff.se, 100);
+        if (delta_defined(o)) fmt_est(b[2], sizeof b[2], o->rel_diff.mean, o->rel_diff.se, 100);
+        else snprintf(b[2], sizeof b[2], "n/a (E scalar = 0)");
         fmt_est(b[3], sizeof b[3], o->direct.mean, o->direct.se, 1);
         fmt_est(b[4], sizeof b[4], o->images_pol.mean, o->images_pol.se, 1);
         fmt_est(b[5], sizeof b[5], o->diffuse_pol.mean, o->diffuse_pol.se, 1);
-        fprintf(out, "%-10s %-24s %-24s %-22s %-22s %-22s %-22s %.3g\n", s->det[d].name, b[0], b[1],
-                b[2], b[3], b[4], b[5], polmc_figure_of_merit(o, r->seconds));
+        cell(out, s->det[d].name, nw);
+        for (int k = 0; k < (components ? 6 : 3); k++) cell(out, b[k], COL);
+        fprintf(out, "%.3g\n", polmc_figure_of_merit(o, r->seconds));
     }
-    fprintf(out, "\n%-10s %-24s %-24s %-24s\n", "face", "E_avg polarized", "E_avg scalar",
-            "absorbed flux");
+    fprintf(out, "\n");
+    cell(out, "face", nw);
+    cell(out, "E_avg polarized", COL);
+    cell(out, "E_avg scalar", COL);
+    fprintf(out, "absorbed flux\n");
     for (int f = 0; f < POLMC_NFACES; f++) {
         const polmc_face_result *o = &r->face[f];
         char b[3][80];
         fmt_est(b[0], sizeof b[0], o->E_avg_pol.mean, o->E_avg_pol.se, 1);
         fmt_est(b[1], sizeof b[1], o->E_avg_sca.mean, o->E_avg_sca.se, 1);
         fmt_est(b[2], sizeof b[2], o->absorbed_pol.mean, o->absorbed_pol.se, 1);
-        fprintf(out, "%-10s %-24s %-24s %-24s\n", polmc_face_names[f], b[0], b[1], b[2]);
+        cell(out, polmc_face_names[f], nw);
+        cell(out, b[0], COL);
+        cell(out, b[1], COL);
+        fprintf(out, "%s\n", b[2]);
     }
     {
         char b[80];
         fmt_est(b, sizeof b, r->absorbed_total.mean, r->absorbed_total.se, 1);
-        fprintf(out, "\nabsorbed total %s (source flux %.6g)\n", b, s->source.flux);
+        fprintf(out, "\nabsorbed total %s lm (source flux %.6g lm)\n", b, s->source.flux);
     }
     report_series(out, s, r);
     fprintf(out, "histories %llu, events/history %.4f ± %.4f, truncated histories %llu\n",
@@ -138,6 +197,7 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r)
             (unsigned long long)r->truncated_histories);
     fprintf(out, "time %.3f s, %.4g histories/s\n", r->seconds,
             r->seconds > 0 ? (double)r->photons / r->seconds : 0.0);
+    fprintf(out, "stopped by: %s\n", stop_reason_text(r->stop_reason));
 }
 
 static void add_est(cJSON *o, const char *key, polmc_estimate e)
@@ -190,6 +250,8 @@ static cJSON *vec3_json(const double v[3])
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree)
 {
     cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "version", POLMC_VERSION);
+    cJSON_AddStringToObject(j, "commit", POLMC_COMMIT);
     cJSON_AddStringToObject(j, "engine", r->engine);
     cJSON_AddStringToObject(j, "device", r->device);
     cJSON_AddNumberToObject(j, "photons", (double)r->photons);
@@ -199,6 +261,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     snprintf(seed, sizeof seed, "%llu", (unsigned long long)r->seed);
     cJSON_AddRawToObject(j, "seed", seed);
     cJSON_AddBoolToObject(j, "partial", r->partial);
+    cJSON_AddStringToObject(j, "stop_reason", r->stop_reason);
     cJSON_AddNumberToObject(j, "seconds", r->seconds);
     cJSON_AddNumberToObject(j, "histories_per_second",
                             r->seconds > 0 ? (double)r->photons / r->seconds : 0);
@@ -206,6 +269,15 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddNumberToObject(j, "truncated_histories", (double)r->truncated_histories);
     cJSON_AddNumberToObject(j, "image_order", s->image_order);
     add_series(j, s, r);
+    cJSON *units = cJSON_AddObjectToObject(j, "units");
+    cJSON_AddStringToObject(units, "E", "lx");
+    cJSON_AddStringToObject(units, "rel_diff", "fraction");
+    cJSON_AddStringToObject(units, "flux", "lm");
+    cJSON_AddStringToObject(units, "absorbed", "lm");
+    cJSON_AddStringToObject(units, "length", "m");
+    cJSON_AddStringToObject(units, "seconds", "s");
+    cJSON_AddStringToObject(units, "note", "E in lx and fluxes in lm when source.flux is in lm; "
+                                           "with the default flux 1, per unit of source flux");
     cJSON_AddNumberToObject(j, "flux", s->source.flux);
     add_est(j, "absorbed_total", r->absorbed_total);
     add_est(j, "absorbed_total_sca", r->absorbed_total_sca);
@@ -218,7 +290,12 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         cJSON_AddItemToObject(x, "normal", vec3_json(s->det[d].normal));
         add_est(x, "E_pol", o->E_pol);
         add_est(x, "E_sca", o->E_sca);
-        add_est(x, "rel_diff", o->rel_diff);
+        if (delta_defined(o)) {
+            add_est(x, "rel_diff", o->rel_diff);
+        } else {   /* undefined: E_sca = 0 */
+            cJSON_AddNullToObject(x, "rel_diff");
+            cJSON_AddNullToObject(x, "rel_diff_se");
+        }
         add_est(x, "E_direct", o->direct);
         add_est(x, "E_images", o->images_pol);
         add_est(x, "E_images_sca", o->images_sca);
@@ -245,54 +322,198 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     return j;
 }
 
+/* The run's metadata as '#' comment lines (CSV readers: skip lines that start with '#'). */
+static size_t csv_meta(char *buf, size_t cap, const polmc_scene *s, const polmc_results *r)
+{
+    return (size_t)snprintf(
+        buf, cap,
+        "# polmc %s (commit %s); engine %s; device %s\n"
+        "# photons %llu; seed %llu; seconds %.6g; stop_reason %s; partial %s; image_series %s, "
+        "image_order %d\n"
+        "# units: E lx (source.flux %.6g, in lm), absorbed flux lm, position m; rel_diff = "
+        "E_pol/E_sca - 1 as a fraction (not %%), empty where E_sca = 0\n",
+        POLMC_VERSION, POLMC_COMMIT, r->engine, r->device, (unsigned long long)r->photons,
+        (unsigned long long)r->seed, r->seconds, r->stop_reason, r->partial ? "true" : "false",
+        s->image_series == POLMC_SERIES_STOCHASTIC ? "stochastic" : "deterministic",
+        s->image_order, s->source.flux);
+}
+
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
 {
-    size_t cap = 512 + (size_t)s->ndet * 1024, len = 0; /* a row is < 600 chars: names ≤ 63 */
+    size_t cap = 2048 + (size_t)s->ndet * 1024, len = 0; /* a row is < 700 chars: names ≤ 63 */
     char *buf = malloc(cap);
     if (!buf) return NULL;
+    len += csv_meta(buf, cap, s, r);
     len += (size_t)snprintf(buf + len, cap - len,
-                            "detector,x,y,z,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se,"
+                            "detector,x,y,z,nx,ny,nz,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se,"
                             "E_direct,E_direct_se,E_images,E_images_se,E_diffuse,E_diffuse_se\n");
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];
+        const double *p = s->det[d].pos, *nv = s->det[d].normal;
+        char delta[64] = ",";
+        if (delta_defined(o))
+            snprintf(delta, sizeof delta, "%.8g,%.4g", o->rel_diff.mean, o->rel_diff.se);
         len += (size_t)snprintf(buf + len, cap - len,
-                                "%s,%.9g,%.9g,%.9g,%.10g,%.4g,%.10g,%.4g,%.8g,%.4g,%.10g,%.4g,"
+                                "%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.10g,%.4g,%.10g,%.4g,%s,%.10g,%.4g,"
                                 "%.10g,%.4g,%.10g,%.4g\n",
-                                s->det[d].name, s->det[d].pos[0], s->det[d].pos[1], s->det[d].pos[2],
-                                o->E_pol.mean, o->E_pol.se, o->E_sca.mean, o->E_sca.se,
-                                o->rel_diff.mean, o->rel_diff.se, o->direct.mean, o->direct.se,
-                                o->images_pol.mean, o->images_pol.se, o->diffuse_pol.mean,
-                                o->diffuse_pol.se);
+                                s->det[d].name, p[0], p[1], p[2], nv[0], nv[1], nv[2], o->E_pol.mean,
+                                o->E_pol.se, o->E_sca.mean, o->E_sca.se, delta, o->direct.mean,
+                                o->direct.se, o->images_pol.mean, o->images_pol.se,
+                                o->diffuse_pol.mean, o->diffuse_pol.se);
     }
     return buf;
 }
 
-int polmc_write_file_atomic(const char *path, const char *text, char *err, size_t errlen)
+char *polmc_report_faces_csv(const polmc_scene *s, const polmc_results *r)
 {
-    size_t n = strlen(path) + 16;
-    char *tmp = malloc(n);
-    if (!tmp) {
+    size_t cap = 4096, len = 0;
+    char *buf = malloc(cap);
+    if (!buf) return NULL;
+    len += csv_meta(buf, cap, s, r);
+    len += (size_t)snprintf(buf + len, cap - len,
+                            "face,material,E_avg,E_avg_se,E_avg_sca,E_avg_sca_se,absorbed,"
+                            "absorbed_se,absorbed_sca,absorbed_sca_se\n");
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_face_result *o = &r->face[f];
+        len += (size_t)snprintf(buf + len, cap - len,
+                                "%s,%s,%.10g,%.4g,%.10g,%.4g,%.10g,%.4g,%.10g,%.4g\n",
+                                polmc_face_names[f], s->face[f].name, o->E_avg_pol.mean,
+                                o->E_avg_pol.se, o->E_avg_sca.mean, o->E_avg_sca.se,
+                                o->absorbed_pol.mean, o->absorbed_pol.se, o->absorbed_sca.mean,
+                                o->absorbed_sca.se);
+    }
+    return buf;
+}
+
+/* Where the text of an output path goes (see report.h). */
+typedef enum { OUT_STDOUT, OUT_IN_PLACE, OUT_ATOMIC } out_kind;
+
+/* Classifies path; for OUT_ATOMIC, *target is the file to replace (a
+ * symlink's target, resolved, so that the link stays a link; else path
+ * itself), malloc'ed.  −1 when a symlink cannot be resolved. */
+static int out_classify(const char *path, out_kind *kind, char **target, char *err, size_t errlen)
+{
+    struct stat st, lst;
+    *target = NULL;
+    if (!strcmp(path, "-")) { *kind = OUT_STDOUT; return 0; }
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) { *kind = OUT_IN_PLACE; return 0; }
+    *kind = OUT_ATOMIC;
+    if (lstat(path, &lst) == 0 && S_ISLNK(lst.st_mode)) {
+        char *real = realpath(path, NULL);   /* a dangling link: not resolvable */
+        if (!real) {
+            snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
+            return -1;
+        }
+        *target = real;
+        return 0;
+    }
+    *target = strdup(path);
+    if (!*target) {
         snprintf(err, errlen, "%s: out of memory", path);
         return -1;
     }
-    snprintf(tmp, n, "%s.tmp", path);
+    return 0;
+}
+
+int polmc_check_output_path(const char *path, char *err, size_t errlen)
+{
+    if (!path) return 0;
+    out_kind kind;
+    char *target;
+    if (out_classify(path, &kind, &target, err, errlen) != 0) return -1;
+    struct stat st;
+    int rc = 0;
+    if (kind == OUT_STDOUT) return 0;
+    if (kind == OUT_IN_PLACE) {
+        if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+            snprintf(err, errlen, "%s: cannot write: %s", path, strerror(EISDIR));
+            return -1;
+        }
+        /* a device or FIFO: opened only at the end (a FIFO would block here) */
+        if (access(path, W_OK) != 0) {
+            snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
+            return -1;
+        }
+        return 0;
+    }
+    size_t n = strlen(target) + 16;
+    char *tmp = malloc(n);
+    if (!tmp) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        free(target);
+        return -1;
+    }
+    snprintf(tmp, n, "%s.tmp", target);
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
+        rc = -1;
+    } else {
+        fclose(f);
+        remove(tmp);
+    }
+    free(tmp);
+    free(target);
+    return rc;
+}
+
+static int write_stream(FILE *f, const char *text, int sync)
+{
+    int bad = fputs(text, f) < 0;
+    bad |= fflush(f) != 0;
+    if (sync) bad |= fsync(fileno(f)) != 0;
+    return bad;
+}
+
+int polmc_write_file_atomic(const char *path, const char *text, char *err, size_t errlen)
+{
+    out_kind kind;
+    char *target;
+    if (out_classify(path, &kind, &target, err, errlen) != 0) return -1;
+    if (kind == OUT_STDOUT) {
+        if (write_stream(stdout, text, 0)) {
+            snprintf(err, errlen, "standard output (-): write failed: %s", strerror(errno));
+            return -1;
+        }
+        return 0;
+    }
+    if (kind == OUT_IN_PLACE) {
+        FILE *f = fopen(path, "w");
+        int bad = !f;
+        if (f) bad = write_stream(f, text, 0) | (fclose(f) != 0);
+        if (bad) {
+            snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
+            return -1;
+        }
+        return 0;
+    }
+    size_t n = strlen(target) + 16;
+    char *tmp = malloc(n);
+    if (!tmp) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        free(target);
+        return -1;
+    }
+    snprintf(tmp, n, "%s.tmp", target);
     FILE *f = fopen(tmp, "w");
     if (!f) {
         snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
         free(tmp);
+        free(target);
         return -1;
     }
     /* flushed to the disk before the rename, so that a crash or a full disk
      * leaves the old file or the new one, never a truncated one */
-    int bad = fputs(text, f) < 0;
-    bad |= fflush(f) != 0 || fsync(fileno(f)) != 0;
+    int bad = write_stream(f, text, 1);
     bad |= fclose(f) != 0;
-    if (bad || rename(tmp, path) != 0) {
+    if (bad || rename(tmp, target) != 0) {
         snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
         remove(tmp);
         free(tmp);
+        free(target);
         return -1;
     }
     free(tmp);
+    free(target);
     return 0;
 }

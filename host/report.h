@@ -9,7 +9,10 @@
 #include "polmc/scene.h"
 #include "polmc/tally.h"
 
-void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r);
+/* The human table, ≤ 100 columns for detector names of ≤ 8 characters
+ * (aligned on the longest); components: also the direct, image-chain and
+ * diffuse-collision parts of E polarized (--components). */
+void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components);
 
 /* The truncation warnings of a run with the deterministic series (E: order
  * K's share above POLMC_E_TRUNCATION_WARN; Δ: order K's part above
@@ -20,11 +23,22 @@ void polmc_report_warnings(FILE *err, const polmc_scene *s, const polmc_results 
 /* The results as a JSON tree (scene_tree, if given, is embedded as "scene"). */
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree);
 
-/* One CSV row per detector. */
+/* One CSV row per detector (with its normal), after '#' comment lines with the
+ * run's metadata and units; rel_diff is empty where it is undefined (E_sca = 0). */
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r);
 
-/* Writes text to path via path.tmp + rename; 0 on success, else a message in err. */
+/* One CSV row per face (E_avg, absorbed flux, polarized and scalar), after the same comments. */
+char *polmc_report_faces_csv(const polmc_scene *s, const polmc_results *r);
+
+/* Writes text to an output path; 0 on success, else a message in err.
+ * "-" is standard output; a path that exists and is not a regular file (a
+ * device, a FIFO, a symlink to one) is written in place; otherwise the file
+ * (a symlink's resolved target, so that the link stays a link) is replaced
+ * atomically: written to FILE.tmp next to it, flushed, renamed onto it. */
 int polmc_write_file_atomic(const char *path, const char *text, char *err, size_t errlen);
+
+/* Before a run: can path be written as above?  0, or −1 with a message. */
+int polmc_check_output_path(const char *path, char *err, size_t errlen);
 
 /* 1/(RSE²·T) of E_pol at detector d; 0 when undefined. */
 double polmc_figure_of_merit(const polmc_det_result *d, double seconds);

@@ -57,18 +57,39 @@ static void log_checkpoint(FILE *f, const polmc_scene *s, const polmc_tally *t, 
     polmc_results_free(&r);
 }
 
+/* One line, redrawn: elapsed time (against --time-limit), histories
+ * (against the count when one was asked for), the rate, the worst RSE
+ * (against --target-rse) and the time left to whichever rule stops first. */
 static void show_progress(const polmc_scene *s, const polmc_tally *t, const polmc_run_config *c,
                           double elapsed)
 {
     double rate = elapsed > 0 ? (double)t->histories / elapsed : 0;
     double rse = polmc_worst_rse(s, t);
-    fprintf(stderr, "\r%llu/%llu histories, %.3g /s, worst RSE %.3g",
-            (unsigned long long)t->histories, (unsigned long long)c->photons, rate, rse);
-    if (c->target_rse > 0 && rse > 0 && isfinite(rse)) {
-        /* RSE ∝ T^−½: the time to reach the target from here. */
-        double eta = elapsed * ((rse / c->target_rse) * (rse / c->target_rse) - 1);
-        if (eta > 0) fprintf(stderr, ", ~%.0f s to target", eta);
+    double eta = INFINITY;
+    fprintf(stderr, "\r");
+    if (c->time_limit > 0) {
+        fprintf(stderr, "%.1f/%.4g s, ", elapsed, c->time_limit);
+        eta = fmax(c->time_limit - elapsed, 0);
+    } else {
+        fprintf(stderr, "%.1f s, ", elapsed);
     }
+    if (c->photons < POLMC_MAX_PHOTONS) {
+        fprintf(stderr, "%llu/%llu histories", (unsigned long long)t->histories,
+                (unsigned long long)c->photons);
+        if (rate > 0) eta = fmin(eta, (double)(c->photons - t->histories) / rate);
+    } else {
+        fprintf(stderr, "%llu histories", (unsigned long long)t->histories);
+    }
+    fprintf(stderr, ", %.3g /s, worst RSE %.3g", rate, rse);
+    if (c->target_rse > 0) {
+        fprintf(stderr, " (target %.3g)", c->target_rse);
+        if (rse > 0 && isfinite(rse)) {
+            /* RSE ∝ T^−½: the time to reach the target from here. */
+            double to_target = elapsed * ((rse / c->target_rse) * (rse / c->target_rse) - 1);
+            eta = fmin(eta, fmax(to_target, 0));
+        }
+    }
+    if (isfinite(eta)) fprintf(stderr, ", ETA ~%.0f s", eta);
     fprintf(stderr, "   ");
 }
 
@@ -108,12 +129,13 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
      * image orders) cannot overrun a time limit by a whole min_batch. */
     uint64_t batch = e->min_batch >= 16 ? e->min_batch / 16 : 1;
     int stopped = 0, rc = 0;
+    const char *reason = "histories";
     /* Checkpoints of the log grow geometrically (×1.25) whatever the batch
      * sizes; the final state is always logged. */
     uint64_t next_log = 0, logged = 0;
     double elapsed = 0;
     while (t.histories < c->photons) {
-        if (c->stop_flag && *c->stop_flag) { stopped = 1; break; }
+        if (c->stop_flag && *c->stop_flag) { stopped = 1; reason = "interrupted"; break; }
         uint64_t n = batch;
         if (n > c->photons - t.histories) n = c->photons - t.histories;
         if (e->run(e->ctx, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
@@ -129,9 +151,14 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
          * ≳ 1/sqrt(2N), worse for heavy-tailed scores): the target rule waits
          * for POLMC_TARGET_MIN_HISTORIES before it may stop a run. */
         if (c->target_rse > 0 && t.histories >= POLMC_TARGET_MIN_HISTORIES &&
-            polmc_worst_rse(s, &t) <= c->target_rse)
+            polmc_worst_rse(s, &t) <= c->target_rse) {
+            reason = "target_rse";
             break;
-        if (c->time_limit > 0 && elapsed >= c->time_limit) break;
+        }
+        if (c->time_limit > 0 && elapsed >= c->time_limit) {
+            reason = "time_limit";
+            break;
+        }
         /* Geometric checkpoints (×1.25 per batch), at most max_batch, and
          * at most ~0.25 s of work at the rate measured so far so that a
          * signal or a time limit is honoured promptly; with a time limit the
@@ -162,6 +189,7 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
         r->seed = c->seed;
         r->seconds = seconds;
         r->partial = stopped;
+        snprintf(r->stop_reason, sizeof r->stop_reason, "%s", reason);
     }
     polmc_tally_free(&t);
     return rc;

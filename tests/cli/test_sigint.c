@@ -130,12 +130,17 @@ static int exists(const char *path)
     return stat(path, &st) == 0;
 }
 
+/* Lines that are not '#' comments (the CSV's run metadata). */
 static int count_lines(const char *path)
 {
     FILE *f = fopen(path, "r");
-    int n = 0, ch;
+    int n = 0, ch, start = 1, comment = 0;
     if (!f) return -1;
-    while ((ch = fgetc(f)) != EOF) n += ch == '\n';
+    while ((ch = fgetc(f)) != EOF) {
+        if (start) comment = ch == '#';
+        start = ch == '\n';
+        n += start && !comment;
+    }
     fclose(f);
     return n;
 }
@@ -185,6 +190,9 @@ static void graceful(int sig, const char *tag, double after)
         const cJSON *photons = cJSON_GetObjectItem(root, "photons");
         const cJSON *dets = cJSON_GetObjectItem(root, "detectors");
         CHECK(cJSON_IsTrue(partial), "%s: \"partial\" is not true", tag);
+        const cJSON *why = cJSON_GetObjectItem(root, "stop_reason");
+        CHECK(cJSON_IsString(why) && !strcmp(why->valuestring, "interrupted"),
+              "%s: \"stop_reason\" is not \"interrupted\"", tag);
         CHECK(cJSON_IsNumber(photons) && photons->valuedouble == (double)done,
               "%s: \"photons\" is not the %llu histories completed", tag, done);
         CHECK(cJSON_GetArraySize(dets) == 9, "%s: %d detectors", tag, cJSON_GetArraySize(dets));
