@@ -60,3 +60,10 @@ if(POLMC_SANITIZE)
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
     "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
+
+# The README's commands (issue 11): the quick start (the test command is
+# .ci/run's, the run command runs), every command of the summary, the
+# example scene
+add_test(NAME readme_commands
+  COMMAND bash ${POLMC_CLI}/readme_commands.sh $<TARGET_FILE:polmc> ${CMAKE_SOURCE_DIR})
+set_tests_properties(readme_commands PROPERTIES TIMEOUT 300)
