@@ -50,6 +50,13 @@ add_test(NAME fuzz_scene_replay
   COMMAND fuzz_scene_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus
           ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions)
 
+# The README's commands (issue 11): the quick start (the test command is
+# .ci/run's, the run command runs), every command of the summary, the
+# example scene
+add_test(NAME readme_commands
+  COMMAND bash ${POLMC_CLI}/readme_commands.sh $<TARGET_FILE:polmc> ${CMAKE_SOURCE_DIR})
+set_tests_properties(readme_commands PROPERTIES TIMEOUT 300)
+
 # The sanitizer build: every test above and in the other files (this file is
 # included last) runs with these settings, and so do the polmc processes the
 # scripts start.  PoCL runs under ASan; its own leaks are suppressed (see
@@ -60,10 +67,3 @@ if(POLMC_SANITIZE)
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
     "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
-
-# The README's commands (issue 11): the quick start (the test command is
-# .ci/run's, the run command runs), every command of the summary, the
-# example scene
-add_test(NAME readme_commands
-  COMMAND bash ${POLMC_CLI}/readme_commands.sh $<TARGET_FILE:polmc> ${CMAKE_SOURCE_DIR})
-set_tests_properties(readme_commands PROPERTIES TIMEOUT 300)
