@@ -24,3 +24,14 @@ include(validation_tests.cmake)
 # The repository explains itself: docs/METHOD.md exists with §1–§10, and no
 # file points to documents outside the clone
 add_test(NAME docs_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_check.sh ${PROJECT_SOURCE_DIR})
+
+# The sanitizer build: every test (this block comes last, after every file
+# that adds tests) runs with these settings, and so do the polmc processes the
+# scripts start.  PoCL runs under ASan; its own leaks are suppressed (see
+# sanitizer/lsan.supp), ours are not.
+if(POLMC_SANITIZE)
+  get_property(polmc_all_tests DIRECTORY PROPERTY TESTS)
+  set_property(TEST ${polmc_all_tests} APPEND PROPERTY ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+endif()

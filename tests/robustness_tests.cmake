@@ -56,14 +56,3 @@ add_test(NAME fuzz_scene_replay
 add_test(NAME readme_commands
   COMMAND bash ${POLMC_CLI}/readme_commands.sh $<TARGET_FILE:polmc> ${CMAKE_SOURCE_DIR})
 set_tests_properties(readme_commands PROPERTIES TIMEOUT 300)
-
-# The sanitizer build: every test above and in the other files (this file is
-# included last) runs with these settings, and so do the polmc processes the
-# scripts start.  PoCL runs under ASan; its own leaks are suppressed (see
-# sanitizer/lsan.supp), ours are not.
-if(POLMC_SANITIZE)
-  get_property(polmc_all_tests DIRECTORY PROPERTY TESTS)
-  set_property(TEST ${polmc_all_tests} APPEND PROPERTY ENVIRONMENT
-    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
-    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
-endif()
