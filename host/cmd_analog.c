@@ -11,6 +11,7 @@
  * combined SE, and the ratio of figures of merit 1/(RSE²·T), local/analog,
  * each with its own pass's time.
  */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -71,13 +72,17 @@ static int parse_args(int argc, char **argv, analog_args *a)
         } else if (!strcmp(o, "--analog-photons")) {
             if (parse_count(o, v, &a->analog_photons)) return -1;
         } else if (!strcmp(o, "--seed")) {
-            char *end;
-            double d = v ? strtod(v, &end) : -1;
-            if (!v || *v == '-' || *end || d != floor(d) || d < 0 || d > 1.8e19) {
-                fprintf(stderr, "polmc: --seed: expects a non-negative integer\n");
+            /* digits only, as an unsigned 64-bit integer (through a double,
+             * seeds above 2^53 would run a neighbouring stream) */
+            int digits = v && *v;
+            for (const char *c = v; digits && *c; c++) digits = *c >= '0' && *c <= '9';
+            errno = 0;
+            unsigned long long x = digits ? strtoull(v, NULL, 10) : 0;
+            if (!digits || errno == ERANGE) {
+                fprintf(stderr, "polmc: --seed: '%s' is not a non-negative integer below 2^64\n", v ? v : "");
                 return -1;
             }
-            a->seed = (uint64_t)d;
+            a->seed = (uint64_t)x;
         } else if (!strcmp(o, "--set")) {
             if (!v || a->nsets == 256) {
                 fprintf(stderr, "polmc: --set: missing value (or more than 256)\n");

@@ -22,6 +22,11 @@ add_test(NAME cli_validate_analog
 $0 run --validate-analog 0.05 --photons 300 --analog-photons 200000 --csv $d/a.csv > $d/out || exit 1; \
 grep -q 'disk-avg local' $d/out && test $(wc -l < $d/a.csv) -eq 10; r=$?; rm -rf $d; exit $r" ${_polmc})
 add_test(NAME cli_validate_analog_bad_input
-  COMMAND sh -c "for a in '0' '-1' 'x' '0.11' '0.05 --engine opencl' '0.05 --bogus' '0.05 --photons 0'; do \
+  COMMAND sh -c "for a in '0' '-1' 'x' '0.11' '0.05 --engine opencl' '0.05 --bogus' '0.05 --photons 0' \
+'0.05 --seed 1.5' '0.05 --seed 18446744073709551616' '0.05 --seed -1'; do \
 $0 run --validate-analog $a --photons 10 >/dev/null 2>&1; r=$?; \
 [ $r -eq 2 ] || { echo \"--validate-analog $a: exit $r, want 2\"; exit 1; }; done" ${_polmc})
+# --validate-analog's --seed is an exact 64-bit integer too (2^53 + 1 is not rounded)
+add_test(NAME cli_validate_analog_seed
+  COMMAND sh -c "$0 run --validate-analog 0.05 --photons 10 --analog-photons 100 --seed 9007199254740993 \
+| grep -q 'seed 9007199254740993,'" ${_polmc})
