@@ -33,7 +33,7 @@ mkdir -p "$OUT_DIR"
 OUT_DIR=$(cd "$OUT_DIR" && pwd)
 SUMMARY=$OUT_DIR/summary.txt
 : > "$SUMMARY"
-POLMC=$PWD/$BUILD_DIR/polmc
+case $BUILD_DIR in /*) POLMC=$BUILD_DIR/polmc ;; *) POLMC=$PWD/$BUILD_DIR/polmc ;; esac
 have_timeout=0
 command -v timeout > /dev/null 2>&1 && have_timeout=1
 

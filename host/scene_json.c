@@ -322,7 +322,7 @@ static int get_integer(errbuf *e, const cJSON *obj, const char *opath, const cha
 {
     pathstr p = key_path(opath, key);
     const cJSON *v = child(obj, key);
-    double x;
+    double x = 0;
     *out = def;
     if (!v) return 0;
     if (as_number(e, v, p.s, &x)) return -1;
