@@ -499,8 +499,9 @@ struct polmc_cl {
     int gpu;                      /* CL_DEVICE_TYPE_GPU */
     int fused;                    /* trace and score in one pass (one detector chunk) */
     int lanes, hw;                /* the fused walk with hw histories as vector lanes */
+    int lanes_trace;              /* the trace pass with hw histories as lanes */
     int wg_reduce;                /* exact sums reduced per work group (local memory) */
-    cl_kernel klanes;
+    cl_kernel klanes, klanes_trace;
     int no_chain_skip;            /* POLMC_CL_NO_CHAIN_SKIP: keep the zero image chains */
     size_t rec_budget;            /* bytes for the record buffers */
     char name[256];
@@ -541,8 +542,8 @@ void polmc_cl_free(polmc_cl *e)
                        &e->OVF, &e->TT };
     for (size_t i = 0; i < sizeof mems / sizeof *mems; i++)
         if (*mems[i]) clReleaseMemObject(*mems[i]);
-    cl_kernel ks[] = { e->ktrace, e->kscore, e->khist, e->klanes };
-    for (size_t i = 0; i < 4; i++)
+    cl_kernel ks[] = { e->ktrace, e->kscore, e->khist, e->klanes, e->klanes_trace };
+    for (size_t i = 0; i < 5; i++)
         if (ks[i]) clReleaseKernel(ks[i]);
     if (e->prog) clReleaseProgram(e->prog);
     if (e->q) clReleaseCommandQueue(e->q);
@@ -719,7 +720,7 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
               d, e->generic, e->vw, xlim, xlim - 64, e->sq_fine - 64);
     if (e->det_constant) sb_printf(&b, "#define DET_SPACE __constant\n");
     sb_printf(&b, "#define POLMC_REC_SOA %d\n#define POLMC_WG_REDUCE %d\n", e->gpu, e->wg_reduce);
-    if (e->lanes) sb_printf(&b, "#define HW %d\n", e->hw);
+    if (e->lanes || e->lanes_trace) sb_printf(&b, "#define HW %d\n", e->hw);
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
                       "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
@@ -946,9 +947,11 @@ static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errl
                 e->name, cl_error_name(rc), (int)rc);
         return -1;
     }
-    const char *names[4] = { "polmc_trace", "polmc_score", "polmc_histories", "polmc_lanes" };
-    cl_kernel *ks[4] = { &e->ktrace, &e->kscore, &e->khist, &e->klanes };
-    for (int i = 0; i < (e->lanes ? 4 : 3); i++) {
+    const char *names[5] = { "polmc_trace", "polmc_score", "polmc_histories", "polmc_lanes",
+                             "polmc_lanes_trace" };
+    cl_kernel *ks[5] = { &e->ktrace, &e->kscore, &e->khist, &e->klanes, &e->klanes_trace };
+    for (int i = 0; i < 5; i++) {
+        if ((i == 3 && !e->lanes) || (i == 4 && !e->lanes_trace)) continue;
         *ks[i] = clCreateKernel(e->prog, names[i], &rc);
         if (!*ks[i]) return cl_fail(err, errlen, "clCreateKernel", rc);
         /* a kernel's own limit (registers) can be below the device's */
@@ -1019,9 +1022,12 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
      * near-wall remedy, on a CPU device; POLMC_CL_LANES=0 turns it off (the
      * tests compare). */
     const char *lv = getenv("POLMC_CL_LANES");
-    e->lanes = e->fused && !e->generic && !gpu && !polmc_scene_has_specular(s) && !s->source.absorbing &&
-               s->near_wall_radius == 0 && e->nchunk == 1 && !(lv && !strcmp(lv, "0"));
-    e->hw = e->lanes ? (e->dbl ? 8 : 16) : 1;
+    int lanes_ok = !e->generic && !gpu && !polmc_scene_has_specular(s) && !s->source.absorbing &&
+                   s->near_wall_radius == 0 && !(lv && !strcmp(lv, "0"));
+    e->lanes = lanes_ok && e->fused && e->nchunk == 1;
+    /* more chunks: the trace pass walks the lanes too (polmc_lanes_trace) */
+    e->lanes_trace = lanes_ok && !e->fused;
+    e->hw = e->lanes || e->lanes_trace ? (e->dbl ? 8 : 16) : 1;
     /* Exact sums reduced per work group in local memory on a GPU (many
      * work-items, few histories each); per work-item on a CPU, where a
      * work-item takes many histories.  POLMC_CL_WG_REDUCE=0|1 overrides. */
@@ -1154,7 +1160,8 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
         fprintf(stderr, "polmc: %s kernel (%s, %d detector lanes x %d chunks, %s path, detectors in "
                         "%s memory) built in %.2f s on %s\n",
                 e->generic ? "generic" : "specialised", e->dbl ? "double" : "float", e->vw,
-                e->nchunk, e->lanes ? "fused, histories as lanes" : e->fused ? "fused" : "records",
+                e->nchunk, e->lanes ? "fused, histories as lanes" : e->fused ? "fused"
+                           : e->lanes_trace ? "records, trace with histories as lanes" : "records",
                 e->det_constant ? "constant" : "global",
                 e->compile_seconds, e->name);
     return e;
@@ -1229,7 +1236,19 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
         e->overflowed = 0;
         return finish_launch(e, first, n, err, errlen);
     }
-    {
+    if (e->lanes_trace) {
+        uint64_t per = n / ((uint64_t)e->local * e->cu * 4 * (uint64_t)e->hw);
+        cl_uint groups = per < 1 ? 1 : (per > 4096 ? 4096 : (cl_uint)per);
+        const void *v[] = { &e->acc, &e->cnt, &e->SC, &e->REC, &e->TAG, &e->NREC, &e->OVF,
+                            &cseed, &cfirst, &ccount, &groups, &ccap, &cnh };
+        size_t z[] = { M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8 };
+        if (set_args(e->klanes_trace, "polmc_lanes_trace", 13, z, v, err, errlen)) return -1;
+        uint64_t per_item = (uint64_t)groups * (uint64_t)e->hw;
+        uint64_t items = (n + per_item - 1) / per_item;
+        size_t gsz = (size_t)((items + e->local - 1) / e->local * e->local), lsz = e->local;
+        CL_CHECK(clEnqueueNDRangeKernel(e->q, e->klanes_trace, 1, NULL, &gsz, &lsz, 0, NULL, NULL),
+                 "clEnqueueNDRangeKernel (polmc_lanes_trace)");
+    } else {
         const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->SC, &e->REC, &e->TAG, &e->NREC,
                             &e->OVF, &cseed, &cfirst, &ccount, &chpw, &cmax, &ccap, &cnh, &cnchunk, NULL };
         size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, 8, 4, lbytes };

@@ -1400,7 +1400,7 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constan
  * of a scene with no specular face, no black disk and no near-wall remedy,
  * and one detector chunk (engine_opencl.c chooses; on a GPU each lane is a
  * work-item anyway, so HW = 1 there and this path is not built). */
-#if !POLMC_GENERIC && !S_HAS_SPEC && !S_ABSORBING && !S_NEAR && S_NCHUNK == 1 && defined(HW) && HW > 1
+#if !POLMC_GENERIC && !S_HAS_SPEC && !S_ABSORBING && !S_NEAR && defined(HW) && HW > 1
 #if POLMC_DOUBLE
 typedef CAT(double, HW) realh;
 typedef CAT(long, HW) maskh;
@@ -1575,9 +1575,198 @@ static inline void flush_h(__global ulong *p, ulongh lo, longh hi)
 
 #define LANE_CH 3   /* the channels a walk without specular faces tallies */
 
-/* Launch histories [g·hpw·HW, min((g+1)·hpw·HW, n)) in groups of HW lanes:
- * the detector slots of chunk 0 and the face and global slots (the fused
- * path's tallies, polmc_histories with from_list 0). */
+/* Writes the scoring event of the lanes in want as records (the scalar
+ * walk's SCORING_EVENT in MODE_TRACE): position p, factors fp (= fs: the
+ * scalar weight is I without specular faces), face, event; nr counts. */
+static inline void put_records_h(__global real *REC, __global uint *TAG, uint cap, ulong nh, ulong h0,
+                                 inth want, inth *nr, const realh *p, realh fp, inth face, inth ev)
+{
+    int wv[HW], nv[HW], fv[HW], ev_[HW];
+    real px[HW], py[HW], pz[HW], f[HW];
+    CAT(vstore, HW)(want, 0, wv);
+    CAT(vstore, HW)(*nr, 0, nv);
+    CAT(vstore, HW)(face, 0, fv);
+    CAT(vstore, HW)(ev, 0, ev_);
+    CAT(vstore, HW)(p[0], 0, px);
+    CAT(vstore, HW)(p[1], 0, py);
+    CAT(vstore, HW)(p[2], 0, pz);
+    CAT(vstore, HW)(fp, 0, f);
+    for (int i = 0; i < HW; i++) {
+        if (!wv[i]) continue;
+        uint r = (uint)nv[i];
+        if (r < cap) {
+            const ulong hl = h0 + (ulong)i;
+            REC[REC_AT(r, 0)] = px[i], REC[REC_AT(r, 1)] = py[i], REC[REC_AT(r, 2)] = pz[i];
+            REC[REC_AT(r, 3)] = f[i], REC[REC_AT(r, 4)] = f[i], REC[REC_AT(r, 5)] = (real)fv[i];
+            TAG[TAG_AT(r)] = (uint)ev_[i];
+        }
+    }
+    *nr += want & 1;
+}
+
+/* One group of HW launch histories h0 + i (global index first + h0 + i),
+ * those with h0 + i < end: the walk of history() for every lane.  With
+ * trace = 0 the detector scores go to dir, dif (lanes path: chunk 0's
+ * detectors); with trace = 1 the scoring events are written as records and
+ * NREC/OVF set (polmc_trace's work).  fg gets the face and global channels,
+ * events and capd the events and the capped mask per lane. */
+static inline void lanes_walk(ulong seed, ulong first, ulong h0, ulong end, const int trace,
+                              DET_SPACE const real *DET, realh *dir, realh *dif, realh *fg,
+                              inth *events_out, inth *capd_out, __global real *REC, __global uint *TAG,
+                              __global uint *NREC, __global uint *OVF, __global uint *cnt, uint cap,
+                              ulong nh)
+{
+    /* lanes beyond end are dead from the start and tally nothing */
+    ulongh hidx;
+    inth live;
+    {
+        ulong ix[HW];
+        int lv[HW];
+        for (int i = 0; i < HW; i++) {
+            ix[i] = first + h0 + (ulong)i;
+            lv[i] = h0 + (ulong)i < end ? -1 : 0;
+        }
+        hidx = CAT(vload, HW)(0, ix);
+        live = CAT(vload, HW)(0, lv);
+    }
+    const inth valid_i = live;
+    const maskh valid = MASK_H(live);
+    uinth c0 = CONVERT_UINTH(hidx & 0xffffffffu), c1 = CONVERT_UINTH(hidx >> 32);
+    for (int c = 0; c < FG_NCHAN; c++) fg[c] = RH(0);
+    inth capd = (inth)(0), nr = (inth)(0);
+    const real w_min = W_MIN;
+
+    /* emission (block 0) and the direct score */
+    realh x[3], l[3], I;
+    {
+        uinth r[4];
+        philox_h(c0, c1, (uinth)(0), seed, r);
+        realh rr = SRC_R * sqrt(u01_h(r[POLMC_EMIT_RADIUS]));
+        realh ua = u01_h(r[POLMC_EMIT_ANGLE]);
+        realh ca = cospi(2 * ua), sa = sinpi(2 * ua);
+        x[0] = SRC_X + rr * ca;
+        x[1] = SRC_Y + rr * sa;
+        x[2] = RH(LSIZE(2));
+        cosine_direction_h((inth)(2), RH(-1), u01_h(r[POLMC_EMIT_COS]), u01_h(r[POLMC_EMIT_AZIMUTH]), l);
+        I = RH(1);
+        if (trace) {
+            put_records_h(REC, TAG, cap, nh, h0, valid_i, &nr, x, RH((real)1 / R_PI), (inth)(5), (inth)(0));
+        } else {
+            for (int d = 0; d < S_NDET; d++) {
+                realh g = geometry_h(x, (inth)(2), RH(-1), DET[0 * VW + d], DET[1 * VW + d],
+                                     DET[2 * VW + d], DET[3 * VW + d], DET[4 * VW + d], DET[5 * VW + d]);
+                dir[d] = select(RH(0), ((real)1 / R_PI) * g, valid);
+                dif[d] = RH(0);
+            }
+        }
+    }
+    inth events = (inth)(0);
+    while (any(live)) {
+        inth cap_now = live & (events >= (int)S_MAX_EVENTS);
+        capd |= cap_now;
+        live &= ~cap_now;
+        if (!any(live)) break;
+        /* fly() */
+        realh tmin = RH(R_HUGE);
+        inth face = (inth)(-1);
+        for (int k = 0; k < 3; k++) {
+            maskh nz = l[k] != 0;
+            maskh side = l[k] > 0;
+            realh t = (select(RH(0), RH(LSIZE(k)), side) - x[k]) / l[k];
+            maskh upd = nz & (t < tmin);
+            tmin = select(tmin, t, upd);
+            face = select(face, 2 * k + (MASK_I(side) & 1), MASK_I(upd));
+        }
+        tmin = select(tmin, RH(0), tmin < 0);
+        for (int k = 0; k < 3; k++) {
+            realh xn = x[k] + tmin * l[k];
+            xn = select(xn, RH(0), xn < 0);
+            xn = select(xn, RH(LSIZE(k)), xn > LSIZE(k));
+            maskh on = MASK_H((face >> 1) == k);
+            realh hit = select(RH(0), RH(LSIZE(k)), MASK_H((face & 1) == 1));
+            x[k] = select(x[k], select(xn, hit, on), MASK_H(live));
+        }
+        events += live & 1;
+        uinth r[4];
+        philox_h(c0, c1, CONVERT_UINTH(events), seed, r);
+        inth k = face >> 1, sd = face & 1;
+        realh A = FACE_H(AREA, face);
+        realh Il = select(RH(0), I, MASK_H(live));
+        /* score_collision(): face and global channels (a = 0: the
+         * specular terms a·x are 0·0) */
+        realh a = FACE_H(MAT_A, face), dr = FACE_H(MAT_DR, face);
+        realh inc = Il / A;
+        realh absd = Il - (a * RH(0) + dr * Il);
+        for (int f = 0; f < 6; f++) {
+            maskh on = MASK_H(face == f) & MASK_H(live);
+            fg[f * F_NCHAN + F_INC_POL] += select(RH(0), inc, on);
+            fg[f * F_NCHAN + F_ABS_POL] += select(RH(0), absd, on);
+        }
+        fg[G_ABS_POL] += select(RH(0), absd, MASK_H(live));
+        realh sgn = select(RH(1), RH(-1), MASK_H(sd == 1));
+        realh fp = FACE_H(MAT_KD, face) * Il;
+        if (trace) {
+            inth want = live & MASK_I(fp != 0);
+            if (any(want)) put_records_h(REC, TAG, cap, nh, h0, want, &nr, x, fp, face, events);
+        } else if (any(fp != 0)) {
+            for (int d = 0; d < S_NDET; d++) {
+                realh g = geometry_h(x, k, sgn, DET[0 * VW + d], DET[1 * VW + d], DET[2 * VW + d],
+                                     DET[3 * VW + d], DET[4 * VW + d], DET[5 * VW + d]);
+                dif[d] += fp * g;
+            }
+        }
+        /* reflect_diffuse() and the roulette */
+        realh ln[3];
+        cosine_direction_h(k, sgn, u01_h(r[POLMC_HIT_COS]), u01_h(r[POLMC_HIT_AZIMUTH]), ln);
+        for (int q = 0; q < 3; q++) l[q] = select(l[q], ln[q], MASK_H(live));
+        I = select(I, I * FACE_H(MAT_RHO_D, face), MASK_H(live));
+        maskh low = !(I >= w_min);
+        realh pr = I / w_min;
+        maskh dies = MASK_H(live) & low & !(u01_h(r[POLMC_HIT_ROULETTE]) < pr);
+        live &= ~MASK_I(dies);
+        I = select(I, I / pr, MASK_H(live) & low);
+    }
+    if (trace) {
+        int nv[HW], vv[HW];
+        CAT(vstore, HW)(nr, 0, nv);
+        CAT(vstore, HW)(valid_i, 0, vv);
+        for (int i = 0; i < HW; i++) {
+            if (!vv[i]) continue;
+            ulong hl = h0 + (ulong)i;
+            NREC[hl] = (uint)nv[i];
+            if ((uint)nv[i] > cap) OVF[atomic_inc(&cnt[2])] = (uint)hl;
+        }
+    }
+    *events_out = events;
+    *capd_out = capd;
+}
+
+/* The face and global channels of a group into the private sums (fg_add
+ * for every lane), and the capped count. */
+static inline void lanes_fg_add(ulongh *flo, longh *fhi, const realh *fg, inth events, inth capd,
+                                __global const real *SC, int fgbase, uint *bad, uint *capped)
+{
+    for (int c = 0; c < G_EVENTS; c++) {
+        if (!FACT(c)) continue;
+        acc_h(&flo[c], &fhi[c], fg[c] * SC[fgbase + c], bad);
+        acc_h(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + FG_NCHAN + c], bad);
+    }
+    ulongh ev = CONVERT_ULONGH(CONVERT_LONGH(events));
+    ulongh nl = flo[G_EVENTS] + ev;
+    fhi[G_EVENTS] -= AS_LONGH(nl < flo[G_EVENTS]);
+    flo[G_EVENTS] = nl;
+    nl = flo[FG_NCHAN + G_EVENTS] + ev * ev;
+    fhi[FG_NCHAN + G_EVENTS] -= AS_LONGH(nl < flo[FG_NCHAN + G_EVENTS]);
+    flo[FG_NCHAN + G_EVENTS] = nl;
+    int cv[HW];
+    CAT(vstore, HW)(capd, 0, cv);
+    for (int j = 0; j < HW; j++) *capped += cv[j] ? 1u : 0u;
+}
+
+#if S_NCHUNK == 1
+/* The fused walk: launch histories [g·hpw·HW, min((g+1)·hpw·HW, n)) in
+ * groups of HW lanes, the detector slots of chunk 0 and the face and global
+ * slots (the tallies of polmc_histories with from_list 0). */
 __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, DET_SPACE const real *DET,
                           __global const real *SC, ulong seed, ulong first, ulong n, uint hpw)
 {
@@ -1596,140 +1785,24 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, DET_SPACE con
     longh fhi[2 * FG_NCHAN];
     for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
     uint bad = 0, capped = 0;
-    const real w_min = W_MIN;
-
     for (ulong h0 = begin; h0 < end; h0 += HW) {
-        /* lanes beyond end are dead from the start and tally nothing */
-        ulongh hidx;
-        inth live;
-        {
-            ulong ix[HW];
-            int lv[HW];
-            for (int i = 0; i < HW; i++) {
-                ix[i] = first + h0 + (ulong)i;
-                lv[i] = h0 + (ulong)i < end ? -1 : 0;
-            }
-            hidx = CAT(vload, HW)(0, ix);
-            live = CAT(vload, HW)(0, lv);
-        }
-        const maskh valid = MASK_H(live);
-        uinth c0 = CONVERT_UINTH(hidx & 0xffffffffu), c1 = CONVERT_UINTH(hidx >> 32);
-        realh dir[S_NDET], dif[S_NDET];
-        realh fg[FG_NCHAN];
-        for (int d = 0; d < S_NDET; d++) dir[d] = RH(0), dif[d] = RH(0);
-        for (int c = 0; c < FG_NCHAN; c++) fg[c] = RH(0);
-        inth capd = (inth)(0);
-
-        /* emission (block 0) and the direct score */
-        realh x[3], l[3], I;
-        {
-            uinth r[4];
-            philox_h(c0, c1, (uinth)(0), seed, r);
-            realh rr = SRC_R * sqrt(u01_h(r[POLMC_EMIT_RADIUS]));
-            realh ua = u01_h(r[POLMC_EMIT_ANGLE]);
-            realh ca = cospi(2 * ua), sa = sinpi(2 * ua);
-            x[0] = SRC_X + rr * ca;
-            x[1] = SRC_Y + rr * sa;
-            x[2] = RH(LSIZE(2));
-            cosine_direction_h((inth)(2), RH(-1), u01_h(r[POLMC_EMIT_COS]), u01_h(r[POLMC_EMIT_AZIMUTH]), l);
-            I = RH(1);
-            for (int d = 0; d < S_NDET; d++) {
-                realh g = geometry_h(x, (inth)(2), RH(-1), DET[0 * VW + d], DET[1 * VW + d],
-                                     DET[2 * VW + d], DET[3 * VW + d], DET[4 * VW + d], DET[5 * VW + d]);
-                dir[d] += select(RH(0), ((real)1 / R_PI) * g, valid);
-            }
-        }
-        inth events = (inth)(0);
-        while (any(live)) {
-            inth cap_now = live & (events >= (int)S_MAX_EVENTS);
-            capd |= cap_now;
-            live &= ~cap_now;
-            if (!any(live)) break;
-            /* fly() */
-            realh tmin = RH(R_HUGE);
-            inth face = (inth)(-1);
-            for (int k = 0; k < 3; k++) {
-                maskh nz = l[k] != 0;
-                maskh side = l[k] > 0;
-                realh t = (select(RH(0), RH(LSIZE(k)), side) - x[k]) / l[k];
-                maskh upd = nz & (t < tmin);
-                tmin = select(tmin, t, upd);
-                face = select(face, 2 * k + (MASK_I(side) & 1), MASK_I(upd));
-            }
-            tmin = select(tmin, RH(0), tmin < 0);
-            for (int k = 0; k < 3; k++) {
-                realh xn = x[k] + tmin * l[k];
-                xn = select(xn, RH(0), xn < 0);
-                xn = select(xn, RH(LSIZE(k)), xn > LSIZE(k));
-                maskh on = MASK_H((face >> 1) == k);
-                realh hit = select(RH(0), RH(LSIZE(k)), MASK_H((face & 1) == 1));
-                x[k] = select(x[k], select(xn, hit, on), MASK_H(live));
-            }
-            events += live & 1;
-            uinth r[4];
-            philox_h(c0, c1, CONVERT_UINTH(events), seed, r);
-            inth k = face >> 1, sd = face & 1;
-            realh A = FACE_H(AREA, face);
-            realh Il = select(RH(0), I, MASK_H(live));
-            /* score_collision(): face and global channels (a = 0: the
-             * specular terms a·x are 0·0) */
-            realh a = FACE_H(MAT_A, face), dr = FACE_H(MAT_DR, face);
-            realh inc = Il / A;
-            realh absd = Il - (a * RH(0) + dr * Il);
-            for (int f = 0; f < 6; f++) {
-                maskh on = MASK_H(face == f) & MASK_H(live);
-                fg[f * F_NCHAN + F_INC_POL] += select(RH(0), inc, on);
-                fg[f * F_NCHAN + F_ABS_POL] += select(RH(0), absd, on);
-            }
-            fg[G_ABS_POL] += select(RH(0), absd, MASK_H(live));
-            realh sgn = select(RH(1), RH(-1), MASK_H(sd == 1));
-            realh fp = FACE_H(MAT_KD, face) * Il;
-            if (any(fp != 0))
-                for (int d = 0; d < S_NDET; d++) {
-                    realh g = geometry_h(x, k, sgn, DET[0 * VW + d], DET[1 * VW + d], DET[2 * VW + d],
-                                         DET[3 * VW + d], DET[4 * VW + d], DET[5 * VW + d]);
-                    dif[d] += fp * g;
-                }
-            /* reflect_diffuse() and the roulette */
-            realh ln[3];
-            cosine_direction_h(k, sgn, u01_h(r[POLMC_HIT_COS]), u01_h(r[POLMC_HIT_AZIMUTH]), ln);
-            for (int q = 0; q < 3; q++) l[q] = select(l[q], ln[q], MASK_H(live));
-            I = select(I, I * FACE_H(MAT_RHO_D, face), MASK_H(live));
-            maskh low = !(I >= w_min);
-            realh pr = I / w_min;
-            maskh dies = MASK_H(live) & low & !(u01_h(r[POLMC_HIT_ROULETTE]) < pr);
-            live &= ~MASK_I(dies);
-            I = select(I, I / pr, MASK_H(live) & low);
-        }
-        {
-            int cv[HW];
-            CAT(vstore, HW)(capd, 0, cv);
-            for (int j = 0; j < HW; j++) capped += cv[j] ? 1u : 0u;
-        }
-        /* the totals and the exact sums (totals(), dacc_add(), fg_add()) */
+        realh dir[S_NDET], dif[S_NDET], fg[FG_NCHAN];
+        inth events, capd;
+        lanes_walk(seed, first, h0, end, 0, DET, dir, dif, fg, &events, &capd, (__global real *)0,
+                   (__global uint *)0, (__global uint *)0, (__global uint *)0, cnt, 0, 0);
+        /* the totals and the exact sums (totals(), dacc_add()) */
         for (int d = 0; d < S_NDET; d++) {
             realh tot = (dir[d] + RH(0)) + dif[d];
             realh v[LANE_CH] = { dir[d], dif[d], tot };
             for (int c = 0; c < LANE_CH; c++) {
-                const int s = (0 * DSLOTS) * VW + d;   /* chunk 0, lane d */
+                const int s = d;   /* chunk 0, lane d */
                 const int q = D_NCHAN + chn[c], qc = SQ_COARSE + q;
                 acc_h(&dlo[d][c][0], &dhi[d][c][0], v[c] * SC[s + chn[c] * VW], &bad);
                 acc_sq_h(&dlo[d][c][1], &dhi[d][c][1], &dlo[d][c][2], &dhi[d][c][2], v[c] * v[c],
                          SC[s + q * VW], SC[s + qc * VW], &bad);
             }
         }
-        for (int c = 0; c < G_EVENTS; c++) {
-            if (!FACT(c)) continue;
-            acc_h(&flo[c], &fhi[c], fg[c] * SC[fgbase + c], &bad);
-            acc_h(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + FG_NCHAN + c], &bad);
-        }
-        ulongh ev = CONVERT_ULONGH(CONVERT_LONGH(events));
-        ulongh nl = flo[G_EVENTS] + ev;
-        fhi[G_EVENTS] -= AS_LONGH(nl < flo[G_EVENTS]);
-        flo[G_EVENTS] = nl;
-        nl = flo[FG_NCHAN + G_EVENTS] + ev * ev;
-        fhi[FG_NCHAN + G_EVENTS] -= AS_LONGH(nl < flo[FG_NCHAN + G_EVENTS]);
-        flo[FG_NCHAN + G_EVENTS] = nl;
+        lanes_fg_add(flo, fhi, fg, events, capd, SC, fgbase, &bad, &capped);
     }
     for (int d = 0; d < S_NDET; d++)
         for (int c = 0; c < LANE_CH; c++) {
@@ -1738,6 +1811,34 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, DET_SPACE con
             flush_h(acc + 2 * (q * VW + d), dlo[d][c][1], dhi[d][c][1]);
             flush_h(acc + 2 * (qc * VW + d), dlo[d][c][2], dhi[d][c][2]);
         }
+    for (int c = 0; c < 2 * FG_NCHAN; c++) flush_h(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    if (bad) atomic_add(&cnt[0], bad);
+    if (capped) atomic_add(&cnt[1], capped);
+}
+#endif
+
+/* polmc_trace's work with histories as lanes (more than one detector
+ * chunk): the records, NREC and OVF, the face and global slots. */
+__kernel void polmc_lanes_trace(__global ulong *acc, __global uint *cnt, __global const real *SC,
+                                __global real *REC, __global uint *TAG, __global uint *NREC,
+                                __global uint *OVF, ulong seed, ulong first, ulong n, uint hpw, uint cap,
+                                ulong nh)
+{
+    const ulong begin = (ulong)get_global_id(0) * hpw * HW;
+    if (begin >= n) return;
+    const ulong end = min(begin + (ulong)hpw * HW, n);
+    const int fgbase = NCHUNK * DSLOTS * VW;
+    ulongh flo[2 * FG_NCHAN];
+    longh fhi[2 * FG_NCHAN];
+    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
+    uint bad = 0, capped = 0;
+    for (ulong h0 = begin; h0 < end; h0 += HW) {
+        realh fg[FG_NCHAN];
+        inth events, capd;
+        lanes_walk(seed, first, h0, end, 1, (DET_SPACE const real *)0, (realh *)0, (realh *)0, fg, &events,
+                   &capd, REC, TAG, NREC, OVF, cnt, cap, nh);
+        lanes_fg_add(flo, fhi, fg, events, capd, SC, fgbase, &bad, &capped);
+    }
     for (int c = 0; c < 2 * FG_NCHAN; c++) flush_h(acc + 2 * (fgbase + c), flo[c], fhi[c]);
     if (bad) atomic_add(&cnt[0], bad);
     if (capped) atomic_add(&cnt[1], capped);

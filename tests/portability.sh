@@ -153,9 +153,9 @@ seen=
 # builtin and grid4096 in every kind and precision; then the feature
 # variants the host generates besides (specialised, float): a room without
 # specular faces as a CPU device builds it (the walk with histories as
-# lanes), the near-wall remedy, the black source disk with the
+# lanes: fused for 9 detectors, the trace pass for 4096), the near-wall remedy, the black source disk with the
 # deterministic series
-for scene in builtin grid4096 a0cpu near black; do
+for scene in builtin grid4096 a0cpu a0cpugrid near black; do
     for kind in specialised generic; do
         for prec in float double; do
             case $scene in builtin|grid4096) ;; *) [ "$kind$prec" = specialisedfloat ] || continue ;; esac
@@ -164,6 +164,7 @@ for scene in builtin grid4096 a0cpu near black; do
             set --
             [ "$scene" = grid4096 ] && set -- "$grid"
             [ "$scene" = a0cpu ] && set -- --set materials.paper.specular_fraction=0 --device-type cpu
+            [ "$scene" = a0cpugrid ] && set -- "$grid" --set materials.paper.specular_fraction=0 --device-type cpu
             [ "$scene" = near ] && set -- --set estimator.near_wall_radius=0.15
             [ "$scene" = black ] && set -- --set source.absorbing=true --set estimator.image_series='"deterministic"'
             [ "$kind" = generic ] && set -- "$@" --generic

@@ -79,7 +79,11 @@ static void lanes_agree(const char *label, const polmc_scene *s, uint64_t n)
 {
     const char *v_lanes[] = { NULL };
     const char *v_scalar[] = { "POLMC_CL_LANES", "0", NULL };
-    const char *v_records[] = { "POLMC_CL_PATH", "records", NULL };
+    /* one chunk: the lanes walk against the records with the lanes trace;
+     * more chunks: the lanes trace (some histories overflowing 3 records
+     * into the scalar fused fallback) against the scalar trace */
+    const char *v_records[] = { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", s->ndet > 16 ? "3" : "32",
+                                NULL };
     for (int dbl = 0; dbl < 2; dbl++) {
         polmc_cl_options o;
         memset(&o, 0, sizeof o);
@@ -94,7 +98,8 @@ static void lanes_agree(const char *label, const polmc_scene *s, uint64_t n)
               label, dbl ? "double" : "float", t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)],
               t[1].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
         CHECK(same_tally(&t[0], &t[2]), "%s (%s): lanes and records differ", label, dbl ? "double" : "float");
-        printf("%s (%s): %llu histories, %llu capped: lanes, scalar walk and records compared bitwise\n",
+        printf("%s (%s): %llu histories, %llu capped: lanes, scalar walk and records (with the lanes "
+               "trace) compared bitwise\n",
                label, dbl ? "double" : "float", (unsigned long long)n, (unsigned long long)t[0].truncated);
         for (int i = 0; i < 3; i++) polmc_tally_free(&t[i]);
     }
@@ -225,6 +230,9 @@ int main(void)
     z.face[POLMC_FLOOR].rho_d = 0.8;
     lanes_agree("paper room a = 0, floor rho_d 0.8, max_events 4", &z, 5003);
     polmc_scene_free(&z);
+    polmc_scene zg = grid_scene(40, 0, 3);   /* three chunks: the trace pass with lanes */
+    lanes_agree("40 detectors, a = 0", &zg, 6007);
+    polmc_scene_free(&zg);
 
     const int counts[] = { 1, 9, 1024, 4096 };
     const uint64_t hist[] = { 20000, 5000, 100, 30 };
