@@ -153,8 +153,8 @@ seen=
 # builtin and grid4096 in every kind and precision; then the feature
 # variants the host generates besides (specialised, float): a room without
 # specular faces as a CPU device builds it (the walk with histories as
-# lanes: fused for 9 detectors, the trace pass for 4096), the near-wall remedy, the black source disk with the
-# deterministic series
+# lanes: fused for 9 detectors, the trace pass for 4096), the near-wall
+# remedy, the black source disk with the deterministic series
 for scene in builtin grid4096 a0cpu a0cpugrid near black; do
     for kind in specialised generic; do
         for prec in float double; do
