@@ -1472,14 +1472,11 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
 /* ---- the source without a device (polmc kernel-source) --------------------------- */
 
 /* The complete OpenCL C source polmc_cl_create would build for this scene
- * and these options: the generated prelude followed by the embedded kernel.
- * Only the fields build_prelude reads are filled, as polmc_cl_create fills
- * them (vector width, chunks, active code paths, precision, the test
- * overrides of the range checks); no device is touched.  constant_limit is
- * the device's CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE the source is meant for (0:
- * 65536, OpenCL's minimum); this engine does not use it yet (its detector
- * table is always a program-scope __constant array).  Returns a malloc'd
- * string, or NULL with err set. */
+ * and these options on a device of the kind gpu with a constant buffer of
+ * constant_limit bytes (CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE, which decides
+ * where the detector table goes): the generated prelude followed by the
+ * embedded kernel, from the same configure() as polmc_cl_create; no device
+ * is touched.  Returns a malloc'd string, or NULL with err set. */
 char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, size_t constant_limit,
                                int gpu, char *err, size_t errlen)
 {
