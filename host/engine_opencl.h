@@ -35,9 +35,9 @@ void polmc_cl_free(polmc_cl *e);
 
 /* The complete OpenCL C source (generated prelude + embedded kernel) that
  * polmc_cl_create would build for s and o on a device of the given kind (gpu
- * 1: GPU, 0: CPU) whose constant buffer holds constant_limit bytes (0:
- * 65536), without a device.  A malloc'd string, or NULL with err set
- * (`polmc kernel-source`). */
+ * 1: GPU, 0: CPU) whose constant buffer holds constant_limit bytes (`polmc
+ * kernel-source` passes 65536, OpenCL's minimum, unless told), without a
+ * device.  A malloc'd string, or NULL with err set. */
 char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, size_t constant_limit,
                                int gpu, char *err, size_t errlen);
 
