@@ -693,42 +693,97 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
 
 /* ---- fixed-point accumulation ----------------------------------------------- */
 
-/* X is x·2^E (already scaled).  Adds rint(X) as a 128-bit integer to (lo, hi);
- * counts (and drops) a lane that is not finite or has |X| >= 2^POLMC_XLIM. */
-static inline void acc_v(ulongv *lo, longv *hi, realv X, uint *bad)
-{
-    realv ax = fabs(X);
-    maskv range_ok = ax < (real)POLMC_XLIM_VALUE;   /* false for NaN */
-    if (!all(range_ok)) {
-        *bad += 1;
-        X = select(RV(0), X, range_ok);
-        ax = fabs(X);
-    }
-    maskv big = ax >= (real)0x1p63;
-    realv Xs = select(X, RV(0), big);
-    longv q = CONVERT_LONGV_RTE(Xs);
-    longv qh = q >> 63;
-    if (any(big)) {
-        /* |X| >= 2^63: X is an integer; X = h·2^64 + l with l in [0, 2^64),
-         * both parts exact (see the header comment of engine_opencl.c). */
-        realv h = floor(X * (real)0x1p-64);
-        realv l = X - h * (real)0x1p64;
-        h = select(RV(0), h, big);
-        l = select(RV(0), l, big);
 #if POLMC_DOUBLE
-        longv bigm = big;
+#define CONVERT_REAL_TO convert_double
 #else
-        longv bigm = CAT(convert_long, VW)(big);
+#define CONVERT_REAL_TO convert_float
 #endif
-        q = select(q, AS_LONGV(CONVERT_ULONGV(l)), bigm);
-        qh = select(qh, CONVERT_LONGV(h), bigm);
-    }
-    ulongv nl = *lo + AS_ULONGV(q);
-    longv carry = AS_LONGV(nl < *lo);   /* -1 where the low word wrapped */
-    *hi = *hi + qh - carry;
-    *lo = nl;
-}
 
+/* The exact fixed-point additions for N-lane vectors (RT reals, MT their
+ * comparison masks, LT/ULT 64-bit lanes), defined once and instantiated for
+ * the detector lanes (VW: acc_v, acc_pos, acc_sq) and for the history lanes
+ * of the lanes walk (HW: acc_h, acc_pos_h, acc_sq_h), so that both add
+ * exactly the same integers.
+ *
+ * ACC(lo, hi, X, bad): X is x·2^E (already scaled); adds rint(X) as a
+ * 128-bit integer to (lo, hi); counts (and drops) a lane that is not finite
+ * or has |X| >= 2^POLMC_XLIM.  For |X| >= 2^63, X is an integer and
+ * X = h·2^64 + l with l in [0, 2^64), both parts exact (see the header
+ * comment of engine_opencl.c).
+ *
+ * POS(lo, hi, Y): adds rint(Y·2^64) for Y >= 0 (and < 2^63) without a
+ * branch: h = floor(Y), taken by truncation to an integer (one conversion
+ * where a vector floor is emulated) and back — the integer part of a float
+ * is a float, so h is exact — and l = (Y − h)·2^64 < 2^64 − 2^11 (a float's
+ * fractional part scaled by a power of two), so rint(l) does not wrap.
+ *
+ * SQ(flo, fhi, clo, chi, x2, sf, sc, bad): a squared score x2 >= 0 (x²,
+ * (x_pol − x_sca)²) in two exact ranges (engine_opencl.c, choose_scales()).
+ * sf = 2^(E_f − 64), sc = 2^(E_c − 64): the fine range takes
+ * X_f = rint(x2·2^E_f) while x2·2^E_f < 2^XLIM (so a launch's fine sum stays
+ * below 2^126), the coarse range takes the rare larger ones as
+ * rint(x2·2^E_c).  E_f − E_c <= XLIM − 24, so a square routed to the coarse
+ * range is >= 2^24 coarse units: a float square is an integer there, exact
+ * like every fine one >= 2^24 fine units.  A coarse value that is not
+ * finite or >= 2^POLMC_XLIM units is counted in bad and dropped. */
+#define POLMC_FIXED_POINT_ADDS(ACC, POS, SQ, N, RT, MT, LT, ULT)                           \
+    static inline void ACC(ULT *lo, LT *hi, RT X, uint *bad)                               \
+    {                                                                                      \
+        RT ax = fabs(X);                                                                   \
+        MT range_ok = ax < (real)POLMC_XLIM_VALUE; /* false for NaN */                     \
+        if (!all(range_ok)) {                                                              \
+            *bad += 1;                                                                     \
+            X = select((RT)(0), X, range_ok);                                              \
+            ax = fabs(X);                                                                  \
+        }                                                                                  \
+        MT big = ax >= (real)0x1p63;                                                       \
+        RT Xs = select(X, (RT)(0), big);                                                   \
+        LT q = CAT(CAT(convert_long, N), _rte)(Xs);                                        \
+        LT qh = q >> 63;                                                                   \
+        if (any(big)) {                                                                    \
+            RT h = floor(X * (real)0x1p-64);                                               \
+            RT l = X - h * (real)0x1p64;                                                   \
+            h = select((RT)(0), h, big);                                                   \
+            l = select((RT)(0), l, big);                                                   \
+            LT bigm = CAT(convert_long, N)(big);                                           \
+            q = select(q, CAT(as_long, N)(CAT(convert_ulong, N)(l)), bigm);                \
+            qh = select(qh, CAT(convert_long, N)(h), bigm);                                \
+        }                                                                                  \
+        ULT nl = *lo + CAT(as_ulong, N)(q);                                                \
+        LT carry = CAT(as_long, N)(nl < *lo); /* -1 where the low word wrapped */          \
+        *hi = *hi + qh - carry;                                                            \
+        *lo = nl;                                                                          \
+    }                                                                                      \
+    static inline void POS(ULT *lo, LT *hi, RT Y)                                          \
+    {                                                                                      \
+        ULT hq = CAT(convert_ulong, N)(Y);                                                 \
+        RT h = CAT(CONVERT_REAL_TO, N)(hq);                                                \
+        ULT l = CAT(CAT(convert_ulong, N), _rte)((Y - h) * (real)0x1p64);                  \
+        ULT nl = *lo + l;                                                                  \
+        LT carry = CAT(as_long, N)(nl < *lo);                                              \
+        *hi = *hi + CAT(as_long, N)(hq) - carry;                                           \
+        *lo = nl;                                                                          \
+    }                                                                                      \
+    static inline void SQ(ULT *flo, LT *fhi, ULT *clo, LT *chi, RT x2, RT sf, RT sc, uint *bad) \
+    {                                                                                      \
+        RT Y = x2 * sf;                                                                    \
+        MT fine = Y < (real)POLMC_SQ_FINE_LIM; /* 2^(XLIM − 64); false for NaN */          \
+        if (!all(fine)) {                                                                  \
+            RT Yc = select(x2 * sc, (RT)(0), fine);                                        \
+            MT ok = Yc < (real)POLMC_SQ_XLIM_VALUE; /* 2^(POLMC_XLIM − 64) */              \
+            if (!all(ok)) {                                                                \
+                *bad += 1;                                                                 \
+                Yc = select((RT)(0), Yc, ok);                                              \
+            }                                                                              \
+            POS(clo, chi, Yc);                                                             \
+            Y = select((RT)(0), Y, fine);                                                  \
+        }                                                                                  \
+        POS(flo, fhi, Y);                                                                  \
+    }
+
+POLMC_FIXED_POINT_ADDS(acc_v, acc_pos, acc_sq, VW, realv, maskv, longv, ulongv)
+
+/* The scalar form of ACC for the face and global channels (zeros skipped). */
 static inline void acc_s(ulong *lo, long *hi, real X, uint *bad)
 {
     if (X == 0) return;
@@ -749,49 +804,6 @@ static inline void acc_s(ulong *lo, long *hi, real X, uint *bad)
     ulong nl = *lo + (ulong)q;
     *hi += qh + (nl < *lo ? 1 : 0);
     *lo = nl;
-}
-
-/* Adds rint(Y·2^64) to (lo, hi) for Y >= 0 (and < 2^63), without a branch:
- * h = floor(Y) is exact, so is l = (Y − h)·2^64 < 2^64 − 2^11 (a float's
- * fractional part, scaled by a power of two), and rint(l) does not wrap. */
-static inline void acc_pos(ulongv *lo, longv *hi, realv Y)
-{
-    /* floor(Y) by truncation to an integer (Y >= 0; one conversion
-     * instruction where floor of a vector is emulated), and back: the
-     * integer part of a float is a float, so h is exact */
-    ulongv hq = CONVERT_ULONGV(Y);
-    realv h = CONVERT_REALV(hq);
-    ulongv l = CONVERT_ULONGV_RTE((Y - h) * (real)0x1p64);
-    ulongv nl = *lo + l;
-    longv carry = AS_LONGV(nl < *lo);   /* -1 where the low word wrapped */
-    *hi = *hi + AS_LONGV(hq) - carry;
-    *lo = nl;
-}
-
-/* A squared score x2 >= 0 (x², (x_pol − x_sca)²) in two exact ranges
- * (engine_opencl.c, choose_scales()).  sf = 2^(E_f − 64), sc = 2^(E_c − 64):
- * the fine range takes X_f = rint(x2·2^E_f) while x2·2^E_f < 2^XLIM (so a
- * launch's fine sum stays below 2^126), the coarse range takes the rare
- * larger ones as rint(x2·2^E_c).  E_f − E_c <= XLIM − 24, so a square routed
- * to the coarse range is >= 2^24 coarse units: a float square is an integer
- * there, exact like every fine one >= 2^24 fine units.  A coarse value that
- * is not finite or >= 2^POLMC_XLIM units is counted in bad and dropped. */
-static inline void acc_sq(ulongv *flo, longv *fhi, ulongv *clo, longv *chi, realv x2, realv sf,
-                          realv sc, uint *bad)
-{
-    realv Y = x2 * sf;
-    maskv fine = Y < (real)POLMC_SQ_FINE_LIM;   /* 2^(XLIM − 64); false for NaN */
-    if (!all(fine)) {
-        realv Yc = select(x2 * sc, RV(0), fine);
-        maskv ok = Yc < (real)POLMC_SQ_XLIM_VALUE;   /* 2^(POLMC_XLIM − 64); false for NaN */
-        if (!all(ok)) {
-            *bad += 1;
-            Yc = select(RV(0), Yc, ok);
-        }
-        acc_pos(clo, chi, Yc);
-        Y = select(RV(0), Y, fine);
-    }
-    acc_pos(flo, fhi, Y);
 }
 
 static inline void atomic_add128(__global ulong *p, ulong lo, long hi)
@@ -1495,66 +1507,7 @@ static inline realh geometry_h(const realh *p, inth a, realh sgn, real dx, real 
     return select(RH(0), (np * nd) / (r2 * r2), ok);
 }
 
-/* acc_v, acc_pos and acc_sq of the lanes (the same integers per lane) */
-static inline void acc_h(ulongh *lo, longh *hi, realh X, uint *bad)
-{
-    realh ax = fabs(X);
-    maskh range_ok = ax < (real)POLMC_XLIM_VALUE;
-    if (!all(range_ok)) {
-        *bad += 1;
-        X = select(RH(0), X, range_ok);
-        ax = fabs(X);
-    }
-    maskh big = ax >= (real)0x1p63;
-    realh Xs = select(X, RH(0), big);
-    longh q = CONVERT_LONGH_RTE(Xs);
-    longh qh = q >> 63;
-    if (any(big)) {
-        realh h = floor(X * (real)0x1p-64);
-        realh l = X - h * (real)0x1p64;
-        h = select(RH(0), h, big);
-        l = select(RH(0), l, big);
-        longh bigm = CONVERT_LONGH(big);
-#if POLMC_DOUBLE
-        bigm = big;
-#endif
-        q = select(q, AS_LONGH(CONVERT_ULONGH(l)), bigm);
-        qh = select(qh, CONVERT_LONGH(h), bigm);
-    }
-    ulongh nl = *lo + AS_ULONGH(q);
-    longh carry = AS_LONGH(nl < *lo);
-    *hi = *hi + qh - carry;
-    *lo = nl;
-}
-
-static inline void acc_pos_h(ulongh *lo, longh *hi, realh Y)
-{
-    ulongh hq = CONVERT_ULONGH(Y);
-    realh h = CONVERT_REALH(hq);
-    ulongh l = CONVERT_ULONGH_RTE((Y - h) * (real)0x1p64);
-    ulongh nl = *lo + l;
-    longh carry = AS_LONGH(nl < *lo);
-    *hi = *hi + AS_LONGH(hq) - carry;
-    *lo = nl;
-}
-
-static inline void acc_sq_h(ulongh *flo, longh *fhi, ulongh *clo, longh *chi, realh x2, real sf, real sc,
-                            uint *bad)
-{
-    realh Y = x2 * sf;
-    maskh fine = Y < (real)POLMC_SQ_FINE_LIM;
-    if (!all(fine)) {
-        realh Yc = select(x2 * sc, RH(0), fine);
-        maskh ok = Yc < (real)POLMC_SQ_XLIM_VALUE;
-        if (!all(ok)) {
-            *bad += 1;
-            Yc = select(RH(0), Yc, ok);
-        }
-        acc_pos_h(clo, chi, Yc);
-        Y = select(RH(0), Y, fine);
-    }
-    acc_pos_h(flo, fhi, Y);
-}
+POLMC_FIXED_POINT_ADDS(acc_h, acc_pos_h, acc_sq_h, HW, realh, maskh, longh, ulongh)
 
 /* Adds the lanes' 128-bit values and the result atomically to slot p. */
 static inline void flush_h(__global ulong *p, ulongh lo, longh hi)
@@ -1799,7 +1752,7 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, DET_SPACE con
                 const int q = D_NCHAN + chn[c], qc = SQ_COARSE + q;
                 acc_h(&dlo[d][c][0], &dhi[d][c][0], v[c] * SC[s + chn[c] * VW], &bad);
                 acc_sq_h(&dlo[d][c][1], &dhi[d][c][1], &dlo[d][c][2], &dhi[d][c][2], v[c] * v[c],
-                         SC[s + q * VW], SC[s + qc * VW], &bad);
+                         RH(SC[s + q * VW]), RH(SC[s + qc * VW]), &bad);
             }
         }
         lanes_fg_add(flo, fhi, fg, events, capd, SC, fgbase, &bad, &capped);
