@@ -1188,6 +1188,22 @@ static int set_args(cl_kernel k, const char *name, int n, const size_t *sizes, c
 
 static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, size_t errlen);
 
+/* The global size for n histories at per histories per work-item: that many
+ * work-items, rounded up to whole work groups. */
+static size_t global_size(const polmc_cl *e, uint64_t n, uint64_t per)
+{
+    uint64_t items = (n + per - 1) / per;
+    return (size_t)((items + e->local - 1) / e->local * e->local);
+}
+
+/* The lanes kernels' groups of hw histories per work-item: as many as leave
+ * every compute unit a few work groups (each work-item flushes once). */
+static cl_uint lane_groups(const polmc_cl *e, uint64_t n)
+{
+    uint64_t per = n / ((uint64_t)e->local * e->cu * 4 * (uint64_t)e->hw);
+    return per < 1 ? 1 : (per > 4096 ? 4096 : (cl_uint)per);
+}
+
 /* One launch of n <= nh histories: polmc_trace, polmc_score over the
  * records, polmc_histories over the histories whose records did not fit. */
 static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32_t hpw, char *err,
@@ -1207,16 +1223,11 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
      * work-item (kernel: wg_flush) */
     size_t lbytes = e->local * 2 * 16 * sizeof(cl_ulong);
     if (e->lanes) {
-        /* groups of hw histories per work-item: as many as leave every
-         * compute unit a few work groups (each work-item flushes once) */
-        uint64_t per = n / ((uint64_t)e->local * e->cu * 4 * (uint64_t)e->hw);
-        cl_uint groups = per < 1 ? 1 : (per > 4096 ? 4096 : (cl_uint)per);
+        cl_uint groups = lane_groups(e, n);
         const void *v[] = { &e->acc, &e->cnt, &e->DET, &e->SC, &cseed, &cfirst, &ccount, &groups };
         size_t z[] = { M, M, M, M, 8, 8, 8, 4 };
         if (set_args(e->klanes, "polmc_lanes", 8, z, v, err, errlen)) return -1;
-        uint64_t per_item = (uint64_t)groups * (uint64_t)e->hw;
-        uint64_t items = (n + per_item - 1) / per_item;
-        size_t gsz = (size_t)((items + e->local - 1) / e->local * e->local), lsz = e->local;
+        size_t gsz = global_size(e, n, (uint64_t)groups * (uint64_t)e->hw), lsz = e->local;
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->klanes, 1, NULL, &gsz, &lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_lanes)");
         e->overflowed = 0;
@@ -1228,8 +1239,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
                             &cseed, &cfirst, &ccount, &chpw, &cmax, &from_list, NULL };
         size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
         if (set_args(e->khist, "polmc_histories", 15, z, v, err, errlen)) return -1;
-        uint64_t items = (n + hpw - 1) / hpw;
-        size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
+        size_t gsz[2] = { global_size(e, n, hpw), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_histories)");
@@ -1237,15 +1247,12 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
         return finish_launch(e, first, n, err, errlen);
     }
     if (e->lanes_trace) {
-        uint64_t per = n / ((uint64_t)e->local * e->cu * 4 * (uint64_t)e->hw);
-        cl_uint groups = per < 1 ? 1 : (per > 4096 ? 4096 : (cl_uint)per);
+        cl_uint groups = lane_groups(e, n);
         const void *v[] = { &e->acc, &e->cnt, &e->SC, &e->REC, &e->TAG, &e->NREC, &e->OVF,
                             &cseed, &cfirst, &ccount, &groups, &ccap, &cnh };
         size_t z[] = { M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8 };
         if (set_args(e->klanes_trace, "polmc_lanes_trace", 13, z, v, err, errlen)) return -1;
-        uint64_t per_item = (uint64_t)groups * (uint64_t)e->hw;
-        uint64_t items = (n + per_item - 1) / per_item;
-        size_t gsz = (size_t)((items + e->local - 1) / e->local * e->local), lsz = e->local;
+        size_t gsz = global_size(e, n, (uint64_t)groups * (uint64_t)e->hw), lsz = e->local;
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->klanes_trace, 1, NULL, &gsz, &lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_lanes_trace)");
     } else {
@@ -1253,8 +1260,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
                             &e->OVF, &cseed, &cfirst, &ccount, &chpw, &cmax, &ccap, &cnh, &cnchunk, NULL };
         size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, 8, 4, lbytes };
         if (set_args(e->ktrace, "polmc_trace", 18, z, v, err, errlen)) return -1;
-        uint64_t items = (n + hpw - 1) / hpw;
-        size_t gsz = (size_t)((items + e->local - 1) / e->local * e->local), lsz = e->local;
+        size_t gsz = global_size(e, n, hpw), lsz = e->local;
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->ktrace, 1, NULL, &gsz, &lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_trace)");
     }
@@ -1273,8 +1279,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
                             &e->NREC, &e->TT, &cseed, &cfirst, &ccount, &chps, &ccap, &cnh, NULL };
         size_t z[] = { M, M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8, lbytes };
         if (set_args(e->kscore, "polmc_score", 17, z, v, err, errlen)) return -1;
-        uint64_t items = (n + hps - 1) / hps;
-        size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
+        size_t gsz[2] = { global_size(e, n, hps), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->kscore, 2, NULL, gsz, lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_score)");
@@ -1290,7 +1295,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
                             &cseed, &cfirst, &novf, &h1, &cmax, &from_list, NULL };
         size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
         if (set_args(e->khist, "polmc_histories", 15, z, v, err, errlen)) return -1;
-        size_t gsz[2] = { (size_t)((novf + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
+        size_t gsz[2] = { global_size(e, novf, 1), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_histories)");

@@ -415,6 +415,15 @@ static int out_classify(const char *path, out_kind *kind, char **target, char *e
     return 0;
 }
 
+/* "TARGET.tmp", malloc'd: where a file is written before its rename. */
+static char *tmp_name(const char *target)
+{
+    size_t n = strlen(target) + 5;
+    char *tmp = malloc(n);
+    if (tmp) snprintf(tmp, n, "%s.tmp", target);
+    return tmp;
+}
+
 int polmc_check_output_path(const char *path, char *err, size_t errlen)
 {
     if (!path) return 0;
@@ -436,14 +445,12 @@ int polmc_check_output_path(const char *path, char *err, size_t errlen)
         }
         return 0;
     }
-    size_t n = strlen(target) + 16;
-    char *tmp = malloc(n);
+    char *tmp = tmp_name(target);
     if (!tmp) {
         snprintf(err, errlen, "%s: out of memory", path);
         free(target);
         return -1;
     }
-    snprintf(tmp, n, "%s.tmp", target);
     FILE *f = fopen(tmp, "w");
     if (!f) {
         snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
@@ -487,14 +494,12 @@ int polmc_write_file_atomic(const char *path, const char *text, char *err, size_
         }
         return 0;
     }
-    size_t n = strlen(target) + 16;
-    char *tmp = malloc(n);
+    char *tmp = tmp_name(target);
     if (!tmp) {
         snprintf(err, errlen, "%s: out of memory", path);
         free(target);
         return -1;
     }
-    snprintf(tmp, n, "%s.tmp", target);
     FILE *f = fopen(tmp, "w");
     if (!f) {
         snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));

@@ -99,12 +99,6 @@ typedef CAT(int, VW) maskv;
 #endif
 typedef CAT(long, VW) longv;
 typedef CAT(ulong, VW) ulongv;
-#define CONVERT_LONGV_RTE CAT(CAT(convert_long, VW), _rte)
-#define CONVERT_LONGV CAT(convert_long, VW)
-#define CONVERT_ULONGV CAT(convert_ulong, VW)
-#define CONVERT_ULONGV_RTE CAT(CAT(convert_ulong, VW), _rte)
-#define AS_LONGV CAT(as_long, VW)
-#define AS_ULONGV CAT(as_ulong, VW)
 #define VLOAD CAT(vload, VW)
 #define VSTORE CAT(vstore, VW)
 #define RV(x) ((realv)(x))
@@ -1430,11 +1424,8 @@ typedef CAT(ulong, HW) ulongh;
 #define CONVERT_UINTH CAT(convert_uint, HW)
 #define CONVERT_INTH CAT(convert_int, HW)
 #define CONVERT_LONGH CAT(convert_long, HW)
-#define CONVERT_LONGH_RTE CAT(CAT(convert_long, HW), _rte)
 #define CONVERT_ULONGH CAT(convert_ulong, HW)
-#define CONVERT_ULONGH_RTE CAT(CAT(convert_ulong, HW), _rte)
 #define AS_LONGH CAT(as_long, HW)
-#define AS_ULONGH CAT(as_ulong, HW)
 #define VSTOREH CAT(vstore, HW)
 /* a comparison of realh as a mask of the integer lanes the walk keeps */
 #if POLMC_DOUBLE
