@@ -32,6 +32,7 @@ add_library(polmc_core STATIC
   host/scene.c
   host/scene_json.c
   host/tally.c
+  host/batch.c
   host/mueller.c
   host/images.c
   host/image_tail.c

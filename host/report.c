@@ -200,6 +200,13 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
     fprintf(out, "stopped by: %s\n", stop_reason_text(r->stop_reason));
 }
 
+/* A number that may be undefined (NaN: too few batches) is left out, as an
+ * infinite ratio is: JSON has no NaN, and null means "undefined Δ" here. */
+static void add_if_finite(cJSON *o, const char *key, double v)
+{
+    if (isfinite(v)) cJSON_AddNumberToObject(o, key, v);
+}
+
 static void add_est(cJSON *o, const char *key, polmc_estimate e)
 {
     char k[64];
@@ -268,6 +275,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     add_est(j, "events_per_history", r->events_per_history);
     cJSON_AddNumberToObject(j, "truncated_histories", (double)r->truncated_histories);
     cJSON_AddNumberToObject(j, "image_order", s->image_order);
+    cJSON_AddNumberToObject(j, "batches", r->nbatch);
     add_series(j, s, r);
     cJSON *units = cJSON_AddObjectToObject(j, "units");
     cJSON_AddStringToObject(units, "E", "lx");
@@ -302,6 +310,9 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         add_est(x, "E_diffuse", o->diffuse_pol);
         add_est(x, "E_diffuse_sca", o->diffuse_sca);
         add_det_series(x, s, o);
+        add_if_finite(x, "E_pol_se_batch", o->E_pol_batch_se);
+        add_if_finite(x, "E_sca_se_batch", o->E_sca_batch_se);
+        add_if_finite(x, "rel_diff_se_batch", delta_defined(o) ? o->rel_diff_batch_se : NAN);
         cJSON_AddNumberToObject(x, "figure_of_merit", polmc_figure_of_merit(o, r->seconds));
         cJSON_AddItemToArray(dets, x);
     }

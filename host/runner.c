@@ -2,6 +2,7 @@
 #include <math.h>
 #include <string.h>
 #include <time.h>
+#include "batch.h"
 #include "engine_reference.h"
 #include "runner.h"
 
@@ -116,8 +117,14 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
               polmc_results *r, char *err, size_t errlen)
 {
     polmc_tally t;
+    polmc_batches bm;
     memset(r, 0, sizeof *r);
     if (polmc_tally_init(&t, s->ndet) != 0) {
+        snprintf(err, errlen, "out of memory for %d detectors", s->ndet);
+        return -1;
+    }
+    if (polmc_batches_init(&bm, t.nchan, polmc_batches_first_size(c->photons, e->min_batch >= 1024 ? e->min_batch / 16 : 64)) != 0) {
+        polmc_tally_free(&t);
         snprintf(err, errlen, "out of memory for %d detectors", s->ndet);
         return -1;
     }
@@ -138,7 +145,12 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
         if (c->stop_flag && *c->stop_flag) { stopped = 1; reason = "interrupted"; break; }
         uint64_t n = batch;
         if (n > c->photons - t.histories) n = c->photons - t.histories;
+        /* Launches end at batch-means boundaries (batch.h); the engines'
+         * tallies do not depend on how a run is split into launches. */
+        uint64_t room = polmc_batches_room(&bm, t.histories);
+        if (n > room) n = room;
         if (e->run(e->ctx, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
+        polmc_batches_update(&bm, &t);
         elapsed = polmc_now() - t0;
         if (t.histories == n) warn_duration(c, &t, elapsed);
         if (c->convergence && t.histories >= next_log) {
@@ -182,6 +194,12 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
     if (rc == 0 && polmc_results_from_tally(s, &t, r) != 0) {
         snprintf(err, errlen, "out of memory");
         rc = -1;
+    }
+    if (rc == 0) {
+        polmc_batches_finish(&bm, &t);
+        polmc_results_take_batches(r, &t, &bm);
+    } else {
+        polmc_batches_free(&bm);
     }
     if (rc == 0) {
         snprintf(r->engine, sizeof r->engine, "%s", e->name);

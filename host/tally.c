@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "polmc/tally.h"
+#include "batch.h"
 
 int polmc_tally_init(polmc_tally *t, int ndet)
 {
@@ -123,6 +124,10 @@ int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_r
     r->ndet = s->ndet;
     r->det = calloc((size_t)(s->ndet > 0 ? s->ndet : 1), sizeof *r->det);
     if (!r->det) return -1;
+    for (int d = 0; d < s->ndet; d++) {
+        r->det[d].E_pol_batch_se = r->det[d].E_sca_batch_se = NAN;
+        r->det[d].rel_diff_batch_se = NAN;
+    }
     r->photons = t->histories;
     r->truncated_histories = t->truncated;
     for (int d = 0; d < s->ndet; d++) {
@@ -181,4 +186,7 @@ void polmc_results_free(polmc_results *r)
 {
     free(r->det);
     r->det = NULL;
+    if (r->batches) polmc_batches_free(r->batches);
+    free(r->batches);
+    r->batches = NULL;
 }

@@ -12,6 +12,7 @@ polmc_test(test_scene_json)
 polmc_test(test_reference_physics)
 polmc_test(test_images)
 polmc_test(test_image_tail)
+polmc_test(test_batch)
 polmc_test(test_jones)
 polmc_test(test_convergence)
 

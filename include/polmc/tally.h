@@ -94,6 +94,9 @@ typedef struct {
      * The orders beyond K that the series leaves out are of this size or
      * less when the orders decay by 1/2 or faster (issue 10). */
     double delta_truncation, delta_truncation_over_se;
+    /* The same SEs from batch means (host/batch.h), NaN when the run has
+     * fewer than POLMC_BATCH_MIN batches or no batches (polmc check). */
+    double E_pol_batch_se, E_sca_batch_se, rel_diff_batch_se;
 } polmc_det_result;
 
 typedef struct {
@@ -116,6 +119,8 @@ typedef struct {
     int ndet;
     polmc_det_result *det;        /* [ndet] */
     polmc_face_result face[POLMC_NFACES];
+    int nbatch;                   /* batches behind the *_batch_se, 0 if none */
+    struct polmc_batches *batches;  /* owned, or NULL (host/batch.h) */
 } polmc_results;
 
 /* Above this |order K's part of Δ| / SE(Δ) a run with the deterministic
