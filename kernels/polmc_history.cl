@@ -375,8 +375,12 @@ static inline realv geometry_v(const real *p, int a, real sgn, const detv *d)
 {
     realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
     realv r2 = ux * ux + uy * uy + uz * uz;
-    realv ua = a == 0 ? ux : (a == 1 ? uy : uz);
-    realv np = sgn * ua;
+    /* Np·u as a dot product with Np's components (0 or ±1: exact, the same
+     * value as sgn·u_a), not u's component chosen by the axis: the axis
+     * changes from record to record at random, and that choice compiled to
+     * branches that were mispredicted about half the time. */
+    const real n0 = a == 0 ? sgn : (real)0, n1 = a == 1 ? sgn : (real)0, n2 = a == 2 ? sgn : (real)0;
+    realv np = n0 * ux + n1 * uy + n2 * uz;
     realv nd = -(d->nx * ux + d->ny * uy + d->nz * uz);
     maskv ok = (np > 0) & (nd > 0) & (r2 != 0);
     return select(RV(0), (np * nd) / (r2 * r2), ok);
