@@ -494,6 +494,7 @@ struct polmc_cl {
     polmc_tail *tail;             /* the image tail (host/image_tail.h): on, q, table */
     uint32_t cap;                 /* records per history */
     uint32_t overflowed;          /* histories of the last launch whose records did not fit */
+    int warming;                  /* the empty launch of polmc_cl_create (warm_kernels) */
     uint64_t nh;                  /* histories per launch the record buffers hold */
     int det_constant;             /* the detector table fits the device's constant memory */
     int gpu;                      /* CL_DEVICE_TYPE_GPU */
@@ -1042,6 +1043,27 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     return 0;
 }
 
+static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32_t hpw, char *err,
+                  size_t errlen);
+
+/* One launch of no histories through every kernel the engine may use here,
+ * the overflow fallback included: PoCL compiles a kernel's work-group
+ * function at its first launch (~0.5 s each), and that belongs to the
+ * engine's creation, not to the first batch that happens to need it (a
+ * time-limited run lost up to a second of its budget to it, and benchmark
+ * rates at a few hundred detectors were off by up to 3x).  The launch adds
+ * zeros to the tallies. */
+static int warm_kernels(polmc_cl *e, char *err, size_t errlen)
+{
+    double t0 = now_seconds();
+    e->warming = 1;
+    int rc = launch(e, 0, 0, 0, e->hpw, err, errlen);
+    e->warming = 0;
+    e->overflowed = 0;
+    e->compile_seconds += now_seconds() - t0;
+    return rc;
+}
+
 polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char *err, size_t errlen)
 {
     polmc_cl_options def;
@@ -1155,7 +1177,7 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     }
     int brc = build_kernel(e, prelude, err, errlen);
     free(prelude);
-    if (brc != 0) goto fail;
+    if (brc != 0 || warm_kernels(e, err, errlen) != 0) goto fail;
     if (getenv("POLMC_CL_VERBOSE"))
         fprintf(stderr, "polmc: %s kernel (%s, %d detector lanes x %d chunks, %s path, detectors in "
                         "%s memory) built in %.2f s on %s\n",
@@ -1189,10 +1211,11 @@ static int set_args(cl_kernel k, const char *name, int n, const size_t *sizes, c
 static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, size_t errlen);
 
 /* The global size for n histories at per histories per work-item: that many
- * work-items, rounded up to whole work groups. */
+ * work-items, rounded up to whole work groups; one group when n = 0 (the
+ * empty launch of warm_kernels). */
 static size_t global_size(const polmc_cl *e, uint64_t n, uint64_t per)
 {
-    uint64_t items = (n + per - 1) / per;
+    uint64_t items = n ? (n + per - 1) / per : 1;
     return (size_t)((items + e->local - 1) / e->local * e->local);
 }
 
@@ -1288,7 +1311,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     CL_CHECK(clEnqueueReadBuffer(e->q, e->cnt, CL_TRUE, 0, sizeof cnt, cnt, 0, NULL, NULL),
              "clEnqueueReadBuffer (counters)");
     e->overflowed = cnt[2];
-    if (cnt[2] > 0) {
+    if (cnt[2] > 0 || e->warming) {
         cl_ulong novf = cnt[2];
         cl_uint h1 = 1, from_list = 1;
         const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
