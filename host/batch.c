@@ -29,10 +29,11 @@ void polmc_batches_free(polmc_batches *b)
     b->sum = b->last = NULL;
 }
 
-uint64_t polmc_batches_first_size(uint64_t photons, uint64_t unbounded)
+uint64_t polmc_batches_first_size(uint64_t photons, uint64_t unbounded, uint64_t floor)
 {
-    if (photons >= POLMC_MAX_PHOTONS) return unbounded ? unbounded : 1;
-    uint64_t s = (photons + POLMC_BATCH_CAP - 1) / POLMC_BATCH_CAP;
+    uint64_t s = photons >= POLMC_MAX_PHOTONS ? unbounded
+                                              : (photons + POLMC_BATCH_CAP - 1) / POLMC_BATCH_CAP;
+    if (s < floor) s = floor;
     return s ? s : 1;
 }
 

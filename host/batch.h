@@ -43,10 +43,11 @@ int polmc_batches_init(polmc_batches *b, int nchan, uint64_t size0);
 void polmc_batches_free(polmc_batches *b);
 
 /* The first batch size for a run of `photons` histories, so that a bounded
- * run ends with ≥ POLMC_BATCH_CAP/2 batches; an unbounded one (photons ≥
- * POLMC_MAX_PHOTONS) starts at `unbounded` (≥ 1), which keeps the engine's
- * first launches from being cut small. */
-uint64_t polmc_batches_first_size(uint64_t photons, uint64_t unbounded);
+ * run ends with ≥ POLMC_BATCH_CAP/2 batches, but never below `floor` (≥ 1:
+ * launches end at batch boundaries, and a launch of a handful of histories
+ * wastes a device); an unbounded one (photons ≥ POLMC_MAX_PHOTONS) starts at
+ * `unbounded`. */
+uint64_t polmc_batches_first_size(uint64_t photons, uint64_t unbounded, uint64_t floor);
 
 /* Histories left before the open batch closes, given the tally's count. */
 uint64_t polmc_batches_room(const polmc_batches *b, uint64_t histories);

@@ -507,7 +507,7 @@ struct polmc_cl {
     size_t rec_budget;            /* bytes for the record buffers */
     char name[256];
     int dbl, generic, vw, nchunk, ndet, nchan;
-    char build_options[128];
+    char build_options[256];
     int act_sca, act_img;
     size_t nslot;             /* 128-bit slots */
     size_t local;
@@ -1110,6 +1110,18 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
         goto fail;
     }
     int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
+    /* POLMC_CL_SHAPE=cpu|gpu: the kernels shaped for the other kind of
+     * device (vector widths, record layout, reductions, local size), so
+     * that PoCL runs the GPU shape and oclgrind (a "GPU") the CPU one
+     * (tests/oclgrind.sh); the results are the same to rounding. */
+    const char *shape = getenv("POLMC_CL_SHAPE");
+    if (shape && *shape) {
+        if (strcmp(shape, "cpu") && strcmp(shape, "gpu")) {
+            set_err(err, errlen, "POLMC_CL_SHAPE: must be cpu or gpu (got '%s')", shape);
+            goto fail;
+        }
+        gpu = !strcmp(shape, "gpu");
+    }
     if (configure(e, s, o, gpu, cmax, err, errlen) != 0) goto fail;
     e->cu = cu > 0 ? cu : 1;
     e->E = calloc(e->nslot, sizeof *e->E);
@@ -1132,6 +1144,20 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
             (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT))
             snprintf(e->build_options, sizeof e->build_options,
                      "-cl-fp32-correctly-rounded-divide-sqrt");
+        /* POLMC_CL_BUILD_OPTIONS: appended, for tools (oclgrind needs
+         * -cl-opt-disable: its LLVM does not know the noalias intrinsics
+         * that the optimiser inserts; tests/oclgrind.sh). */
+        const char *extra = getenv("POLMC_CL_BUILD_OPTIONS");
+        if (extra && *extra) {
+            size_t used = strlen(e->build_options);
+            if (used + 1 + strlen(extra) >= sizeof e->build_options) {
+                set_err(err, errlen, "POLMC_CL_BUILD_OPTIONS: longer than %zu characters",
+                        sizeof e->build_options - used - 2);
+                goto fail;
+            }
+            snprintf(e->build_options + used, sizeof e->build_options - used, "%s%s",
+                     used ? " " : "", extra);
+        }
     }
     /* Records per history: POLMC_CL_RECORD_CAP (the tests force the fused
      * fallback with 1), else 32, doubled while more than 1 % of the
@@ -1233,11 +1259,13 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
                   size_t errlen)
 {
     cl_ulong zero = 0;
-    cl_uint zero32 = 0;
     CL_CHECK(clEnqueueFillBuffer(e->q, e->acc, &zero, sizeof zero, 0, 2 * e->nslot * sizeof(cl_ulong),
                                  0, NULL, NULL), "clEnqueueFillBuffer (tallies)");
-    CL_CHECK(clEnqueueFillBuffer(e->q, e->cnt, &zero32, sizeof zero32, 0, 4 * sizeof(cl_uint), 0, NULL,
-                                 NULL), "clEnqueueFillBuffer (counters)");
+    /* written, not filled: oclgrind (tests/oclgrind.sh) takes a filled
+     * buffer's contents for uninitialised, and these are 16 bytes */
+    static const cl_uint cnt0[4] = { 0, 0, 0, 0 };
+    CL_CHECK(clEnqueueWriteBuffer(e->q, e->cnt, CL_FALSE, 0, sizeof cnt0, cnt0, 0, NULL, NULL),
+             "clEnqueueWriteBuffer (counters)");
     cl_ulong cseed = seed, cfirst = first, ccount = n, cnh = e->nh;
     cl_uint chpw = hpw, ccap = e->cap, cnchunk = (cl_uint)e->nchunk;
     cl_long cmax = e->max_events;

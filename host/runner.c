@@ -123,7 +123,8 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
         snprintf(err, errlen, "out of memory for %d detectors", s->ndet);
         return -1;
     }
-    if (polmc_batches_init(&bm, t.nchan, polmc_batches_first_size(c->photons, e->min_batch >= 1024 ? e->min_batch / 16 : 64)) != 0) {
+    if (polmc_batches_init(&bm, t.nchan, polmc_batches_first_size(c->photons, e->min_batch >= 1024 ? e->min_batch / 16 : 64,
+                                                     e->min_batch / 64)) != 0) {
         polmc_tally_free(&t);
         snprintf(err, errlen, "out of memory for %d detectors", s->ndet);
         return -1;

@@ -90,3 +90,18 @@ set_tests_properties(opencl_range_overflow_detected PROPERTIES SKIP_RETURN_CODE 
 add_test(NAME kernel_portability
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/portability.sh $<TARGET_FILE:polmc> ${PROJECT_SOURCE_DIR})
 set_tests_properties(kernel_portability PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# The GPU shape of the kernels run on PoCL (POLMC_CL_SHAPE=gpu) gives
+# bitwise the CPU shape's tallies (tests/cli/shape.sh).
+add_test(NAME opencl_shapes_bitwise
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/shape.sh $<TARGET_FILE:polmc>)
+set_tests_properties(opencl_shapes_bitwise PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# The kernels under oclgrind: no out-of-bounds access, data race or
+# uninitialised value on any path (tests/oclgrind.sh).  Not in the sanitizer
+# build: oclgrind preloads its runtime, which ASan's must precede.
+if(NOT POLMC_SANITIZE)
+  add_test(NAME kernel_oclgrind
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/oclgrind.sh $<TARGET_FILE:polmc>)
+  set_tests_properties(kernel_oclgrind PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()

@@ -1,0 +1,49 @@
+#!/bin/bash
+# The kernels shaped for a GPU (4 detector lanes per work-item, records in
+# structure-of-arrays layout, exact sums reduced per work group in local
+# memory, local size 64) and for a CPU (16 lanes, the fused walk or
+# histories as lanes, per-work-item flush) give bitwise the same tallies:
+# POLMC_CL_SHAPE=gpu runs the GPU shape on PoCL, so a GPU-only path is
+# tested here, not first on a user's GPU.  Every number of the run JSON
+# except the timings and the device's name must be identical.
+#
+#   tests/cli/shape.sh POLMC
+set -u
+polmc=${1:?usage: shape.sh POLMC}
+source "$(dirname "$0")/lib.sh"
+command -v jq > /dev/null || { echo "jq not installed: skipped"; exit 77; }
+"$polmc" devices > /dev/null 2>&1 || { echo "no OpenCL device: skipped"; exit 77; }
+awk 'BEGIN { printf "["; for (i = 0; i < 40; i++) printf "%s{\"position\": [%.4f, %.4f, 0], \"normal\": [0, 0, 1]}",
+             (i ? "," : ""), 0.05 + 0.1 * (i % 10), 0.05 + 0.2 * int(i / 10); print "]" }' > dets.json
+
+# both NAME ARGS...: one run per shape, the JSONs compared
+both() {
+  local name=$1
+  shift
+  n=$((n + 1))
+  for sh in cpu gpu; do
+    POLMC_CL_SHAPE=$sh "$polmc" run "$@" --quiet --json "$name.$sh.json" 2> "$name.$sh.err" ||
+      { fail "$name: the $sh shape failed: $(head -1 "$name.$sh.err")"; return; }
+  done
+  local f='del(.seconds, .histories_per_second, .device) | del(.detectors[].figure_of_merit)'
+  if ! cmp -s <(jq -S "$f" "$name.cpu.json") <(jq -S "$f" "$name.gpu.json"); then
+    fail "$name: the shapes differ:"
+    diff <(jq -S "$f" "$name.cpu.json") <(jq -S "$f" "$name.gpu.json") | head -10
+  fi
+}
+
+# paper room, a = 0.6, stochastic image tail (CPU: fused walk, one chunk)
+both paper --photons 20000
+# a = 0, 40 detectors (CPU: histories as lanes, trace then score)
+both lambertian --photons 20000 --set materials.paper.specular_fraction=0 --set "detectors=$(cat dets.json)"
+# double precision, deterministic series, black disk, near-wall estimate
+both double --photons 5000 --precision double --set estimator.image_series='"deterministic"' \
+    --set source.absorbing=true --set estimator.near_wall_radius=0.01
+# an unknown shape is refused
+n=$((n + 1))
+POLMC_CL_SHAPE=tpu "$polmc" run --photons 10 --quiet --json x.json 2> bad.err
+rc=$?
+[ $rc -eq 3 ] && grep -q "POLMC_CL_SHAPE" bad.err || fail "POLMC_CL_SHAPE=tpu: exit $rc, $(head -1 bad.err)"
+
+echo "shape: $n cases, $failed failed"
+[ $failed -eq 0 ]
