@@ -84,9 +84,7 @@ set_tests_properties(opencl_range_overflow_detected PROPERTIES SKIP_RETURN_CODE 
 # NVIDIA (PTX) and AMD (gfx900), built-in scene and a 4096-detector grid,
 # specialised and generic, float and double, and its program-scope
 # __constant data against NVIDIA's 64 KB (tests/portability.sh).  Needs no
-# device; skips (77) without clang or its GPU targets.  Today's specialised
-# kernel fails the constant-size assertions at 4096 detectors (its detector
-# table is a __constant array).
+# device; skips (77) without clang or its GPU targets.
 add_test(NAME kernel_portability
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/portability.sh $<TARGET_FILE:polmc> ${PROJECT_SOURCE_DIR})
 set_tests_properties(kernel_portability PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

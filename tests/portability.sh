@@ -26,9 +26,10 @@
 #                 (every "__constant T NAME[N]" / "__constant T NAME" at the
 #                 start of a line: the generated prelude's tables and any in
 #                 the kernel) is at most the limit, and so is the PTX's .const
-#                 data.  Today's specialised kernel keeps the detector table
-#                 in __constant S_DET[6 x lanes] and fails this at 4096
-#                 detectors (98 304 B float, 196 608 B double).
+#                 data.  (The detector table is a kernel argument, in
+#                 __constant memory only when it fits the device's limit, so
+#                 the program-scope data stays small at 4096 detectors; a
+#                 table written back into the source would fail here.)
 # Float sources are compiled without cl_khr_fp64 (a float-only device must
 # build them); double sources with it.  Clang does not define
 # __OPENCL_VERSION__ (a device compiler's macro, which Random123 needs to
