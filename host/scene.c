@@ -20,6 +20,14 @@ int polmc_scene_has_specular(const polmc_scene *s)
     return 0;
 }
 
+int polmc_scene_grid_of(const polmc_scene *s, int d)
+{
+    for (int g = 0; g < s->ngrid; g++)
+        if (d >= s->grid[g].first && d < s->grid[g].first + s->grid[g].nx * s->grid[g].ny)
+            return g;
+    return -1;
+}
+
 static int eq3(const double a[3], const double b[3])
 {
     return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
@@ -44,6 +52,16 @@ int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b)
         if (strcmp(a->det[d].name, b->det[d].name) || !eq3(a->det[d].pos, b->det[d].pos) ||
             !eq3(a->det[d].normal, b->det[d].normal))
             return 0;
+    if (a->ngrid != b->ngrid) return 0;
+    for (int g = 0; g < a->ngrid; g++) {
+        const polmc_grid *x = &a->grid[g], *y = &b->grid[g];
+        if (strcmp(x->name, y->name) || x->axis != y->axis || x->u != y->u || x->v != y->v ||
+            x->offset != y->offset || x->face != y->face || x->margin != y->margin ||
+            x->lo[0] != y->lo[0] || x->lo[1] != y->lo[1] || x->hi[0] != y->hi[0] ||
+            x->hi[1] != y->hi[1] || x->nx != y->nx || x->ny != y->ny ||
+            !eq3(x->normal, y->normal) || x->first != y->first)
+            return 0;
+    }
     return 1;
 }
 
@@ -52,4 +70,7 @@ void polmc_scene_free(polmc_scene *s)
     free(s->det);
     s->det = NULL;
     s->ndet = 0;
+    free(s->grid);
+    s->grid = NULL;
+    s->ngrid = 0;
 }

@@ -148,6 +148,17 @@ static const struct field detector_fields[] = {
 static const shape DETECTOR = { SH_OBJECT, detector_fields, NULL };
 static const shape DETECTORS = { SH_ARRAY, NULL, &DETECTOR };
 
+/* grids[] (README "Work-plane grids"): points on a plane or a face */
+static const shape PAIR = { SH_ARRAY, NULL, &LEAF };
+static const struct field plane_fields[] = { { "axis", &LEAF }, { "offset", &LEAF }, { NULL, NULL } };
+static const shape PLANE = { SH_OBJECT, plane_fields, NULL };
+static const struct field grid_fields[] = {
+    { "name", &LEAF }, { "plane", &PLANE }, { "face", &LEAF }, { "normal", &VEC3 },
+    { "spacing", &PAIR }, { "count", &PAIR }, { "margin", &LEAF }, { NULL, NULL }
+};
+static const shape GRID = { SH_OBJECT, grid_fields, NULL };
+static const shape GRIDS = { SH_ARRAY, NULL, &GRID };
+
 static const struct field estimator_fields[] = {
     { "image_order", &LEAF }, { "roulette_threshold", &LEAF }, { "max_events", &LEAF },
     { "near_wall_radius", &LEAF }, { "image_series", &LEAF }, { "image_tail_ratio", &LEAF },
@@ -157,8 +168,8 @@ static const shape ESTIMATOR = { SH_OBJECT, estimator_fields, NULL };
 
 static const struct field root_fields[] = {
     { "room", &ROOM }, { "materials", &MATERIALS }, { "faces", &FACES },
-    { "source", &SOURCE }, { "detectors", &DETECTORS }, { "estimator", &ESTIMATOR },
-    { NULL, NULL }
+    { "source", &SOURCE }, { "detectors", &DETECTORS }, { "grids", &GRIDS },
+    { "estimator", &ESTIMATOR }, { NULL, NULL }
 };
 static const shape ROOT = { SH_OBJECT, root_fields, NULL };
 
@@ -570,11 +581,13 @@ static int parse_detector(errbuf *e, const cJSON *d, int i, const double L[3],
     return parse_position(e, d, p.s, L, out->pos) || parse_normal(e, d, p.s, out->normal) ? -1 : 0;
 }
 
-static int build_detectors(errbuf *e, const cJSON *arr, polmc_scene *out)
+/* may_be_empty: the scene has grids, whose points are detectors too. */
+static int build_detectors(errbuf *e, const cJSON *arr, int may_be_empty, polmc_scene *out)
 {
     if (!cJSON_IsArray(arr))
         return fail(e, "detectors", "must be an array (got %s)", type_name(arr));
     int n = cJSON_GetArraySize(arr);
+    if (n == 0 && may_be_empty) return 0;
     if (n == 0) return fail(e, "detectors", "must not be empty");
     if (n > POLMC_MAX_DETECTORS)
         return fail(e, "detectors", "too many detectors (%d; at most %d)", n, POLMC_MAX_DETECTORS);
@@ -592,6 +605,230 @@ static int build_detectors(errbuf *e, const cJSON *arr, polmc_scene *out)
         i++;
     }
     out->ndet = n;
+    return 0;
+}
+
+/* ---- grids --------------------------------------------------------------------- */
+
+/* A key that is there and not null: null stands for "absent" in the keys that
+ * exclude each other (plane/face, spacing/count), so that --set can switch
+ * a grid from one form to the other. */
+static const cJSON *given(const cJSON *obj, const char *key)
+{
+    const cJSON *v = child(obj, key);
+    return v && !cJSON_IsNull(v) ? v : NULL;
+}
+
+/* obj.key as [a, b]: positive numbers, or (integer) whole numbers in
+ * [1, POLMC_MAX_DETECTORS]. */
+static int get_pair(errbuf *e, const cJSON *v, const char *path, int integer, double out[2])
+{
+    const char *form = integer ? "[nx, ny]" : "[dx, dy] in m";
+    if (!cJSON_IsArray(v))
+        return fail(e, path, "must be an array of 2 numbers, %s (got %s)", form, type_name(v));
+    int n = cJSON_GetArraySize(v);
+    if (n != 2)
+        return fail(e, path, "must be an array of 2 numbers, %s (got %d element%s)", form, n,
+                    n == 1 ? "" : "s");
+    for (int k = 0; k < 2; k++) {
+        pathstr p = index_path(path, k);
+        if (as_number(e, cJSON_GetArrayItem(v, k), p.s, &out[k])) return -1;
+        if (!integer && check_range(e, p.s, out[k], (range){ 0, HUGE_VAL, 1, 0 })) return -1;
+        if (integer && floor(out[k]) != out[k])
+            return fail(e, p.s, "must be an integer (got %s)", fmtnum(out[k]).s);
+        if (integer && check_range(e, p.s, out[k], (range){ 1, POLMC_MAX_DETECTORS, 0, 0 }))
+            return -1;
+    }
+    return 0;
+}
+
+static int grid_face(errbuf *e, const cJSON *v, const char *path, const polmc_scene *sc,
+                     polmc_grid *out)
+{
+    if (!cJSON_IsString(v) || !v->valuestring)
+        return fail(e, path, "must be a string naming a face (got %s)", type_name(v));
+    suggester sg = { v->valuestring, NULL, (size_t)-1 };
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        if (strcmp(v->valuestring, polmc_face_names[f]) == 0) {
+            out->face = f;
+            out->axis = polmc_face_axis(f);
+            out->offset = polmc_face_side(f) ? sc->size[out->axis] : 0;
+            out->normal[out->axis] = polmc_face_side(f) ? -1 : 1;   /* inward */
+            return 0;
+        }
+        consider(&sg, polmc_face_names[f]);
+    }
+    return fail(e, path, "unknown face '%s'%s (one of wall_x0, wall_x1, wall_y0, wall_y1, floor, "
+                         "ceiling)", v->valuestring, hint(sg.best).s);
+}
+
+static int grid_plane(errbuf *e, const cJSON *v, const char *path, const polmc_scene *sc,
+                      polmc_grid *out)
+{
+    const char *axis;
+    if (check_object(e, v, path, &PLANE)) return -1;
+    pathstr pa = key_path(path, "axis"), po = key_path(path, "offset");
+    const cJSON *a = child(v, "axis");
+    if (!a) return fail(e, pa.s, "missing (\"x\", \"y\" or \"z\": the plane's normal axis)");
+    if (get_string(e, v, path, "axis", NULL, &axis)) return -1;
+    if (!axis[0] || axis[1] || !strchr("xyz", axis[0]))
+        return fail(e, pa.s, "must be \"x\", \"y\" or \"z\" (got \"%s\")", axis);
+    out->face = -1;
+    out->axis = axis[0] - 'x';
+    out->normal[out->axis] = 1;
+    if (get_number(e, v, path, "offset", 1, 0, (range){ -HUGE_VAL, HUGE_VAL, 0, 0 }, &out->offset))
+        return -1;
+    double L = sc->size[out->axis], tol = 1e-12 * L;
+    if (out->offset < -tol || out->offset > L + tol)
+        return fail(e, po.s, "outside the room (%c = %s is not in [0, %s])", axis[0],
+                    fmtnum(out->offset).s, fmtnum(L).s);
+    out->offset = out->offset < 0 ? 0 : out->offset > L ? L : out->offset;
+    return 0;
+}
+
+/* One grid's geometry and point counts (not its points). */
+static int parse_grid(errbuf *e, const cJSON *g, int gi, const polmc_scene *sc, polmc_grid *out)
+{
+    pathstr p = index_path("grids", gi);
+    pathstr pn = key_path(p.s, "name"), pm = key_path(p.s, "margin");
+    pathstr psp = key_path(p.s, "spacing"), pc = key_path(p.s, "count");
+    const char *name;
+    memset(out, 0, sizeof *out);
+    if (check_object(e, g, p.s, &GRID) || get_string(e, g, p.s, "name", NULL, &name)) return -1;
+    if (name) {
+        if (check_name(e, pn.s, "name", name)) return -1;
+        if (strpbrk(name, "[],"))
+            return fail(e, pn.s, "must not contain '[', ']' or ',' (its points are named "
+                                 "NAME[i,j])");
+        bprintf(out->name, sizeof out->name, "%s", name);
+    } else {
+        bprintf(out->name, sizeof out->name, "g%d", gi + 1);
+    }
+    const cJSON *face = given(g, "face"), *plane = given(g, "plane");
+    if (face && plane)
+        return fail(e, key_path(p.s, "plane").s,
+                    "not allowed together with \"face\" (a grid lies on a face or on a plane)");
+    if (!face && !plane)
+        return fail(e, key_path(p.s, "plane").s,
+                    "missing (give \"plane\": {\"axis\": \"z\", \"offset\": H} or \"face\": FACE)");
+    if (face ? grid_face(e, face, key_path(p.s, "face").s, sc, out)
+             : grid_plane(e, plane, key_path(p.s, "plane").s, sc, out))
+        return -1;
+    out->u = out->axis == 0 ? 1 : 0;
+    out->v = out->axis == 2 ? 1 : 2;
+    if (child(g, "normal") && parse_normal(e, g, p.s, out->normal)) return -1;
+    if (get_number(e, g, p.s, "margin", 0, 0, (range){ 0, HUGE_VAL, 0, 0 }, &out->margin))
+        return -1;
+    double Lu = sc->size[out->u], Lv = sc->size[out->v], w[2];
+    w[0] = Lu - 2 * out->margin;
+    w[1] = Lv - 2 * out->margin;
+    if (!(w[0] > 0 && w[1] > 0))
+        return fail(e, pm.s, "leaves no area: the plane is %s x %s m, a margin must be < %s "
+                             "(got %s)",
+                    fmtnum(Lu).s, fmtnum(Lv).s, fmtnum(0.5 * fmin(Lu, Lv)).s,
+                    fmtnum(out->margin).s);
+    out->lo[0] = out->lo[1] = out->margin;
+    out->hi[0] = Lu - out->margin;
+    out->hi[1] = Lv - out->margin;
+    const cJSON *sp = given(g, "spacing"), *ct = given(g, "count");
+    if (sp && ct) return fail(e, pc.s, "not allowed together with \"spacing\" (give one of them)");
+    if (!sp && !ct)
+        return fail(e, psp.s, "missing (give \"spacing\": [dx, dy] in m, or \"count\": [nx, ny])");
+    double q[2];
+    if (get_pair(e, sp ? sp : ct, sp ? psp.s : pc.s, !sp, q)) return -1;
+    int n[2];
+    for (int k = 0; k < 2; k++) {
+        /* EN 12464-1: cells of at most the spacing; 1e-9 so that 5 m at 0.5 m
+         * is 10 cells whatever the rounding of 5/0.5 */
+        double c = sp ? ceil(w[k] / q[k] - 1e-9) : q[k];
+        if (c < 1) c = 1;
+        if (c > POLMC_MAX_DETECTORS)
+            return fail(e, psp.s, "%s m cells over %s m make %.0f points along %c (at most %d "
+                                  "in all)",
+                        fmtnum(q[k]).s, fmtnum(w[k]).s, c, "xyz"[k ? out->v : out->u],
+                        POLMC_MAX_DETECTORS);
+        n[k] = (int)c;
+    }
+    out->nx = n[0];
+    out->ny = n[1];
+    char last[POLMC_NAME_MAX + 32];
+    int len = snprintf(last, sizeof last, "%s[%d,%d]", out->name, n[0] - 1, n[1] - 1);
+    if (len >= POLMC_NAME_MAX)
+        return fail(e, name ? pn.s : p.s, "too long for its point names ('%s' has %d characters; "
+                                          "at most %d)",
+                    last, len, POLMC_NAME_MAX - 1);
+    return 0;
+}
+
+/* 1 when name is "GRID[i,j]" of a point of g. */
+static int names_point_of(const char *name, const polmc_grid *g)
+{
+    size_t L = strlen(g->name);
+    int i, j, used = 0;
+    if (strncmp(name, g->name, L) != 0 || name[L] != '[') return 0;
+    if (sscanf(name + L, "[%d,%d]%n", &i, &j, &used) != 2 || used == 0) return 0;
+    char again[POLMC_NAME_MAX + 32];
+    snprintf(again, sizeof again, "%s[%d,%d]", g->name, i, j);
+    return strcmp(again, name) == 0 && i >= 0 && i < g->nx && j >= 0 && j < g->ny;
+}
+
+/* The grids, and their points appended to the detectors. */
+static int build_grids(errbuf *e, const cJSON *arr, polmc_scene *out)
+{
+    if (!cJSON_IsArray(arr)) return fail(e, "grids", "must be an array (got %s)", type_name(arr));
+    int n = cJSON_GetArraySize(arr);
+    if (n == 0) return fail(e, "grids", "must not be empty (leave it out)");
+    if (n > POLMC_MAX_DETECTORS)
+        return fail(e, "grids", "too many grids (%d; at most %d points in all)", n,
+                    POLMC_MAX_DETECTORS);
+    out->grid = calloc((size_t)n, sizeof *out->grid);
+    if (!out->grid) return fail(e, "grids", "out of memory");
+    int total = out->ndet, gi = 0;
+    const cJSON *g;
+    cJSON_ArrayForEach(g, arr) {
+        polmc_grid *gr = &out->grid[gi];
+        pathstr p = index_path("grids", gi);
+        if (parse_grid(e, g, gi, out, gr)) return -1;
+        out->ngrid = gi + 1;   /* freed with the scene from here on */
+        int points = gr->nx * gr->ny;
+        if (points > POLMC_MAX_DETECTORS - total)
+            return fail(e, key_path(p.s, given(g, "spacing") ? "spacing" : "count").s,
+                        "%d x %d = %d points make %d detectors with the %d before (at most %d)",
+                        gr->nx, gr->ny, points, total + points, total, POLMC_MAX_DETECTORS);
+        gr->first = total;
+        total += points;
+        for (int k = 0; k < gi; k++)
+            if (strcmp(out->grid[k].name, gr->name) == 0)
+                return fail(e, key_path(p.s, "name").s, "duplicate grid name '%s' (also grids[%d])",
+                            gr->name, k);
+        for (int d = 0; d < out->ndet; d++) {
+            if (strcmp(out->det[d].name, gr->name) == 0)
+                return fail(e, key_path(p.s, "name").s, "'%s' is also the name of detectors[%d]",
+                            gr->name, d);
+            if (names_point_of(out->det[d].name, gr))
+                return fail(e, key_path(index_path("detectors", d).s, "name").s,
+                            "'%s' is also the name of a point of grids[%d]", out->det[d].name,
+                            gi);
+        }
+        gi++;
+    }
+    polmc_detector *det = realloc(out->det, (size_t)total * sizeof *det);
+    if (!det) return fail(e, "grids", "out of memory");
+    out->det = det;
+    for (gi = 0; gi < out->ngrid; gi++) {
+        const polmc_grid *gr = &out->grid[gi];
+        for (int j = 0; j < gr->ny; j++)
+            for (int i = 0; i < gr->nx; i++) {
+                polmc_detector *d = &det[gr->first + j * gr->nx + i];
+                memset(d, 0, sizeof *d);
+                bprintf(d->name, sizeof d->name, "%s[%d,%d]", gr->name, i, j);
+                d->pos[gr->axis] = gr->offset;
+                d->pos[gr->u] = gr->lo[0] + (i + 0.5) * ((gr->hi[0] - gr->lo[0]) / gr->nx);
+                d->pos[gr->v] = gr->lo[1] + (j + 0.5) * ((gr->hi[1] - gr->lo[1]) / gr->ny);
+                memcpy(d->normal, gr->normal, sizeof d->normal);
+            }
+    }
+    out->ndet = total;
     return 0;
 }
 
@@ -675,13 +912,16 @@ static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
 
 static int build_all(errbuf *e, const cJSON *root, polmc_scene *out)
 {
-    const cJSON *room, *mats, *faces, *src, *dets;
+    const cJSON *room, *mats, *faces, *src;
     if (check_object(e, root, "", &ROOT)) return -1;
     if (require(e, root, "", "room", &room) || build_room(e, room, out)) return -1;
     if (require(e, root, "", "materials", &mats) || check_materials(e, mats)) return -1;
     if (require(e, root, "", "faces", &faces) || build_faces(e, faces, mats, out)) return -1;
     if (require(e, root, "", "source", &src) || build_source(e, src, out)) return -1;
-    if (require(e, root, "", "detectors", &dets) || build_detectors(e, dets, out)) return -1;
+    const cJSON *dets = child(root, "detectors"), *grids = child(root, "grids");
+    if (!dets && !grids) return fail(e, "detectors", "missing (give detectors, grids or both)");
+    if (dets && build_detectors(e, dets, grids != NULL, out)) return -1;
+    if (grids && build_grids(e, grids, out)) return -1;
     return build_estimator(e, child(root, "estimator"), out);
 }
 
@@ -692,6 +932,7 @@ int polmc_scene_build(const cJSON *root, polmc_scene *out, char *err, size_t err
     memset(out, 0, sizeof *out);
     if (build_all(&e, root, out) == 0) return 0;
     free(out->det);
+    free(out->grid);
     memset(out, 0, sizeof *out);
     return -1;
 }
@@ -729,10 +970,36 @@ cJSON *polmc_scene_builtin(void)
 
 /* ---- warnings ------------------------------------------------------------------ */
 
-int polmc_scene_warn(FILE *err, const polmc_scene *s)
+/* A grid on a face whose normal points out of the room through it: one
+ * warning for the grid, not one per point. */
+static int grid_warnings(FILE *err, const polmc_scene *s)
 {
     int n = 0;
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *gr = &s->grid[g];
+        int k = gr->axis;
+        for (int side = 0; side < 2; side++) {
+            if (gr->offset != (side ? s->size[k] : 0)) continue;
+            double inward = side ? -gr->normal[k] : gr->normal[k];
+            if (!(inward < 0)) continue;
+            fprintf(err,
+                    "polmc: warning: grids[%d].normal: grid '%s' lies on the %s (%c = %s) and "
+                    "its normal points out of the room through it: %s\n",
+                    g, gr->name, polmc_face_names[2 * k + side], "xyz"[k],
+                    fmtnum(gr->offset).s,
+                    inward <= -1 + 1e-6 ? "its points see nothing and read 0"
+                                        : "its points see only part of the room");
+            n++;
+        }
+    }
+    return n;
+}
+
+int polmc_scene_warn(FILE *err, const polmc_scene *s)
+{
+    int n = grid_warnings(err, s);
     for (int i = 0; i < s->ndet; i++) {
+        if (polmc_scene_grid_of(s, i) >= 0) continue;   /* once per grid, above */
         const polmc_detector *d = &s->det[i];
         for (int k = 0; k < 3; k++)
             for (int side = 0; side < 2; side++) {
@@ -765,6 +1032,43 @@ static void add_default(cJSON *obj, const char *key, cJSON *value)
         cJSON_Delete(value);
 }
 
+/* Each grid's name, margin and normal (the face's inward normal, or +axis
+ * of a plane); a null plane, face, spacing or count (absent, see given())
+ * is dropped. */
+static void fill_grid_defaults(cJSON *grids)
+{
+    if (!cJSON_IsArray(grids)) return;
+    int i = 0;
+    cJSON *g;
+    cJSON_ArrayForEach(g, grids) {
+        i++;
+        if (!cJSON_IsObject(g)) continue;
+        static const char *const exclusive[] = { "plane", "face", "spacing", "count" };
+        for (int k = 0; k < 4; k++) {
+            cJSON *v = cJSON_GetObjectItemCaseSensitive(g, exclusive[k]);
+            if (cJSON_IsNull(v)) cJSON_DeleteItemFromObjectCaseSensitive(g, exclusive[k]);
+        }
+        char name[16];
+        snprintf(name, sizeof name, "g%d", i);
+        add_default(g, "name", cJSON_CreateString(name));
+        add_default(g, "margin", cJSON_CreateNumber(0));
+        double nrm[3] = { 0, 0, 0 };
+        const cJSON *face = cJSON_GetObjectItemCaseSensitive(g, "face");
+        const cJSON *plane = cJSON_GetObjectItemCaseSensitive(g, "plane");
+        const cJSON *axis = cJSON_GetObjectItemCaseSensitive(plane, "axis");
+        if (cJSON_IsString(face) && face->valuestring && !plane) {
+            for (int f = 0; f < POLMC_NFACES; f++)
+                if (!strcmp(face->valuestring, polmc_face_names[f]))
+                    nrm[polmc_face_axis(f)] = polmc_face_side(f) ? -1 : 1;
+        } else if (cJSON_IsString(axis) && axis->valuestring && !face) {
+            const char *a = axis->valuestring;
+            if (a[0] && !a[1] && strchr("xyz", a[0])) nrm[a[0] - 'x'] = 1;
+        }
+        if (nrm[0] != 0 || nrm[1] != 0 || nrm[2] != 0)
+            add_default(g, "normal", cJSON_CreateDoubleArray(nrm, 3));
+    }
+}
+
 void polmc_scene_fill_defaults(cJSON *root)
 {
     if (!cJSON_IsObject(root)) return;
@@ -789,6 +1093,7 @@ void polmc_scene_fill_defaults(cJSON *root)
                 cJSON_AddItemToObject(d, "name", cJSON_CreateString(name));
         }
     }
+    fill_grid_defaults(cJSON_GetObjectItemCaseSensitive(root, "grids"));
     add_default(root, "estimator", cJSON_CreateObject());
     cJSON *est = cJSON_GetObjectItemCaseSensitive(root, "estimator");
     add_default(est, "image_order", cJSON_CreateNumber(3));

@@ -30,12 +30,14 @@ int polmc_scene_set(cJSON *root, const char *assignment, char *err, size_t errle
 
 /* Warnings about a valid scene, one line each on err ("polmc: warning:
  * detectors[i].normal: …"): a detector on a face whose normal points out of
- * the room through that face.  Returns their number. */
+ * the room through that face (for a grid's points, one warning for the
+ * grid: "grids[g].normal: …").  Returns their number. */
 int polmc_scene_warn(FILE *err, const polmc_scene *s);
 
 /* Adds every key the tree leaves out with its default value (the
  * materials' specular_fraction, ior, specular_model; source.flux and
- * .absorbing; detector names; the whole estimator block), so that what
+ * .absorbing; detector names; grid names, margins and normals; the whole
+ * estimator block), so that what
  * `polmc scene` prints is the scene a run uses, and --set can reach a key
  * the file omits.  Keys present are left alone; parts of the wrong type are
  * skipped (polmc_scene_build reports them). */

@@ -44,6 +44,26 @@ typedef struct {
     double normal[3];  /* unit; the detector measures irradiance through it */
 } polmc_detector;
 
+/* A calculation grid (README "Work-plane grids"): nx × ny points at the
+ * centres of equal cells of the rectangle [lo, hi] on the plane
+ * x_axis = offset.  They are detectors of the scene like the others, so both
+ * engines need nothing of this; it is here so that reports know which
+ * detectors form which grid.  Point (i, j), i along axis u and j along v
+ * (the plane's two other axes in x, y, z order), is detector
+ * first + j·nx + i, named NAME[i,j]. */
+typedef struct {
+    char name[POLMC_NAME_MAX];
+    int axis;            /* the plane's normal axis, 0..2 */
+    int u, v;            /* its in-plane axes, u < v */
+    double offset;       /* the plane x_axis = offset, in [0, L_axis] */
+    int face;            /* enum polmc_face of a grid given by "face", else -1 */
+    double margin;
+    double lo[2], hi[2]; /* the rectangle along u and v: the plane's extent less the margin */
+    int nx, ny;
+    double normal[3];    /* unit, every point's */
+    int first;           /* the detector index of point (0, 0) */
+} polmc_grid;
+
 typedef struct {
     double size[3];                 /* Lx, Ly, Lz */
     polmc_material face[POLMC_NFACES];
@@ -54,7 +74,10 @@ typedef struct {
         int absorbing;              /* the disk is black instead of ceiling material */
     } source;
     int ndet;
-    polmc_detector *det;            /* ndet entries, owned */
+    polmc_detector *det;            /* ndet entries, owned: those of "detectors", then
+                                       every grid's points */
+    int ngrid;
+    polmc_grid *grid;               /* ngrid entries, owned */
     int image_order;                /* K of METHOD §5: the orders summed exactly */
     int image_series;               /* enum polmc_image_series */
     double image_tail_ratio;        /* q of the stochastic tail, (0, 0.99]; 0 = auto,
@@ -74,6 +97,8 @@ extern const char *const polmc_face_names[POLMC_NFACES];
 static inline int polmc_face_axis(int f) { return f / 2; }
 static inline int polmc_face_side(int f) { return f % 2; }
 double polmc_face_area(const polmc_scene *s, int f);
+/* The grid whose points include detector d, or -1. */
+int polmc_scene_grid_of(const polmc_scene *s, int d);
 void polmc_scene_free(polmc_scene *s);
 
 /* 1 when a and b hold the same values in every field (numbers compared as
