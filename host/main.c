@@ -38,8 +38,8 @@ static const char *usage =
     "       polmc --help, polmc --version, polmc COMMAND --help\n"
     "run options:\n"
     "  --engine reference|opencl  (default: opencl)\n"
-    "  --photons N                histories (default 100000; with --target-rse or\n"
-    "                             --time-limit: no limit unless given)\n"
+    "  --photons N                histories (default 100000; with --target-rse,\n"
+    "                             --target-delta-se or --time-limit: no limit unless given)\n"
     "  --seed S                   random stream (default 1)\n"
     "  --set PATH=VALUE           override a scene value, e.g. materials.paper.specular_fraction=0.3\n"
     "  --json FILE, --csv FILE    write results ('-': standard output; the table then goes\n"
@@ -47,6 +47,8 @@ static const char *usage =
     "  --faces-csv FILE           write the faces (E_avg, absorbed flux) as CSV\n"
     "  --convergence FILE         CSV log of estimates and errors at increasing N ('-': stdout)\n"
     "  --target-rse R             stop when every detector's relative SE <= R\n"
+    "  --target-delta-se S        stop when every detector's SE of delta (a fraction) <= S\n"
+    "                             (with --target-rse: when both hold)\n"
     "  --time-limit SECONDS       stop after this time (within one batch)\n"
     "  --device D                 OpenCL device: index or name substring\n"
     "  --generic                  OpenCL: the unspecialised kernel\n"
@@ -173,7 +175,7 @@ typedef struct {
     const char *sets[256];
     int nsets;
     uint64_t photons, seed;
-    double time_limit, target_rse;
+    double time_limit, target_rse, target_delta_se;
     polmc_cl_options cl;
     const char *precision;
     int quiet, components;
@@ -206,6 +208,9 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         else if (!strcmp(o, "--faces-csv")) a->faces_csv = v;
         else if (!strcmp(o, "--convergence")) a->convergence = v;
         else if (!strcmp(o, "--target-rse")) { if (parse_pos_double(o, v, &a->target_rse, err, n)) return -1; }
+        else if (!strcmp(o, "--target-delta-se")) {
+            if (parse_pos_double(o, v, &a->target_delta_se, err, n)) return -1;
+        }
         else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
         else if (!strcmp(o, "--device")) a->cl.device = v;
         else if (!strcmp(o, "--precision")) a->precision = v;
@@ -222,7 +227,9 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
     }
     /* Without --photons a run has 1e5 histories, or, when a stopping rule
      * is given, runs until that rule stops it. */
-    if (!photons_given) a->photons = (a->target_rse > 0 || a->time_limit > 0) ? MAX_PHOTONS : 100000;
+    if (!photons_given)
+        a->photons = (a->target_rse > 0 || a->target_delta_se > 0 || a->time_limit > 0)
+                         ? MAX_PHOTONS : 100000;
     if (a->photons == 0) { snprintf(err, n, "--photons: must be at least 1"); return -1; }
     if (a->photons > MAX_PHOTONS) {
         snprintf(err, n, "--photons: %llu is absurd (at most 1e14); use --target-rse or --time-limit",
@@ -367,7 +374,7 @@ static int cmd_run(int argc, char **argv)
         e.max_batch = 1 << 20;
     }
     polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
-                           isatty(STDERR_FILENO) };
+                           isatty(STDERR_FILENO), a.target_delta_se };
     /* once the engine is up (a failure before is its one line alone) */
     if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence)
         fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv or "

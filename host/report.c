@@ -95,6 +95,9 @@ static const char *stop_reason_text(const char *reason)
 {
     if (!strcmp(reason, "histories")) return "histories (the requested count was reached)";
     if (!strcmp(reason, "target_rse")) return "target_rse (every detector reached --target-rse)";
+    if (!strcmp(reason, "target_delta_se"))
+        return "target_delta_se (every detector reached --target-delta-se, and --target-rse "
+               "if given)";
     if (!strcmp(reason, "time_limit")) return "time_limit (--time-limit reached)";
     if (!strcmp(reason, "interrupted")) return "interrupted (a signal; results are partial)";
     return reason;

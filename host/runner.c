@@ -44,6 +44,18 @@ double polmc_worst_rse(const polmc_scene *s, const polmc_tally *t)
     return worst;
 }
 
+double polmc_worst_delta_se(const polmc_scene *s, const polmc_tally *t)
+{
+    polmc_results r;
+    if (polmc_results_from_tally(s, t, &r) != 0) return INFINITY;
+    double worst = 0;
+    for (int d = 0; d < s->ndet; d++)
+        if (r.det[d].E_sca.mean != 0 && !(r.det[d].rel_diff.se <= worst))
+            worst = r.det[d].rel_diff.se;   /* a NaN SE counts as not reached */
+    polmc_results_free(&r);
+    return worst;
+}
+
 static void log_checkpoint(FILE *f, const polmc_scene *s, const polmc_tally *t, double seconds)
 {
     polmc_results r;
@@ -58,9 +70,17 @@ static void log_checkpoint(FILE *f, const polmc_scene *s, const polmc_tally *t, 
     polmc_results_free(&r);
 }
 
+/* SE ∝ T^−½: the time from here until an SE of se reaches target. */
+static double time_to_target(double elapsed, double se, double target)
+{
+    if (!(se > 0) || !isfinite(se)) return se > 0 ? INFINITY : 0;
+    return fmax(elapsed * ((se / target) * (se / target) - 1), 0);
+}
+
 /* One line, redrawn: elapsed time (against --time-limit), histories
  * (against the count when one was asked for), the rate, the worst RSE
- * (against --target-rse) and the time left to whichever rule stops first. */
+ * (against --target-rse), the worst SE of Δ (with --target-delta-se) and the
+ * time left to whichever rule stops first (both targets, when both are set). */
 static void show_progress(const polmc_scene *s, const polmc_tally *t, const polmc_run_config *c,
                           double elapsed)
 {
@@ -82,14 +102,17 @@ static void show_progress(const polmc_scene *s, const polmc_tally *t, const polm
         fprintf(stderr, "%llu histories", (unsigned long long)t->histories);
     }
     fprintf(stderr, ", %.3g /s, worst RSE %.3g", rate, rse);
+    double to_targets = 0;
     if (c->target_rse > 0) {
         fprintf(stderr, " (target %.3g)", c->target_rse);
-        if (rse > 0 && isfinite(rse)) {
-            /* RSE ∝ T^−½: the time to reach the target from here. */
-            double to_target = elapsed * ((rse / c->target_rse) * (rse / c->target_rse) - 1);
-            eta = fmin(eta, fmax(to_target, 0));
-        }
+        to_targets = time_to_target(elapsed, rse, c->target_rse);
     }
+    if (c->target_delta_se > 0) {
+        double dse = polmc_worst_delta_se(s, t);
+        fprintf(stderr, ", worst SE(delta) %.3g (target %.3g)", dse, c->target_delta_se);
+        to_targets = fmax(to_targets, time_to_target(elapsed, dse, c->target_delta_se));
+    }
+    if (c->target_rse > 0 || c->target_delta_se > 0) eta = fmin(eta, to_targets);
     if (isfinite(eta)) fprintf(stderr, ", ETA ~%.0f s", eta);
     fprintf(stderr, "   ");
 }
@@ -98,7 +121,9 @@ static void show_progress(const polmc_scene *s, const polmc_tally *t, const polm
  * after its first batch, what it will cost at the rate measured so far. */
 static void warn_duration(const polmc_run_config *c, const polmc_tally *t, double elapsed)
 {
-    if (c->time_limit > 0 || c->target_rse > 0 || elapsed <= 0 || t->histories == 0) return;
+    if (c->time_limit > 0 || c->target_rse > 0 || c->target_delta_se > 0 || elapsed <= 0 ||
+        t->histories == 0)
+        return;
     double rate = (double)t->histories / elapsed;
     double total = (double)c->photons / rate;
     if (total < 3600) return;
@@ -160,11 +185,13 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
         }
         if (c->progress) show_progress(s, &t, c, elapsed);
         /* The SE is itself an estimate, noisy at small N (relative error
-         * ≳ 1/sqrt(2N), worse for heavy-tailed scores): the target rule waits
-         * for POLMC_TARGET_MIN_HISTORIES before it may stop a run. */
-        if (c->target_rse > 0 && t.histories >= POLMC_TARGET_MIN_HISTORIES &&
-            polmc_worst_rse(s, &t) <= c->target_rse) {
-            reason = "target_rse";
+         * ≳ 1/sqrt(2N), worse for heavy-tailed scores): the target rules wait
+         * for POLMC_TARGET_MIN_HISTORIES before they may stop a run. */
+        if ((c->target_rse > 0 || c->target_delta_se > 0) &&
+            t.histories >= POLMC_TARGET_MIN_HISTORIES &&
+            (!(c->target_rse > 0) || polmc_worst_rse(s, &t) <= c->target_rse) &&
+            (!(c->target_delta_se > 0) || polmc_worst_delta_se(s, &t) <= c->target_delta_se)) {
+            reason = c->target_delta_se > 0 ? "target_delta_se" : "target_rse";
             break;
         }
         if (c->time_limit > 0 && elapsed >= c->time_limit) {

@@ -29,7 +29,7 @@ typedef struct {
  * progress line shows no count. */
 #define POLMC_MAX_PHOTONS 100000000000000ULL
 
-/* --target-rse never stops a run before this many histories. */
+/* --target-rse and --target-delta-se never stop a run before this many histories. */
 #define POLMC_TARGET_MIN_HISTORIES 1000
 
 typedef struct {
@@ -41,6 +41,9 @@ typedef struct {
     FILE *convergence;        /* CSV log, or NULL */
     volatile sig_atomic_t *stop_flag;  /* set asynchronously to stop after the batch in flight */
     int progress;             /* print a progress line on stderr */
+    double target_delta_se;   /* stop when every detector's SE of Δ ≤ this (detectors where
+                                 Δ is undefined, E_sca = 0, do not count); with target_rse,
+                                 both must hold; 0: none */
 } polmc_run_config;
 
 /* The reference engine as a polmc_engine (ctx unused). */
@@ -55,5 +58,9 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
 
 /* The worst relative standard error over the detectors (E_pol and E_sca). */
 double polmc_worst_rse(const polmc_scene *s, const polmc_tally *t);
+
+/* The worst SE of Δ over the detectors where Δ is defined (E_sca ≠ 0); 0 when
+ * it is defined nowhere. */
+double polmc_worst_delta_se(const polmc_scene *s, const polmc_tally *t);
 
 #endif

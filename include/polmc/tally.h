@@ -109,7 +109,8 @@ typedef struct {
     uint64_t photons, seed;
     double seconds;
     int partial;                  /* run stopped before the requested N */
-    char stop_reason[16];         /* "histories", "target_rse", "time_limit" or "interrupted" */
+    char stop_reason[16];         /* "histories", "target_rse", "target_delta_se",
+                                     "time_limit" or "interrupted" */
     uint64_t truncated_histories;
     polmc_estimate events_per_history;
     polmc_estimate absorbed_total, absorbed_total_sca;
