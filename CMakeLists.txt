@@ -33,6 +33,7 @@ add_library(polmc_core STATIC
   host/scene_json.c
   host/tally.c
   host/batch.c
+  host/grid.c
   host/mueller.c
   host/images.c
   host/image_tail.c

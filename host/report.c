@@ -8,6 +8,8 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include "batch.h"
+#include "grid.h"
 #include "image_tail.h"
 #include "report.h"
 
@@ -120,6 +122,104 @@ static void cell(FILE *out, const char *t, int width)
 
 #define COL 21   /* "mean ± se" */
 
+/* ---- grids in the table (README "Work-plane grids", METHOD §8.2) ------------ */
+
+/* The table lists a grid's points only up to this many; the CSV and the JSON
+ * always have them all. */
+#define TABLE_GRID_POINTS 25
+
+static int table_lists(const polmc_scene *s, int d)
+{
+    int g = polmc_scene_grid_of(s, d);
+    return g < 0 || s->grid[g].nx * s->grid[g].ny <= TABLE_GRID_POINTS;
+}
+
+static void table_grids_omitted(FILE *out, const polmc_scene *s)
+{
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *gr = &s->grid[g];
+        if (gr->nx * gr->ny > TABLE_GRID_POINTS)
+            fprintf(out, "%s[i,j]: %d points, not listed (more than %d; summary below); every "
+                         "point with --csv or --json\n",
+                    gr->name, gr->nx * gr->ny, TABLE_GRID_POINTS);
+    }
+}
+
+/* "mean ± se"; "mean ± n/a" without an SE (too few batches); "n/a" undefined. */
+static void fmt_opt(char *b, size_t n, polmc_estimate e, double scale)
+{
+    if (!isfinite(e.mean)) snprintf(b, n, "n/a");
+    else if (!isfinite(e.se)) snprintf(b, n, "%.6g ± n/a", e.mean * scale);
+    else fmt_est(b, n, e.mean, e.se, scale);
+}
+
+static void point_at(char *b, size_t n, const polmc_scene *s, int d)
+{
+    const double *p = s->det[d].pos;
+    snprintf(b, n, "%s (%.4g, %.4g, %.4g)", s->det[d].name, p[0], p[1], p[2]);
+}
+
+static void table_grid_row(FILE *out, const char *label, polmc_estimate pol, polmc_estimate sca,
+                           double scale, const char *at)
+{
+    char b[2][80];
+    fmt_opt(b[0], sizeof b[0], pol, scale);
+    fmt_opt(b[1], sizeof b[1], sca, scale);
+    cell(out, label, 18);
+    cell(out, b[0], COL);
+    if (at) cell(out, b[1], COL);
+    else fputs(b[1], out);
+    fprintf(out, "%s\n", at ? at : "");   /* no trailing blanks without a point */
+}
+
+static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
+{
+    static const char axis[] = "xyz";
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *gr = &s->grid[g];
+        polmc_grid_summary m;
+        polmc_grid_summarize(s, r, g, &m);
+        char where[80];
+        if (gr->face >= 0)
+            snprintf(where, sizeof where, "the %s (%c = %.4g m)", polmc_face_names[gr->face],
+                     axis[gr->axis], gr->offset);
+        else
+            snprintf(where, sizeof where, "the plane %c = %.4g m", axis[gr->axis], gr->offset);
+        fprintf(out, "\ngrid %s: %d x %d points on %s, %c %.4g..%.4g m, %c %.4g..%.4g m "
+                     "(cells %.3g x %.3g m), normal (%.3g, %.3g, %.3g)\n",
+                gr->name, gr->nx, gr->ny, where, axis[gr->u], gr->lo[0], gr->hi[0], axis[gr->v],
+                gr->lo[1], gr->hi[1], (gr->hi[0] - gr->lo[0]) / gr->nx,
+                (gr->hi[1] - gr->lo[1]) / gr->ny, gr->normal[0], gr->normal[1], gr->normal[2]);
+        cell(out, "", 18);
+        cell(out, "polarized", COL);
+        cell(out, "scalar", COL);
+        fprintf(out, "at (polarized)\n");
+        char at[2][200];
+        point_at(at[0], sizeof at[0], s, m.pol.min_at);
+        point_at(at[1], sizeof at[1], s, m.pol.max_at);
+        if (m.sca.min_at != m.pol.min_at)
+            snprintf(at[0] + strlen(at[0]), sizeof at[0] - strlen(at[0]), "; scalar: %s",
+                     s->det[m.sca.min_at].name);
+        if (m.sca.max_at != m.pol.max_at)
+            snprintf(at[1] + strlen(at[1]), sizeof at[1] - strlen(at[1]), "; scalar: %s",
+                     s->det[m.sca.max_at].name);
+        table_grid_row(out, "E_avg", m.pol.avg, m.sca.avg, 1, NULL);
+        table_grid_row(out, "E_min", m.pol.min, m.sca.min, 1, at[0]);
+        table_grid_row(out, "E_max", m.pol.max, m.sca.max, 1, at[1]);
+        table_grid_row(out, "U0 = E_min/E_avg", m.pol.u0, m.sca.u0, 1, NULL);
+        table_grid_row(out, "U1 = E_min/E_max", m.pol.u1, m.sca.u1, 1, NULL);
+        char b[80];
+        if (isfinite(m.delta.mean)) fmt_opt(b, sizeof b, m.delta, 100);
+        else snprintf(b, sizeof b, "n/a (E_avg scalar = 0)");
+        cell(out, "delta of E_avg [%]", 18);
+        fprintf(out, "%s\n", b);
+    }
+    fprintf(out, "E_min, E_max: the least and the largest of the points' noisy values, biased (E_min "
+                 "low, E_max\n  high, by up to ~1-2 SE); their SE is that point's.  E_avg, U0, U1, delta: SEs "
+                 "from %d batch means\n  (METHOD §8.2), U0 and U1 with the two points held fixed%s\n",
+            r->nbatch, r->nbatch < POLMC_BATCH_MIN ? " (n/a: fewer than 16 batches)" : "");
+}
+
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components)
 {
     fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
@@ -148,7 +248,8 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
                 s->source.flux);
     int nw = 8;   /* the longest detector name */
     for (int d = 0; d < s->ndet; d++)
-        if (display_width(s->det[d].name) > nw) nw = display_width(s->det[d].name);
+        if (table_lists(s, d) && display_width(s->det[d].name) > nw)
+            nw = display_width(s->det[d].name);
     cell(out, "detector", nw);
     cell(out, "E polarized", COL);
     cell(out, "E scalar", COL);
@@ -160,6 +261,7 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
     }
     fprintf(out, "FOM 1/(RSE^2 T)\n");
     for (int d = 0; d < s->ndet; d++) {
+        if (!table_lists(s, d)) continue;
         const polmc_det_result *o = &r->det[d];
         char b[6][80];
         fmt_est(b[0], sizeof b[0], o->E_pol.mean, o->E_pol.se, 1);
@@ -173,6 +275,8 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
         for (int k = 0; k < (components ? 6 : 3); k++) cell(out, b[k], COL);
         fprintf(out, "%.3g\n", polmc_figure_of_merit(o, r->seconds));
     }
+    table_grids_omitted(out, s);
+    if (s->ngrid) table_grids(out, s, r);
     fprintf(out, "\n");
     cell(out, "face", nw);
     cell(out, "E_avg polarized", COL);
@@ -257,6 +361,74 @@ static cJSON *vec3_json(const double v[3])
     return cJSON_CreateDoubleArray(v, 3);
 }
 
+/* ---- grids in the JSON ------------------------------------------------------- */
+
+static void add_grid_est(cJSON *x, const char *key, const char *sfx, polmc_estimate e)
+{
+    char k[64];
+    snprintf(k, sizeof k, "%s%s", key, sfx);
+    if (isfinite(e.mean)) cJSON_AddNumberToObject(x, k, e.mean);
+    else cJSON_AddNullToObject(x, k);
+    snprintf(k, sizeof k, "%s%s_se", key, sfx);
+    if (isfinite(e.se)) cJSON_AddNumberToObject(x, k, e.se);
+    else if (!isfinite(e.mean)) cJSON_AddNullToObject(x, k);
+}
+
+static void add_grid_point(cJSON *x, const char *key, const char *sfx, const polmc_scene *s, int d)
+{
+    char k[64];
+    snprintf(k, sizeof k, "%s%s_at", key, sfx);
+    cJSON_AddStringToObject(x, k, s->det[d].name);
+    snprintf(k, sizeof k, "%s%s_position", key, sfx);
+    cJSON_AddItemToObject(x, k, cJSON_CreateDoubleArray(s->det[d].pos, 3));
+}
+
+/* Polarized keys bare, scalar ones with "_sca", as the faces' E_avg / E_avg_sca. */
+static void add_grid_stats(cJSON *x, const polmc_scene *s, const polmc_grid_stats *o,
+                           const char *sfx)
+{
+    add_grid_est(x, "E_avg", sfx, o->avg);
+    add_grid_est(x, "E_min", sfx, o->min);
+    add_grid_point(x, "E_min", sfx, s, o->min_at);
+    add_grid_est(x, "E_max", sfx, o->max);
+    add_grid_point(x, "E_max", sfx, s, o->max_at);
+    add_grid_est(x, "U0", sfx, o->u0);
+    add_grid_est(x, "U1", sfx, o->u1);
+}
+
+static void add_grids(cJSON *j, const polmc_scene *s, const polmc_results *r)
+{
+    static const char *const axis[] = { "x", "y", "z" };
+    cJSON *arr = cJSON_AddArrayToObject(j, "grids");
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *gr = &s->grid[g];
+        polmc_grid_summary m;
+        polmc_grid_summarize(s, r, g, &m);
+        cJSON *x = cJSON_CreateObject();
+        cJSON_AddStringToObject(x, "name", gr->name);
+        cJSON *pl = cJSON_AddObjectToObject(x, "plane");
+        cJSON_AddStringToObject(pl, "axis", axis[gr->axis]);
+        cJSON_AddNumberToObject(pl, "offset", gr->offset);
+        if (gr->face >= 0) cJSON_AddStringToObject(x, "face", polmc_face_names[gr->face]);
+        cJSON_AddItemToObject(x, "normal", vec3_json(gr->normal));
+        const char *axes[2] = { axis[gr->u], axis[gr->v] };
+        cJSON_AddItemToObject(x, "axes", cJSON_CreateStringArray(axes, 2));
+        int count[2] = { gr->nx, gr->ny };
+        cJSON_AddItemToObject(x, "count", cJSON_CreateIntArray(count, 2));
+        double ru[2] = { gr->lo[0], gr->hi[0] }, rv[2] = { gr->lo[1], gr->hi[1] };
+        cJSON *ext = cJSON_AddArrayToObject(x, "extent");
+        cJSON_AddItemToArray(ext, cJSON_CreateDoubleArray(ru, 2));
+        cJSON_AddItemToArray(ext, cJSON_CreateDoubleArray(rv, 2));
+        cJSON_AddNumberToObject(x, "margin", gr->margin);
+        cJSON_AddNumberToObject(x, "first_detector", gr->first);
+        cJSON_AddNumberToObject(x, "points", gr->nx * gr->ny);
+        add_grid_stats(x, s, &m.pol, "");
+        add_grid_stats(x, s, &m.sca, "_sca");
+        add_grid_est(x, "rel_diff", "", m.delta);
+        cJSON_AddItemToArray(arr, x);
+    }
+}
+
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree)
 {
     cJSON *j = cJSON_CreateObject();
@@ -332,6 +504,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         add_est(x, "absorbed_sca", o->absorbed_sca);
         cJSON_AddItemToArray(faces, x);
     }
+    if (s->ngrid) add_grids(j, s, r);
     if (scene_tree) cJSON_AddItemToObject(j, "scene", cJSON_Duplicate(scene_tree, 1));
     return j;
 }
