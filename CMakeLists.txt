@@ -24,6 +24,8 @@ add_compile_definitions(_POSIX_C_SOURCE=200809L)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+# --plot's pictures (Debian: libcairo2-dev)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 find_package(OpenCL REQUIRED)
 
@@ -43,6 +45,7 @@ add_library(polmc_core STATIC
   host/near_wall.c
   host/runner.c
   host/report.c
+  host/plot.c
 )
 target_include_directories(polmc_core PUBLIC include host ${RANDOM123_INCLUDE_DIR})
 # `polmc --version` and the run JSON: the version and the commit it was built
@@ -60,7 +63,7 @@ if(GIT_FOUND)
 endif()
 target_compile_definitions(polmc_core PUBLIC POLMC_VERSION="${PROJECT_VERSION}"
                                              POLMC_COMMIT="${POLMC_COMMIT}")
-target_link_libraries(polmc_core PUBLIC PkgConfig::CJSON m)
+target_link_libraries(polmc_core PUBLIC PkgConfig::CJSON PkgConfig::CAIRO m)
 
 # ---- OpenCL engine (kernels embedded at build time) -------------------------
 # Defines the static library polmc_opencl (host/engine_opencl.c, host/cmd_check.c

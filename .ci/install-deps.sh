@@ -2,7 +2,7 @@
 # Installs polmc's build and test dependencies from Debian's archive, only
 # those that are missing.  Run as root (or with sudo) on Debian 12.
 set -eu
-PKGS="build-essential cmake pkg-config libcjson-dev librandom123-dev \
+PKGS="build-essential cmake pkg-config libcjson-dev librandom123-dev libcairo2-dev \
 ocl-icd-opencl-dev opencl-c-headers pocl-opencl-icd clinfo clang libclang-rt-14-dev"
 missing=""
 for p in $PKGS; do

@@ -18,6 +18,7 @@
 #include "cmd_check.h"
 #include "engine_opencl.h"
 #include "image_tail.h"
+#include "plot.h"
 #include "report.h"
 #include "runner.h"
 #include "scene_json.h"
@@ -46,6 +47,8 @@ static const char *usage =
     "                             to stderr)\n"
     "  --faces-csv FILE           write the faces (E_avg, absorbed flux) as CSV\n"
     "  --convergence FILE         CSV log of estimates and errors at increasing N ('-': stdout)\n"
+    "  --plot DIR                 per grid: NAME_E.png, NAME_delta.png and the matrices\n"
+    "                             NAME.csv, NAME_delta.csv, NAME_se.csv (DIR is created)\n"
     "  --target-rse R             stop when every detector's relative SE <= R\n"
     "  --target-delta-se S        stop when every detector's SE of delta (a fraction) <= S\n"
     "                             (with --target-rse: when both hold)\n"
@@ -171,7 +174,7 @@ static int parse_pos_double(const char *opt, const char *v, double *out, char *e
 typedef struct {
     const char *scene_file;
     const char *engine;
-    const char *json, *csv, *faces_csv, *convergence;
+    const char *json, *csv, *faces_csv, *convergence, *plot;
     const char *sets[256];
     int nsets;
     uint64_t photons, seed;
@@ -207,6 +210,7 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         else if (!strcmp(o, "--csv")) a->csv = v;
         else if (!strcmp(o, "--faces-csv")) a->faces_csv = v;
         else if (!strcmp(o, "--convergence")) a->convergence = v;
+        else if (!strcmp(o, "--plot")) a->plot = v;
         else if (!strcmp(o, "--target-rse")) { if (parse_pos_double(o, v, &a->target_rse, err, n)) return -1; }
         else if (!strcmp(o, "--target-delta-se")) {
             if (parse_pos_double(o, v, &a->target_delta_se, err, n)) return -1;
@@ -310,6 +314,17 @@ static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_re
         free(text);
         if (bad) return fail(EXIT_INPUT, err);
     }
+    if (a->plot) {
+        char label[POLMC_NAME_MAX + 16] = "built-in scene";
+        if (a->scene_file) {   /* the file's name without its folder and ".json" */
+            const char *b = strrchr(a->scene_file, '/');
+            b = b ? b + 1 : a->scene_file;
+            size_t n = strlen(b);
+            if (n > 5 && !strcmp(b + n - 5, ".json")) n -= 5;
+            snprintf(label, sizeof label, "%.*s", (int)(n < POLMC_NAME_MAX ? n : POLMC_NAME_MAX), b);
+        }
+        if (polmc_plot_write(a->plot, label, s, r, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
+    }
     return 0;
 }
 
@@ -341,7 +356,8 @@ static int cmd_run(int argc, char **argv)
     /* Output paths are checked before the run, so an hour of work is not lost to a typo. */
     if (polmc_check_output_path(a.json, err, sizeof err) ||
         polmc_check_output_path(a.csv, err, sizeof err) ||
-        polmc_check_output_path(a.faces_csv, err, sizeof err)) {
+        polmc_check_output_path(a.faces_csv, err, sizeof err) ||
+        (a.plot && polmc_plot_prepare(a.plot, &s, err, sizeof err))) {
         rc = fail(EXIT_INPUT, err);
         goto done;
     }
@@ -376,9 +392,10 @@ static int cmd_run(int argc, char **argv)
     polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
                            isatty(STDERR_FILENO), a.target_delta_se };
     /* once the engine is up (a failure before is its one line alone) */
-    if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence)
-        fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv or "
-                        "--convergence: the results are not printed or written anywhere\n");
+    if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence && !a.plot)
+        fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv, "
+                        "--convergence or --plot: the results are not printed or written "
+                        "anywhere\n");
     polmc_results r;
     if (polmc_run(&s, &e, &c, &r, err, sizeof err) != 0) {
         rc = fail(EXIT_RUN, err);

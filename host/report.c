@@ -651,9 +651,9 @@ int polmc_check_output_path(const char *path, char *err, size_t errlen)
     return rc;
 }
 
-static int write_stream(FILE *f, const char *text, int sync)
+static int write_stream(FILE *f, const void *data, size_t len, int sync)
 {
-    int bad = fputs(text, f) < 0;
+    int bad = fwrite(data, 1, len, f) != len;
     bad |= fflush(f) != 0;
     if (sync) bad |= fsync(fileno(f)) != 0;
     return bad;
@@ -661,11 +661,17 @@ static int write_stream(FILE *f, const char *text, int sync)
 
 int polmc_write_file_atomic(const char *path, const char *text, char *err, size_t errlen)
 {
+    return polmc_write_bytes_atomic(path, text, strlen(text), err, errlen);
+}
+
+int polmc_write_bytes_atomic(const char *path, const void *data, size_t len, char *err,
+                             size_t errlen)
+{
     out_kind kind;
     char *target;
     if (out_classify(path, &kind, &target, err, errlen) != 0) return -1;
     if (kind == OUT_STDOUT) {
-        if (write_stream(stdout, text, 0)) {
+        if (write_stream(stdout, data, len, 0)) {
             snprintf(err, errlen, "standard output (-): write failed: %s", strerror(errno));
             return -1;
         }
@@ -674,7 +680,7 @@ int polmc_write_file_atomic(const char *path, const char *text, char *err, size_
     if (kind == OUT_IN_PLACE) {
         FILE *f = fopen(path, "w");
         int bad = !f;
-        if (f) bad = write_stream(f, text, 0) | (fclose(f) != 0);
+        if (f) bad = write_stream(f, data, len, 0) | (fclose(f) != 0);
         if (bad) {
             snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));
             return -1;
@@ -696,7 +702,7 @@ int polmc_write_file_atomic(const char *path, const char *text, char *err, size_
     }
     /* flushed to the disk before the rename, so that a crash or a full disk
      * leaves the old file or the new one, never a truncated one */
-    int bad = write_stream(f, text, 1);
+    int bad = write_stream(f, data, len, 1);
     bad |= fclose(f) != 0;
     if (bad || rename(tmp, target) != 0) {
         snprintf(err, errlen, "%s: cannot write: %s", path, strerror(errno));

@@ -36,6 +36,9 @@ char *polmc_report_faces_csv(const polmc_scene *s, const polmc_results *r);
  * (a symlink's resolved target, so that the link stays a link) is replaced
  * atomically: written to FILE.tmp next to it, flushed, renamed onto it. */
 int polmc_write_file_atomic(const char *path, const char *text, char *err, size_t errlen);
+/* The same for len bytes of data (a PNG). */
+int polmc_write_bytes_atomic(const char *path, const void *data, size_t len, char *err,
+                             size_t errlen);
 
 /* Before a run: can path be written as above?  0, or −1 with a message. */
 int polmc_check_output_path(const char *path, char *err, size_t errlen);

@@ -697,9 +697,11 @@ static int parse_grid(errbuf *e, const cJSON *g, int gi, const polmc_scene *sc, 
     if (check_object(e, g, p.s, &GRID) || get_string(e, g, p.s, "name", NULL, &name)) return -1;
     if (name) {
         if (check_name(e, pn.s, "name", name)) return -1;
-        if (strpbrk(name, "[],"))
-            return fail(e, pn.s, "must not contain '[', ']' or ',' (its points are named "
-                                 "NAME[i,j])");
+        /* it names the points, NAME[i,j], and the files of --plot */
+        if (strspn(name, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-") !=
+            strlen(name))
+            return fail(e, pn.s, "'%s': only letters, digits, '_', '-' and '.' (it names the "
+                                 "points NAME[i,j] and the files of --plot)", name);
         bprintf(out->name, sizeof out->name, "%s", name);
     } else {
         bprintf(out->name, sizeof out->name, "g%d", gi + 1);
