@@ -15,6 +15,9 @@ polmc_test(test_image_tail)
 polmc_test(test_batch)
 polmc_test(test_jones)
 polmc_test(test_convergence)
+# calculation grids: generation, bad grids, summaries, --target-delta-se
+polmc_test(test_grids)
+set_tests_properties(test_grids PROPERTIES TIMEOUT 300)
 
 # OpenCL engine tests
 include(opencl_tests.cmake)
