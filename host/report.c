@@ -185,11 +185,12 @@ static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
                      axis[gr->axis], gr->offset);
         else
             snprintf(where, sizeof where, "the plane %c = %.4g m", axis[gr->axis], gr->offset);
-        fprintf(out, "\ngrid %s: %d x %d points on %s, %c %.4g..%.4g m, %c %.4g..%.4g m "
-                     "(cells %.3g x %.3g m), normal (%.3g, %.3g, %.3g)\n",
-                gr->name, gr->nx, gr->ny, where, axis[gr->u], gr->lo[0], gr->hi[0], axis[gr->v],
-                gr->lo[1], gr->hi[1], (gr->hi[0] - gr->lo[0]) / gr->nx,
-                (gr->hi[1] - gr->lo[1]) / gr->ny, gr->normal[0], gr->normal[1], gr->normal[2]);
+        fprintf(out, "\ngrid %s: %d x %d points on %s, normal (%.3g, %.3g, %.3g)\n"
+                     "  %c %.4g..%.4g m, %c %.4g..%.4g m, cells %.3g x %.3g m, points at their "
+                     "centres\n",
+                gr->name, gr->nx, gr->ny, where, gr->normal[0], gr->normal[1], gr->normal[2],
+                axis[gr->u], gr->lo[0], gr->hi[0], axis[gr->v], gr->lo[1], gr->hi[1],
+                (gr->hi[0] - gr->lo[0]) / gr->nx, (gr->hi[1] - gr->lo[1]) / gr->ny);
         cell(out, "", 18);
         cell(out, "polarized", COL);
         cell(out, "scalar", COL);
@@ -525,6 +526,26 @@ static size_t csv_meta(char *buf, size_t cap, const polmc_scene *s, const polmc_
         s->image_order, s->source.flux);
 }
 
+void polmc_csv_field(char *out, size_t n, const char *name)
+{
+    if (!strpbrk(name, ",\"\r\n")) {
+        snprintf(out, n, "%s", name);
+        return;
+    }
+    size_t k = 0;
+    if (n < 3) {
+        if (n) out[0] = '\0';
+        return;
+    }
+    out[k++] = '"';
+    for (const char *c = name; *c && k + 3 < n; c++) {
+        if (*c == '"') out[k++] = '"';
+        out[k++] = *c;
+    }
+    out[k++] = '"';
+    out[k] = '\0';
+}
+
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
 {
     size_t cap = 2048 + (size_t)s->ndet * 1024, len = 0; /* a row is < 700 chars: names ≤ 63 */
@@ -537,13 +558,14 @@ char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];
         const double *p = s->det[d].pos, *nv = s->det[d].normal;
-        char delta[64] = ",";
+        char delta[64] = ",", name[2 * POLMC_NAME_MAX + 3];
+        polmc_csv_field(name, sizeof name, s->det[d].name);
         if (delta_defined(o))
             snprintf(delta, sizeof delta, "%.8g,%.4g", o->rel_diff.mean, o->rel_diff.se);
         len += (size_t)snprintf(buf + len, cap - len,
                                 "%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.10g,%.4g,%.10g,%.4g,%s,%.10g,%.4g,"
                                 "%.10g,%.4g,%.10g,%.4g\n",
-                                s->det[d].name, p[0], p[1], p[2], nv[0], nv[1], nv[2], o->E_pol.mean,
+                                name, p[0], p[1], p[2], nv[0], nv[1], nv[2], o->E_pol.mean,
                                 o->E_pol.se, o->E_sca.mean, o->E_sca.se, delta, o->direct.mean,
                                 o->direct.se, o->images_pol.mean, o->images_pol.se,
                                 o->diffuse_pol.mean, o->diffuse_pol.se);

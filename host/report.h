@@ -23,6 +23,10 @@ void polmc_report_warnings(FILE *err, const polmc_scene *s, const polmc_results 
 /* The results as a JSON tree (scene_tree, if given, is embedded as "scene"). */
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree);
 
+/* name as a CSV field: quoted (RFC 4180) when it holds a comma, a quote or
+ * a line break, as grid points' NAME[i,j] do. */
+void polmc_csv_field(char *out, size_t n, const char *name);
+
 /* One CSV row per detector (with its normal), after '#' comment lines with the
  * run's metadata and units; rel_diff is empty where it is undefined (E_sca = 0). */
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r);

@@ -4,6 +4,7 @@
 #include <time.h>
 #include "batch.h"
 #include "engine_reference.h"
+#include "report.h"
 #include "runner.h"
 
 double polmc_now(void)
@@ -62,8 +63,10 @@ static void log_checkpoint(FILE *f, const polmc_scene *s, const polmc_tally *t, 
     if (polmc_results_from_tally(s, t, &r) != 0) return;
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r.det[d];
+        char name[2 * POLMC_NAME_MAX + 3];
+        polmc_csv_field(name, sizeof name, s->det[d].name);
         fprintf(f, "%llu,%.6f,%s,%.10g,%.4g,%.10g,%.4g,%.8g,%.4g\n",
-                (unsigned long long)t->histories, seconds, s->det[d].name, o->E_pol.mean,
+                (unsigned long long)t->histories, seconds, name, o->E_pol.mean,
                 o->E_pol.se, o->E_sca.mean, o->E_sca.se, o->rel_diff.mean, o->rel_diff.se);
     }
     fflush(f);

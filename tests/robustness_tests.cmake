@@ -26,6 +26,12 @@ add_test(NAME cli_output
   COMMAND bash ${POLMC_CLI}/output.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
 set_tests_properties(cli_output PROPERTIES TIMEOUT 120)
 
+# Grids (issue 12): the effective scene and --set, the table's and the JSON's
+# summaries, --plot's pictures and matrices and its bad DIRs, --target-delta-se
+add_test(NAME cli_grids
+  COMMAND bash ${POLMC_CLI}/grids.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
+set_tests_properties(cli_grids PROPERTIES TIMEOUT 300)
+
 # --seed: 64-bit integers exactly (2^53 + 1 is its own stream), bad seeds refused
 add_test(NAME cli_seed COMMAND bash ${POLMC_CLI}/seed.sh $<TARGET_FILE:polmc>)
 set_tests_properties(cli_seed PROPERTIES TIMEOUT 60)
