@@ -25,7 +25,7 @@ add_compile_definitions(_POSIX_C_SOURCE=200809L)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 # --plot's pictures (Debian: libcairo2-dev)
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo fontconfig)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 find_package(OpenCL REQUIRED)
 

@@ -7,6 +7,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <cairo.h>
+#include <fontconfig/fontconfig.h>
 #include "grid.h"
 #include "plot.h"
 #include "report.h"
@@ -830,7 +831,9 @@ int polmc_plot_write(const char *dir, const char *label, const polmc_scene *s,
             if (rc) return -1;
         }
     }
-    /* cairo's font and surface caches, so that a leak check sees only ours */
+    /* cairo's and fontconfig's caches, released so that a leak check sees
+     * only ours (fontconfig starts again if it is needed again) */
     cairo_debug_reset_static_data();
+    FcFini();
     return 0;
 }
