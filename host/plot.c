@@ -686,12 +686,16 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
             se[b] = se[b - 1], se[b - 1] = x;
         }
     double med = nse ? se[nse / 2] : NAN;
-    char t[3][320], a[80];
+    char t[3][320], a[80], b[40];
+    if (med > 0 && isfinite(med))
+        snprintf(b, sizeof b, "%.*f", (int)fmax(0, fmin(12, 1 - floor(log10(med)))), med);
+    else
+        snprintf(b, sizeof b, "n/a");
     snprintf(t[0], sizeof t[0], "%s: grid %s, polarization's effect Δ = E_{pol}/E_{sca} − 1",
              label, g->name);
     fmt_pm(a, sizeof a, m.delta, 100);
-    snprintf(t[1], sizeof t[1], "Δ of E_{avg} = %s %%     median SE of a point's Δ: %.2g %%     "
-                                "filled dots: |Δ| ≥ 2 SE", a, med);
+    snprintf(t[1], sizeof t[1], "Δ of E_{avg} = %s %%     median SE of a point's Δ: %s %%     "
+                                "filled dots: |Δ| ≥ 2 SE", a, b);
     geometry_line(t[2], sizeof t[2], g, r,
                   nse < n ? "grey: Δ undefined (E scalar = 0)" : "one cell per point");
     const char *tl[3] = { t[0], t[1], t[2] };

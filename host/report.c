@@ -251,16 +251,20 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
     for (int d = 0; d < s->ndet; d++)
         if (table_lists(s, d) && display_width(s->det[d].name) > nw)
             nw = display_width(s->det[d].name);
-    cell(out, "detector", nw);
-    cell(out, "E polarized", COL);
-    cell(out, "E scalar", COL);
-    cell(out, "delta [%]", COL);
-    if (components) {
-        cell(out, "direct", COL);
-        cell(out, "image chains (pol)", COL);
-        cell(out, "diffuse coll. (pol)", COL);
+    int listed = 0;
+    for (int d = 0; d < s->ndet; d++) listed += table_lists(s, d);
+    if (listed) {   /* a scene of large grids alone has no rows */
+        cell(out, "detector", nw);
+        cell(out, "E polarized", COL);
+        cell(out, "E scalar", COL);
+        cell(out, "delta [%]", COL);
+        if (components) {
+            cell(out, "direct", COL);
+            cell(out, "image chains (pol)", COL);
+            cell(out, "diffuse coll. (pol)", COL);
+        }
+        fprintf(out, "FOM 1/(RSE^2 T)\n");
     }
-    fprintf(out, "FOM 1/(RSE^2 T)\n");
     for (int d = 0; d < s->ndet; d++) {
         if (!table_lists(s, d)) continue;
         const polmc_det_result *o = &r->det[d];
