@@ -280,27 +280,29 @@ static void draw_frame(cairo_t *cr, const layout *l, const polmc_grid *g)
     cairo_restore(cr);
 }
 
-/* The grid points as dots; hollow where filled[k] is 0 (NULL: all filled). */
+static double luminance(rgb c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
+
+/* The grid points: a dot, or a ring where filled[k] is 0 (filled NULL: all
+ * dots), black on a light colour under the point and white on a dark one
+ * (under[k]), so that dot and ring read the same over the whole map. */
 static void draw_points(cairo_t *cr, const layout *l, const polmc_scene *s, const polmc_grid *g,
-                        const int *filled)
+                        const int *filled, const rgb *under)
 {
     int n = g->nx * g->ny;
-    double r = n > 1000 ? 1.2 : n > 200 ? 1.8 : 2.5;
-    cairo_set_line_width(cr, 0.8);
+    double r = n > 1000 ? 1.3 : n > 200 ? 2 : 2.8;
+    cairo_set_line_width(cr, r > 2 ? 1.1 : 0.8);
     for (int k = 0; k < n; k++) {
         const double *p = s->det[g->first + k].pos;
+        double ink = luminance(under[k]) < 0.35 ? 1 : 0;
+        cairo_set_source_rgb(cr, ink, ink, ink);
         cairo_new_sub_path(cr);
-        cairo_arc(cr, px_u(l, p[g->u]), px_v(l, p[g->v]), r, 0, 2 * PI);
         if (!filled || filled[k]) {
-            cairo_set_source_rgb(cr, 0, 0, 0);
-            cairo_fill_preserve(cr);
-            cairo_set_source_rgb(cr, 1, 1, 1);
+            cairo_arc(cr, px_u(l, p[g->u]), px_v(l, p[g->v]), r, 0, 2 * PI);
+            cairo_fill(cr);
         } else {
-            cairo_set_source_rgb(cr, 1, 1, 1);
-            cairo_fill_preserve(cr);
-            cairo_set_source_rgb(cr, 0, 0, 0);
+            cairo_arc(cr, px_u(l, p[g->u]), px_v(l, p[g->v]), r + 0.6, 0, 2 * PI);
+            cairo_stroke(cr);
         }
-        cairo_stroke(cr);
     }
 }
 
@@ -565,7 +567,7 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
         /* an isoline lies on the colour of its own level: white on the dark
          * part of the map, black on the light part */
         rgb bg = cmap_at(MAP_VIRIDIS, (level - lo) / (hi - lo));
-        double ink = 0.2126 * bg.r + 0.7152 * bg.g + 0.0722 * bg.b < 0.3 ? 1 : 0;
+        double ink = luminance(bg) < 0.3 ? 1 : 0;
         cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
         cairo_set_source_rgb(cr, ink, ink, ink);
         cairo_set_line_width(cr, 1.2);
@@ -603,8 +605,11 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
         text_at(cr, b, bx, by + 4, 0.5, 11, 0);
     }
     free(lines.s);
+    rgb *under = malloc((size_t)n * sizeof *under);
+    for (int k = 0; under && k < n; k++) under[k] = cmap_at(MAP_VIRIDIS, (z[k] - lo) / (hi - lo));
+    if (under) draw_points(cr, &l, s, g, NULL, under);
+    free(under);
     free(z);
-    draw_points(cr, &l, s, g, NULL);
     draw_frame(cr, &l, g);
     char bar[96];
     e_bar_label(bar, sizeof bar, s);
@@ -636,8 +641,9 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
     int n = g->nx * g->ny;
     int *sig = malloc((size_t)n * sizeof *sig);
     double *se = malloc((size_t)n * sizeof *se);
-    if (!sig || !se) {
-        free(sig), free(se);
+    rgb *under = malloc((size_t)n * sizeof *under);
+    if (!sig || !se || !under) {
+        free(sig), free(se), free(under);
         snprintf(err, errlen, "%s: out of memory", path);
         return -1;
     }
@@ -668,13 +674,14 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
             rgb c = { 0.6, 0.6, 0.6 };   /* undefined: E scalar = 0 */
             if (o->E_sca.mean != 0) c = cmap_at(MAP_DIVERGING, 0.5 + o->rel_diff.mean * 100 / (2 * amax));
             sig[k] = o->E_sca.mean != 0 && fabs(o->rel_diff.mean) >= 2 * o->rel_diff.se;
+            under[k] = c;
             double u0 = px_u(&l, g->lo[0] + i * cu), u1 = px_u(&l, g->lo[0] + (i + 1) * cu);
             double v0 = px_v(&l, g->lo[1] + (j + 1) * cv), v1 = px_v(&l, g->lo[1] + j * cv);
             cairo_rectangle(cr, floor(u0), floor(v0), ceil(u1) - floor(u0), ceil(v1) - floor(v0));
             cairo_set_source_rgb(cr, c.r, c.g, c.b);
             cairo_fill(cr);
         }
-    draw_points(cr, &l, s, g, sig);
+    draw_points(cr, &l, s, g, sig, under);
     draw_frame(cr, &l, g);
     draw_bar(cr, &l, MAP_DIVERGING, -amax, amax, step, "Δ = E_{pol}/E_{sca} − 1 [%]", 0);
     polmc_grid_summary m;
@@ -695,7 +702,7 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
              label, g->name);
     fmt_pm(a, sizeof a, m.delta, 100);
     snprintf(t[1], sizeof t[1], "Δ of E_{avg} = %s %%     median SE of a point's Δ: %s %%     "
-                                "filled dots: |Δ| ≥ 2 SE", a, b);
+                                "dots: |Δ| ≥ 2 SE, rings: less", a, b);
     geometry_line(t[2], sizeof t[2], g, r,
                   nse < n ? "grey: Δ undefined (E scalar = 0)" : "one cell per point");
     const char *tl[3] = { t[0], t[1], t[2] };
@@ -705,6 +712,7 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
     cairo_surface_destroy(sf);
     free(sig);
     free(se);
+    free(under);
     return rc;
 }
 

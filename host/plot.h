@@ -5,7 +5,7 @@
  *                   their values, a colour bar with the unit, the plane's
  *                   outline and the grid points; the title gives E_avg, U0, U1
  *   NAME_delta.png  Δ = E_pol/E_sca − 1 of every point in % (a diverging map
- *                   centred on 0); a filled dot where |Δ| ≥ 2 SE(Δ)
+ *                   centred on 0); a dot where |Δ| ≥ 2 SE(Δ), a ring elsewhere
  *   NAME.csv        the matrix of E polarized: row j (the second axis), column i
  *   NAME_delta.csv  Δ as a fraction, nan where undefined (E scalar = 0)
  *   NAME_se.csv     the SE of E polarized
