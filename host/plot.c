@@ -326,8 +326,11 @@ static void draw_bar(cairo_t *cr, const layout *l, cmap m, double lo, double hi,
     cairo_rectangle(cr, l->bx, l->by, bw, l->bh);
     cairo_stroke(cr);
     font(cr, 12, 0);
-    double first = ceil(lo / step - 1e-9) * step;
-    for (double v = first; v <= hi + 1e-9 * step; v += step) {
+    /* by an integer count of steps: a sum of steps could stall on a value
+     * whose ulp is larger than the step */
+    double k0 = ceil(lo / step - 1e-9), k1 = floor(hi / step + 1e-9);
+    for (int i = 0; i < 1000 && k0 + i <= k1; i++) {
+        double v = (k0 + i) * step;
         double y = l->by + l->bh - (v - lo) / (hi - lo) * l->bh;
         cairo_move_to(cr, lines ? l->bx : l->bx + bw - 5, y);
         cairo_line_to(cr, l->bx + bw + 4, y);
@@ -554,9 +557,10 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
      * farthest from the labels placed before */
     double placed[64][2];
     int nplaced = 0;
-    double first = ceil(lo / step - 1e-9) * step;
-    for (double level = first; !flat && level < hi && nplaced < 64; level += step) {
-        if (level <= lo) continue;
+    double k0 = ceil(lo / step - 1e-9), k1 = floor(hi / step + 1e-9);
+    for (int i = 0; !flat && i < 1000 && k0 + i <= k1; i++) {
+        double level = (k0 + i) * step;
+        if (level <= lo || level >= hi) continue;
         lines.n = 0;
         if (contour(z, nx, ny, level, &lines)) {
             snprintf(err, errlen, "%s: out of memory", path);
@@ -591,7 +595,7 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
                 dmin = fmin(dmin, hypot((mx - placed[p][0]) / 2, my - placed[p][1]));
             if (dmin > best) best = dmin, bx = mx, by = my;
         }
-        if (best < 0 || best < 22) continue;
+        if (best < 22 || nplaced == 64) continue;   /* no room for a label that reads */
         placed[nplaced][0] = bx, placed[nplaced][1] = by, nplaced++;
         char b[32];
         fmt_tick(b, sizeof b, level, step);

@@ -52,7 +52,7 @@ double polmc_worst_delta_se(const polmc_scene *s, const polmc_tally *t)
     double worst = 0;
     for (int d = 0; d < s->ndet; d++)
         if (r.det[d].E_sca.mean != 0 && !(r.det[d].rel_diff.se <= worst))
-            worst = r.det[d].rel_diff.se;   /* a NaN SE counts as not reached */
+            worst = isnan(r.det[d].rel_diff.se) ? INFINITY : r.det[d].rel_diff.se;   /* never reached */
     polmc_results_free(&r);
     return worst;
 }
