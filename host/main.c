@@ -18,6 +18,7 @@
 #include "cmd_check.h"
 #include "engine_opencl.h"
 #include "image_tail.h"
+#include "plot.h"
 #include "report.h"
 #include "runner.h"
 #include "scene_json.h"
@@ -38,15 +39,19 @@ static const char *usage =
     "       polmc --help, polmc --version, polmc COMMAND --help\n"
     "run options:\n"
     "  --engine reference|opencl  (default: opencl)\n"
-    "  --photons N                histories (default 100000; with --target-rse or\n"
-    "                             --time-limit: no limit unless given)\n"
+    "  --photons N                histories (default 100000; with --target-rse,\n"
+    "                             --target-delta-se or --time-limit: no limit unless given)\n"
     "  --seed S                   random stream (default 1)\n"
     "  --set PATH=VALUE           override a scene value, e.g. materials.paper.specular_fraction=0.3\n"
     "  --json FILE, --csv FILE    write results ('-': standard output; the table then goes\n"
     "                             to stderr)\n"
     "  --faces-csv FILE           write the faces (E_avg, absorbed flux) as CSV\n"
     "  --convergence FILE         CSV log of estimates and errors at increasing N ('-': stdout)\n"
+    "  --plot DIR                 per grid: NAME_E.png, NAME_delta.png and the matrices\n"
+    "                             NAME.csv, NAME_delta.csv, NAME_se.csv (DIR is created)\n"
     "  --target-rse R             stop when every detector's relative SE <= R\n"
+    "  --target-delta-se S        stop when every detector's SE of delta (a fraction) <= S\n"
+    "                             (with --target-rse: when both hold)\n"
     "  --time-limit SECONDS       stop after this time (within one batch)\n"
     "  --device D                 OpenCL device: index or name substring\n"
     "  --generic                  OpenCL: the unspecialised kernel\n"
@@ -169,11 +174,11 @@ static int parse_pos_double(const char *opt, const char *v, double *out, char *e
 typedef struct {
     const char *scene_file;
     const char *engine;
-    const char *json, *csv, *faces_csv, *convergence;
+    const char *json, *csv, *faces_csv, *convergence, *plot;
     const char *sets[256];
     int nsets;
     uint64_t photons, seed;
-    double time_limit, target_rse;
+    double time_limit, target_rse, target_delta_se;
     polmc_cl_options cl;
     const char *precision;
     int quiet, components;
@@ -205,7 +210,11 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         else if (!strcmp(o, "--csv")) a->csv = v;
         else if (!strcmp(o, "--faces-csv")) a->faces_csv = v;
         else if (!strcmp(o, "--convergence")) a->convergence = v;
+        else if (!strcmp(o, "--plot")) a->plot = v;
         else if (!strcmp(o, "--target-rse")) { if (parse_pos_double(o, v, &a->target_rse, err, n)) return -1; }
+        else if (!strcmp(o, "--target-delta-se")) {
+            if (parse_pos_double(o, v, &a->target_delta_se, err, n)) return -1;
+        }
         else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
         else if (!strcmp(o, "--device")) a->cl.device = v;
         else if (!strcmp(o, "--precision")) a->precision = v;
@@ -222,7 +231,9 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
     }
     /* Without --photons a run has 1e5 histories, or, when a stopping rule
      * is given, runs until that rule stops it. */
-    if (!photons_given) a->photons = (a->target_rse > 0 || a->time_limit > 0) ? MAX_PHOTONS : 100000;
+    if (!photons_given)
+        a->photons = (a->target_rse > 0 || a->target_delta_se > 0 || a->time_limit > 0)
+                         ? MAX_PHOTONS : 100000;
     if (a->photons == 0) { snprintf(err, n, "--photons: must be at least 1"); return -1; }
     if (a->photons > MAX_PHOTONS) {
         snprintf(err, n, "--photons: %llu is absurd (at most 1e14); use --target-rse or --time-limit",
@@ -303,6 +314,17 @@ static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_re
         free(text);
         if (bad) return fail(EXIT_INPUT, err);
     }
+    if (a->plot) {
+        char label[POLMC_NAME_MAX + 16] = "built-in scene";
+        if (a->scene_file) {   /* the file's name without its folder and ".json" */
+            const char *b = strrchr(a->scene_file, '/');
+            b = b ? b + 1 : a->scene_file;
+            size_t n = strlen(b);
+            if (n > 5 && !strcmp(b + n - 5, ".json")) n -= 5;
+            snprintf(label, sizeof label, "%.*s", (int)(n < POLMC_NAME_MAX ? n : POLMC_NAME_MAX), b);
+        }
+        if (polmc_plot_write(a->plot, label, s, r, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
+    }
     return 0;
 }
 
@@ -334,7 +356,8 @@ static int cmd_run(int argc, char **argv)
     /* Output paths are checked before the run, so an hour of work is not lost to a typo. */
     if (polmc_check_output_path(a.json, err, sizeof err) ||
         polmc_check_output_path(a.csv, err, sizeof err) ||
-        polmc_check_output_path(a.faces_csv, err, sizeof err)) {
+        polmc_check_output_path(a.faces_csv, err, sizeof err) ||
+        (a.plot && polmc_plot_prepare(a.plot, &s, err, sizeof err))) {
         rc = fail(EXIT_INPUT, err);
         goto done;
     }
@@ -367,11 +390,12 @@ static int cmd_run(int argc, char **argv)
         e.max_batch = 1 << 20;
     }
     polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
-                           isatty(STDERR_FILENO) };
+                           isatty(STDERR_FILENO), a.target_delta_se };
     /* once the engine is up (a failure before is its one line alone) */
-    if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence)
-        fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv or "
-                        "--convergence: the results are not printed or written anywhere\n");
+    if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence && !a.plot)
+        fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv, "
+                        "--convergence or --plot: the results are not printed or written "
+                        "anywhere\n");
     polmc_results r;
     if (polmc_run(&s, &e, &c, &r, err, sizeof err) != 0) {
         rc = fail(EXIT_RUN, err);
