@@ -131,8 +131,9 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
         for (int g = 0; g < f; g++)
             if (strcmp(s->face[g].name, m->name) == 0) first = 0;
         if (!first) continue;
-        fprintf(out, "material %-*s rho_d %.4g  a %.4g  n %.4g  %s", mw, m->name, m->rho_d, m->a,
-                m->n, model_name(m));
+        fprintf(out, "material %-*s rho_d %.4g  a %.4g  n %.4g  ", mw, m->name, m->rho_d, m->a, m->n);
+        if (m->k > 0) fprintf(out, "k %.4g  ", m->k);
+        fprintf(out, "%s", model_name(m));
         if (m->model == POLMC_FRESNEL_NORMALIZED) fprintf(out, " rho_s %.4g", m->rho_s);
         fprintf(out, "\n");
     }

@@ -37,7 +37,7 @@ int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b)
     for (int f = 0; f < POLMC_NFACES; f++) {
         const polmc_material *x = &a->face[f], *y = &b->face[f];
         if (strcmp(x->name, y->name) || x->rho_d != y->rho_d || x->a != y->a || x->n != y->n ||
-            x->model != y->model || x->rho_s != y->rho_s)
+            x->model != y->model || x->rho_s != y->rho_s || x->k != y->k)
             return 0;
     }
     for (int d = 0; d < a->ndet; d++)

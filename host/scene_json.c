@@ -122,8 +122,13 @@ static const shape VEC3 = { SH_ARRAY, NULL, &LEAF };
 static const struct field room_fields[] = { { "size", &VEC3 }, { NULL, NULL } };
 static const shape ROOM = { SH_OBJECT, room_fields, NULL };
 
+/* ior: a number, [n, k] or {"n": n, "k": k}; an object to the schema, so
+ * that --set can reach ior.k where the tree holds the object form. */
+static const struct field ior_fields[] = { { "n", &LEAF }, { "k", &LEAF }, { NULL, NULL } };
+static const shape IOR = { SH_OBJECT, ior_fields, NULL };
+
 static const struct field material_fields[] = {
-    { "diffuse_reflectance", &LEAF }, { "specular_fraction", &LEAF }, { "ior", &LEAF },
+    { "diffuse_reflectance", &LEAF }, { "specular_fraction", &LEAF }, { "ior", &IOR },
     { "specular_model", &LEAF }, { "specular_reflectance", &LEAF }, { NULL, NULL }
 };
 static const shape MATERIAL = { SH_OBJECT, material_fields, NULL };
@@ -439,13 +444,52 @@ static int parse_rho_s(errbuf *e, const cJSON *m, const char *path, polmc_materi
     return 0;
 }
 
+/* ior: the number n of a dielectric (k = 0, n in (1, 1000]), or the complex
+ * index N = n + ik (METHOD §3.2) as [n, k] or {"n": n, "k": k}, k in
+ * [0, 1000]; with k > 0 (a metal) n may be below 1 (silver: 0.12), n in
+ * [0.001, 1000].  The bounds keep |N|² inside the float kernel's range:
+ * 1000 above, as for a real n, and n >= 0.001 below, where N² of a smaller
+ * n and k could underflow to 0 and leave r_p = 0/0 at normal incidence. */
+static int parse_ior(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
+{
+    pathstr p = key_path(path, "ior"), pn, pk;
+    const cJSON *v = child(m, "ior"), *vn, *vk;
+    out->n = 1.5, out->k = 0;
+    if (!v) return 0;
+    if (cJSON_IsNumber(v))
+        return as_number(e, v, p.s, &out->n) || check_range(e, p.s, out->n, (range){ 1, 1000, 1, 0 });
+    if (cJSON_IsArray(v)) {
+        int cnt = cJSON_GetArraySize(v);
+        if (cnt != 2)
+            return fail(e, p.s, "must be a number or [n, k] (got %d element%s)", cnt,
+                        cnt == 1 ? "" : "s");
+        vn = cJSON_GetArrayItem(v, 0), vk = cJSON_GetArrayItem(v, 1);
+        pn = index_path(p.s, 0), pk = index_path(p.s, 1);
+    } else if (cJSON_IsObject(v)) {
+        if (check_object(e, v, p.s, &IOR) || require(e, v, p.s, "n", &vn) ||
+            require(e, v, p.s, "k", &vk))
+            return -1;
+        pn = key_path(p.s, "n"), pk = key_path(p.s, "k");
+    } else {
+        return fail(e, p.s, "must be a number, [n, k] or {\"n\": n, \"k\": k} (got %s)",
+                    type_name(v));
+    }
+    if (as_number(e, vn, pn.s, &out->n) || as_number(e, vk, pk.s, &out->k) ||
+        check_range(e, pk.s, out->k, (range){ 0, 1000, 0, 0 }))
+        return -1;
+    if (out->k == 0 && !(out->n > 1))
+        return fail(e, pn.s, "must be > 1 when k = 0 (got %s; n <= 1 needs k > 0, a metal)",
+                    fmtnum(out->n).s);
+    return check_range(e, pn.s, out->n, (range){ 0.001, 1000, 0, 0 });
+}
+
 static int parse_material(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
 {
     memset(out, 0, sizeof *out);
     if (check_object(e, m, path, &MATERIAL)) return -1;
     if (get_number(e, m, path, "diffuse_reflectance", 1, 0, (range){ 0, 1, 0, 0 }, &out->rho_d) ||
         get_number(e, m, path, "specular_fraction", 0, 0, (range){ 0, 1, 0, 0 }, &out->a) ||
-        get_number(e, m, path, "ior", 0, 1.5, (range){ 1, 1000, 1, 0 }, &out->n) ||
+        parse_ior(e, m, path, out) ||
         parse_model(e, m, path, &out->model) || parse_rho_s(e, m, path, out))
         return -1;
     return 0;
@@ -797,6 +841,31 @@ void polmc_scene_fill_defaults(cJSON *root)
     add_default(est, "roulette_threshold", cJSON_CreateNumber(1e-3));
     add_default(est, "max_events", cJSON_CreateNumber(100000));
     add_default(est, "near_wall_radius", cJSON_CreateNumber(0));
+}
+
+void polmc_scene_effective_ior(cJSON *root)
+{
+    cJSON *mats = cJSON_IsObject(root) ? cJSON_GetObjectItemCaseSensitive(root, "materials") : NULL;
+    cJSON *m;
+    if (!cJSON_IsObject(mats)) return;
+    cJSON_ArrayForEach(m, mats) {
+        cJSON *v = cJSON_IsObject(m) ? cJSON_GetObjectItemCaseSensitive(m, "ior") : NULL;
+        const cJSON *vn = NULL, *vk = NULL;
+        if (cJSON_IsArray(v) && cJSON_GetArraySize(v) == 2)
+            vn = cJSON_GetArrayItem(v, 0), vk = cJSON_GetArrayItem(v, 1);
+        else if (cJSON_IsObject(v))
+            vn = cJSON_GetObjectItemCaseSensitive(v, "n"), vk = cJSON_GetObjectItemCaseSensitive(v, "k");
+        if (!cJSON_IsNumber(vn) || !cJSON_IsNumber(vk)) continue;
+        double n = vn->valuedouble, k = vk->valuedouble;
+        cJSON *w;
+        if (k == 0) {
+            w = cJSON_CreateNumber(n);
+        } else {
+            const double nk[2] = { n, k };
+            w = cJSON_CreateDoubleArray(nk, 2);
+        }
+        if (w && !cJSON_ReplaceItemInObjectCaseSensitive(m, "ior", w)) cJSON_Delete(w);
+    }
 }
 
 /* ---- reading a file ------------------------------------------------------------ */

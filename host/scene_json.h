@@ -41,6 +41,13 @@ int polmc_scene_warn(FILE *err, const polmc_scene *s);
  * skipped (polmc_scene_build reports them). */
 void polmc_scene_fill_defaults(cJSON *root);
 
+/* Writes every material's ior as the value it takes (METHOD §3.2): the
+ * number n when k = 0 (so [1.5, 0] prints as 1.5, as a real ior always
+ * did), [n, k] for a metal, whichever of [n, k] and {"n": n, "k": k} the
+ * tree held.  For a tree that polmc_scene_build accepted (other values are
+ * left alone); called before the scene is printed, after any --set. */
+void polmc_scene_effective_ior(cJSON *root);
+
 /* Validates the tree and fills *out (caller frees with polmc_scene_free); 0 on success. */
 int polmc_scene_build(const cJSON *root, polmc_scene *out, char *err, size_t errlen);
 

@@ -148,8 +148,33 @@ static const bad_edit bad_edits[] = {
     { { "materials.paper.ior=1" }, "materials.paper.ior: must be > 1 (got 1)" },
     { { "materials.paper.ior=0.9" }, "materials.paper.ior: must be > 1 (got 0.9)" },
     { { "materials.paper.ior=-1.5" }, "materials.paper.ior: must be > 1" },
-    { { "materials.paper.ior=true" }, "materials.paper.ior: must be a number (got a boolean)" },
-    { { "materials.paper.ior=NaN" }, "materials.paper.ior: must be a number (got a string)" },
+    { { "materials.paper.ior=true" },
+      "materials.paper.ior: must be a number, [n, k] or {\"n\": n, \"k\": k} (got a boolean)" },
+    { { "materials.paper.ior=NaN" }, "materials.paper.ior: must be a number, [n, k] or" },
+    { { "materials.paper.ior=1001" }, "materials.paper.ior: must be <= 1000 (got 1001)" },
+    /* the complex index N = n + ik (METHOD §3.2) */
+    { { "materials.paper.ior=[1.5]" }, "materials.paper.ior: must be a number or [n, k] (got 1 element)" },
+    { { "materials.paper.ior=[0.96,6.69,0]" },
+      "materials.paper.ior: must be a number or [n, k] (got 3 elements)" },
+    { { "materials.paper.ior=[0.96,\"6.69\"]" }, "materials.paper.ior[1]: must be a number (got a string)" },
+    { { "materials.paper.ior=[null,1]" }, "materials.paper.ior[0]: must be a number (got null)" },
+    { { "materials.paper.ior=[0.96,-0.1]" }, "materials.paper.ior[1]: must be >= 0 (got -0.1)" },
+    { { "materials.paper.ior=[0.96,1001]" }, "materials.paper.ior[1]: must be <= 1000 (got 1001)" },
+    { { "materials.paper.ior=[0,3.3]" }, "materials.paper.ior[0]: must be >= 0.001 (got 0)" },
+    { { "materials.paper.ior=[-0.12,3.3]" }, "materials.paper.ior[0]: must be >= 0.001 (got -0.12)" },
+    { { "materials.paper.ior=[0.00099,1e-300]" }, "materials.paper.ior[0]: must be >= 0.001 (got 0.00099)" },
+    { { "materials.paper.ior=[1000.5,3.3]" }, "materials.paper.ior[0]: must be <= 1000 (got 1000.5)" },
+    { { "materials.paper.ior=[0.5,0]" },
+      "materials.paper.ior[0]: must be > 1 when k = 0 (got 0.5; n <= 1 needs k > 0, a metal)" },
+    { { "materials.paper.ior=[1,0]" }, "materials.paper.ior[0]: must be > 1 when k = 0 (got 1;" },
+    { { "materials.paper.ior={\"n\": 0.12}" }, "materials.paper.ior.k: missing" },
+    { { "materials.paper.ior={\"k\": 3.3}" }, "materials.paper.ior.n: missing" },
+    { { "materials.paper.ior={\"n\": 0.12, \"kappa\": 3.3}" },
+      "materials.paper.ior.kappa: unknown key" },
+    { { "materials.paper.ior={\"n\": 0.12, \"k\": 3.3, \"k\": 3}" }, "materials.paper.ior.k: duplicate key" },
+    { { "materials.paper.ior={\"n\": 0.12, \"k\": -3.3}" }, "materials.paper.ior.k: must be >= 0 (got -3.3)" },
+    { { "materials.paper.ior={\"n\": 0.9, \"k\": 0}" }, "materials.paper.ior.n: must be > 1 when k = 0" },
+    { { "materials.paper.ior={\"n\": true, \"k\": 1}" }, "materials.paper.ior.n: must be a number (got a boolean)" },
     { { "materials.paper.specular_model=phong" },
       "materials.paper.specular_model: must be \"fresnel\" or \"fresnel-normalized\" (got \"phong\")" },
     { { "materials.paper.specular_model=fresnel-normalised" },
@@ -776,6 +801,99 @@ static void test_series(void)
     cJSON_Delete(root);
 }
 
+/* The complex index (METHOD §3.2): both forms, k = 0 as a real ior, metals
+ * with n < 1 and fresnel-normalized, equality, the effective ior printed back. */
+static void test_complex_ior(void)
+{
+    polmc_scene a, b;
+    char err[512];
+    /* [1.5, 0] and {"n": 1.5, "k": 0} are the ior 1.5: the same scene */
+    cJSON *r0 = polmc_scene_builtin();
+    if (build_ok(r0, &a, "builtin") != 0) return;
+    const char *k0[] = { "materials.paper.ior=[1.5, 0]", "materials.paper.ior={\"n\": 1.5, \"k\": 0}",
+                         "materials.paper.ior={\"k\": 0, \"n\": 1.5}", "materials.paper.ior=[1.5, -0.0]" };
+    for (int i = 0; i < 4; i++) {
+        cJSON *r = polmc_scene_builtin();
+        set_ok(r, k0[i]);
+        if (build_ok(r, &b, k0[i]) == 0) {
+            CHECK(polmc_scene_equal(&a, &b) && b.face[0].k == 0 && b.face[0].n == 1.5,
+                  "%s: not the scene of ior 1.5", k0[i]);
+            polmc_scene_free(&b);
+        }
+        /* printed back as the number, so the printed tree is the built-in one */
+        polmc_scene_fill_defaults(r);
+        polmc_scene_effective_ior(r);
+        cJSON *r1 = polmc_scene_builtin();
+        polmc_scene_fill_defaults(r1);
+        CHECK(cJSON_Compare(r, r1, 1), "%s: printed back differently", k0[i]);
+        cJSON_Delete(r1);
+        cJSON_Delete(r);
+    }
+    /* metals: both forms, n < 1, fresnel-normalized allowed (ρ_s ≤ 0.5 stays sufficient) */
+    const struct { const char *set; double n, k; int model; } m[] = {
+        { "materials.paper.ior=[0.96, 6.69]", 0.96, 6.69, POLMC_FRESNEL },
+        { "materials.paper.ior={\"n\": 0.12, \"k\": 3.3}", 0.12, 3.3, POLMC_FRESNEL },
+        { "materials.paper.ior=[1000, 1000]", 1000, 1000, POLMC_FRESNEL },
+        { "materials.paper.ior=[0.001, 1e-300]", 0.001, 1e-300, POLMC_FRESNEL },
+        { "materials.paper.ior=[2.5, 0.001]", 2.5, 0.001, POLMC_FRESNEL_NORMALIZED },
+    };
+    for (size_t i = 0; i < sizeof m / sizeof *m; i++) {
+        cJSON *r = polmc_scene_builtin();
+        set_ok(r, m[i].set);
+        if (m[i].model == POLMC_FRESNEL_NORMALIZED) {
+            set_ok(r, "materials.paper.specular_model=fresnel-normalized");
+            cJSON_AddNumberToObject(cJSON_GetObjectItem(cJSON_GetObjectItem(r, "materials"), "paper"),
+                                    "specular_reflectance", 0.5);
+        }
+        if (build_ok(r, &b, m[i].set) == 0) {
+            CHECK(b.face[3].n == m[i].n && b.face[3].k == m[i].k && b.face[3].model == m[i].model,
+                  "%s: n %g k %g", m[i].set, b.face[3].n, b.face[3].k);
+            /* scene equality sees k */
+            polmc_scene c;
+            cJSON *r2 = cJSON_Duplicate(r, 1);
+            char kset[96];
+            snprintf(kset, sizeof kset, "materials.paper.ior=[%.17g, %.17g]", m[i].n, m[i].k * 0.5);
+            set_ok(r2, kset);
+            if (build_ok(r2, &c, kset) == 0) {
+                CHECK(!polmc_scene_equal(&b, &c), "%s: k ignored by polmc_scene_equal", m[i].set);
+                polmc_scene_free(&c);
+            }
+            cJSON_Delete(r2);
+            /* printed back as [n, k], and that reads back to the same scene */
+            polmc_scene_effective_ior(r);
+            cJSON *ior = cJSON_GetObjectItem(cJSON_GetObjectItem(cJSON_GetObjectItem(r, "materials"), "paper"), "ior");
+            CHECK(cJSON_IsArray(ior) && cJSON_GetArraySize(ior) == 2 &&
+                      cJSON_GetArrayItem(ior, 0)->valuedouble == m[i].n &&
+                      cJSON_GetArrayItem(ior, 1)->valuedouble == m[i].k,
+                  "%s: printed back as [n, k]", m[i].set);
+            char *text = cJSON_Print(r);
+            cJSON *back = polmc_scene_parse(text, strlen(text), "printed", err, sizeof err);
+            if (back && build_ok(back, &c, "printed metal") == 0) {
+                CHECK(polmc_scene_equal(&b, &c), "%s: the printed scene builds differently", m[i].set);
+                polmc_scene_free(&c);
+            }
+            cJSON_Delete(back);
+            free(text);
+            polmc_scene_free(&b);
+        }
+        cJSON_Delete(r);
+    }
+    /* --set reaches ior.k where the tree holds the object form */
+    cJSON *r = polmc_scene_builtin();
+    set_ok(r, "materials.paper.ior={\"n\": 0.12, \"k\": 3.3}");
+    set_ok(r, "materials.paper.ior.k=4");
+    if (build_ok(r, &b, "ior.k") == 0) {
+        CHECK(b.face[0].n == 0.12 && b.face[0].k == 4, "ior.k=4: n %g k %g", b.face[0].n, b.face[0].k);
+        polmc_scene_free(&b);
+    }
+    CHECK(polmc_scene_set(r, "materials.paper.ior.x=1", err, sizeof err) != 0 &&
+              strstr(err, "no such key (did you mean 'n'?)") != NULL,
+          "ior.x: '%s'", err);
+    cJSON_Delete(r);
+    polmc_scene_free(&a);
+    cJSON_Delete(r0);
+}
+
 static void test_set(void)
 {
     cJSON *root = polmc_scene_builtin();
@@ -849,6 +967,7 @@ int main(void)
     test_minimal_and_defaults();
     test_series();
     test_set();
+    test_complex_ior();
     char path[512];
     const char *names[] = { "bad.json", "nul.json", "printed.json" };
     for (int i = 0; i < 3; i++) {

@@ -33,9 +33,13 @@ typedef struct {
     char name[POLMC_NAME_MAX];
     double rho_d;   /* diffuse reflectance, [0,1] */
     double a;       /* specular fraction, [0,1] */
-    double n;       /* refractive index of the face, > 1 (room is air) */
+    double n;       /* refractive index n of the face (the room is air): > 1 when k = 0,
+                       > 0 for a metal */
     int model;      /* enum polmc_specular_model */
     double rho_s;   /* specular reflectance (fresnel-normalized only), (0,0.5] */
+    double k;       /* extinction coefficient κ of the complex index N = n + iκ
+                       (METHOD §3.2), >= 0; 0: a dielectric.  Last, so that
+                       positional initialisers keep their meaning. */
 } polmc_material;
 
 typedef struct {
