@@ -13,6 +13,7 @@ polmc_test(test_reference_physics)
 polmc_test(test_images)
 polmc_test(test_image_tail)
 polmc_test(test_jones)
+polmc_test(test_metals)
 polmc_test(test_convergence)
 
 # OpenCL engine tests

@@ -19,7 +19,9 @@
  * scale the intensity of each reflection (the field by their square root),
  * as the engines scale their Mueller matrices.  The Fresnel coefficients are
  * written here in complex arithmetic from n·cosθ_t = √(n² − sin²θ), so the
- * same code takes an absorbing (complex) index; the engines have real ones.
+ * same code takes an absorbing (complex) index N = n + ik, a metal (METHOD
+ * §3.2): there the Mueller block's S couples U and V, and V comes back into
+ * I from the fourth reflection on, which the metal rooms below resolve.
  *
  * The image geometry is the test's own too: each image (i, j, k) is unfolded
  * and the segment p → q walked cell by cell (not by sorting the plane
@@ -39,7 +41,10 @@
  * still agree and orders ≥ 3 change by ≥ 1.8e-2.  (Tried on host/mueller.c
  * and not kept: −C, or the rotation by φ instead of 2φ, fails half of the
  * comparisons; reversing the sense of every rotation passes, as it must —
- * it conjugates the chain by diag(1, 1, −1, 1), which leaves I alone.)
+ * it conjugates the chain by diag(1, 1, −1, 1), which leaves I alone.  For
+ * metals: dropping the block's S term (U' = C·U, V' = C·V) fails orders
+ * >= 4; S → −S passes, as it must: it conjugates by diag(1, 1, 1, −1), the
+ * sign convention of V, invisible in I from an unpolarized source.)
  * Deterministic: no random numbers, so no chance failures.
  */
 #include <complex.h>
@@ -99,7 +104,7 @@ static double reflect_field(cplx E[3], double l[3], const double N[3], const pol
     for (int c = 0; c < 3; c++) El += E[c] * l[c], Es += E[c] * s[c], Ep += E[c] * p[c];
     if (cabs(El) > 1e-12) *bad = 1;
     cplx rs, rp;
-    fresnel_rs_rp(ci, m->n, &rs, &rp);
+    fresnel_rs_rp(ci, m->n + m->k * I, &rs, &rp);
     rp *= rp_sign;
     double R = 0.5 * (creal(rs * conj(rs)) + creal(rp * conj(rp)));
     double k = m->model == POLMC_FRESNEL_NORMALIZED ? m->rho_s / R : 1;
@@ -318,7 +323,25 @@ static polmc_detector detector(double x, double y, double z, double nx, double n
 
 static void set_material(polmc_material *m, double n, double a, int model, double rho_s)
 {
-    m->rho_d = 0.5, m->n = n, m->a = a, m->model = model, m->rho_s = rho_s;
+    m->rho_d = 0.5, m->n = n, m->a = a, m->model = model, m->rho_s = rho_s, m->k = 0;
+}
+
+static void set_metal(polmc_material *m, double n, double k, double a, int model, double rho_s)
+{
+    set_material(m, n, a, model, rho_s);
+    m->k = k;
+}
+
+/* Metals and dielectrics: aluminium, silver (normalized too), a gold-like
+ * index, a weak absorber, and glass. */
+static void metal_materials(polmc_scene *s)
+{
+    set_metal(&s->face[POLMC_WALL_X0], 0.96, 6.69, 0.9, POLMC_FRESNEL, 0);
+    set_metal(&s->face[POLMC_WALL_X1], 0.12, 3.3, 1.0, POLMC_FRESNEL, 0);
+    set_metal(&s->face[POLMC_WALL_Y0], 0.27, 2.9, 0.8, POLMC_FRESNEL_NORMALIZED, 0.5);
+    set_material(&s->face[POLMC_WALL_Y1], 1.5, 0.7, POLMC_FRESNEL, 0);
+    set_metal(&s->face[POLMC_FLOOR], 0.96, 6.69, 1.0, POLMC_FRESNEL, 0);
+    set_metal(&s->face[POLMC_CEILING], 1.6, 0.05, 0.6, POLMC_FRESNEL, 0);
 }
 
 /* Six different faces. */
@@ -429,6 +452,12 @@ int main(void)
     for (int f = 0; f < POLMC_NFACES; f++) set_material(&s.face[f], 1.5, 1, POLMC_FRESNEL_NORMALIZED, 0.5);
     double w2 = compare_case("room 1x1x1, all normalized", &s, emA, 4, detA, 4);
 
+    /* Metals (METHOD §3.2), and every face silver. */
+    metal_materials(&s);
+    double w6 = compare_case("room 1x1x1, metals", &s, emA, 4, detA, 4);
+    for (int f = 0; f < POLMC_NFACES; f++) set_metal(&s.face[f], 0.12, 3.3, 1, POLMC_FRESNEL, 0);
+    double w7 = compare_case("room 1x1x1, all silver", &s, emA, 4, detA, 4);
+
     /* An absorbing disk of radius 0.3 at the centre of the ceiling. */
     varied_materials(&s, 1);
     s.source.radius = 0.3;
@@ -450,11 +479,15 @@ int main(void)
                                      detector(1.66, 0.29, 0.63, -0.5, 0.3, -0.6),
                                      detector(2, 0.71, 0.38, -1, -0.25, 0.3) };
     double w4 = compare_case("room 2x1.3x0.9", &s, emB, 4, detB, 4);
+    metal_materials(&s);
+    double w8 = compare_case("room 2x1.3x0.9, metals", &s, emB, 4, detB, 4);
+    varied_materials(&s, 0.8);
+    s.face[POLMC_CEILING].n = 2.1;
     s.source.radius = 0.35;
     double w5 = check_absorbing("room 2x1.3x0.9, absorbing disk", &s, emB, 4, detB, 4);
     polmc_scene_free(&s);
 
-    printf("worst relative difference, Jones field vs reference Mueller chains: %.1e %.1e %.1e %.1e %.1e\n",
-           w1, w2, w3, w4, w5);
+    printf("worst relative difference, Jones field vs reference Mueller chains: %.1e %.1e %.1e %.1e %.1e; "
+           "metals %.1e %.1e %.1e\n", w1, w2, w3, w4, w5, w6, w7, w8);
     return check_finish("test_jones");
 }
