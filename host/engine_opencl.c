@@ -359,8 +359,9 @@ static int select_device(const char *want, dev_entry *out, char *err, size_t err
 
 /* Layout of the generic kernel's parameter buffers. */
 enum { P_L = 0, P_SRC = 3, P_WMIN = 6, P_AREA = 7, P_A = 13, P_RHO_D = 19, P_DR = 25, P_KD = 31,
-       P_N = 37, P_RHO_S = 43, P_INVN2 = 49, P_NEAR_EPS2 = 55, P_COUNT = 56 };
-enum { IP_NDET = 0, IP_K = 1, IP_ABSORBING = 2, IP_MODEL = 3, IP_T = 9, IP_TAIL = 15, IP_COUNT = 16 };
+       P_N = 37, P_RHO_S = 43, P_INVN2 = 49, P_NEAR_EPS2 = 55, P_K = 56, P_COUNT = 62 };
+enum { IP_NDET = 0, IP_K = 1, IP_ABSORBING = 2, IP_MODEL = 3, IP_T = 9, IP_TAIL = 15, IP_METAL = 16,
+       IP_COUNT = 22 };
 
 /* T = #{m in [0, 2^24): (m + 0.5)·2^-24 < a}: the kernel's "m < T" is the
  * reference's double comparison u0 < a exactly. */
@@ -422,8 +423,9 @@ static void sb_real(strbuf *b, int dbl, double v)
 }
 
 typedef struct {
-    double L[3], src[3], wmin, area[6], a[6], rho_d[6], dr[6], kd[6], n[6], rho_s[6], invn2[6];
+    double L[3], src[3], wmin, area[6], a[6], rho_d[6], dr[6], kd[6], n[6], rho_s[6], invn2[6], k[6];
     int model[6];
+    int metal[6];   /* k > 0, decided here: a float k may round to 0 (METHOD §3.2) */
     uint32_t T[6];
 } kscene;
 
@@ -443,6 +445,8 @@ static void kernel_scene(const polmc_scene *s, kscene *k)
         k->kd[f] = (1 - m->a) * m->rho_d / PI;
         k->n[f] = m->n;
         k->invn2[f] = 1 / (m->n * m->n);
+        k->k[f] = m->k;
+        k->metal[f] = m->k > 0;
         k->rho_s[f] = m->model == POLMC_FRESNEL_NORMALIZED ? m->rho_s : 1.0;
         k->model[f] = m->model == POLMC_FRESNEL_NORMALIZED ? 1 : 0;
         k->T[f] = specular_threshold(m->a);
@@ -724,12 +728,13 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
                       "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
-                      "#define P_N %d\n#define P_RHO_S %d\n#define P_INVN2 %d\n#define P_NEAR_EPS2 %d\n",
+                          "#define P_N %d\n#define P_RHO_S %d\n#define P_INVN2 %d\n#define P_NEAR_EPS2 %d\n"
+                      "#define P_K %d\n",
                   P_L, P_SRC, P_WMIN, P_AREA, P_A, P_RHO_D, P_DR, P_KD, P_N, P_RHO_S, P_INVN2,
-                  P_NEAR_EPS2);
+                  P_NEAR_EPS2, P_K);
         sb_printf(&b, "#define IP_NDET %d\n#define IP_K %d\n#define IP_ABSORBING %d\n"
-                      "#define IP_MODEL %d\n#define IP_T %d\n#define IP_TAIL %d\n",
-                  IP_NDET, IP_K, IP_ABSORBING, IP_MODEL, IP_T, IP_TAIL);
+                      "#define IP_MODEL %d\n#define IP_T %d\n#define IP_TAIL %d\n#define IP_METAL %d\n",
+                  IP_NDET, IP_K, IP_ABSORBING, IP_MODEL, IP_T, IP_TAIL, IP_METAL);
         return b.oom ? (free(b.s), NULL) : b.s;
     }
     /* the tables below come before the kernel's typedef of real */
@@ -738,13 +743,17 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     int const_mat = 1;
     for (int f = 1; f < 6; f++)
         if (k->a[f] != k->a[0] || k->rho_d[f] != k->rho_d[0] || k->n[f] != k->n[0] ||
-            k->model[f] != k->model[0] || k->rho_s[f] != k->rho_s[0])
+            k->model[f] != k->model[0] || k->rho_s[f] != k->rho_s[0] || k->k[f] != k->k[0])
             const_mat = 0;
+    /* the complex Fresnel code only where a metal face reflects specularly */
+    int metal = 0;
+    for (int f = 0; f < 6; f++)
+        if (k->metal[f] && k->a[f] > 0) metal = 1;
     sb_printf(&b, "#define S_NDET %d\n#define S_NCHUNK %d\n#define S_HAS_SPEC %d\n#define S_IMAGES %d\n"
                   "#define S_K %d\n#define S_CONST_MAT %d\n#define S_ABSORBING %d\n"
-                  "#define S_MAX_EVENTS %ldL\n#define S_TAIL %d\n",
+                  "#define S_MAX_EVENTS %ldL\n#define S_TAIL %d\n#define S_METAL %d\n",
               s->ndet, e->nchunk, e->act_sca, e->act_img, s->image_order, const_mat,
-              s->source.absorbing ? 1 : 0, s->max_events, e->tail->on);
+              s->source.absorbing ? 1 : 0, s->max_events, e->tail->on, metal);
     const char *names[] = { "S_LX", "S_LY", "S_LZ" };
     for (int i = 0; i < 3; i++) {
         sb_printf(&b, "#define %s ", names[i]);
@@ -760,8 +769,9 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     struct { const char *c, *a; const double *v; } rm[] = {
         { "S_M_A", "S_MA", k->a }, { "S_M_RHO_D", "S_MRHO_D", k->rho_d }, { "S_M_DR", "S_MDR", k->dr },
         { "S_M_KD", "S_MKD", k->kd }, { "S_M_N", "S_MN", k->n }, { "S_M_RHO_S", "S_MRHO_S", k->rho_s },
-        { "S_M_INVN2", "S_MINVN2", k->invn2 } };
-    for (size_t i = 0; i < sizeof rm / sizeof *rm; i++) {
+        { "S_M_INVN2", "S_MINVN2", k->invn2 }, { "S_M_K", "S_MK", k->k } };
+    size_t nrm = sizeof rm / sizeof *rm - (metal ? 0 : 1);   /* k only for a metal kernel */
+    for (size_t i = 0; i < nrm; i++) {
         if (const_mat) {
             sb_printf(&b, "#define %s ", rm[i].c);
             sb_real(&b, d, rm[i].v[0]);
@@ -773,12 +783,16 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     }
     if (const_mat) {
         sb_printf(&b, "#define S_M_MODEL %d\n#define S_M_T %uu\n", k->model[0], (unsigned)k->T[0]);
+        if (metal) sb_printf(&b, "#define S_M_METAL %d\n", k->metal[0]);
     } else {
         sb_printf(&b, "__constant int S_MMODEL[6] = {%d, %d, %d, %d, %d, %d};\n", k->model[0],
                   k->model[1], k->model[2], k->model[3], k->model[4], k->model[5]);
         sb_printf(&b, "__constant uint S_MT[6] = {%uu, %uu, %uu, %uu, %uu, %uu};\n", (unsigned)k->T[0],
                   (unsigned)k->T[1], (unsigned)k->T[2], (unsigned)k->T[3], (unsigned)k->T[4],
                   (unsigned)k->T[5]);
+        if (metal)
+            sb_printf(&b, "__constant int S_MMETAL[6] = {%d, %d, %d, %d, %d, %d};\n", k->metal[0],
+                      k->metal[1], k->metal[2], k->metal[3], k->metal[4], k->metal[5]);
     }
     /* the image indices whose chains reflect on specular faces only */
     int lo[3], hi[3];
@@ -861,7 +875,9 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
         P[P_N + f] = k->n[f];
         P[P_RHO_S + f] = k->rho_s[f];
         P[P_INVN2 + f] = k->invn2[f];
+        P[P_K + f] = k->k[f];
         IP[IP_MODEL + f] = k->model[f];
+        IP[IP_METAL + f] = k->metal[f];
         IP[IP_T + f] = (cl_int)k->T[f];
     }
     IP[IP_NDET] = s->ndet;

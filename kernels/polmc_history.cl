@@ -19,6 +19,8 @@
  *   S_TAIL (the stochastic image tail, include/polmc/image_tail.h),
  *   S_ILO0..2, S_IHI0..2 (the image indices whose chains reflect on
  *   specular faces only), S_CONST_MAT (all faces share one material),
+ *   S_METAL (some specular face has a complex index, k > 0: the complex
+ *   Fresnel code and V in the image chains; 0 compiles none of it),
  *   S_ABSORBING, room, source, w_min, areas, materials; S_NEAR (the bounded
  *   local estimate near faces, estimator.near_wall_radius > 0 with some near
  *   region not empty) and S_NEAR_EPS2 (ε²).  The detector positions and
@@ -127,6 +129,9 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_RHO_S(f) (P[P_RHO_S + (f)])
 #define MAT_MODEL(f) (IP[IP_MODEL + (f)])
 #define MAT_T(f) ((uint)IP[IP_T + (f)])
+#define METAL 1
+#define MAT_K(f) (P[P_K + (f)])
+#define MAT_METAL(f) (IP[IP_METAL + (f)])
 #define CONST_MAT 0
 #define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
 #define NEAR 1
@@ -159,6 +164,10 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_RHO_S(f) S_M_RHO_S
 #define MAT_MODEL(f) S_M_MODEL
 #define MAT_T(f) S_M_T
+#if S_METAL
+#define MAT_K(f) S_M_K
+#define MAT_METAL(f) S_M_METAL
+#endif
 #else
 #define MAT_A(f) (S_MA[f])
 #define MAT_RHO_D(f) (S_MRHO_D[f])
@@ -169,7 +178,12 @@ typedef CAT(ulong, VW) ulongv;
 #define MAT_RHO_S(f) (S_MRHO_S[f])
 #define MAT_MODEL(f) (S_MMODEL[f])
 #define MAT_T(f) (S_MT[f])
+#if S_METAL
+#define MAT_K(f) (S_MK[f])
+#define MAT_METAL(f) (S_MMETAL[f])
 #endif
+#endif
+#define METAL S_METAL
 #define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
 #define NEAR S_NEAR
 #define TAIL S_TAIL
@@ -265,24 +279,81 @@ static inline void cosine_direction(int k, real sign, real u_cos, real u_az, rea
     l[2] = k == 2 ? n : (k == 1 ? t1 : t2);
 }
 
-typedef struct { real A, B, C; } fblock;
+/* The Fresnel block [[A, B, 0, 0], [B, A, 0, 0], [0, 0, C, S], [0, 0, −S, C]]
+ * (METHOD §3.2); S only where a face can be a metal. */
+typedef struct {
+    real A, B, C;
+#if METAL
+    real S;
+#endif
+} fblock;
+
+#if METAL
+/* The block of an absorbing face, N = n + ik (METHOD §3.2, complex case),
+ * in pairs of reals: u = N·cosθ_t = sqrt(N² − sin²θ) on the principal branch
+ * (Re u >= 0, Im u >= 0 since Im(N² − sin²θ) = 2nk >= 0: the transmitted
+ * wave decays), r_s = (c − u)/(c + u), r_p = (N²c − u)/(N²c + u), then
+ * A, B from |r_s|², |r_p|² and C + iS = r_p·conj(r_s).  The square root is
+ * the cancellation-free form: t = sqrt((|z| + |x|)/2) is the larger of the
+ * two parts and y/(2t) the other.  Defined once for scalars (the transport)
+ * and for the detector lanes (the image chains): only arithmetic, sqrt,
+ * fabs and ?:, which OpenCL C applies per component to vectors. */
+#define POLMC_FRESNEL_METAL(NAME, T, BT)                                                   \
+    static inline BT NAME(T c, T n, T k)                                                   \
+    {                                                                                      \
+        T P = n * n - k * k, Q = 2 * n * k;            /* N² = P + iQ */                   \
+        T x = P - ((T)1 - c * c), y = Q;               /* N² − sin²θ */                    \
+        T t = sqrt((sqrt(x * x + y * y) + fabs(x)) * (T)0.5);                              \
+        T h = t > 0 ? y / (2 * t) : (T)0;                                                  \
+        T ua = x >= 0 ? t : h, ub = x >= 0 ? h : t;    /* u */                             \
+        /* r_s = (c − u)/(c + u) */                                                        \
+        T sa = c - ua, sb = -ub, da = c + ua, db = ub;                                     \
+        T is = (T)1 / (da * da + db * db);                                                 \
+        T rsa = (sa * da + sb * db) * is, rsb = (sb * da - sa * db) * is;                  \
+        /* r_p = (N²c − u)/(N²c + u) */                                                    \
+        T pa = P * c - ua, pb = Q * c - ub, ea = P * c + ua, eb = Q * c + ub;              \
+        T ip = (T)1 / (ea * ea + eb * eb);                                                 \
+        T rpa = (pa * ea + pb * eb) * ip, rpb = (pb * ea - pa * eb) * ip;                  \
+        T Rs = rsa * rsa + rsb * rsb, Rp = rpa * rpa + rpb * rpb;                          \
+        BT M;                                                                              \
+        M.A = (T)0.5 * (Rp + Rs);                                                          \
+        M.B = (T)0.5 * (Rp - Rs);                                                          \
+        M.C = rpa * rsa + rpb * rsb;                                                       \
+        M.S = rpb * rsa - rpa * rsb;                                                       \
+        return M;                                                                          \
+    }
+POLMC_FRESNEL_METAL(fresnel_metal, real, fblock)
+#endif
 
 static inline fblock specular_block(int f, real cos_i SC_DECL)
 {
-    real n = MAT_N(f);
-    real sin2_i = (real)1 - cos_i * cos_i;
-    real cos_t = sqrt((real)1 - sin2_i / (n * n));
-    real rs = (cos_i - n * cos_t) / (cos_i + n * cos_t);
-    real rp = (n * cos_i - cos_t) / (n * cos_i + cos_t);
     fblock M;
-    M.A = (real)0.5 * (rp * rp + rs * rs);
-    M.B = (real)0.5 * (rp * rp - rs * rs);
-    M.C = rs * rp;
+#if METAL
+    if (MAT_METAL(f)) {
+        M = fresnel_metal(cos_i, MAT_N(f), MAT_K(f));
+    } else
+#endif
+    {
+        real n = MAT_N(f);
+        real sin2_i = (real)1 - cos_i * cos_i;
+        real cos_t = sqrt((real)1 - sin2_i / (n * n));
+        real rs = (cos_i - n * cos_t) / (cos_i + n * cos_t);
+        real rp = (n * cos_i - cos_t) / (n * cos_i + cos_t);
+        M.A = (real)0.5 * (rp * rp + rs * rs);
+        M.B = (real)0.5 * (rp * rp - rs * rs);
+        M.C = rs * rp;
+#if METAL
+        M.S = 0;
+#endif
+    }
     if (MAT_MODEL(f) == 1) {
         real k = MAT_RHO_S(f) / M.A;
         M.A = MAT_RHO_S(f);
         M.B *= k;
         M.C *= k;
+#if METAL
+        M.S *= k;
+#endif
     }
     return M;
 }
@@ -322,8 +393,13 @@ static inline mueller4 fresnel_mueller(fblock F)
     mueller4 M;
     M.r[0] = (real4)(F.A, F.B, 0, 0);
     M.r[1] = (real4)(F.B, F.A, 0, 0);
+#if METAL
+    M.r[2] = (real4)(0, 0, F.C, F.S);
+    M.r[3] = (real4)(0, 0, -F.S, F.C);
+#else
     M.r[2] = (real4)(0, 0, F.C, 0);
     M.r[3] = (real4)(0, 0, 0, F.C);
+#endif
     return M;
 }
 
@@ -425,10 +501,21 @@ static inline realv face_sel(real m0, real m1, real m2, real m3, real m4, real m
     return select(r, RV(m5), f == 5);
 }
 #define MODEL_R(f) ((real)MAT_MODEL(f))
+#if METAL
+#define METAL_R(f) ((real)MAT_METAL(f))
+#endif
 #endif
 
 typedef struct { realv pol, sca, polK, scaK; } image_sums;
-typedef struct { realv A, B, C; } fblockv;
+typedef struct {
+    realv A, B, C;
+#if METAL
+    realv S;
+#endif
+} fblockv;
+#if METAL
+POLMC_FRESNEL_METAL(fresnel_metal_v, realv, fblockv)
+#endif
 
 /* The Fresnel block for all lanes (specular_block), with one division:
  * r_s = (c − n c_t)/(c + n c_t) and r_p = (n c − c_t)/(n c + c_t) over the
@@ -456,6 +543,9 @@ static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)
     M.A = select(M.A, rho_s, norm);
     M.B = select(M.B, M.B * kk, norm);
     M.C = select(M.C, M.C * kk, norm);
+#if METAL
+    M.S = select(M.S, M.S * kk, norm);
+#endif
     return M;
 }
 
@@ -475,9 +565,10 @@ static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)
  * s-vectors, s̃ = v × e_a, unnormalised: the reference's e = p' = s × l' and
  * next p = s_next × l' give c = s·s_next and s = (s × s_next)·l', and
  * cos 2φ, sin 2φ are invariant under scaling and sign of s̃ (c, s scale
- * together).  V never feeds back into I, and the first rotation acts on
- * (1,0,0,0), so the state is (I, Q, U) and the first reflection needs no
- * rotation. */
+ * together).  A dielectric's block only scales V, which then never feeds
+ * back into I, and the first rotation acts on (1,0,0,0), so the state is
+ * (I, Q, U) and the first reflection needs no rotation; with a metal face
+ * (METAL) the block's S turns U into V and back, and V joins the state. */
 typedef struct { realv pol, sca; } image_term;
 
 /* The chain of image (i, j, k), 1 <= |i|+|j|+|k| = order, from p (on face
@@ -537,24 +628,35 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
 #if CONST_MAT
     /* the block of each reflecting axis, once */
     fblockv F0, F1, F2;
+#if METAL
+    /* one material with a > 0 and k > 0: every face is that metal */
+    const realv nn = RV(MAT_N(0)), kk = RV(MAT_K(0));
+#define CONST_BLOCK(c) fresnel_metal_v(c, nn, kk)
+#else
     const realv nn = RV(MAT_N(0)), in2 = RV(MAT_INVN2(0));
+#define CONST_BLOCK(c) fresnel_v(c, nn, in2)
+#endif
     const maskv normm = MV(MAT_MODEL(0) == 1 ? -1 : 0);
     if (ai) {
-        F0 = fresnel_v(fmin(fabs(u0), RV(1)), nn, in2);
+        F0 = CONST_BLOCK(fmin(fabs(u0), RV(1)));
         if (MAT_MODEL(0) == 1) F0 = normalize_block(F0, RV(MAT_RHO_S(0)), normm);
     }
     if (aj) {
-        F1 = fresnel_v(fmin(fabs(u1), RV(1)), nn, in2);
+        F1 = CONST_BLOCK(fmin(fabs(u1), RV(1)));
         if (MAT_MODEL(0) == 1) F1 = normalize_block(F1, RV(MAT_RHO_S(0)), normm);
     }
     if (ak) {
-        F2 = fresnel_v(fmin(fabs(u2), RV(1)), nn, in2);
+        F2 = CONST_BLOCK(fmin(fabs(u2), RV(1)));
         if (MAT_MODEL(0) == 1) F2 = normalize_block(F2, RV(MAT_RHO_S(0)), normm);
     }
+#undef CONST_BLOCK
     const real af = MAT_A(0);
 #endif
     /* Follow the chain in every lane. */
     realv I = RV(1), Q = RV(0), U = RV(0), w = RV(1);
+#if METAL
+    realv V = RV(0);
+#endif
     realv v0 = u0, v1 = u1, v2 = u2;
     realv sp0 = RV(0), sp1 = RV(0), sp2 = RV(0);
     maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(ak);
@@ -589,14 +691,34 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         realv A = select(select(F2.A, F1.A, isy), F0.A, isx);
         realv B = select(select(F2.B, F1.B, isy), F0.B, isx);
         realv C = select(select(F2.C, F1.C, isy), F0.C, isx);
+#if METAL
+        realv Sk = select(select(F2.S, F1.S, isy), F0.S, isx);
+#endif
 #else
         maskv fv = select(select(MV(4), MV(2), isy), MV(0), isx) + (side & 1);
         realv af = FACE_SEL(MAT_A, fv);
         fblockv F = fresnel_v(fmin(fabs(va), RV(1)), FACE_SEL(MAT_N, fv),
                               FACE_SEL(MAT_INVN2, fv));
+#if METAL
+        /* lanes on a metal face take the complex block (the real one's
+         * values there, NaN for n < 1, are dropped by the selection) */
+        maskv met = FACE_SEL(METAL_R, fv) == 1;
+        F.S = RV(0);
+        if (any(met)) {
+            fblockv G = fresnel_metal_v(fmin(fabs(va), RV(1)), FACE_SEL(MAT_N, fv),
+                                        FACE_SEL(MAT_K, fv));
+            F.A = select(F.A, G.A, met);
+            F.B = select(F.B, G.B, met);
+            F.C = select(F.C, G.C, met);
+            F.S = select(F.S, G.S, met);
+        }
+#endif
         maskv norm = FACE_SEL(MODEL_R, fv) == 1;
         if (any(norm)) F = normalize_block(F, FACE_SEL(MAT_RHO_S, fv), norm);
         realv A = F.A, B = F.B, C = F.C;
+#if METAL
+        realv Sk = F.S;
+#endif
 #endif
 #if POLMC_GENERIC || S_ABSORBING
         if (ABSORBING) {
@@ -633,7 +755,13 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         realv Qn = B * I + A * Q;
         I = In * af;
         Q = Qn * af;
+#if METAL
+        realv Un = U * C + V * Sk;
+        V = (V * C - U * Sk) * af;
+        U = Un * af;
+#else
         U = (U * C) * af;
+#endif
         w *= af * A;
         sp0 = s0, sp1 = s1, sp2 = s2;
         /* flip the reflected component, advance that axis */
