@@ -25,6 +25,7 @@ polmc_cl_test(test_opencl_history a1)
 polmc_cl_test(test_opencl_history varied)
 polmc_cl_test(test_opencl_history near)
 polmc_cl_test(test_opencl_history tail)
+polmc_cl_test(test_opencl_history metal)
 polmc_cl_test(test_opencl_history double)
 # independent seeds within 4 SE, exact answers
 polmc_cl_test(test_opencl_stats)

@@ -22,6 +22,9 @@
 #   source[...]   polmc kernel-source succeeds
 #   nvptx[...]    clang compiles it to PTX without an error
 #   amdgcn[...]   clang compiles it to LLVM IR for gfx900 without an error
+#   complex[...]  metals (METHOD §3.2): the preprocessed specialised source of
+#                 a scene whose faces all have k = 0 contains no complex
+#                 Fresnel code (fresnel_metal), that of a metal scene does
 #   constant-limit[...]  the program-scope __constant data of the source
 #                 (every "__constant T NAME[N]" / "__constant T NAME" at the
 #                 start of a line: the generated prelude's tables and any in
@@ -154,11 +157,21 @@ seen=
 # variants the host generates besides (specialised, float): a room without
 # specular faces as a CPU device builds it (the walk with histories as
 # lanes: fused for 9 detectors, the trace pass for 4096), the near-wall
-# remedy, the black source disk with the deterministic series
-for scene in builtin grid4096 a0cpu a0cpugrid near black; do
+# remedy, the black source disk with the deterministic series; metals
+# (specialised, float and double): aluminium everywhere (one material) and
+# aluminium and silver beside glass (per-face materials)
+metalmix='materials={"glass": {"diffuse_reflectance": 0.5, "specular_fraction": 0.6, "ior": 1.5},
+ "al": {"diffuse_reflectance": 0.5, "specular_fraction": 1, "ior": [0.96, 6.69]},
+ "ag": {"diffuse_reflectance": 0.5, "specular_fraction": 0.6, "ior": [0.12, 3.3],
+        "specular_model": "fresnel-normalized", "specular_reflectance": 0.5}}'
+for scene in builtin grid4096 a0cpu a0cpugrid near black metal metalmix; do
     for kind in specialised generic; do
         for prec in float double; do
-            case $scene in builtin|grid4096) ;; *) [ "$kind$prec" = specialisedfloat ] || continue ;; esac
+            case $scene in
+                builtin|grid4096) ;;
+                metal|metalmix) [ "$kind" = specialised ] || continue ;;
+                *) [ "$kind$prec" = specialisedfloat ] || continue ;;
+            esac
             tag=$scene-$kind-$prec
             label="$scene,$kind,$prec"
             set --
@@ -167,6 +180,9 @@ for scene in builtin grid4096 a0cpu a0cpugrid near black; do
             [ "$scene" = a0cpugrid ] && set -- "$grid" --set materials.paper.specular_fraction=0 --device-type cpu
             [ "$scene" = near ] && set -- --set estimator.near_wall_radius=0.15
             [ "$scene" = black ] && set -- --set source.absorbing=true --set estimator.image_series='"deterministic"'
+            [ "$scene" = metal ] && set -- --set 'materials.paper.ior=[0.96, 6.69]'
+            [ "$scene" = metalmix ] && set -- --set "$metalmix" \
+                --set 'faces={"all": "glass", "floor": "al", "wall_x0": "ag", "ceiling": "al"}'
             [ "$kind" = generic ] && set -- "$@" --generic
             set -- "$@" --precision "$prec" --constant-limit "$limit"
             cl=$work/$tag.cl
@@ -188,6 +204,25 @@ for scene in builtin grid4096 a0cpu a0cpugrid near black; do
             seen="$seen $tag"
             ext=$ext_base
             [ "$prec" = double ] && ext="$ext,+cl_khr_fp64"
+            # the complex Fresnel code only where a face is a metal
+            case $kind,$scene in specialised,builtin|specialised,metal|specialised,metalmix) cplx=1 ;; *) cplx=0 ;; esac
+            if [ "$cplx" = 1 ] && have nvptx64; then
+                want=0
+                [ "$scene" = builtin ] || want=1
+                # shellcheck disable=SC2086
+                if "$clang" $common -Xclang "-cl-ext=-all,$ext" -target nvptx64-nvidia-nvcl -E -P \
+                        -o "$work/$tag.i" "$cl" > "$work/$tag.pp.log" 2>&1; then
+                    got=0
+                    grep -q 'fresnel_metal' "$work/$tag.i" && got=1
+                    if [ "$got" = "$want" ]; then
+                        pass "complex[$label]: complex Fresnel code $([ "$want" = 1 ] && echo compiled in || echo absent)"
+                    else
+                        flunk "complex[$label]: complex Fresnel code $([ "$got" = 1 ] && echo present || echo absent), expected the opposite"
+                    fi
+                else
+                    flunk "complex[$label]: preprocessing" "$work/$tag.pp.log"
+                fi
+            fi
             # shellcheck disable=SC2086
             if have nvptx64; then
                 if "$clang" $common -Xclang "-cl-ext=-all,$ext" -target nvptx64-nvidia-nvcl -S \

@@ -35,6 +35,11 @@ add_test(NAME cli_opencl_errors
   COMMAND bash ${POLMC_CLI}/opencl_errors.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
 set_tests_properties(cli_opencl_errors PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# A complex ior with k = 0 is the real ior: the same printed scene, kernel
+# sources and (bitwise) results; the OpenCL part skips (77) without a device
+add_test(NAME cli_ior_k0 COMMAND bash ${POLMC_CLI}/ior_k0.sh $<TARGET_FILE:polmc>)
+set_tests_properties(cli_ior_k0 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 # SIGINT / SIGTERM: partial results, exit 130; a second signal aborts at once
 add_executable(test_sigint cli/test_sigint.c)
 target_link_libraries(test_sigint PRIVATE polmc_core)

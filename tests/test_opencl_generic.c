@@ -4,7 +4,9 @@
  * chains through a = 0 faces, the polarized weight when no face is
  * specular).  Checked on the paper's room at a = 0 (no Fresnel, no image
  * code), 0.6 and on a scene with per-face materials and a black disk (no
- * constant-material shortcut).  Exit 77 (skip) without an OpenCL device. */
+ * constant-material shortcut); with metals (METHOD §3.2), whose complex
+ * Fresnel code the generic kernel always carries, on one metal everywhere
+ * and on metals beside dielectrics.  Exit 77 (skip) without an OpenCL device. */
 #include <stdio.h>
 #include <string.h>
 #include "check.h"
@@ -68,6 +70,12 @@ int main(void)
     sv.image_series = POLMC_SERIES_STOCHASTIC;
     sv.image_order = 1;
     same("per-face materials, black disk, stochastic tail", &sv, 10000);
+    /* metals: aluminium everywhere, and beside dielectrics (silver normalized) */
+    for (int f = 0; f < POLMC_NFACES; f++) s6.face[f].n = 0.96, s6.face[f].k = 6.69;
+    same("aluminium a = 0.6", &s6, 10000);
+    sv.face[POLMC_FLOOR].n = 0.12, sv.face[POLMC_FLOOR].k = 3.3;
+    sv.face[POLMC_WALL_Y0].n = 0.96, sv.face[POLMC_WALL_Y0].k = 6.69, sv.face[POLMC_WALL_Y0].a = 1;
+    same("metals and dielectrics, black disk, stochastic tail", &sv, 10000);
     polmc_scene_free(&s0);
     polmc_scene_free(&s6);
     polmc_scene_free(&sv);

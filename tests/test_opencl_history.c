@@ -11,9 +11,9 @@
  * engine_opencl.c): the highest-order image scores of a history can be 1e-6 σ
  * and below, their squares keep only some 20 bits, and the sum of squares of
  * that channel differs by ~1e-8 (float cannot see this: its own squares are
- * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | tail | double
+ * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | tail | metal | double
  * (near: the bounded local estimate near faces, float and double; tail: the
- * stochastic image series).
+ * stochastic image series; metal: complex indices, float and double).
  * Exit 77 (skip) without an OpenCL device. */
 #include <math.h>
 #include <stdio.h>
@@ -66,6 +66,25 @@ static polmc_scene varied_scene(void)
     }
     fixture_set_detectors(&s, 17, (const double(*)[3])pos, (const double(*)[3])nrm);
     s.image_order = 2;
+    return s;
+}
+
+/* Metals (METHOD §3.2) beside dielectrics: aluminium (a = 1 on the floor,
+ * 0.6 on the ceiling), silver (a = 0.6 fresnel-normalized on wall_x0, a = 1
+ * on wall_x1), glass a = 0.6 and a Lambertian wall; the stochastic tail
+ * on, so that the sampled chains reflect on metals too. */
+static polmc_scene metal_scene(void)
+{
+    polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+    polmc_material *m = s.face;
+    m[POLMC_FLOOR].n = 0.96, m[POLMC_FLOOR].k = 6.69, m[POLMC_FLOOR].a = 1;
+    m[POLMC_CEILING].n = 0.96, m[POLMC_CEILING].k = 6.69;
+    m[POLMC_WALL_X0].n = 0.12, m[POLMC_WALL_X0].k = 3.3;
+    m[POLMC_WALL_X0].model = POLMC_FRESNEL_NORMALIZED, m[POLMC_WALL_X0].rho_s = 0.5;
+    m[POLMC_WALL_X1].n = 0.12, m[POLMC_WALL_X1].k = 3.3, m[POLMC_WALL_X1].a = 1;
+    m[POLMC_WALL_Y1].a = 0;
+    s.image_series = POLMC_SERIES_STOCHASTIC;
+    s.image_tail_ratio = 0.7;
     return s;
 }
 
@@ -220,6 +239,21 @@ int main(int argc, char **argv)
         polmc_scene_free(&s);
         polmc_scene_free(&t);
         polmc_scene_free(&v);
+    } else if (!strcmp(which, "metal")) {
+        /* one metal everywhere (the kernel's one-material path), a = 0.6 and 1 */
+        polmc_scene s = fixture_paper_room(0.5, 0.6, 0.96, POLMC_FRESNEL, 0);
+        for (int f = 0; f < POLMC_NFACES; f++) s.face[f].k = 6.69;
+        compare("metal: aluminium a = 0.6", &s, 3000, 21, 1e-4, &o);
+        for (int f = 0; f < POLMC_NFACES; f++) s.face[f].a = 1;
+        compare("metal: aluminium a = 1", &s, 5000, 22, 1e-4, &o);
+        polmc_scene t = metal_scene();
+        compare("metal: aluminium, silver, glass", &t, 5000, 23, 1e-4, &o);
+        o.double_precision = 1;
+        compare("metal: aluminium, silver, glass, double", &t, 2000, 24, 1e-9, &o);
+        for (int f = 0; f < POLMC_NFACES; f++) s.face[f].a = 0.6;
+        compare("metal: aluminium a = 0.6, double", &s, 1000, 25, 1e-9, &o);
+        polmc_scene_free(&s);
+        polmc_scene_free(&t);
     } else if (!strcmp(which, "double")) {
         o.double_precision = 1;
         polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
@@ -229,7 +263,7 @@ int main(int argc, char **argv)
         compare("varied scene double", &t, 2000, 4, 1e-9, &o);
         polmc_scene_free(&t);
     } else {
-        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|tail|double\n");
+        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|tail|metal|double\n");
         return 2;
     }
     return check_finish("test_opencl_history");
