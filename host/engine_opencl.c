@@ -728,7 +728,7 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
                       "#define P_A %d\n#define P_RHO_D %d\n#define P_DR %d\n#define P_KD %d\n"
-                          "#define P_N %d\n#define P_RHO_S %d\n#define P_INVN2 %d\n#define P_NEAR_EPS2 %d\n"
+                      "#define P_N %d\n#define P_RHO_S %d\n#define P_INVN2 %d\n#define P_NEAR_EPS2 %d\n"
                       "#define P_K %d\n",
                   P_L, P_SRC, P_WMIN, P_AREA, P_A, P_RHO_D, P_DR, P_KD, P_N, P_RHO_S, P_INVN2,
                   P_NEAR_EPS2, P_K);
