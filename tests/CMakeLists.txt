@@ -14,6 +14,7 @@ polmc_test(test_images)
 polmc_test(test_image_tail)
 polmc_test(test_batch)
 polmc_test(test_jones)
+polmc_test(test_metals)
 polmc_test(test_convergence)
 # calculation grids: generation, bad grids, summaries, --target-delta-se
 polmc_test(test_grids)
