@@ -69,7 +69,16 @@ static int start(child *c, char *const argv[])
          * own handler anyway, but start from the defaults */
         signal(SIGINT, SIG_DFL);
         signal(SIGTERM, SIG_DFL);
-        if (child_env) setenv(child_env, "0", 1);
+        if (child_env) {
+            /* PoCL without its cache builds in CACHE_DIR/uncached, shared by
+             * every such process of the user: a private one, so that another
+             * suite running at the same time cannot rename under us */
+            char dir[700];
+            snprintf(dir, sizeof dir, "%s/pocl-cache", workdir);
+            mkdir(dir, 0700);
+            setenv(child_env, "0", 1);
+            setenv("POCL_CACHE_DIR", dir, 1);
+        }
         execv(argv[0], argv);
         _exit(127);
     }
