@@ -42,6 +42,8 @@ add_library(polmc_core STATIC
   host/near_wall.c
   host/runner.c
   host/report.c
+  host/exact_sum.c
+  host/engine_reference_exact.c
 )
 target_include_directories(polmc_core PUBLIC include host ${RANDOM123_INCLUDE_DIR})
 # `polmc --version` and the run JSON: the version and the commit it was built

@@ -63,6 +63,7 @@
 #include <time.h>
 #include <CL/cl.h>
 #include "engine_opencl.h"
+#include "exact_sum.h"
 #include "image_tail.h"
 #include "near_wall.h"
 
@@ -278,6 +279,15 @@ int polmc_cl_list_devices(FILE *out)
                 has_extension(all[i].device, "cl_khr_fp64") ? "yes" : "no",
                 has_extension(all[i].device, "cl_khr_int64_base_atomics") ? "yes" : "no (unusable)");
     }
+    free(all);
+    return n;
+}
+
+int polmc_cl_device_count(void)
+{
+    int n;
+    cl_int why;
+    dev_entry *all = enumerate_devices(&n, &why);
     free(all);
     return n;
 }
@@ -529,6 +539,7 @@ struct polmc_cl {
     uint64_t ct_seed, ct_next;
     uint64_t base_hist, base_trunc;
     double *base, *snap;      /* [2·nchan + ndet] tally arrays at the start / as last written */
+    char kind[16];            /* "cpu", "gpu", "accelerator" or "other" (checkpoints) */
 };
 
 const char *polmc_cl_device_name(const polmc_cl *e) { return e ? e->name : "none"; }
@@ -1088,6 +1099,9 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
         goto fail;
     }
     int gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
+    snprintf(e->kind, sizeof e->kind, "%s", gpu ? "gpu" : (type & CL_DEVICE_TYPE_CPU) ? "cpu"
+                                            : (type & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator"
+                                                                                  : "other");
     if (configure(e, s, o, gpu, cmax, err, errlen) != 0) goto fail;
     e->cu = cu > 0 ? cu : 1;
     e->E = calloc(e->nslot, sizeof *e->E);
@@ -1402,6 +1416,9 @@ static void fill_tally(const polmc_cl *e, polmc_tally *t)
     t->truncated = e->base_trunc + e->trunc;
 }
 
+static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, char *err,
+                        size_t errlen);
+
 int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, polmc_tally *t,
                  char *err, size_t errlen)
 {
@@ -1431,10 +1448,22 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
     }
     free(cur);
     e->ct = NULL;   /* invalid until this call succeeds */
+    if (run_launches(e, seed, first, count, err, errlen) != 0) return -1;
+    fill_tally(e, t);
+    tally_pack(t, e->snap);
+    e->ct = t;
+    e->ct_seed = seed;
+    e->ct_next = first + count;
+    return 0;
+}
 
-    /* Launch sizes: a first small probe, then ~0.1 s per launch; the
-     * histories per work-item shrink for small launches so that every
-     * compute unit gets work groups.  None of this changes the tallies. */
+/* Histories [first, first+count) into the exact sums (e->sum, hist, trunc).
+ * Launch sizes: a first small probe, then ~0.1 s per launch; the histories
+ * per work-item shrink for small launches so that every compute unit gets
+ * work groups.  None of this changes the tallies. */
+static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, char *err,
+                        size_t errlen)
+{
     uint64_t done = 0;
     while (done < count) {
         uint64_t n;
@@ -1466,11 +1495,6 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
         }
         done += n;
     }
-    fill_tally(e, t);
-    tally_pack(t, e->snap);
-    e->ct = t;
-    e->ct_seed = seed;
-    e->ct_next = first + count;
     return 0;
 }
 
@@ -1515,3 +1539,113 @@ char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, 
     free(prelude);
     return src;
 }
+
+/* ---- the exact state (host/xengine.h) ----------------------------------------------
+ *
+ * Exported per detector, not per lane slot: detector d's DSLOTS slots, then
+ * the face and global slots, each 192-bit sum as six 32-bit digits
+ * (host/exact_sum.h), after the history and truncation counts.  A slot's
+ * unit 2^-E depends on the scene and the precision only (choose_scales()),
+ * not on the lane width or the path, so engines on devices of different
+ * kinds export states that add; the signature hashes the units and the
+ * channels computed, so states of different meaning never do. */
+
+#define I192_DIGITS 6
+#define STATE_HEAD 4
+
+static size_t canonical_slots(const polmc_cl *e)
+{
+    return (size_t)e->ndet * DSLOTS + 2 * FG_NCHAN;
+}
+
+/* The lane slot of canonical slot i. */
+static size_t lane_slot(const polmc_cl *e, size_t i)
+{
+    size_t per_det = (size_t)e->ndet * DSLOTS;
+    if (i >= per_det) return (size_t)e->nchunk * DSLOTS * (size_t)e->vw + (i - per_det);
+    size_t d = i / DSLOTS, k = i % DSLOTS, vw = (size_t)e->vw;
+    return d / vw * DSLOTS * vw + k * vw + d % vw;
+}
+
+size_t polmc_cl_state_words(const polmc_cl *e)
+{
+    return STATE_HEAD + canonical_slots(e) * I192_DIGITS;
+}
+
+uint64_t polmc_cl_state_signature(const polmc_cl *e)
+{
+    uint64_t h = polmc_fnv1a64(POLMC_FNV1A64_INIT, "opencl/i192", 11);
+    int dims[5] = { e->ndet, e->nchan, e->dbl, e->act_sca, e->act_img };
+    h = polmc_fnv1a64(h, dims, sizeof dims);
+    for (size_t i = 0; i < canonical_slots(e); i++) h = polmc_fnv1a64(h, &e->E[lane_slot(e, i)], sizeof(int));
+    return h;
+}
+
+int polmc_cl_accumulate(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, char *err,
+                        size_t errlen)
+{
+    e->ct = NULL;   /* polmc_cl_run must not take the state for its own */
+    return count ? run_launches(e, seed, first, count, err, errlen) : 0;
+}
+
+void polmc_cl_state_save(const polmc_cl *e, int64_t *w)
+{
+    polmc_digits_from_u64(e->hist, w);
+    polmc_digits_from_u64(e->trunc, w + 2);
+    for (size_t i = 0; i < canonical_slots(e); i++) {
+        const i192 *a = &e->sum[lane_slot(e, i)];
+        int64_t *d = w + STATE_HEAD + i * I192_DIGITS;
+        for (int k = 0; k < 3; k++) {
+            d[2 * k] = (int64_t)(a->w[k] & 0xffffffffu);
+            d[2 * k + 1] = (int64_t)(a->w[k] >> 32);
+        }
+        if (d[5] >= 2147483648LL) d[5] -= 4294967296LL;   /* the sign digit */
+    }
+}
+
+void polmc_cl_state_clear(polmc_cl *e)
+{
+    memset(e->sum, 0, e->nslot * sizeof *e->sum);
+    e->hist = e->trunc = 0;
+    e->ct = NULL;
+}
+
+int polmc_cl_state_add(polmc_cl *e, const int64_t *w, char *err, size_t errlen)
+{
+    int64_t h[2] = { w[0], w[1] }, tr[2] = { w[2], w[3] };
+    polmc_digits_normalize(h, 2);
+    polmc_digits_normalize(tr, 2);
+    e->hist += polmc_digits_to_u64(h);
+    e->trunc += polmc_digits_to_u64(tr);
+    for (size_t i = 0; i < canonical_slots(e); i++) {
+        int64_t d[I192_DIGITS];
+        memcpy(d, w + STATE_HEAD + i * I192_DIGITS, sizeof d);
+        polmc_digits_normalize(d, I192_DIGITS);
+        if (d[5] < INT32_MIN || d[5] > INT32_MAX) {
+            set_err(err, errlen, "OpenCL engine: an added state exceeds 192 bits");
+            return -1;
+        }
+        /* two's complement words; the sign digit's bits fill the top half */
+        uint64_t lo = (uint64_t)d[0] | (uint64_t)d[1] << 32, mid = (uint64_t)d[2] | (uint64_t)d[3] << 32;
+        uint64_t hi = (uint64_t)d[4] | (uint64_t)d[5] << 32;
+        i192 *a = &e->sum[lane_slot(e, i)];
+        uint64_t s0 = a->w[0] + lo, c0 = s0 < lo;
+        uint64_t s1 = a->w[1] + mid, c1 = s1 < mid;
+        uint64_t s1c = s1 + c0;
+        c1 += s1c < c0;
+        a->w[0] = s0, a->w[1] = s1c, a->w[2] += hi + c1;
+    }
+    e->ct = NULL;
+    return 0;
+}
+
+void polmc_cl_state_fill(polmc_cl *e, polmc_tally *t)
+{
+    size_t nt = 2 * (size_t)e->nchan + (size_t)e->ndet;
+    memset(e->base, 0, nt * sizeof *e->base);
+    e->base_hist = e->base_trunc = 0;
+    fill_tally(e, t);
+    e->ct = NULL;
+}
+
+const char *polmc_cl_device_kind(const polmc_cl *e) { return e ? e->kind : "none"; }

@@ -334,3 +334,19 @@ int polmc_reference_run(const polmc_scene *s, uint64_t seed, uint64_t first, uin
     free(x);
     return 0;
 }
+
+int polmc_reference_each(const polmc_scene *s, uint64_t seed, uint64_t first, uint64_t count,
+                         polmc_history_fn fn, void *ctx)
+{
+    double *x = malloc((size_t)polmc_nchan(s->ndet) * sizeof *x);
+    polmc_tail *tail = malloc(sizeof *tail);
+    int rc = 0;
+    if (!x || !tail || polmc_tail_init(tail, s) != 0) rc = -1;
+    for (uint64_t i = 0; rc == 0 && i < count; i++) {
+        int capped = history(s, tail, seed, first + i, x, NULL, NULL);
+        rc = fn(ctx, first + i, x, capped);
+    }
+    free(tail);
+    free(x);
+    return rc;
+}

@@ -42,4 +42,12 @@ int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t i
 int polmc_reference_run(const polmc_scene *s, uint64_t seed, uint64_t first, uint64_t count,
                         polmc_tally *t);
 
+/* The same histories handed one by one to fn (index, scores x[nchan], capped)
+ * instead of being added to a tally (the exact accumulation of
+ * engine_reference_exact.c); stops at fn's first nonzero return and returns
+ * it, or −1 as polmc_reference_run. */
+typedef int (*polmc_history_fn)(void *ctx, uint64_t index, const double *x, int capped);
+int polmc_reference_each(const polmc_scene *s, uint64_t seed, uint64_t first, uint64_t count,
+                         polmc_history_fn fn, void *ctx);
+
 #endif

@@ -1,0 +1,163 @@
+/* The reference engine with exact sums; see engine_reference_exact.h. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "engine_reference.h"
+#include "engine_reference_exact.h"
+#include "exact_sum.h"
+
+#define D POLMC_XSUM_DIGITS
+#define HEAD 4   /* state words before the accumulators: histories, truncated (2 digits each) */
+
+struct polmc_xref {
+    const polmc_scene *s;
+    int ndet, nchan;
+    size_t nacc;          /* sums [nchan], squares [nchan], cross moments [ndet] */
+    int64_t *acc;         /* [nacc][D] */
+    uint64_t histories, truncated;
+    uint64_t since_norm;  /* additions to any one accumulator since it was normalised */
+    uint64_t bad_index;   /* the history whose score was not finite */
+};
+
+static int64_t *acc_at(polmc_xref *r, size_t i) { return r->acc + i * D; }
+
+static void normalize_all(polmc_xref *r)
+{
+    for (size_t i = 0; i < r->nacc; i++) polmc_digits_normalize(acc_at(r, i), D);
+    r->since_norm = 0;
+}
+
+polmc_xref *polmc_xref_create(const polmc_scene *s)
+{
+    polmc_xref *r = calloc(1, sizeof *r);
+    if (!r) return NULL;
+    r->s = s;
+    r->ndet = s->ndet;
+    r->nchan = polmc_nchan(s->ndet);
+    r->nacc = 2 * (size_t)r->nchan + (size_t)r->ndet;
+    r->acc = calloc(r->nacc * D, sizeof *r->acc);
+    if (!r->acc) {
+        free(r);
+        return NULL;
+    }
+    return r;
+}
+
+void polmc_xref_free(polmc_xref *r)
+{
+    if (!r) return;
+    free(r->acc);
+    free(r);
+}
+
+/* One history's scores into the accumulators: the values
+ * polmc_tally_add_history adds (x, x², (x_pol − x_sca)²), added exactly.
+ * Zeros add nothing and are skipped (most image channels at a = 0). */
+static int add_history(void *ctx, uint64_t index, const double *x, int capped)
+{
+    polmc_xref *r = ctx;
+    if (r->since_norm >= (1u << 30)) normalize_all(r);
+    for (int c = 0; c < r->nchan; c++) {
+        double v = x[c];
+        if (v == 0) continue;
+        double q = v * v;
+        if (!isfinite(q)) {
+            r->bad_index = index;
+            return 1;
+        }
+        polmc_xsum_add(acc_at(r, (size_t)c), v);
+        if (q != 0) polmc_xsum_add(acc_at(r, (size_t)r->nchan + (size_t)c), q);
+    }
+    for (int d = 0; d < r->ndet; d++) {
+        double dd = x[polmc_chan_det(d, POLMC_D_TOT_POL)] - x[polmc_chan_det(d, POLMC_D_TOT_SCA)];
+        double q = dd * dd;
+        if (q != 0) polmc_xsum_add(acc_at(r, 2 * (size_t)r->nchan + (size_t)d), q);
+    }
+    r->histories++;
+    r->truncated += (uint64_t)capped;
+    r->since_norm++;
+    return 0;
+}
+
+static int x_accumulate(void *ctx, uint64_t seed, uint64_t first, uint64_t count, char *err,
+                        size_t errlen)
+{
+    polmc_xref *r = ctx;
+    int rc = polmc_reference_each(r->s, seed, first, count, add_history, r);
+    if (rc == 1) {
+        snprintf(err, errlen, "reference engine: a score of history %llu is not finite (or its "
+                              "square overflows); results would be wrong, run stopped",
+                 (unsigned long long)r->bad_index);
+        return -1;
+    }
+    if (rc != 0) {
+        snprintf(err, errlen, "reference engine: out of memory");
+        return -1;
+    }
+    return 0;
+}
+
+static void x_save(void *ctx, int64_t *w)
+{
+    polmc_xref *r = ctx;
+    normalize_all(r);
+    polmc_digits_from_u64(r->histories, w);
+    polmc_digits_from_u64(r->truncated, w + 2);
+    memcpy(w + HEAD, r->acc, r->nacc * D * sizeof *w);
+}
+
+static void x_clear(void *ctx)
+{
+    polmc_xref *r = ctx;
+    memset(r->acc, 0, r->nacc * D * sizeof *r->acc);
+    r->histories = r->truncated = r->since_norm = 0;
+}
+
+static int x_add(void *ctx, const int64_t *w, char *err, size_t errlen)
+{
+    (void)err, (void)errlen;
+    polmc_xref *r = ctx;
+    normalize_all(r);
+    r->histories += polmc_digits_to_u64(w);
+    r->truncated += polmc_digits_to_u64(w + 2);
+    polmc_digits_add(r->acc, w + HEAD, r->nacc * D);
+    normalize_all(r);
+    return 0;
+}
+
+static int x_fill(void *ctx, polmc_tally *t, char *err, size_t errlen)
+{
+    polmc_xref *r = ctx;
+    if (t->nchan != r->nchan || t->ndet != r->ndet) {
+        snprintf(err, errlen, "reference engine: the tally does not match the scene");
+        return -1;
+    }
+    normalize_all(r);
+    for (int c = 0; c < r->nchan; c++) {
+        t->sum[c] = polmc_digits_value(acc_at(r, (size_t)c), D, -1074);
+        t->sumsq[c] = polmc_digits_value(acc_at(r, (size_t)r->nchan + (size_t)c), D, -1074);
+    }
+    for (int d = 0; d < r->ndet; d++)
+        t->cross[d] = polmc_digits_value(acc_at(r, 2 * (size_t)r->nchan + (size_t)d), D, -1074);
+    t->histories = r->histories;
+    t->truncated = r->truncated;
+    return 0;
+}
+
+polmc_xengine polmc_xref_engine(polmc_xref *r)
+{
+    polmc_xengine x;
+    memset(&x, 0, sizeof x);
+    x.ctx = r;
+    x.words = HEAD + r->nacc * D;
+    uint64_t h = polmc_fnv1a64(POLMC_FNV1A64_INIT, "reference/xsum", 14);
+    int dims[3] = { D, r->ndet, r->nchan };
+    x.signature = polmc_fnv1a64(h, dims, sizeof dims);
+    x.accumulate = x_accumulate;
+    x.save = x_save;
+    x.clear = x_clear;
+    x.add = x_add;
+    x.fill = x_fill;
+    return x;
+}
