@@ -44,6 +44,7 @@ add_library(polmc_core STATIC
   host/report.c
   host/exact_sum.c
   host/engine_reference_exact.c
+  host/checkpoint.c
 )
 target_include_directories(polmc_core PUBLIC include host ${RANDOM123_INCLUDE_DIR})
 # `polmc --version` and the run JSON: the version and the commit it was built

@@ -3,6 +3,7 @@
 #include <string.h>
 #include <time.h>
 #include "batch.h"
+#include "checkpoint.h"
 #include "engine_reference.h"
 #include "runner.h"
 
@@ -26,7 +27,7 @@ static int reference_fn(void *ctx, const polmc_scene *s, uint64_t seed, uint64_t
 
 polmc_engine polmc_engine_reference(void)
 {
-    polmc_engine e = { "reference", "host CPU (serial, double)", reference_fn, NULL, 200, 20000 };
+    polmc_engine e = { "reference", "host CPU (serial, double)", reference_fn, NULL, 200, 20000, NULL };
     return e;
 }
 
@@ -42,6 +43,15 @@ double polmc_worst_rse(const polmc_scene *s, const polmc_tally *t)
         }
     }
     return worst;
+}
+
+/* One batch: through the exact state where the engine has one. */
+static int engine_step(const polmc_engine *e, const polmc_scene *s, uint64_t seed, uint64_t first,
+                       uint64_t n, polmc_tally *t, char *err, size_t errlen)
+{
+    if (!e->x) return e->run(e->ctx, s, seed, first, n, t, err, errlen);
+    if (e->x->accumulate(e->x->ctx, seed, first, n, err, errlen) != 0) return -1;
+    return e->x->fill(e->x->ctx, t, err, errlen);
 }
 
 static void log_checkpoint(FILE *f, const polmc_scene *s, const polmc_tally *t, double seconds)
@@ -116,6 +126,12 @@ static void warn_duration(const polmc_run_config *c, const polmc_tally *t, doubl
 int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_config *c,
               polmc_results *r, char *err, size_t errlen)
 {
+    return polmc_run_checkpointed(s, e, c, NULL, r, err, errlen);
+}
+
+int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const polmc_run_config *c,
+                           struct polmc_checkpoint *ck, polmc_results *r, char *err, size_t errlen)
+{
     polmc_tally t;
     polmc_batches bm;
     memset(r, 0, sizeof *r);
@@ -131,6 +147,14 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
     if (c->convergence)
         fprintf(c->convergence,
                 "histories,seconds,detector,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se\n");
+    /* --resume: the tally, the batch means and the time of the sessions before */
+    double prior = 0;
+    if (ck &&
+        polmc_checkpoint_restore(ck, e->x, &t, &bm, &prior, err, errlen) != 0) {
+        polmc_batches_free(&bm);
+        polmc_tally_free(&t);
+        return -1;
+    }
     double t0 = polmc_now();
     /* A small first batch measures the rate, so that a slow scene (high
      * image orders) cannot overrun a time limit by a whole min_batch. */
@@ -149,9 +173,14 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
          * tallies do not depend on how a run is split into launches. */
         uint64_t room = polmc_batches_room(&bm, t.histories);
         if (n > room) n = room;
-        if (e->run(e->ctx, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
+        if (engine_step(e, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
         polmc_batches_update(&bm, &t);
         elapsed = polmc_now() - t0;
+        if (ck &&
+            polmc_checkpoint_step(ck, e->x, &t, &bm, prior + elapsed, 0, err, errlen) != 0) {
+            rc = -1;
+            break;
+        }
         if (t.histories == n) warn_duration(c, &t, elapsed);
         if (c->convergence && t.histories >= next_log) {
             log_checkpoint(c->convergence, s, &t, elapsed);
@@ -190,7 +219,11 @@ int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_confi
     if (c->convergence && rc == 0 && t.histories > 0 && logged != t.histories)
         log_checkpoint(c->convergence, s, &t, elapsed);
     if (c->progress) fprintf(stderr, "\n");
-    double seconds = polmc_now() - t0;
+    double seconds = prior + (polmc_now() - t0);
+    /* the state before the open batch is closed: what a resumed run continues */
+    if (rc == 0 && ck &&
+        polmc_checkpoint_step(ck, e->x, &t, &bm, seconds, 1, err, errlen) != 0)
+        rc = -1;
     if (rc == 0 && polmc_results_from_tally(s, &t, r) != 0) {
         snprintf(err, errlen, "out of memory");
         rc = -1;

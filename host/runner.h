@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include "polmc/scene.h"
 #include "polmc/tally.h"
+#include "xengine.h"
 
 /* Adds histories [first, first+count) of stream seed into t; 0 on success. */
 typedef int (*polmc_engine_fn)(void *ctx, const polmc_scene *s, uint64_t seed, uint64_t first,
@@ -22,6 +23,10 @@ typedef struct {
     void *ctx;
     uint64_t min_batch;   /* a batch worth launching */
     uint64_t max_batch;   /* keeps one batch well under a second */
+    /* The engine's exact state (host/xengine.h), or NULL: when set, the
+     * runner runs batches through it (accumulate, then fill) instead of
+     * run, and checkpoints can save and restore it. */
+    const polmc_xengine *x;
 } polmc_engine;
 
 /* The most histories a run may ask for (1e14: beyond that a run takes
@@ -52,6 +57,13 @@ double polmc_now(void);
  * (message in err).  r->partial is set when a signal stopped the run. */
 int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_config *c,
               polmc_results *r, char *err, size_t errlen);
+
+/* The same with --checkpoint / --resume (host/checkpoint.h; ck may be NULL):
+ * a resumed run starts from the checkpoint's state, and the state is saved
+ * every few seconds and at the end.  Needs an engine with an exact state. */
+struct polmc_checkpoint;
+int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const polmc_run_config *c,
+                           struct polmc_checkpoint *ck, polmc_results *r, char *err, size_t errlen);
 
 /* The worst relative standard error over the detectors (E_pol and E_sca). */
 double polmc_worst_rse(const polmc_scene *s, const polmc_tally *t);
