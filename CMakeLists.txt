@@ -69,9 +69,29 @@ target_link_libraries(polmc_core PUBLIC PkgConfig::CJSON m)
 # and the embedded kernels/).
 include(cmake/opencl_engine.cmake)
 
+# ---- scale-out: several devices (threads), MPI ranks, the engine of a run ------
+# MPI is used when CMake finds it (Debian: libopenmpi-dev); without it the
+# build is a single process, as before, and the MPI tests are not registered.
+find_package(Threads REQUIRED)
+option(POLMC_MPI "Use MPI when it is found" ON)
+if(POLMC_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+add_library(polmc_scale STATIC host/engine_setup.c host/multi_device.c host/mpi_run.c)
+target_link_libraries(polmc_scale PUBLIC polmc_opencl Threads::Threads)
+if(POLMC_MPI AND MPI_C_FOUND)
+  set(POLMC_HAVE_MPI ON)
+  target_link_libraries(polmc_scale PUBLIC MPI::MPI_C)
+  target_compile_definitions(polmc_scale PRIVATE POLMC_HAVE_MPI=1)
+  message(STATUS "polmc: MPI found (MPI ${MPI_C_VERSION}): mpirun -np N polmc run ...")
+else()
+  set(POLMC_HAVE_MPI OFF)
+  message(STATUS "polmc: no MPI: a single process (the MPI tests are not registered)")
+endif()
+
 # ---- the command line --------------------------------------------------------
 add_executable(polmc host/main.c)
-target_link_libraries(polmc PRIVATE polmc_core polmc_opencl)
+target_link_libraries(polmc PRIVATE polmc_core polmc_opencl polmc_scale)
 
 # ---- tests ---------------------------------------------------------------------
 enable_testing()

@@ -17,7 +17,9 @@
 #include "cmd_analog.h"
 #include "cmd_check.h"
 #include "engine_opencl.h"
+#include "engine_setup.h"
 #include "image_tail.h"
+#include "mpi_run.h"
 #include "report.h"
 #include "runner.h"
 #include "scene_json.h"
@@ -48,13 +50,19 @@ static const char *usage =
     "  --convergence FILE         CSV log of estimates and errors at increasing N ('-': stdout)\n"
     "  --target-rse R             stop when every detector's relative SE <= R\n"
     "  --time-limit SECONDS       stop after this time (within one batch)\n"
-    "  --device D                 OpenCL device: index or name substring\n"
+    "  --device D                 OpenCL device: index or name substring; 'all' or a\n"
+    "                             comma list (0,1) for several devices at once\n"
     "  --generic                  OpenCL: the unspecialised kernel\n"
     "  --precision float|double   OpenCL arithmetic (double needs cl_khr_fp64)\n"
+    "  --checkpoint FILE          save the run's state to FILE every few seconds and at\n"
+    "                             its end (also when a signal stops it)\n"
+    "  --checkpoint-every S       seconds between checkpoints (default 5)\n"
+    "  --resume FILE              continue the run saved in FILE (same scene and options)\n"
     "  --components               the table also gives the direct, image-chain and\n"
     "                             diffuse-collision parts of E\n"
     "  --quiet                    no table on stdout\n"
-    "Without SCENE.json the built-in scene (the paper's room) is used.\n";
+    "Without SCENE.json the built-in scene (the paper's room) is used.\n"
+    "Under mpirun (or srun) the ranks share the histories; rank 0 writes the results.\n";
 
 static const char *usage_scene =
     "usage: polmc scene [SCENE.json] [--set PATH=VALUE]...\n"
@@ -128,6 +136,8 @@ static void warn_cost(const polmc_scene *s, int reference)
 
 static int fail(int code, const char *msg)
 {
+    /* under mpirun, before the run: agreed with the other ranks, said once by rank 0 */
+    if (polmc_mpi_startup_pending()) return polmc_mpi_startup(code, msg, 0);
     fprintf(stderr, "polmc: %s\n", msg);
     return code;
 }
@@ -177,6 +187,8 @@ typedef struct {
     polmc_cl_options cl;
     const char *precision;
     int quiet, components;
+    const char *checkpoint, *resume;   /* host/checkpoint.h */
+    double checkpoint_every;
 } run_args;
 
 static int is_stdout(const char *path) { return path && !strcmp(path, "-"); }
@@ -186,6 +198,7 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
     memset(a, 0, sizeof *a);
     a->photons = 0;   /* 0: not given (see below) */
     a->seed = 1;
+    a->checkpoint_every = 5;
     int photons_given = 0;
     for (int i = 1; i < argc; i++) {
         const char *o = argv[i];
@@ -209,6 +222,9 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
         else if (!strcmp(o, "--device")) a->cl.device = v;
         else if (!strcmp(o, "--precision")) a->precision = v;
+        else if (!strcmp(o, "--checkpoint")) a->checkpoint = v;
+        else if (!strcmp(o, "--resume")) a->resume = v;
+        else if (!strcmp(o, "--checkpoint-every")) { if (parse_pos_double(o, v, &a->checkpoint_every, err, n)) return -1; }
         else if (!strcmp(o, "--generic")) { a->cl.generic = 1; takes = 0; }
         else if (!strcmp(o, "--quiet")) { a->quiet = 1; takes = 0; }
         else if (!strcmp(o, "--components")) { a->components = 1; takes = 0; }
@@ -269,13 +285,6 @@ static cJSON *load_scene_tree(const char *file, const char *const *sets, int nse
     return root;
 }
 
-static int cl_engine_fn(void *ctx, const polmc_scene *s, uint64_t seed, uint64_t first,
-                        uint64_t count, polmc_tally *t, char *err, size_t errlen)
-{
-    (void)s;
-    return polmc_cl_run((polmc_cl *)ctx, seed, first, count, t, err, errlen);
-}
-
 static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_results *r,
                          const cJSON *tree)
 {
@@ -316,6 +325,9 @@ static int cmd_run(int argc, char **argv)
 {
     char err[1024];
     run_args a;
+    /* under mpirun every rank gets here; rank 0 alone speaks and writes (host/mpi_run.h) */
+    polmc_mpi_begin(NULL, NULL);
+    int root = polmc_mpi_rank() == 0;
     if (parse_run_args(argc, argv, &a, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
     cJSON *tree = load_scene_tree(a.scene_file, a.sets, a.nsets, err, sizeof err);
     if (!tree) return fail(EXIT_INPUT, err);
@@ -328,17 +340,22 @@ static int cmd_run(int argc, char **argv)
     polmc_scene_fill_defaults(tree);      /* the JSON's "scene": every default written out */
     int rc = 0;
     FILE *conv = NULL;
-    polmc_cl *cl = NULL;
-    warn_cost(&s, a.engine && !strcmp(a.engine, "reference"));
-    polmc_scene_warn(stderr, &s);
+    polmc_setup *setup = NULL;
+    char *canon = NULL;
+    if (root) {
+        warn_cost(&s, a.engine && !strcmp(a.engine, "reference"));
+        polmc_scene_warn(stderr, &s);
+    }
     /* Output paths are checked before the run, so an hour of work is not lost to a typo. */
-    if (polmc_check_output_path(a.json, err, sizeof err) ||
-        polmc_check_output_path(a.csv, err, sizeof err) ||
-        polmc_check_output_path(a.faces_csv, err, sizeof err)) {
+    if (root && (polmc_check_output_path(a.json, err, sizeof err) ||
+                 polmc_check_output_path(a.csv, err, sizeof err) ||
+                 polmc_check_output_path(a.faces_csv, err, sizeof err))) {
         rc = fail(EXIT_INPUT, err);
         goto done;
     }
-    if (a.convergence && !strcmp(a.convergence, "-")) {
+    if (!root) {
+        /* rank 0 writes every output */
+    } else if (a.convergence && !strcmp(a.convergence, "-")) {
         conv = stdout;
     } else if (a.convergence && !(conv = fopen(a.convergence, "w"))) {
         snprintf(err, sizeof err, "%s: cannot write: %s", a.convergence, strerror(errno));
@@ -349,23 +366,18 @@ static int cmd_run(int argc, char **argv)
      * (a background job of a shell would otherwise ignore SIGINT until then);
      * the run then stops before its first batch and reports 0 histories. */
     install_signal_handlers();
-    polmc_engine e;
-    if (a.engine && !strcmp(a.engine, "reference")) {
-        e = polmc_engine_reference();
-    } else {
-        if (!polmc_cl_available()) {
-            rc = fail(EXIT_DEVICE, "no OpenCL device found (install pocl-opencl-icd, or use --engine reference)");
-            goto done;
-        }
-        cl = polmc_cl_create(&s, &a.cl, err, sizeof err);
-        if (!cl) { rc = fail(EXIT_DEVICE, err); goto done; }
-        e.name = "opencl";
-        e.device = polmc_cl_device_name(cl);
-        e.run = cl_engine_fn;
-        e.ctx = cl;
-        e.min_batch = 1 << 14;
-        e.max_batch = 1 << 20;
+    /* The engine (reference, one or several OpenCL devices, under mpirun
+     * the ranks) and the checkpoint: host/engine_setup.h */
+    canon = cJSON_PrintUnformatted(tree);
+    {
+        polmc_setup_args sa = { a.engine, a.cl, a.checkpoint, a.resume, a.checkpoint_every,
+                                a.seed, a.photons, canon ? canon : "" };
+        int code = polmc_setup_create(&s, &sa, &setup, err, sizeof err);
+        if (code) { rc = fail(code, err); goto done; }
     }
+    if ((rc = polmc_mpi_startup(0, NULL, polmc_setup_fingerprint(setup))) != 0) goto done;
+    if (!root) { rc = polmc_mpi_serve(polmc_setup_local(setup)); goto done; }
+    polmc_engine e = *polmc_setup_engine(setup);
     polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
                            isatty(STDERR_FILENO) };
     /* once the engine is up (a failure before is its one line alone) */
@@ -373,7 +385,9 @@ static int cmd_run(int argc, char **argv)
         fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv or "
                         "--convergence: the results are not printed or written anywhere\n");
     polmc_results r;
-    if (polmc_run(&s, &e, &c, &r, err, sizeof err) != 0) {
+    int run_rc = polmc_run_checkpointed(&s, &e, &c, polmc_setup_checkpoint(setup), &r, err, sizeof err);
+    polmc_mpi_end();
+    if (run_rc != 0) {
         rc = fail(EXIT_RUN, err);
         goto done;
     }
@@ -392,7 +406,8 @@ static int cmd_run(int argc, char **argv)
     polmc_results_free(&r);
 done:
     if (conv && conv != stdout) fclose(conv);
-    if (cl) polmc_cl_free(cl);
+    polmc_setup_free(setup);
+    free(canon);
     polmc_scene_free(&s);
     cJSON_Delete(tree);
     return rc;
@@ -525,7 +540,11 @@ int main(int argc, char **argv)
         }
     if (!strcmp(cmd, "run") && polmc_cmd_analog_requested(argc - 1, argv + 1))
         return polmc_cmd_analog(argc - 1, argv + 1);
-    if (!strcmp(cmd, "run")) return cmd_run(argc - 1, argv + 1);
+    if (!strcmp(cmd, "run")) {
+        int rc = cmd_run(argc - 1, argv + 1);
+        polmc_mpi_finish();
+        return rc;
+    }
     if (!strcmp(cmd, "scene")) return cmd_scene(argc - 1, argv + 1);
     if (!strcmp(cmd, "check")) return polmc_cmd_check(argc - 1, argv + 1);
     if (!strcmp(cmd, "kernel-source")) return cmd_kernel_source(argc - 1, argv + 1);
