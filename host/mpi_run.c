@@ -95,6 +95,15 @@ void polmc_mpi_finish(void)
     active = 0;
 }
 
+/* Once the run has failed there is nothing left to save: the SIGTERM that
+ * mpirun sends the ranks still running when the first one exits non-zero
+ * must not print "stopping after the batch in flight" beside the message. */
+static void quiet_signals(void)
+{
+    signal(SIGINT, SIG_IGN);
+    signal(SIGTERM, SIG_IGN);
+}
+
 int polmc_mpi_startup(int code, const char *msg, uint64_t fingerprint)
 {
     if (!active) return code;
@@ -111,6 +120,7 @@ int polmc_mpi_startup(int code, const char *msg, uint64_t fingerprint)
     int worst = 0;
     MPI_Allreduce(&code, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
     if (worst == 0) return 0;
+    quiet_signals();
     int *codes = rank == 0 ? calloc((size_t)size, sizeof *codes) : NULL;
     char *msgs = rank == 0 ? calloc((size_t)size, MSG) : NULL;
     if (rank == 0 && (!codes || !msgs)) MPI_Abort(MPI_COMM_WORLD, 1);
@@ -169,6 +179,7 @@ static int run_share(const polmc_xengine *x, const uint64_t cmd[5], char *err, s
  * the first failing rank's. */
 static void gather_failure(const char *mine, char *err, size_t errlen)
 {
+    quiet_signals();
     char *msgs = rank == 0 ? calloc((size_t)size, MSG) : NULL;
     char m[MSG];
     snprintf(m, sizeof m, "%s", mine);
