@@ -22,6 +22,8 @@ include(opencl_tests.cmake)
 include(robustness_tests.cmake)
 # Validation: analog estimator, stiff and extreme cases
 include(validation_tests.cmake)
+# Scale-out: checkpoints, several devices, MPI ranks (bitwise)
+include(scale_tests.cmake)
 # The repository explains itself: docs/METHOD.md exists with §1–§10, and no
 # file points to documents outside the clone
 add_test(NAME docs_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_check.sh ${PROJECT_SOURCE_DIR})
