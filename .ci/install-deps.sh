@@ -3,7 +3,8 @@
 # those that are missing.  Run as root (or with sudo) on Debian 12.
 set -eu
 PKGS="build-essential cmake pkg-config libcjson-dev librandom123-dev \
-ocl-icd-opencl-dev opencl-c-headers pocl-opencl-icd clinfo clang libclang-rt-14-dev"
+ocl-icd-opencl-dev opencl-c-headers pocl-opencl-icd clinfo clang libclang-rt-14-dev \
+libopenmpi-dev openmpi-bin"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
