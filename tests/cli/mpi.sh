@@ -20,6 +20,11 @@ tallies=$(realpath "$3")
 grid=$(realpath "$4")
 shift 4
 mpi=("$@")
+# the sanitizer build: Open MPI's leaks must be attributable to its own
+# libraries (tests/sanitizer/lsan.supp), which needs its plugins loaded at
+# exit and full stacks
+export OMPI_MCA_mca_base_component_disable_dlclose=1
+[ -n "${LSAN_OPTIONS:-}" ] && export LSAN_OPTIONS="$LSAN_OPTIONS:fast_unwind_on_malloc=0"
 if ! "$polmc" devices >/dev/null 2>&1; then
   echo "SKIP: no OpenCL device ('polmc devices' fails); install pocl-opencl-icd"
   exit 77
