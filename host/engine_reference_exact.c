@@ -10,11 +10,18 @@
 #define D POLMC_XSUM_DIGITS
 #define HEAD 4   /* state words before the accumulators: histories, truncated (2 digits each) */
 
+/* The 67 digits of an accumulator span 536 bytes, and a history adds to
+ * thousands of them when there are many detectors: that walk through
+ * memory, not the arithmetic, was the cost (2.4x the double sums at 256
+ * detectors, a = 0).  So every accumulator has a window (polmc_xwin) that
+ * takes nearly all of its additions, since the scores of one channel span
+ * far fewer than the window's 2^128 binary orders. */
 struct polmc_xref {
     const polmc_scene *s;
     int ndet, nchan;
     size_t nacc;          /* sums [nchan], squares [nchan], cross moments [ndet] */
     int64_t *acc;         /* [nacc][D] */
+    polmc_xwin *win;      /* [nacc] */
     uint64_t histories, truncated;
     uint64_t since_norm;  /* additions to any one accumulator since it was normalised */
     uint64_t bad_index;   /* the history whose score was not finite */
@@ -22,9 +29,17 @@ struct polmc_xref {
 
 static int64_t *acc_at(polmc_xref *r, size_t i) { return r->acc + i * D; }
 
+static void add_value(polmc_xref *r, size_t i, double x)
+{
+    polmc_xwin_add(&r->win[i], acc_at(r, i), x);
+}
+
 static void normalize_all(polmc_xref *r)
 {
-    for (size_t i = 0; i < r->nacc; i++) polmc_digits_normalize(acc_at(r, i), D);
+    for (size_t i = 0; i < r->nacc; i++) {
+        polmc_xwin_fold(&r->win[i], acc_at(r, i));
+        polmc_digits_normalize(acc_at(r, i), D);
+    }
     r->since_norm = 0;
 }
 
@@ -37,10 +52,12 @@ polmc_xref *polmc_xref_create(const polmc_scene *s)
     r->nchan = polmc_nchan(s->ndet);
     r->nacc = 2 * (size_t)r->nchan + (size_t)r->ndet;
     r->acc = calloc(r->nacc * D, sizeof *r->acc);
-    if (!r->acc) {
-        free(r);
+    r->win = calloc(r->nacc, sizeof *r->win);
+    if (!r->acc || !r->win) {
+        polmc_xref_free(r);
         return NULL;
     }
+    for (size_t i = 0; i < r->nacc; i++) polmc_xwin_init(&r->win[i]);
     return r;
 }
 
@@ -48,6 +65,7 @@ void polmc_xref_free(polmc_xref *r)
 {
     if (!r) return;
     free(r->acc);
+    free(r->win);
     free(r);
 }
 
@@ -66,13 +84,13 @@ static int add_history(void *ctx, uint64_t index, const double *x, int capped)
             r->bad_index = index;
             return 1;
         }
-        polmc_xsum_add(acc_at(r, (size_t)c), v);
-        if (q != 0) polmc_xsum_add(acc_at(r, (size_t)r->nchan + (size_t)c), q);
+        add_value(r, (size_t)c, v);
+        if (q != 0) add_value(r, (size_t)r->nchan + (size_t)c, q);
     }
     for (int d = 0; d < r->ndet; d++) {
         double dd = x[polmc_chan_det(d, POLMC_D_TOT_POL)] - x[polmc_chan_det(d, POLMC_D_TOT_SCA)];
         double q = dd * dd;
-        if (q != 0) polmc_xsum_add(acc_at(r, 2 * (size_t)r->nchan + (size_t)d), q);
+        if (q != 0) add_value(r, 2 * (size_t)r->nchan + (size_t)d, q);
     }
     r->histories++;
     r->truncated += (uint64_t)capped;
@@ -111,6 +129,7 @@ static void x_clear(void *ctx)
 {
     polmc_xref *r = ctx;
     memset(r->acc, 0, r->nacc * D * sizeof *r->acc);
+    for (size_t i = 0; i < r->nacc; i++) polmc_xwin_init(&r->win[i]);
     r->histories = r->truncated = r->since_norm = 0;
 }
 

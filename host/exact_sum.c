@@ -62,6 +62,12 @@ double polmc_digits_value(const int64_t *d, size_t n, int unit_exp)
     return neg ? -v : v;
 }
 
+void polmc_xwin_fold(polmc_xwin *win, int64_t *acc)
+{
+    if (win->base < 0) return;
+    for (int j = 0; j < POLMC_XWIN; j++) acc[win->base + j] += win->w[j], win->w[j] = 0;
+}
+
 double polmc_xsum_value(int64_t *acc)
 {
     polmc_digits_normalize(acc, POLMC_XSUM_DIGITS);

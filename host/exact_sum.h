@@ -40,9 +40,10 @@ uint64_t polmc_digits_to_u64(const int64_t d[2]);
  * error below 2^-52). */
 double polmc_digits_value(const int64_t *d, size_t n, int unit_exp);
 
-/* acc (POLMC_XSUM_DIGITS words) += x, exactly.  x must be finite.  After
- * 2^30 additions since the last normalisation, normalise before adding more. */
-static inline void polmc_xsum_add(int64_t *acc, double x)
+/* x as (at most) three digit additions: x = sign·Σ_{j<3} c[j]·2^(32(k+j) − 1074),
+ * c[0], c[1] < 2^32, c[2] < 2^21; returns k (0 … 63); sign −1 or +1.  x must
+ * be finite. */
+static inline int polmc_xsum_split(double x, int64_t c[3], int *sign)
 {
     union { double d; uint64_t u; } b = { x };
     int ex = (int)((b.u >> 52) & 0x7ff);
@@ -50,16 +51,56 @@ static inline void polmc_xsum_add(int64_t *acc, double x)
     if (ex) m |= 1ULL << 52;
     else ex = 1;   /* subnormal: m·2^-1074 */
     int p = ex - 1;          /* x = ±m·2^(p − 1074) */
-    int k = p >> 5, sh = p & 31;
+    int sh = p & 31;
     uint64_t v = m << sh;    /* the low 64 of the 85 bits */
-    int64_t c0 = (int64_t)(v & 0xffffffffu), c1 = (int64_t)(v >> 32);
-    int64_t c2 = sh ? (int64_t)(m >> (64 - sh)) : 0;
-    if (b.u >> 63) {
-        acc[k] -= c0, acc[k + 1] -= c1, acc[k + 2] -= c2;
-    } else {
-        acc[k] += c0, acc[k + 1] += c1, acc[k + 2] += c2;
-    }
+    c[0] = (int64_t)(v & 0xffffffffu), c[1] = (int64_t)(v >> 32);
+    c[2] = sh ? (int64_t)(m >> (64 - sh)) : 0;
+    *sign = b.u >> 63 ? -1 : 1;
+    return p >> 5;
 }
+
+/* acc (POLMC_XSUM_DIGITS words) += x, exactly.  x must be finite.  After
+ * 2^30 additions since the last normalisation, normalise before adding more. */
+static inline void polmc_xsum_add(int64_t *acc, double x)
+{
+    int64_t c[3];
+    int sign;
+    int k = polmc_xsum_split(x, c, &sign);
+    acc[k] += sign * c[0], acc[k + 1] += sign * c[1], acc[k + 2] += sign * c[2];
+}
+
+/* A window of POLMC_XWIN digits in front of an accumulator, placed at the
+ * first value added: the additions that fall inside it (values within 2^-32
+ * … 2^96 of that first one) touch its 56 bytes instead of the accumulator's
+ * 536, the others go to the accumulator itself.  Window and accumulator
+ * together hold the exact sum; polmc_xwin_fold moves the window's digits
+ * into the accumulator (before it is normalised or read).  Why: see
+ * engine_reference_exact.c. */
+#define POLMC_XWIN 6
+typedef struct {
+    int64_t w[POLMC_XWIN];
+    int base;   /* the accumulator digit of w[0]; −1 until the first value */
+} polmc_xwin;
+
+static inline void polmc_xwin_init(polmc_xwin *win)
+{
+    for (int j = 0; j < POLMC_XWIN; j++) win->w[j] = 0;
+    win->base = -1;
+}
+
+static inline void polmc_xwin_add(polmc_xwin *win, int64_t *acc, double x)
+{
+    int64_t c[3];
+    int sign;
+    int k = polmc_xsum_split(x, c, &sign);
+    if (win->base < 0)
+        win->base = k < 1 ? 0 : (k - 1 > POLMC_XSUM_DIGITS - POLMC_XWIN ? POLMC_XSUM_DIGITS - POLMC_XWIN : k - 1);
+    int j = k - win->base;
+    int64_t *d = j >= 0 && j + 2 < POLMC_XWIN ? win->w + j : acc + k;
+    d[0] += sign * c[0], d[1] += sign * c[1], d[2] += sign * c[2];
+}
+
+void polmc_xwin_fold(polmc_xwin *win, int64_t *acc);
 
 /* The accumulator's value (normalised first). */
 double polmc_xsum_value(int64_t *acc);

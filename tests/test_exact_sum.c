@@ -11,8 +11,9 @@
  *    negations in another order, sum to exactly 0; the largest and the
  *    smallest doubles; integers against a uint64 sum.
  * 3. Order and grouping do not matter: those doubles summed in two random
- *    orders, and split over 7 accumulators added digit by digit, give the
- *    same digits and the same value.
+ *    orders, split over 7 accumulators added digit by digit, and through a
+ *    window (polmc_xwin: the values near the first one in it, the others
+ *    beside it, folded once midway) give the same digits and value.
  * 4. The exact reference engine: histories [0, N) in one engine and split
  *    over three (their states saved and added into one) give bitwise the
  *    same tally, and both agree with the double sums of polmc_reference_run
@@ -128,6 +129,23 @@ static void test_xsum(void)
     polmc_digits_normalize(parts[0], D);
     CHECK(!memcmp(one, other, sizeof one), "two orders: different digits");
     CHECK(!memcmp(one, parts[0], sizeof one), "7 groups added: different digits");
+    /* through a window: most values fall outside it (they span 2^±300) */
+    int64_t full[D] = { 0 };
+    polmc_xwin win;
+    polmc_xwin_init(&win);
+    size_t inside = 0;
+    for (size_t i = 0; i < n; i++) {
+        polmc_xwin_add(&win, full, x[i]);
+        if (i == 0 || fabs(log2(fabs(x[i]) / fabs(x[0]))) < 30) inside++;
+        if (i == n / 2) {   /* a fold in the middle changes nothing */
+            polmc_xwin_fold(&win, full);
+            polmc_digits_normalize(full, D);
+        }
+    }
+    polmc_xwin_fold(&win, full);
+    polmc_digits_normalize(full, D);
+    CHECK(!memcmp(one, full, sizeof one), "through a window: different digits");
+    CHECK(inside > 1000 && inside < n / 2, "window test: %zu of %zu values near the first", inside, n);
     double v = polmc_xsum_value(one);
     CHECK(v == polmc_xsum_value(other) && v == polmc_xsum_value(parts[0]) && v != 0,
           "values %.17g %.17g %.17g", v, polmc_xsum_value(other), polmc_xsum_value(parts[0]));
