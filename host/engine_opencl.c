@@ -1620,6 +1620,8 @@ int polmc_cl_state_add(polmc_cl *e, const int64_t *w, char *err, size_t errlen)
     for (size_t i = 0; i < canonical_slots(e); i++) {
         int64_t d[I192_DIGITS];
         memcpy(d, w + STATE_HEAD + i * I192_DIGITS, sizeof d);
+        /* most slots of a large scene are zero (unused channels, coarse squares) */
+        if (!(d[0] | d[1] | d[2] | d[3] | d[4] | d[5])) continue;
         polmc_digits_normalize(d, I192_DIGITS);
         if (d[5] < INT32_MIN || d[5] > INT32_MAX) {
             set_err(err, errlen, "OpenCL engine: an added state exceeds 192 bits");

@@ -47,7 +47,7 @@ static uint64_t fail_first;
 
 static struct {
     uint64_t steps, histories;
-    double compute, wait, reduce;
+    double compute, wait, reduce, add;
 } stats;
 
 static double now(void)
@@ -212,8 +212,8 @@ static int x_accumulate(void *ctx, uint64_t seed, uint64_t first, uint64_t count
     char mine[MSG] = "";
     int bad = run_share(x, cmd, mine, sizeof mine) != 0;
     double t1 = now();
-    /* rank 0 keeps its share in its own engine: its contribution is zero */
-    memset(buf, 0, (x->words + 1) * sizeof *buf);
+    /* rank 0 keeps its share in its own engine: its contribution is zero
+     * (buf stays as calloc made it, but for the failure count) */
     buf[0] = bad;
     if (timing) MPI_Barrier(MPI_COMM_WORLD);   /* so that the reduce's time is its own */
     double t2 = now();
@@ -228,7 +228,9 @@ static int x_accumulate(void *ctx, uint64_t seed, uint64_t first, uint64_t count
         gather_failure(mine, err, errlen);
         return -1;
     }
-    return x->add(x->ctx, sum + 1, err, errlen);
+    int rc = x->add(x->ctx, sum + 1, err, errlen);
+    stats.add += now() - t3;
+    return rc;
 }
 
 static void x_save(void *ctx, int64_t *w)
@@ -283,10 +285,11 @@ void polmc_mpi_end(void)
     }
     if (getenv("POLMC_MPI_STATS") && stats.steps > 0)
         fprintf(stderr, "polmc: mpi: %d ranks, %llu batches, %llu histories, state %zu words; per "
-                        "batch: compute %.6f s, wait %.6f s, reduce %.6f s (rank 0)\n",
+                        "batch: compute %.6f s, wait %.6f s, reduce %.6f s, add %.6f s (rank 0)\n",
                 size, (unsigned long long)stats.steps, (unsigned long long)stats.histories,
                 inner_x ? inner_x->words : 0, stats.compute / (double)stats.steps,
-                stats.wait / (double)stats.steps, stats.reduce / (double)stats.steps);
+                stats.wait / (double)stats.steps, stats.reduce / (double)stats.steps,
+                stats.add / (double)stats.steps);
 }
 
 int polmc_mpi_serve(const polmc_xengine *x)
