@@ -114,8 +114,8 @@ polmc_multi *polmc_multi_create(const polmc_scene *s, const polmc_cl_options *o,
         if (strcmp(polmc_cl_device_kind(m->dev[i].cl), k0)) snprintf(m->kind, sizeof m->kind, "mixed");
         if (strcmp(polmc_cl_device_name(m->dev[i].cl), polmc_cl_device_name(m->dev[0].cl))) same_name = 0;
     }
-    snprintf(m->name, sizeof m->name, "%s%s (%d devices)", polmc_cl_device_name(m->dev[0].cl),
-             same_name ? "" : " and others", m->n);
+    snprintf(m->name, sizeof m->name, "%s%s (%d device%s)", polmc_cl_device_name(m->dev[0].cl),
+             same_name ? "" : " and others", m->n, m->n == 1 ? "" : "s");
     free(copy);
     return m;
 fail:
