@@ -1553,6 +1553,9 @@ char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, 
 #define I192_DIGITS 6
 #define STATE_HEAD 4
 
+/* These two mirror configure()'s nslot and fill_tally()'s layout (chunk,
+ * slot, lane): a new slot group must appear in both (test_opencl_state and
+ * the scale-out tests fail otherwise: the added states would lack it). */
 static size_t canonical_slots(const polmc_cl *e)
 {
     return (size_t)e->ndet * DSLOTS + 2 * FG_NCHAN;
