@@ -365,7 +365,7 @@ static int cmd_run(int argc, char **argv)
     /* From here on a signal is remembered, also during a long kernel build
      * (a background job of a shell would otherwise ignore SIGINT until then);
      * the run then stops before its first batch and reports 0 histories. */
-    install_signal_handlers();
+    if (root) install_signal_handlers();   /* the other ranks ignore signals (mpi_run.h) */
     /* The engine (reference, one or several OpenCL devices, under mpirun
      * the ranks) and the checkpoint: host/engine_setup.h */
     canon = cJSON_PrintUnformatted(tree);

@@ -68,6 +68,13 @@ void polmc_mpi_begin(int *argc, char ***argv)
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &size);
     active = pending = 1;
+    /* rank 0 decides when to stop (mpirun passes a SIGINT on as SIGTERM to
+     * every rank, srun a SIGTERM): the others finish every batch they are
+     * given, from the start, kernel builds included */
+    if (rank > 0) {
+        signal(SIGINT, SIG_IGN);
+        signal(SIGTERM, SIG_IGN);
+    }
     const char *f = getenv("POLMC_TEST_MPI_FAIL");
     if (f && *f) {
         unsigned long long first = 0;
@@ -295,10 +302,6 @@ void polmc_mpi_end(void)
 int polmc_mpi_serve(const polmc_xengine *x)
 {
     if (!active || rank == 0) return 1;
-    /* rank 0 decides when to stop (mpirun passes a SIGINT on as SIGTERM to
-     * every rank): a worker finishes every batch it is given */
-    signal(SIGINT, SIG_IGN);
-    signal(SIGTERM, SIG_IGN);
     if (x->words >= 0x7fffffff || alloc_buffers(x->words) != 0) {
         fprintf(stderr, "polmc: rank %d: MPI: out of memory\n", rank);
         MPI_Abort(MPI_COMM_WORLD, 1);

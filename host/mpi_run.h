@@ -29,7 +29,8 @@
 #include "xengine.h"
 
 /* MPI_Init when started by an MPI launcher (mpirun, srun: their environment
- * says so); a plain start stays a single process even in an MPI build. */
+ * says so); a plain start stays a single process even in an MPI build.
+ * Ranks > 0 ignore SIGINT and SIGTERM from here on: rank 0 stops the run. */
 void polmc_mpi_begin(int *argc, char ***argv);
 int polmc_mpi_active(void);
 int polmc_mpi_rank(void);
