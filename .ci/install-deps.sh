@@ -4,7 +4,7 @@
 set -eu
 PKGS="build-essential cmake pkg-config libcjson-dev librandom123-dev libcairo2-dev \
 ocl-icd-opencl-dev opencl-c-headers pocl-opencl-icd clinfo clang libclang-rt-14-dev \
-jq oclgrind"
+jq oclgrind libopenmpi-dev openmpi-bin"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
