@@ -35,6 +35,7 @@ add_library(polmc_core STATIC
   host/batch.c
   host/mueller.c
   host/images.c
+  host/stokes.c
   host/image_tail.c
   host/engine_reference.c
   host/analog.c

@@ -4,6 +4,7 @@
 #include <string.h>
 #include "batch.h"
 #include "runner.h"
+#include "stokes.h"
 
 int polmc_batches_init(polmc_batches *b, int nchan, uint64_t size0)
 {
@@ -124,4 +125,5 @@ void polmc_results_take_batches(polmc_results *r, const polmc_tally *t, polmc_ba
         o->rel_diff_batch_se = t->sum[c[1]] != 0 && t->sum[c[0]] != 0
             ? polmc_batches_estimate(own, t->sum, t->histories, rel_diff_of, c).se : NAN;
     }
+    polmc_results_stokes_batches(r, t, own);
 }

@@ -86,7 +86,8 @@ typedef struct {
 } history_ctx;
 
 /* Adds the image chains from p (on face `face`, at scoring event `event`),
- * scaled by the emitter factors of the polarized and the scalar weight:
+ * scaled by the emitter factors of the polarized and the scalar weight (and
+ * their Q, U, V in the detector frames, METHOD §5.1, by the polarized one):
  * orders 1..K exactly, and with the stochastic series one sampled image of
  * order n > K with its weight W (include/polmc/image_tail.h), the same image
  * for every detector.  The IMGK channels get order K (deterministic series)
@@ -106,6 +107,9 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int face, u
             polmc_image_sum is = polmc_image_chains(s, p, Np, &s->det[d]);
             x[polmc_chan_det(d, POLMC_D_IMG_POL)] += f_pol * is.pol;
             x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += f_sca * is.sca;
+            x[polmc_chan_det(d, POLMC_D_Q)] += f_pol * is.q;
+            x[polmc_chan_det(d, POLMC_D_U)] += f_pol * is.u;
+            x[polmc_chan_det(d, POLMC_D_V)] += f_pol * is.v;
             if (!tail) {
                 x[polmc_chan_det(d, POLMC_D_IMGK_POL)] += f_pol * is.pol_K;
                 x[polmc_chan_det(d, POLMC_D_IMGK_SCA)] += f_sca * is.sca_K;
@@ -121,6 +125,9 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int face, u
         x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += ss;
         x[polmc_chan_det(d, POLMC_D_IMGK_POL)] += sp;
         x[polmc_chan_det(d, POLMC_D_IMGK_SCA)] += ss;
+        x[polmc_chan_det(d, POLMC_D_Q)] += f_pol * (t.W * c.q);
+        x[polmc_chan_det(d, POLMC_D_U)] += f_pol * (t.W * c.u);
+        x[polmc_chan_det(d, POLMC_D_V)] += f_pol * (t.W * c.v);
     }
 }
 

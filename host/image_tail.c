@@ -41,7 +41,7 @@ double polmc_tail_weight(const uint32_t *T, int M, uint32_t kt)
 static polmc_image_term order_sum(const polmc_scene *s, const double p[3], const double Np[3],
                                   const polmc_detector *d, int n)
 {
-    polmc_image_term sum = { 0, 0 };
+    polmc_image_term sum = { 0, 0, 0, 0, 0 };
     uint32_t C = polmc_tail_count((uint32_t)n);
     for (uint32_t t = 0; t < C; t++) {
         int idx[3];

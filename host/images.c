@@ -4,6 +4,7 @@
 #include "images.h"
 #include "polmc/image_tail.h"
 #include "mueller.h"
+#include "stokes.h"
 #include "vec3.h"
 
 double polmc_image_coord(int i, double L, double r)
@@ -55,13 +56,15 @@ static int inside_absorbing_disk(const polmc_scene *s, const double x[3])
 }
 
 /* Follows the folded path of one image; returns 0 if the chain is blocked or
- * has zero weight, else fills the polarized and scalar chain weights and the
- * final folded direction. */
+ * has zero weight, else fills the polarized chain's Stokes vector S with its
+ * reference vector e (that of the last reflection), the scalar chain weight
+ * and the final folded direction. */
 static int follow_chain(const polmc_scene *s, const double p[3], const double u[3],
-                        const crossing *cr, int n, double *chain_pol, double *chain_sca,
+                        const crossing *cr, int n, double S[4], double e[3], double *chain_sca,
                         double v[3])
 {
-    double S[4] = { 1, 0, 0, 0 }, e[3], w = 1;
+    double w = 1;
+    S[0] = 1, S[1] = S[2] = S[3] = 0;
     v3_copy(v, u);
     polmc_any_perpendicular(v, e);
     for (int i = 0; i < n; i++) {
@@ -80,7 +83,6 @@ static int follow_chain(const polmc_scene *s, const double p[3], const double u[
         for (int k = 0; k < 4; k++) S[k] *= m->a;
         w *= m->a * A;
     }
-    *chain_pol = S[0];
     *chain_sca = w;
     return 1;
 }
@@ -88,7 +90,7 @@ static int follow_chain(const polmc_scene *s, const double p[3], const double u[
 polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], const double Np[3],
                                        const polmc_detector *d, int i, int j, int k)
 {
-    polmc_image_term r = { 0, 0 };
+    polmc_image_term r = { 0, 0, 0, 0, 0 };
     int order = abs(i) + abs(j) + abs(k);
     if (order == 0 || order > POLMC_IMAGE_CHAIN_MAX) return r;
     crossing cr[POLMC_IMAGE_CHAIN_MAX];
@@ -103,20 +105,28 @@ polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], 
     /* A detector on a reflecting plane makes some images coincide; those
      * show the wrong number of crossings and are skipped. */
     if (find_crossings(p, q, u, s->size, cr, order) != order) return r;
-    double cp, cs, v[3];
-    if (!follow_chain(s, p, u, cr, order, &cp, &cs, v)) return r;
+    double S[4], e[3], cs, v[3];
+    if (!follow_chain(s, p, u, cr, order, S, e, &cs, v)) return r;
     double cos_d = -v3_dot(d->normal, v);
     if (cos_d <= 0) return r;
     double g = cos_p * cos_d / D2;
-    r.pol = cp * g;
+    r.pol = S[0] * g;
     r.sca = cs * g;
+    /* the chain's polarization, from its last reflection's frame into the
+     * detector's (cos_d > 0: the frame is defined) */
+    double ed[3];
+    polmc_detector_frame_axis(d, v, ed);
+    polmc_rotate_stokes(S, e, ed, v);
+    r.q = S[1] * g;
+    r.u = S[2] * g;
+    r.v = S[3] * g;
     return r;
 }
 
 polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], const double Np[3],
                                    const polmc_detector *d)
 {
-    polmc_image_sum sum = { 0, 0, 0, 0 };
+    polmc_image_sum sum = { 0, 0, 0, 0, 0, 0, 0 };
     int K = s->image_order;
     for (int i = -K; i <= K; i++)
         for (int j = -K + abs(i); j <= K - abs(i); j++)
@@ -126,6 +136,9 @@ polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], cons
                 polmc_image_term t = polmc_image_chain_one(s, p, Np, d, i, j, k);
                 sum.pol += t.pol;
                 sum.sca += t.sca;
+                sum.q += t.q;
+                sum.u += t.u;
+                sum.v += t.v;
                 if (order == K) {
                     sum.pol_K += t.pol;
                     sum.sca_K += t.sca;

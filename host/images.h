@@ -17,16 +17,18 @@
 typedef struct {
     double pol, sca;      /* Σ over images of chain·cos_p·cos_d/D²; chain = I of Π(a_f R M_f)(1,0,0,0), or Π a_f M_f[0][0] */
     double pol_K, sca_K;  /* the part from images of order exactly K */
+    double q, u, v;       /* Σ of the chains' Q, U, V·cos_p·cos_d/D² in the detector frame (METHOD §5.1) */
 } polmc_image_sum;
 
-/* One image's term chain·cos_p·cos_d/D² (polarized, scalar), without the
+/* One image's term chain·cos_p·cos_d/D² (polarized, scalar, and the
+ * chain's Q, U, V turned into the detector frame of METHOD §5.1), without the
  * emitter factor: the image (i, j, k) of detector d seen from p (unit
  * normal Np).  0 when cos_p <= 0, when the segment shows a crossing count
  * other than |i|+|j|+|k| (d on a reflecting plane), when the chain is
  * blocked (a face with a = 0, the black source disk) or cos_d <= 0; also for
  * order 0 (the direct term is not an image) and above POLMC_IMAGE_CHAIN_MAX.
  * Pure. */
-typedef struct { double pol, sca; } polmc_image_term;
+typedef struct { double pol, sca, q, u, v; } polmc_image_term;
 polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], const double Np[3],
                                        const polmc_detector *d, int i, int j, int k);
 

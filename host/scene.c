@@ -1,4 +1,5 @@
 /* Scene geometry helpers (METHOD §1). */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "polmc/scene.h"
@@ -18,6 +19,30 @@ int polmc_scene_has_specular(const polmc_scene *s)
     for (int f = 0; f < POLMC_NFACES; f++)
         if (s->face[f].a > 0) return 1;
     return 0;
+}
+
+int polmc_scene_delta_zero(const polmc_scene *s)
+{
+    int n = 0;
+    for (int f = 0; f < POLMC_NFACES; f++) n += s->face[f].a > 0;
+    return n < 2;
+}
+
+void polmc_detector_reference(const polmc_detector *d, double r[3])
+{
+    const double *r0 = d->reference, *n = d->normal;
+    if (r0[0] != 0 || r0[1] != 0 || r0[2] != 0) {
+        r[0] = r0[0], r[1] = r0[1], r[2] = r0[2];
+        return;
+    }
+    int k = fabs(n[0]) > sqrt(0.5);   /* project +y instead of +x */
+    double len2 = 0;
+    for (int i = 0; i < 3; i++) {
+        r[i] = (i == k ? 1.0 : 0.0) - n[k] * n[i];
+        len2 += r[i] * r[i];
+    }
+    double len = sqrt(len2);   /* >= 1/sqrt(2) for a unit normal */
+    for (int i = 0; i < 3; i++) r[i] /= len;
 }
 
 static int eq3(const double a[3], const double b[3])
@@ -42,7 +67,7 @@ int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b)
     }
     for (int d = 0; d < a->ndet; d++)
         if (strcmp(a->det[d].name, b->det[d].name) || !eq3(a->det[d].pos, b->det[d].pos) ||
-            !eq3(a->det[d].normal, b->det[d].normal))
+            !eq3(a->det[d].normal, b->det[d].normal) || !eq3(a->det[d].reference, b->det[d].reference))
             return 0;
     return 1;
 }

@@ -4,6 +4,7 @@
 #include <string.h>
 #include "polmc/tally.h"
 #include "batch.h"
+#include "stokes.h"
 
 int polmc_tally_init(polmc_tally *t, int ndet)
 {
@@ -169,6 +170,7 @@ int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_r
             }
         }
     }
+    polmc_results_stokes(r, t);
     for (int f = 0; f < POLMC_NFACES; f++) {
         polmc_face_result *o = &r->face[f];
         o->E_avg_pol = polmc_tally_estimate(t, polmc_chan_face(s->ndet, f, POLMC_F_INC_POL));

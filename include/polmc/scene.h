@@ -42,6 +42,9 @@ typedef struct {
     char name[POLMC_NAME_MAX];
     double pos[3];
     double normal[3];  /* unit; the detector measures irradiance through it */
+    double reference[3];  /* unit, ⊥ normal: the first axis of the detector's
+                             polarization frame (METHOD §5.1); all zero: the
+                             default, see polmc_detector_reference() */
 } polmc_detector;
 
 typedef struct {
@@ -82,5 +85,17 @@ int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b);
 
 /* True when some face has a specular part (a > 0). */
 int polmc_scene_has_specular(const polmc_scene *s);
+
+/* True when fewer than two faces have a specular part: no photon and no
+ * image chain then meets a second specular reflection, and the first one
+ * of unpolarized light scales I exactly like the scalar weight, so
+ * Δ = 0 exactly (METHOD §6) — while the light can still be polarized. */
+int polmc_scene_delta_zero(const polmc_scene *s);
+
+/* The detector's reference axis r (METHOD §5.1): d->reference when set,
+ * else the default, +x projected onto the detector plane and normalised, or
+ * +y projected when the normal lies within 45° of the x axis (|n_x| > 1/√2,
+ * where the projection of +x would be short). */
+void polmc_detector_reference(const polmc_detector *d, double r[3]);
 
 #endif

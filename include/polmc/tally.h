@@ -32,6 +32,13 @@ enum polmc_det_channel {
     POLMC_D_IMGK_SCA,
     POLMC_D_TOT_POL,      /* DIRECT + IMG_POL + DIF_POL */
     POLMC_D_TOT_SCA,      /* DIRECT + IMG_SCA + DIF_SCA */
+    /* Q, U, V of the irradiance in the detector's frame (METHOD §5.1), the
+     * per-history totals.  Only the image chains carry them (the direct
+     * light and every local estimate at a collision are unpolarized), so
+     * each is a total and a part at once; the scalar weight has none. */
+    POLMC_D_Q,
+    POLMC_D_U,
+    POLMC_D_V,
     POLMC_D_NCHAN
 };
 
@@ -97,6 +104,13 @@ typedef struct {
     /* The same SEs from batch means (host/batch.h), NaN when the run has
      * fewer than POLMC_BATCH_MIN batches or no batches (polmc check). */
     double E_pol_batch_se, E_sca_batch_se, rel_diff_batch_se;
+    /* The polarization state (METHOD §5.1, host/stokes.h): Q, U, V of the
+     * irradiance in the detector frame (per-history SEs), the degree and the
+     * angle of polarization (SEs from batch means: NaN without enough
+     * batches; the means NaN where undefined: no light, or no linear part
+     * for the angle). */
+    polmc_estimate S_Q, S_U, S_V;
+    polmc_estimate dop, aop_deg;
 } polmc_det_result;
 
 typedef struct {
