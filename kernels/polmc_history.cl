@@ -22,8 +22,9 @@
  *   S_ABSORBING, room, source, w_min, areas, materials; S_NEAR (the bounded
  *   local estimate near faces, estimator.near_wall_radius > 0 with some near
  *   region not empty) and S_NEAR_EPS2 (ε²).  The detector positions and
- *   normals, and the near regions' mean kernels Ω_f/A_f per face and lane
- *   (−1 where empty), are rows of the buffer DET in both kernels.
+ *   normals (rows 0–5), the near regions' mean kernels Ω_f/A_f per face and
+ *   lane (−1 where empty; rows 6–11) and the polarization frames' reference
+ *   axes (rows 12–14) are rows of the buffer DET in both kernels.
  * Everything else is common code, so that the specialised and the generic
  * kernels perform the same floating-point operations in the same order and
  * give bitwise identical scores (the specialisation only removes code whose
@@ -198,11 +199,13 @@ typedef CAT(ulong, VW) ulongv;
 #endif
 
 /* Channels per detector (tally.h), and the slots of a detector chunk:
- * 9 sums, 9 squares, 1 squared difference (x_tot_pol − x_tot_sca)² (the
- * squared slots' fine ranges), then the coarse ranges of those 10 squared
- * slots (slot s + SQ_COARSE; see acc_sq). */
+ * D_NCHAN sums, D_NCHAN squares, 1 squared difference (x_tot_pol − x_tot_sca)²
+ * (the squared slots' fine ranges), then the coarse ranges of those
+ * D_NCHAN + 1 squared slots (slot s + SQ_COARSE; see acc_sq). */
 enum { D_DIRECT, D_IMG_POL, D_IMG_SCA, D_DIF_POL, D_DIF_SCA, D_IMGK_POL, D_IMGK_SCA,
-       D_TOT_POL, D_TOT_SCA, D_NCHAN };
+       D_TOT_POL, D_TOT_SCA, D_Q, D_U, D_V, D_NCHAN };
+/* the host's layout is this one (the prelude says how many channels it has) */
+typedef char d_nchan_matches_host[D_NCHAN == POLMC_HOST_D_NCHAN ? 1 : -1];
 #define SQ_COARSE (D_NCHAN + 1)
 #define DSLOTS (3 * D_NCHAN + 2)
 /* Face/global slots after the detector slots: 24 face sums, 3 global sums,
@@ -211,9 +214,14 @@ enum { F_INC_POL, F_INC_SCA, F_ABS_POL, F_ABS_SCA, F_NCHAN };
 enum { G_ABS_POL = 24, G_ABS_SCA, G_EVENTS, FG_NCHAN };
 
 /* Channels the kernel computes; the host fills in the others (SCA = POL
- * when no face is specular, images 0 without image code). */
+ * when no face is specular, images and Q, U, V 0 without image code).
+ * V: a chain starts unpolarized and every block of METHOD §3 has a real
+ * C = r_s·r_p acting on U and V alike, so V stays exactly 0 and is not
+ * carried; a block that turns U into V (a complex ior) must carry V in
+ * image_one() and set ACT_V. */
 #define ACT_SCA HAS_SPEC
 #define ACT_IMG IMAGES
+#define ACT_V 0
 
 #if POLMC_DOUBLE
 typedef double4 real4;
@@ -363,6 +371,9 @@ typedef struct {
 #if NEAR
     realv nk[6];   /* Ω_f/A_f of the lane's near region on face f, −1: none */
 #endif
+#if IMAGES
+    realv rx, ry, rz;   /* the polarization frame's reference axis (METHOD §5.1) */
+#endif
 } detv;
 
 /* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes; Np = sgn·e_a.  With
@@ -427,7 +438,7 @@ static inline realv face_sel(real m0, real m1, real m2, real m3, real m4, real m
 #define MODEL_R(f) ((real)MAT_MODEL(f))
 #endif
 
-typedef struct { realv pol, sca, polK, scaK; } image_sums;
+typedef struct { realv pol, sca, polK, scaK, q, u; } image_sums;
 typedef struct { realv A, B, C; } fblockv;
 
 /* The Fresnel block for all lanes (specular_block), with one division:
@@ -478,7 +489,7 @@ static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)
  * together).  V never feeds back into I, and the first rotation acts on
  * (1,0,0,0), so the state is (I, Q, U) and the first reflection needs no
  * rotation. */
-typedef struct { realv pol, sca; } image_term;
+typedef struct { realv pol, sca, q, u; } image_term;
 
 /* The chain of image (i, j, k), 1 <= |i|+|j|+|k| = order, from p (on face
  * axis pa, plane side pside, normal sgn·e_a) to all lanes: chain·cos_p·cos_d/D²
@@ -488,7 +499,7 @@ typedef struct { realv pol, sca; } image_term;
 static inline image_term image_one(const real *p, int pa, int pside, real sgn, int i, int j, int k,
                                    const detv *d SC_DECL)
 {
-    const image_term z = { RV(0), RV(0) };
+    const image_term z = { RV(0), RV(0), RV(0), RV(0) };
     int ai = abs(i), aj = abs(j), ak = abs(k);
     int order = ai + aj + ak;
     int idx[3] = { i, j, k };
@@ -651,14 +662,39 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             t2 = (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2;
         }
     }
+    /* Into the detector frame (METHOD §5.1): from the last reflection's
+     * reference p' ∝ s̃ × v to e'(v) ∝ ẽ = (1 + cos_d)·r − (r·v)(v − n), both
+     * unnormalised (cos 2φ, sin 2φ depend on the ratio of c = p'·e' and
+     * s = (p' × e')·v = s̃·ẽ only).  Degenerate only where the last
+     * reflection is at exactly normal incidence (s̃ = 0): no rotation, as
+     * between reflections. */
+    {
+        realv kk = (real)1 + cos_d;
+        realv rv = d->rx * v0 + d->ry * v1 + d->rz * v2;
+        realv e0 = kk * d->rx - rv * (v0 - d->nx);
+        realv e1 = kk * d->ry - rv * (v1 - d->ny);
+        realv e2 = kk * d->rz - rv * (v2 - d->nz);
+        realv p0 = sp1 * v2 - sp2 * v1, p1 = sp2 * v0 - sp0 * v2, p2 = sp0 * v1 - sp1 * v0;
+        realv cc = p0 * e0 + p1 * e1 + p2 * e2;
+        realv ss = sp0 * e0 + sp1 * e1 + sp2 * e2;
+        realv r2 = cc * cc + ss * ss;
+        maskv deg = !(r2 > 0);
+        realv ir2 = (real)1 / select(r2, RV(1), deg);
+        realv cos2 = select((cc * cc - ss * ss) * ir2, RV(1), deg);
+        realv sin2 = select((2 * cc * ss) * ir2, RV(0), deg);
+        realv Qr = cos2 * Q + sin2 * U;
+        U = -sin2 * Q + cos2 * U;
+        Q = Qr;
+    }
     realv g = cos_p * cos_d / D2;
-    image_term t = { select(RV(0), I * g, ok), select(RV(0), w * g, ok) };
+    image_term t = { select(RV(0), I * g, ok), select(RV(0), w * g, ok), select(RV(0), Q * g, ok),
+                     select(RV(0), U * g, ok) };
     return t;
 }
 
 static image_sums image_chains(const real *p, int pa, int pside, real sgn, const detv *d SC_DECL)
 {
-    image_sums r = { RV(0), RV(0), RV(0), RV(0) };
+    image_sums r = { RV(0), RV(0), RV(0), RV(0), RV(0), RV(0) };
     const int K = KORD;
     /* ILO(a)..IHI(a): the image indices on axis a whose chains reflect only
      * on faces with a > 0 (the others are exactly 0; the host computes the
@@ -674,6 +710,8 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
                 image_term t = image_one(p, pa, pside, sgn, i, j, k, d SC_PASS);
                 r.pol += t.pol;
                 r.sca += t.sca;
+                r.q += t.q;
+                r.u += t.u;
                 if (!TAIL && order == K) {
                     r.polK += t.pol;
                     r.scaK += t.sca;
@@ -869,6 +907,8 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
         image_sums is = image_chains(p, pa, pside, sgn, d SC_PASS);
         x->det[D_IMG_POL] += f_pol * is.pol;
         x->det[D_IMG_SCA] += f_sca * is.sca;
+        x->det[D_Q] += f_pol * is.q;
+        x->det[D_U] += f_pol * is.u;
         if (!TAIL) {
             x->det[D_IMGK_POL] += f_pol * is.polK;
             x->det[D_IMGK_SCA] += f_sca * is.scaK;
@@ -894,6 +934,8 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
             x->det[D_IMG_SCA] += ss;
             x->det[D_IMGK_POL] += sp;
             x->det[D_IMGK_SCA] += ss;
+            x->det[D_Q] += f_pol * (W * it.q);
+            x->det[D_U] += f_pol * (W * it.u);
         }
     }
 #endif
@@ -1113,6 +1155,7 @@ static inline void totals(dscores *x)
 /* Which per-detector sums the kernel tallies (the host derives the rest). */
 #define DACT(c) ((c) == D_DIRECT || (c) == D_DIF_POL || (c) == D_TOT_POL || \
                  (ACT_IMG && ((c) == D_IMG_POL || (c) == D_IMGK_POL)) || \
+                 (ACT_IMG && ((c) == D_Q || (c) == D_U || (ACT_V && (c) == D_V))) || \
                  (ACT_SCA && ((c) == D_DIF_SCA || (c) == D_TOT_SCA)) || \
                  (ACT_IMG && ACT_SCA && ((c) == D_IMG_SCA || (c) == D_IMGK_SCA)))
 #define FACT(c) ((c) < 24 ? (ACT_SCA || ((c) % 2) == 0) : (c) == G_ABS_POL || ACT_SCA)
@@ -1131,6 +1174,9 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
     d.nx = DETP(3, chunk), d.ny = DETP(4, chunk), d.nz = DETP(5, chunk);
 #if NEAR
     for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
+#endif
+#if IMAGES
+    d.rx = DETP(12, chunk), d.ry = DETP(13, chunk), d.rz = DETP(14, chunk);
 #endif
     return d;
 }

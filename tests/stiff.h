@@ -346,7 +346,8 @@ static double compare_hbh(const char *label, const polmc_scene *s, const polmc_t
         if (e > worst) worst = e, worst_ch = i;
     }
     static const char *dn[POLMC_D_NCHAN] = { "direct", "img_pol", "img_sca", "dif_pol", "dif_sca",
-                                             "imgK_pol", "imgK_sca", "tot_pol", "tot_sca" };
+                                             "imgK_pol", "imgK_sca", "tot_pol", "tot_sca",
+                                             "S_Q", "S_U", "S_V" };
     char where[128] = "-";
     if (worst_ch >= 0 && worst_ch < s->ndet * POLMC_D_NCHAN)
         snprintf(where, sizeof where, "%s %s", s->det[worst_ch / POLMC_D_NCHAN].name,

@@ -1,8 +1,9 @@
 /* History by history: the OpenCL engine against the reference on the same
  * seed and the same histories (METHOD §7).  Every tally channel (per detector:
- * direct, images, diffuse, highest image order, totals; per face: E_avg and
- * absorbed; absorbed total, events) must agree to 1e-4 relative, and the
- * sums of squares too.  The engines differ only by rounding (float kernel,
+ * direct, images, diffuse, highest image order, totals, the Stokes Q, U, V in
+ * the detector frame; per face: E_avg and absorbed; absorbed total, events)
+ * must agree to 1e-4 relative, and the sums of squares too (Q, U, V on the
+ * scale of the image chains, see compare()).  The engines differ only by rounding (float kernel,
  * double reference; PoCL's sin/log/acos differ from glibc's by an ulp), so
  * the differences are ~1e-7; a logic error gives differences of the order of
  * the statistical error (1e-3 and more).  In double precision the bound is
@@ -27,6 +28,13 @@
 static double rel(double a, double b)
 {
     double m = fmax(fabs(a), fabs(b));
+    return m == 0 ? 0 : fabs(a - b) / m;
+}
+
+/* |a − b| / max(|a|, |b|, fl) */
+static double rel_floor(double a, double b, double fl)
+{
+    double m = fmax(fmax(fabs(a), fabs(b)), fl);
     return m == 0 ? 0 : fabs(a - b) / m;
 }
 
@@ -110,16 +118,25 @@ static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t
           (unsigned long long)tc.truncated);
     /* the worst relative difference per kind of channel */
     static const char *dnames[POLMC_D_NCHAN] = { "direct", "img_pol", "img_sca", "dif_pol", "dif_sca",
-                                                 "imgK_pol", "imgK_sca", "tot_pol", "tot_sca" };
+                                                 "imgK_pol", "imgK_sca", "tot_pol", "tot_sca",
+                                                 "S_Q", "S_U", "S_V" };
     static const char *fnames[POLMC_F_NCHAN] = { "inc_pol", "inc_sca", "abs_pol", "abs_sca" };
     static const char *gnames[POLMC_G_NCHAN] = { "abs_total_pol", "abs_total_sca", "events" };
     double wd[POLMC_D_NCHAN] = { 0 }, wdq[POLMC_D_NCHAN] = { 0 }, wf[POLMC_F_NCHAN] = { 0 },
            wg[POLMC_G_NCHAN] = { 0 }, wq = 0, wc = 0;
     for (int d = 0; d < s->ndet; d++) {
+        /* Q, U, V are sums of signed terms and may lie near 0 (U at a
+         * detector on a mirror plane of the room): they are compared on the
+         * scale of the image chains that carry them, |Q| <= I_images term by
+         * term, i.e. relative to max(|x|, 1e-2·|Σ x_img|) and, for their
+         * squares, max(Σx², 1e-2·Σ x_img²) */
+        int ci = polmc_chan_det(d, POLMC_D_IMG_POL);
         for (int c = 0; c < POLMC_D_NCHAN; c++) {
             int ch = polmc_chan_det(d, c);
-            wd[c] = fmax(wd[c], rel(tr.sum[ch], tc.sum[ch]));
-            wdq[c] = fmax(wdq[c], rel(tr.sumsq[ch], tc.sumsq[ch]));
+            int stokes = c == POLMC_D_Q || c == POLMC_D_U || c == POLMC_D_V;
+            double fs = stokes ? 1e-2 * fabs(tr.sum[ci]) : 0, fq = stokes ? 1e-2 * tr.sumsq[ci] : 0;
+            wd[c] = fmax(wd[c], rel_floor(tr.sum[ch], tc.sum[ch], fs));
+            wdq[c] = fmax(wdq[c], rel_floor(tr.sumsq[ch], tc.sumsq[ch], fq));
         }
         wc = fmax(wc, rel(tr.cross[d], tc.cross[d]));
     }

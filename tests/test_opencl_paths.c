@@ -139,10 +139,25 @@ static void paths_agree(const char *label, const polmc_scene *s, uint64_t n)
     for (int i = 0; i < NV; i++) polmc_tally_free(&t[i]);
 }
 
-static double rel(double a, double b)
+static double rel_floor(double a, double b, double fl)
 {
-    double m = fmax(fabs(a), fabs(b));
+    double m = fmax(fmax(fabs(a), fabs(b)), fl);
     return m == 0 ? 0 : fabs(a - b) / m;
+}
+
+static double rel(double a, double b) { return rel_floor(a, b, 0); }
+
+/* The floor of channel c of tally t for rel_floor(): Q, U, V are sums of
+ * signed terms, near 0 on a mirror plane of the room (Q on a diagonal of
+ * the floor), and are compared on the scale of the image chains that carry
+ * them, 1e-2 of |Σ x_img| (1e-2 of Σ x_img² for the squares). */
+static double stokes_floor(const polmc_tally *t, int c, int sq)
+{
+    if (c >= t->ndet * POLMC_D_NCHAN) return 0;
+    int d = c / POLMC_D_NCHAN, k = c % POLMC_D_NCHAN;
+    if (k != POLMC_D_Q && k != POLMC_D_U && k != POLMC_D_V) return 0;
+    int ci = polmc_chan_det(d, POLMC_D_IMG_POL);
+    return 1e-2 * (sq ? t->sumsq[ci] : fabs(t->sum[ci]));
 }
 
 /* The records path against the reference on the same histories, every
@@ -183,9 +198,9 @@ static void against_reference(const char *label, const polmc_scene *s, uint64_t 
     double worst = 0, worstq = 0;
     int wc = -1;
     for (int c = 0; c < tr.nchan; c++) {
-        double r = rel(tr.sum[c], tc.sum[c]);
+        double r = rel_floor(tr.sum[c], tc.sum[c], stokes_floor(&tr, c, 0));
         if (r > worst) worst = r, wc = c;
-        worstq = fmax(worstq, rel(tr.sumsq[c], tc.sumsq[c]));
+        worstq = fmax(worstq, rel_floor(tr.sumsq[c], tc.sumsq[c], stokes_floor(&tr, c, 1)));
     }
     for (int d = 0; d < s->ndet; d++) worstq = fmax(worstq, rel(tr.cross[d], tc.cross[d]));
     CHECK(worst <= tol && worstq <= tolq, "%s: max relative difference %.3e (channel %d), squares %.3e",
