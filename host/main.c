@@ -326,6 +326,7 @@ static int cmd_run(int argc, char **argv)
     }
     polmc_scene_resolve_tail_ratio(&s);   /* "auto": chosen once, read by both engines */
     polmc_scene_fill_defaults(tree);      /* the JSON's "scene": every default written out */
+    polmc_scene_fill_references(tree, &s);
     int rc = 0;
     FILE *conv = NULL;
     polmc_cl *cl = NULL;
@@ -421,6 +422,7 @@ static int cmd_scene(int argc, char **argv)
     } else {
         polmc_scene_warn(stderr, &s);
         polmc_scene_fill_defaults(tree);   /* again: a --set may have replaced a whole object */
+        polmc_scene_fill_references(tree, &s);
         char *text = cJSON_Print(tree);
         if (text) puts(text);
         free(text);

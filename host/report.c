@@ -117,6 +117,39 @@ static void cell(FILE *out, const char *t, int width)
 
 #define COL 21   /* "mean ± se" */
 
+/* An estimate whose SE may be missing (batch means: NaN with too few
+ * batches) or whose mean may be undefined (NaN: `undef` is printed). */
+static void fmt_est_batch(char *b, size_t n, polmc_estimate e, double scale, const char *undef)
+{
+    if (!isfinite(e.mean)) snprintf(b, n, "%s", undef);
+    else if (!isfinite(e.se)) snprintf(b, n, "%.4g ± n/a", e.mean * scale);
+    else fmt_est(b, n, e.mean, e.se, scale);
+}
+
+/* The polarization at the detectors (METHOD §5.1), for scenes with a
+ * specular face (else the light is unpolarized everywhere): DoP and AoP in
+ * each detector's frame, their SEs from batch means. */
+static void report_polarization(FILE *out, const polmc_scene *s, const polmc_results *r, int nw)
+{
+    if (!polmc_scene_has_specular(s)) return;
+    fprintf(out, "\npolarization of E in each detector's frame (METHOD §5.1), SEs from %d batch means;\n"
+                 "AoP from the detector's reference axis r towards r x n (counter-clockwise for an\n"
+                 "observer looking out along n); DoP is biased upward where it is not many SEs above 0\n",
+            r->nbatch);
+    cell(out, "detector", nw);
+    cell(out, "DoP [%]", COL);
+    fprintf(out, "AoP [deg]\n");
+    for (int d = 0; d < s->ndet; d++) {
+        const polmc_det_result *o = &r->det[d];
+        char b[2][80];
+        fmt_est_batch(b[0], sizeof b[0], o->dop, 100, "n/a (E = 0)");
+        fmt_est_batch(b[1], sizeof b[1], o->aop_deg, 1, "n/a (Q = U = 0)");
+        cell(out, s->det[d].name, nw);
+        cell(out, b[0], COL);
+        fprintf(out, "%s\n", b[1]);
+    }
+}
+
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components)
 {
     fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
@@ -143,6 +176,8 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
     else
         fprintf(out, "\nE in lx (source flux %.6g lm); absorbed flux in lm; ± one standard error\n",
                 s->source.flux);
+    if (polmc_scene_delta_zero(s))
+        fprintf(out, "delta = 0 exactly by construction: fewer than two faces are specular (METHOD §6)\n");
     int nw = 8;   /* the longest detector name */
     for (int d = 0; d < s->ndet; d++)
         if (display_width(s->det[d].name) > nw) nw = display_width(s->det[d].name);
@@ -170,6 +205,7 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
         for (int k = 0; k < (components ? 6 : 3); k++) cell(out, b[k], COL);
         fprintf(out, "%.3g\n", polmc_figure_of_merit(o, r->seconds));
     }
+    report_polarization(out, s, r, nw);
     fprintf(out, "\n");
     cell(out, "face", nw);
     cell(out, "E_avg polarized", COL);
@@ -254,6 +290,31 @@ static cJSON *vec3_json(const double v[3])
     return cJSON_CreateDoubleArray(v, 3);
 }
 
+/* A mean that may be undefined and its batch-means SE, each left out when
+ * NaN (as the *_se_batch keys are): an undefined AoP is the rule in a room
+ * without specular faces, not an accident for `null` to flag. */
+static void add_batch_est(cJSON *o, const char *key, polmc_estimate e)
+{
+    char k[64];
+    add_if_finite(o, key, e.mean);
+    snprintf(k, sizeof k, "%s_se", key);
+    add_if_finite(o, k, isfinite(e.mean) ? e.se : NAN);
+}
+
+/* The detector's polarization (METHOD §5.1): its frame's reference axis,
+ * the Stokes components in that frame, DoP and AoP. */
+static void add_det_stokes(cJSON *x, const polmc_detector *det, const polmc_det_result *o)
+{
+    double ref[3];
+    polmc_detector_reference(det, ref);
+    cJSON_AddItemToObject(x, "reference", vec3_json(ref));
+    add_est(x, "S_Q", o->S_Q);
+    add_est(x, "S_U", o->S_U);
+    add_est(x, "S_V", o->S_V);
+    add_batch_est(x, "dop", o->dop);
+    add_batch_est(x, "aop_deg", o->aop_deg);
+}
+
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree)
 {
     cJSON *j = cJSON_CreateObject();
@@ -277,6 +338,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddNumberToObject(j, "image_order", s->image_order);
     cJSON_AddNumberToObject(j, "batches", r->nbatch);
     add_series(j, s, r);
+    cJSON_AddBoolToObject(j, "delta_zero_by_construction", polmc_scene_delta_zero(s));
     cJSON *units = cJSON_AddObjectToObject(j, "units");
     cJSON_AddStringToObject(units, "E", "lx");
     cJSON_AddStringToObject(units, "rel_diff", "fraction");
@@ -284,6 +346,9 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddStringToObject(units, "absorbed", "lm");
     cJSON_AddStringToObject(units, "length", "m");
     cJSON_AddStringToObject(units, "seconds", "s");
+    cJSON_AddStringToObject(units, "S_Q", "lx");
+    cJSON_AddStringToObject(units, "dop", "fraction");
+    cJSON_AddStringToObject(units, "aop_deg", "deg");
     cJSON_AddStringToObject(units, "note", "E in lx and fluxes in lm when source.flux is in lm; "
                                            "with the default flux 1, per unit of source flux");
     cJSON_AddNumberToObject(j, "flux", s->source.flux);
@@ -313,6 +378,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         add_if_finite(x, "E_pol_se_batch", o->E_pol_batch_se);
         add_if_finite(x, "E_sca_se_batch", o->E_sca_batch_se);
         add_if_finite(x, "rel_diff_se_batch", delta_defined(o) ? o->rel_diff_batch_se : NAN);
+        add_det_stokes(x, &s->det[d], o);
         cJSON_AddNumberToObject(x, "figure_of_merit", polmc_figure_of_merit(o, r->seconds));
         cJSON_AddItemToArray(dets, x);
     }
@@ -349,15 +415,35 @@ static size_t csv_meta(char *buf, size_t cap, const polmc_scene *s, const polmc_
         s->image_order, s->source.flux);
 }
 
+/* A CSV field: empty where the value is undefined or missing (NaN). */
+static int csv_num(char *b, size_t n, const char *fmt, double v)
+{
+    return isfinite(v) ? snprintf(b, n, fmt, v) : snprintf(b, n, "%s", "");
+}
+
+/* The polarization columns at the end of a detector row, and its newline. */
+static size_t csv_stokes(char *b, size_t n, const polmc_det_result *o)
+{
+    double v[10] = { o->S_Q.mean, o->S_Q.se, o->S_U.mean, o->S_U.se, o->S_V.mean, o->S_V.se,
+                     o->dop.mean, o->dop.se, o->aop_deg.mean, o->aop_deg.se };
+    size_t len = 0;
+    for (int i = 0; i < 10 && len < n; i++) {
+        len += (size_t)csv_num(b + len, n - len, i % 2 ? "%.4g" : "%.10g", v[i]);
+        if (len < n) len += (size_t)snprintf(b + len, n - len, i < 9 ? "," : "\n");
+    }
+    return len;
+}
+
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
 {
-    size_t cap = 2048 + (size_t)s->ndet * 1024, len = 0; /* a row is < 700 chars: names ≤ 63 */
+    size_t cap = 2048 + (size_t)s->ndet * 1536, len = 0; /* a row is < 1000 chars: names ≤ 63 */
     char *buf = malloc(cap);
     if (!buf) return NULL;
     len += csv_meta(buf, cap, s, r);
     len += (size_t)snprintf(buf + len, cap - len,
                             "detector,x,y,z,nx,ny,nz,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se,"
-                            "E_direct,E_direct_se,E_images,E_images_se,E_diffuse,E_diffuse_se\n");
+                            "E_direct,E_direct_se,E_images,E_images_se,E_diffuse,E_diffuse_se,"
+                            "S_Q,S_Q_se,S_U,S_U_se,S_V,S_V_se,dop,dop_se,aop_deg,aop_deg_se\n");
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];
         const double *p = s->det[d].pos, *nv = s->det[d].normal;
@@ -366,11 +452,12 @@ char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
             snprintf(delta, sizeof delta, "%.8g,%.4g", o->rel_diff.mean, o->rel_diff.se);
         len += (size_t)snprintf(buf + len, cap - len,
                                 "%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.10g,%.4g,%.10g,%.4g,%s,%.10g,%.4g,"
-                                "%.10g,%.4g,%.10g,%.4g\n",
+                                "%.10g,%.4g,%.10g,%.4g,",
                                 s->det[d].name, p[0], p[1], p[2], nv[0], nv[1], nv[2], o->E_pol.mean,
                                 o->E_pol.se, o->E_sca.mean, o->E_sca.se, delta, o->direct.mean,
                                 o->direct.se, o->images_pol.mean, o->images_pol.se,
                                 o->diffuse_pol.mean, o->diffuse_pol.se);
+        len += csv_stokes(buf + len, cap - len, o);
     }
     return buf;
 }

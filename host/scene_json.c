@@ -143,7 +143,8 @@ static const struct field source_fields[] = {
 static const shape SOURCE = { SH_OBJECT, source_fields, NULL };
 
 static const struct field detector_fields[] = {
-    { "name", &LEAF }, { "position", &VEC3 }, { "normal", &VEC3 }, { NULL, NULL }
+    { "name", &LEAF }, { "position", &VEC3 }, { "normal", &VEC3 }, { "reference", &VEC3 },
+    { NULL, NULL }
 };
 static const shape DETECTOR = { SH_OBJECT, detector_fields, NULL };
 static const shape DETECTORS = { SH_ARRAY, NULL, &DETECTOR };
@@ -557,6 +558,34 @@ static int parse_normal(errbuf *e, const cJSON *d, const char *path, double nrm[
     return 0;
 }
 
+/* The detector frame's reference axis (METHOD §5.1): optional (absent or
+ * null: the default of polmc_detector_reference(), left as zeros here so that
+ * it follows the normal); else a unit vector ⊥ the normal, both to 1e-6, made
+ * exactly perpendicular and unit so that the engines' frames are too. */
+static int parse_reference(errbuf *e, const cJSON *d, const char *path, const double nrm[3],
+                           double ref[3])
+{
+    ref[0] = ref[1] = ref[2] = 0;
+    const cJSON *v = child(d, "reference");
+    if (!v || cJSON_IsNull(v)) return 0;
+    pathstr p = key_path(path, "reference");
+    if (get_vec3(e, d, path, "reference", ref)) return -1;
+    double len = sqrt(ref[0] * ref[0] + ref[1] * ref[1] + ref[2] * ref[2]);
+    if (!(fabs(len - 1) <= 1e-6))
+        return fail(e, p.s, "must be a unit vector perpendicular to the normal (|r| = %.9g)", len);
+    double rn = (ref[0] * nrm[0] + ref[1] * nrm[1] + ref[2] * nrm[2]) / len;
+    if (!(fabs(rn) <= 1e-6))
+        return fail(e, p.s, "must be perpendicular to the normal (r·n = %.9g; leave it out for "
+                            "the default, which follows the normal)", rn);
+    double len2 = 0;
+    for (int k = 0; k < 3; k++) {
+        ref[k] = ref[k] / len - rn * nrm[k];
+        len2 += ref[k] * ref[k];
+    }
+    for (int k = 0; k < 3; k++) ref[k] /= sqrt(len2);
+    return 0;
+}
+
 static int parse_detector(errbuf *e, const cJSON *d, int i, const double L[3],
                           polmc_detector *out)
 {
@@ -567,7 +596,10 @@ static int parse_detector(errbuf *e, const cJSON *d, int i, const double L[3],
     if (name && check_name(e, key_path(p.s, "name").s, "name", name)) return -1;
     if (name) bprintf(out->name, sizeof out->name, "%s", name);
     else bprintf(out->name, sizeof out->name, "d%d", i + 1);
-    return parse_position(e, d, p.s, L, out->pos) || parse_normal(e, d, p.s, out->normal) ? -1 : 0;
+    return parse_position(e, d, p.s, L, out->pos) || parse_normal(e, d, p.s, out->normal) ||
+                   parse_reference(e, d, p.s, out->normal, out->reference)
+               ? -1
+               : 0;
 }
 
 static int build_detectors(errbuf *e, const cJSON *arr, polmc_scene *out)
@@ -797,6 +829,37 @@ void polmc_scene_fill_defaults(cJSON *root)
     add_default(est, "roulette_threshold", cJSON_CreateNumber(1e-3));
     add_default(est, "max_events", cJSON_CreateNumber(100000));
     add_default(est, "near_wall_radius", cJSON_CreateNumber(0));
+}
+
+/* The detectors' effective reference axes written into the tree where it
+ * leaves them out or null (after polmc_scene_build: the default follows the
+ * normal, so polmc_scene_fill_defaults, which runs before the --set edits,
+ * cannot write it).  Tree detectors are matched to s's by name. */
+void polmc_scene_fill_references(cJSON *root, const polmc_scene *s)
+{
+    cJSON *dets = cJSON_IsObject(root) ? cJSON_GetObjectItemCaseSensitive(root, "detectors") : NULL;
+    if (!cJSON_IsArray(dets)) return;
+    int i = 0;
+    cJSON *d;
+    cJSON_ArrayForEach(d, dets) {
+        const cJSON *name = cJSON_GetObjectItemCaseSensitive(d, "name");
+        cJSON *ref = cJSON_GetObjectItemCaseSensitive(d, "reference");
+        if (!cJSON_IsString(name) || !name->valuestring || (ref && !cJSON_IsNull(ref))) {
+            i++;
+            continue;
+        }
+        int k = i < s->ndet && !strcmp(s->det[i].name, name->valuestring) ? i : -1;
+        for (int j = 0; k < 0 && j < s->ndet; j++)
+            if (!strcmp(s->det[j].name, name->valuestring)) k = j;
+        i++;
+        if (k < 0) continue;
+        double r[3];
+        polmc_detector_reference(&s->det[k], r);
+        cJSON *v = cJSON_CreateDoubleArray(r, 3);
+        if (!v) continue;
+        if (ref) cJSON_ReplaceItemInObjectCaseSensitive(d, "reference", v);
+        else cJSON_AddItemToObject(d, "reference", v);
+    }
 }
 
 /* ---- reading a file ------------------------------------------------------------ */

@@ -41,6 +41,11 @@ int polmc_scene_warn(FILE *err, const polmc_scene *s);
  * skipped (polmc_scene_build reports them). */
 void polmc_scene_fill_defaults(cJSON *root);
 
+/* Writes each detector's effective polarization reference axis (METHOD
+ * §5.1) where the tree leaves it out (or null), from the built scene s: the
+ * default follows the normal, so it is filled in after the --set edits. */
+void polmc_scene_fill_references(cJSON *root, const polmc_scene *s);
+
 /* Validates the tree and fills *out (caller frees with polmc_scene_free); 0 on success. */
 int polmc_scene_build(const cJSON *root, polmc_scene *out, char *err, size_t errlen);
 
