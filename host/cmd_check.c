@@ -4,7 +4,8 @@
  * The cross-check a user runs on their own device: the reference engine and
  * the OpenCL engine trace the same histories of the same stream (METHOD §7),
  * and every detector's E_pol, E_sca and components (direct, images, diffuse,
- * highest image order), the face and global tallies must agree to the bound
+ * highest image order), its Stokes Q, U, V (gated on the image chains' scale,
+ * see stokes_check), the face and global tallies must agree to the bound
  * (default 1e-4 relative: the float kernel and the double reference differ
  * only by rounding, ~1e-7, and by an ulp in sin/log/acos; a logic error shows
  * up as a difference of the order of the statistical error, 1e-3 and more).
@@ -106,6 +107,40 @@ static double delta_diff(double ref, double cl)
 {
     double r = fabs(cl - ref) / fmax(fabs(ref), DELTA_FLOOR);
     return isnan(r) ? INFINITY : r;
+}
+
+/* The Stokes components in the detector frames (METHOD §5.1) are sums of
+ * signed terms and may lie near 0 (on a mirror plane of the room), so each is
+ * compared on the scale of the image chains that carry them (|Q| <= I term
+ * by term): |x_cl − x_ref| / max(|x_ref|, STOKES_FLOOR·E_images,ref) <= tol.
+ * Prints one line; returns the number of detectors beyond tol. */
+#define STOKES_FLOOR 1e-2
+static int stokes_check(const polmc_scene *s, const polmc_results *rr, const polmc_results *rcl,
+                        double tol)
+{
+    double worst = 0;
+    const char *worst_det = "", *worst_what = "";
+    int nbad = 0;
+    for (int d = 0; d < s->ndet; d++) {
+        const polmc_det_result *a = &rr->det[d], *b = &rcl->det[d];
+        double fl = STOKES_FLOOR * fabs(a->images_pol.mean);
+        struct { const char *name; double ref, cl; } c[] = {
+            { "S_Q", a->S_Q.mean, b->S_Q.mean }, { "S_U", a->S_U.mean, b->S_U.mean },
+            { "S_V", a->S_V.mean, b->S_V.mean } };
+        int bad = 0;
+        for (int i = 0; i < 3; i++) {
+            double m = fmax(fabs(c[i].ref), fl);
+            double x = m == 0 ? fabs(c[i].cl - c[i].ref) : fabs(c[i].cl - c[i].ref) / m;
+            if (isnan(x)) x = INFINITY;
+            if (!(x <= tol)) bad = 1;
+            if (!(x <= worst)) worst = x, worst_det = s->det[d].name, worst_what = c[i].name;
+        }
+        nbad += bad;
+    }
+    printf("polarization (S_Q, S_U, S_V in the detector frames): worst |cl - ref| / max(|ref|, "
+           "%.0e E_images) %.1e (%s at %s)  %s\n", STOKES_FLOOR, worst, worst_what, worst_det,
+           nbad ? "DISAGREE" : "ok");
+    return nbad;
 }
 
 int polmc_cmd_check(int argc, char **argv)
@@ -295,6 +330,7 @@ int polmc_cmd_check(int argc, char **argv)
     printf("delta (E_pol/E_sca - 1): worst |cl - ref| / max(|ref|, %.0e) %.1e at %s, of its SE "
            "%.1e at %s  %s\n", DELTA_FLOOR, dworst[0], dworst_det[0], dworst[1], dworst_det[1],
            dbad ? "DISAGREE" : "ok");
+    int sbad = stokes_check(&s, &rr, &rcl, tol);
     if (s.ndet > 0) {
         const polmc_det_result *a = &rr.det[0];
         printf("for scale: the statistical error of E_pol at %s is %.1e relative; "
@@ -302,12 +338,16 @@ int polmc_cmd_check(int argc, char **argv)
                a->E_pol.mean != 0 ? a->E_pol.se / fabs(a->E_pol.mean) : 0, a->rel_diff.mean,
                rcl.det[0].rel_diff.mean);
     }
+    if (sbad) {
+        printf("DISAGREE: the polarization at %d detector%s beyond %.0e\n", sbad, sbad == 1 ? "" : "s", tol);
+        rc = CHECK_DISAGREE;
+    }
     if (nbad || tot_bad) {
         printf("DISAGREE: %d detector%s and %s beyond %.0e (worst %.2e: %s at %s)\n", nbad,
                nbad == 1 ? "" : "s", tot_bad ? "the face/global tallies" : "no face/global tally",
                tol, worst, worst_what, worst_det);
         rc = CHECK_DISAGREE;
-    } else {
+    } else if (!sbad) {
         printf("agree: every difference within %.0e (worst %.2e: %s at %s)\n", tol, worst,
                worst_what, worst_det);
     }

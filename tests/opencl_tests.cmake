@@ -46,11 +46,15 @@ set(_nodev "$0 devices >/dev/null 2>&1 || { echo 'SKIP: no OpenCL device'; exit 
 # (agrees: also Δ and its SE, gated on their own scale, see cmd_check.c; the
 # tiny tolerance must make the Δ gate itself report the disagreement)
 set(_delta_line "^delta (E_pol/E_sca - 1): worst")
+# (and the Stokes components in the detector frames, gated on the image
+# chains' scale: the polarization line)
+set(_stokes_line "^polarization (S_Q, S_U, S_V in the detector frames): worst")
 add_test(NAME opencl_check_agrees
   COMMAND sh -c "${_nodev}; out=$($0 check --photons 3000) || { echo \"$out\"; exit 1; }; echo \"$out\"; \
-echo \"$out\" | grep -q '${_delta_line}.* ok$'" ${_polmc})
+echo \"$out\" | grep -q '${_delta_line}.* ok$' && echo \"$out\" | grep -q '${_stokes_line}.* ok$'" ${_polmc})
 add_test(NAME opencl_check_detects_disagreement
-  COMMAND sh -c "${_nodev}; $0 check --photons 500 --tolerance 1e-12; test $? -eq 1" ${_polmc})
+  COMMAND sh -c "${_nodev}; out=$($0 check --photons 500 --tolerance 1e-12); rc=$?; echo \"$out\"; \
+[ $rc -eq 1 ] && echo \"$out\" | grep -q '${_stokes_line}.* DISAGREE$'" ${_polmc})
 add_test(NAME opencl_check_gates_delta
   COMMAND sh -c "${_nodev}; out=$($0 check --photons 500 --tolerance 1e-12 \
 --set materials.paper.specular_model='\"fresnel-normalized\"' --set materials.paper.specular_reflectance=0.5); \
