@@ -40,6 +40,16 @@
  * and not kept: −C, or the rotation by φ instead of 2φ, fails half of the
  * comparisons; reversing the sense of every rotation passes, as it must —
  * it conjugates the chain by diag(1, 1, −1, 1), which leaves I alone.)
+ *
+ * The polarization at the detector (METHOD §5.1) too: the Stokes Q, U, V of
+ * the two output fields on the axes e' and v × e', with e' from the
+ * detector's reference axis by spherical coordinates (Ludwig's third
+ * definition; frame_axis_spherical), against the reference's Q, U, V of
+ * orders 1..K, to 1e-12 of I (measured ≤ 8e-16).  That comparison catches
+ * what the intensity cannot: reversing the sense of every rotation fails 288
+ * of its checks, and so does the detector frame taken as the projection of
+ * r onto the wavefront instead of its transport (both tried on the host
+ * code and not kept).
  * Deterministic: no random numbers, so no chance failures.
  */
 #include <complex.h>
@@ -166,9 +176,31 @@ static int walk_image(const double L[3], const double p[3], const double u[3], c
  * polarized chain from the field, the scalar one as Π a_f·M00; and counts. */
 typedef struct {
     double pol[KMAX + 1], sca[KMAX + 1];
+    double q[KMAX + 1], u[KMAX + 1], v[KMAX + 1];   /* Stokes Q, U, V in the detector frame */
     double pol_blocked[KMAX + 1], sca_blocked[KMAX + 1];   /* what an absorbing disk drops */
     long chains, noncoplanar, blocked, ceiling_passed, edges, bad;
 } jones_sums;
+
+/* The detector frame's first axis for light arriving along v (METHOD §5.1)
+ * from spherical coordinates, not from the engine's rotation formula: in the
+ * frame (r, t = n × r, n) the direction the light comes from, ω = −v, has
+ * polar angle θ and azimuth φ, and the axis is Ludwig's third definition,
+ * cos φ·θ̂ − sin φ·φ̂ — the reference axis r carried along the great circle
+ * from n to ω. */
+static void frame_axis_spherical(const polmc_detector *d, const double v[3], double e[3])
+{
+    double r[3], t[3];
+    polmc_detector_reference(d, r);
+    cross3(d->normal, r, t);
+    double w[3] = { -v[0], -v[1], -v[2] };
+    double ct = dot3(w, d->normal), st = sqrt(fmax(0, 1 - ct * ct));
+    double ph = atan2(dot3(w, t), dot3(w, r)), cp = cos(ph), sp = sin(ph);
+    for (int c = 0; c < 3; c++) {
+        double th = ct * cp * r[c] + ct * sp * t[c] - st * d->normal[c];
+        double phi = -sp * r[c] + cp * t[c];
+        e[c] = cp * th - sp * phi;
+    }
+}
 
 static void jones_chains(const polmc_scene *s, const double p[3], const double Np[3],
                          const polmc_detector *d, int K, double rp_sign, jones_sums *out)
@@ -229,6 +261,20 @@ static void jones_chains(const polmc_scene *s, const double p[3], const double N
                 double inten = 0;   /* (|E1|² + |E2|²)/2: unpolarized */
                 for (int c = 0; c < 3; c++)
                     inten += 0.5 * (creal(E1[c] * conj(E1[c])) + creal(E2[c] * conj(E2[c])));
+                /* Stokes in the detector frame (e', v × e'), the mean over
+                 * the two inputs: Q = |E_e'|² − |E_f'|², U the same on axes
+                 * turned by 45° (2 Re E_e' E_f'*), V the rest */
+                double ed[3], fd[3], Q = 0, U = 0, V = 0;
+                frame_axis_spherical(d, v, ed);
+                cross3(v, ed, fd);
+                const cplx *Es[2] = { E1, E2 };
+                for (int k2 = 0; k2 < 2; k2++) {
+                    cplx a = 0, b2 = 0;
+                    for (int c = 0; c < 3; c++) a += Es[k2][c] * ed[c], b2 += Es[k2][c] * fd[c];
+                    Q += 0.5 * (creal(a * conj(a)) - creal(b2 * conj(b2)));
+                    U += creal(a * conj(b2));
+                    V += cimag(a * conj(b2));
+                }
                 double g = cos_p * cos_d / (D * D);
                 out->chains++;
                 if (axes == 7) out->noncoplanar++;
@@ -240,6 +286,9 @@ static void jones_chains(const polmc_scene *s, const double p[3], const double N
                 }
                 out->pol[order] += inten * g;
                 out->sca[order] += w * g;
+                out->q[order] += Q * g;
+                out->u[order] += U * g;
+                out->v[order] += V * g;
             }
 }
 
@@ -258,7 +307,7 @@ typedef struct {
 static double compare_case(const char *label, polmc_scene *s, const emitter *em, int nem,
                            const polmc_detector *det, int ndet)
 {
-    double worst_pol = 0, worst_sca = 0;
+    double worst_pol = 0, worst_sca = 0, worst_quv = 0;
     long chains = 0, noncop = 0, edges = 0, bad = 0;
     /* the power check: the largest change the flipped r_p makes at orders
      * 1–2 (must be rounding) and the smallest largest-change at order ≥ 3 */
@@ -269,7 +318,7 @@ static double compare_case(const char *label, polmc_scene *s, const emitter *em,
             jones_chains(s, em[e].p, em[e].Np, &det[d], KMAX, 1, &J);
             jones_chains(s, em[e].p, em[e].Np, &det[d], KMAX, -1, &F);
             chains += J.chains, noncop += J.noncoplanar, edges += J.edges, bad += J.bad;
-            double tot_pol = 0, tot_sca = 0, flip_max3 = 0;
+            double tot_pol = 0, tot_sca = 0, flip_max3 = 0, tq = 0, tu = 0, tv = 0;
             for (int K = 1; K <= KMAX; K++) {
                 s->image_order = K;
                 polmc_image_sum r = polmc_image_chains(s, em[e].p, em[e].Np, &det[d]);
@@ -284,6 +333,14 @@ static double compare_case(const char *label, polmc_scene *s, const emitter *em,
                       label, e, d, K, tp, ts);
                 worst_pol = fmax(worst_pol, fmax(dp, tp));
                 worst_sca = fmax(worst_sca, fmax(ds, ts));
+                /* Q, U, V (orders 1..K) on the scale of I: they may cancel to ~0 */
+                tq += J.q[K], tu += J.u[K], tv += J.v[K];
+                double sc = fmax(tot_pol, 1e-300);
+                double dq = fmax(fabs(r.q - tq), fmax(fabs(r.u - tu), fabs(r.v - tv))) / sc;
+                CHECK(dq <= 1e-12, "%s emitter %d det %d orders <= %d: Q, U, V reference %.17g %.17g "
+                      "%.17g, Jones %.17g %.17g %.17g (%.1e of I)", label, e, d, K, r.q, r.u, r.v, tq,
+                      tu, tv, dq);
+                worst_quv = fmax(worst_quv, dq);
                 double fl = rel(F.pol[K], J.pol[K]);
                 if (K <= 2) flip_low = fmax(flip_low, fl);
                 else flip_max3 = fmax(flip_max3, fl);
@@ -293,8 +350,10 @@ static double compare_case(const char *label, polmc_scene *s, const emitter *em,
         }
     printf("%s: %d emitters x %d detectors, orders 1-%d: %ld chains (%ld reflect on all three "
            "axes); max rel diff to the reference: pol %.1e, sca %.1e; r_p sign flipped: orders 1-2 "
-           "change by <= %.1e, orders 3-%d by >= %.1e (smallest over the pairs of the largest)\n",
-           label, nem, ndet, KMAX, chains, noncop, worst_pol, worst_sca, flip_low, KMAX, flip_high);
+           "change by <= %.1e, orders 3-%d by >= %.1e (smallest over the pairs of the largest); "
+           "Q, U, V in the detector frames: %.1e of I\n",
+           label, nem, ndet, KMAX, chains, noncop, worst_pol, worst_sca, flip_low, KMAX, flip_high,
+           worst_quv);
     CHECK(edges == 0, "%s: %ld images run through an edge of the box; move the points", label, edges);
     CHECK(bad == 0, "%s: %ld chains with E not ⊥ l, a walk/field direction mismatch or normal incidence",
           label, bad);
@@ -302,7 +361,7 @@ static double compare_case(const char *label, polmc_scene *s, const emitter *em,
     /* power: the comparison resolves the sign of r_s·r_p, and only from order 3 */
     CHECK(flip_low <= 1e-13, "%s: flipping r_p changed orders 1-2 by %.1e", label, flip_low);
     CHECK(flip_high > 1e-9, "%s: flipping r_p changed orders >= 3 only by %.1e", label, flip_high);
-    return fmax(worst_pol, worst_sca);
+    return fmax(fmax(worst_pol, worst_sca), worst_quv);
 }
 
 static polmc_detector detector(double x, double y, double z, double nx, double ny, double nz)
