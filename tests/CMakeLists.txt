@@ -14,6 +14,8 @@ polmc_test(test_images)
 polmc_test(test_image_tail)
 polmc_test(test_batch)
 polmc_test(test_jones)
+# the polarization state at the detectors (METHOD §5.1)
+polmc_test(test_stokes)
 polmc_test(test_convergence)
 
 # OpenCL engine tests

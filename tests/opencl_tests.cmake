@@ -26,6 +26,7 @@ polmc_cl_test(test_opencl_history varied)
 polmc_cl_test(test_opencl_history near)
 polmc_cl_test(test_opencl_history tail)
 polmc_cl_test(test_opencl_history double)
+polmc_cl_test(test_opencl_history stokes)
 # independent seeds within 4 SE, exact answers
 polmc_cl_test(test_opencl_stats)
 # specialised == generic, bitwise

@@ -12,9 +12,10 @@
  * engine_opencl.c): the highest-order image scores of a history can be 1e-6 σ
  * and below, their squares keep only some 20 bits, and the sum of squares of
  * that channel differs by ~1e-8 (float cannot see this: its own squares are
- * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | tail | double
+ * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | tail | double | stokes
  * (near: the bounded local estimate near faces, float and double; tail: the
- * stochastic image series).
+ * stochastic image series; stokes: the polarization at the detectors, see
+ * stokes_kernel()).
  * Exit 77 (skip) without an OpenCL device. */
 #include <math.h>
 #include <stdio.h>
@@ -23,7 +24,9 @@
 #include "engine_opencl.h"
 #include "engine_reference.h"
 #include "fixture.h"
+#include "image_tail.h"
 #include "runner.h"
+#include "stokes_scenes.h"
 
 static double rel(double a, double b)
 {
@@ -184,6 +187,82 @@ static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t
     return 0;
 }
 
+/* The polarization at the detectors in the kernel (METHOD §5.1; the
+ * reference's side is tests/test_stokes.c): the Brewster reflection's
+ * closed form in float to 1e-5 (a source of radius 1e-6, the other faces
+ * black, so that only the order-1 floor chain from the source centre
+ * polarizes: ΣQ/ΣI_images is its Q/I); Δ = 0 exactly with one specular face
+ * (the totals' sums and squares bitwise equal, the cross moment 0) while Q
+ * and U are not 0; the reference axis turned by 90° flips ΣQ and ΣU (to
+ * 1e-5 of |ΣQ| + |ΣU|) and keeps ΣI bitwise; and history by history
+ * against the reference in all three scenes.  Deterministic given the seeds
+ * (no statistical bound). */
+static void stokes_kernel(polmc_cl_options o)
+{
+    char err[1024];
+    double v[3][3];
+    polmc_scene b = brewster_scene(v);
+    b.source.radius = 1e-6;
+    for (int f = 0; f < POLMC_NFACES; f++)
+        if (f != POLMC_FLOOR) b.face[f].rho_d = 0;
+    compare("stokes: Brewster", &b, 2000, 31, 1e-4, &o);
+    polmc_tally t;
+    polmc_tally_init(&t, b.ndet);
+    polmc_cl *cl = polmc_cl_create(&b, &o, err, sizeof err);
+    CHECK(cl && polmc_cl_run(cl, 31, 0, 2000, &t, err, sizeof err) == 0, "Brewster: %s", err);
+    for (int d = 0; d < b.ndet; d++) {
+        double qx, ux, I = t.sum[polmc_chan_det(d, POLMC_D_IMG_POL)];
+        brewster_expected(&b.det[d], v[d], &qx, &ux);
+        double q = t.sum[polmc_chan_det(d, POLMC_D_Q)] / I, u = t.sum[polmc_chan_det(d, POLMC_D_U)] / I;
+        printf("  Brewster, float, %s: Q/I %.7f (closed form %.7f), U/I %.7f (%.7f)\n", b.det[d].name, q,
+               qx, u, ux);
+        CHECK(I > 0 && fabs(q - qx) <= 1e-5 && fabs(u - ux) <= 1e-5,
+              "Brewster, float, %s: Q/I %.7g U/I %.7g, expected %.7g %.7g", b.det[d].name, q, u, qx, ux);
+    }
+    polmc_cl_free(cl);
+    polmc_tally_free(&t);
+    polmc_scene_free(&b);
+
+    polmc_scene s = one_specular(0);
+    polmc_scene_resolve_tail_ratio(&s);
+    compare("stokes: one specular face", &s, 5000, 32, 1e-4, &o);
+    polmc_scene s90 = s;
+    s90.det = malloc((size_t)s.ndet * sizeof *s.det);
+    memcpy(s90.det, s.det, (size_t)s.ndet * sizeof *s.det);
+    for (int d = 0; d < s.ndet; d++) turn(&s90.det[d], PI / 2);
+    polmc_tally t0, t90;
+    polmc_tally_init(&t0, s.ndet);
+    polmc_tally_init(&t90, s.ndet);
+    polmc_cl *c0 = polmc_cl_create(&s, &o, err, sizeof err), *c90 = polmc_cl_create(&s90, &o, err, sizeof err);
+    CHECK(c0 && c90 && polmc_cl_run(c0, 33, 0, 20000, &t0, err, sizeof err) == 0 &&
+              polmc_cl_run(c90, 33, 0, 20000, &t90, err, sizeof err) == 0, "one specular face: %s", err);
+    int exact = 1, same_i = 1;
+    double e90 = 0, pol = 0;
+    for (int d = 0; d < s.ndet; d++) {
+        int p = polmc_chan_det(d, POLMC_D_TOT_POL), q = polmc_chan_det(d, POLMC_D_TOT_SCA);
+        int cq = polmc_chan_det(d, POLMC_D_Q), cu = polmc_chan_det(d, POLMC_D_U);
+        exact &= t0.sum[p] == t0.sum[q] && t0.sumsq[p] == t0.sumsq[q] && t0.cross[d] == 0;
+        same_i &= t90.sum[p] == t0.sum[p];
+        double sc = fabs(t0.sum[cq]) + fabs(t0.sum[cu]);
+        pol = fmax(pol, sc / t0.sum[p]);
+        if (sc > 0)
+            e90 = fmax(e90, fmax(fabs(t90.sum[cq] + t0.sum[cq]), fabs(t90.sum[cu] + t0.sum[cu])) / sc);
+    }
+    printf("  one specular face, float: delta exactly 0: %s; (|Q| + |U|)/I up to %.2e; reference turned "
+           "by 90 deg: Q, U flipped to %.1e, I %s\n", exact ? "yes" : "NO", pol, e90,
+           same_i ? "bitwise the same" : "CHANGED");
+    CHECK(exact, "one specular face, float: delta is not exactly 0");
+    CHECK(pol > 1e-4, "one specular face, float: no polarization (%.2e)", pol);
+    CHECK(e90 <= 1e-5 && same_i, "reference turned by 90 deg, float: Q, U off by %.2e, I %s", e90,
+          same_i ? "kept" : "changed");
+    polmc_cl_free(c0);
+    polmc_cl_free(c90);
+    polmc_tally_free(&t0);
+    polmc_tally_free(&t90);
+    polmc_scene_free(&s90);
+    polmc_scene_free(&s);
+}
+
 int main(int argc, char **argv)
 {
     const char *which = argc > 1 ? argv[1] : "a0.6";
@@ -245,8 +324,10 @@ int main(int argc, char **argv)
         polmc_scene t = varied_scene();
         compare("varied scene double", &t, 2000, 4, 1e-9, &o);
         polmc_scene_free(&t);
+    } else if (!strcmp(which, "stokes")) {
+        stokes_kernel(o);
     } else {
-        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|tail|double\n");
+        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|tail|double|stokes\n");
         return 2;
     }
     return check_finish("test_opencl_history");
