@@ -834,7 +834,8 @@ void polmc_scene_fill_defaults(cJSON *root)
 /* The detectors' effective reference axes written into the tree where it
  * leaves them out or null (after polmc_scene_build: the default follows the
  * normal, so polmc_scene_fill_defaults, which runs before the --set edits,
- * cannot write it).  Tree detectors are matched to s's by name. */
+ * cannot write it).  Tree detectors are matched to s's by index, or by name
+ * where the names at that index differ. */
 void polmc_scene_fill_references(cJSON *root, const polmc_scene *s)
 {
     cJSON *dets = cJSON_IsObject(root) ? cJSON_GetObjectItemCaseSensitive(root, "detectors") : NULL;
@@ -844,13 +845,15 @@ void polmc_scene_fill_references(cJSON *root, const polmc_scene *s)
     cJSON_ArrayForEach(d, dets) {
         const cJSON *name = cJSON_GetObjectItemCaseSensitive(d, "name");
         cJSON *ref = cJSON_GetObjectItemCaseSensitive(d, "reference");
-        if (!cJSON_IsString(name) || !name->valuestring || (ref && !cJSON_IsNull(ref))) {
+        if (!cJSON_IsObject(d) || (ref && !cJSON_IsNull(ref))) {
             i++;
             continue;
         }
-        int k = i < s->ndet && !strcmp(s->det[i].name, name->valuestring) ? i : -1;
-        for (int j = 0; k < 0 && j < s->ndet; j++)
-            if (!strcmp(s->det[j].name, name->valuestring)) k = j;
+        /* by index where the name agrees or is left out, else by name */
+        const char *nm = cJSON_IsString(name) ? name->valuestring : NULL;
+        int k = i < s->ndet && (!nm || !strcmp(s->det[i].name, nm)) ? i : -1;
+        for (int j = 0; k < 0 && nm && j < s->ndet; j++)
+            if (!strcmp(s->det[j].name, nm)) k = j;
         i++;
         if (k < 0) continue;
         double r[3];

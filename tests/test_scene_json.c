@@ -234,6 +234,20 @@ static const bad_edit bad_edits[] = {
     { { "detectors[0].name=" LONG_NAME }, "detectors[0].name: name too long (at most 63" },
     { { "detectors[0].name=5" }, "detectors[0].name: must be a string (got a number)" },
     { { "+detectors[0].nromal=[0,0,1]" }, "detectors[0].nromal: unknown key (did you mean 'normal'?)" },
+    /* the polarization frame's reference axis (METHOD §5.1) */
+    { { "detectors[2].reference=[0,0,1]" },
+      "detectors[2].reference: must be perpendicular to the normal (r·n = 1" },
+    { { "detectors[2].reference=[0.6,0,0.8]" }, "detectors[2].reference: must be perpendicular" },
+    { { "detectors[2].reference=[2,0,0]" },
+      "detectors[2].reference: must be a unit vector perpendicular to the normal (|r| = 2)" },
+    { { "detectors[2].reference=[0,0,0]" }, "detectors[2].reference: must be a unit vector" },
+    { { "detectors[2].reference=[1,0]" }, "detectors[2].reference: must be an array of 3 numbers" },
+    { { "detectors[2].reference=\"x\"" }, "detectors[2].reference: must be an array of 3 numbers" },
+    { { "detectors[2].reference=[1,\"y\",0]" }, "detectors[2].reference[1]: must be a number" },
+    { { "detectors[2].normal=[1,0,0]", "detectors[2].reference=[1,0,0]" },
+      "detectors[2].reference: must be perpendicular to the normal" },
+    { { "+detectors[0].refrence=[1,0,0]" },
+      "detectors[0].refrence: unknown key (did you mean 'reference'?)" },
     /* estimator */
     { { "estimator=\"fast\"" }, "estimator: must be an object (got a string)" },
     { { "estimator.image_order=1.5" }, "estimator.image_order: must be an integer (got 1.5)" },
@@ -665,6 +679,21 @@ static void test_minimal_and_defaults(void)
     if (!root || build_ok(root, &s, "minimal")) return;
     CHECK(s.ndet == 1 && !strcmp(s.det[0].name, "d1"), "default detector name d1 (%s)",
           s.ndet ? s.det[0].name : "");
+    {
+        /* no reference key: zeros, the default of polmc_detector_reference */
+        double r[3];
+        polmc_detector_reference(&s.det[0], r);
+        CHECK(s.det[0].reference[0] == 0 && s.det[0].reference[1] == 0 && s.det[0].reference[2] == 0 &&
+                  r[0] == 1 && r[1] == 0 && r[2] == 0,
+              "default reference (%g, %g, %g)", r[0], r[1], r[2]);
+        /* the effective one written into the tree, only where it is missing */
+        cJSON *copy = cJSON_Duplicate(root, 1);
+        polmc_scene_fill_references(copy, &s);
+        char *t = cJSON_PrintUnformatted(cJSON_GetArrayItem(cJSON_GetObjectItem(copy, "detectors"), 0));
+        CHECK(t && strstr(t, "\"reference\":[1,0,0]"), "fill_references: %s", t ? t : "");
+        free(t);
+        cJSON_Delete(copy);
+    }
     CHECK(s.face[POLMC_FLOOR].a == 0 && s.face[POLMC_FLOOR].n == 1.5 &&
               s.face[POLMC_FLOOR].model == POLMC_FRESNEL && !strcmp(s.face[POLMC_CEILING].name, "p"),
           "material defaults");
@@ -687,7 +716,11 @@ static void test_minimal_and_defaults(void)
     set_ok(root, "materials.p.specular_fraction=1");
     set_ok(root, "faces.floor=p");
     set_ok(root, "detectors[0].name=centre");
+    set_ok(root, "detectors[0].reference=[0.6,0.8,1e-7]");   /* ⊥ n = +z to 1e-6 */
     if (build_ok(root, &s, "created keys") == 0) {
+        const double *r = s.det[0].reference;
+        CHECK(r[2] == 0 && fabs(r[0] - 0.6) < 1e-15 && fabs(r[1] - 0.8) < 1e-15,
+              "the reference is made exactly perpendicular: (%.17g, %.17g, %.17g)", r[0], r[1], r[2]);
         CHECK(s.image_order == 5 && s.source.flux == 1000 && s.source.absorbing, "created values");
         CHECK(s.face[POLMC_FLOOR].model == POLMC_FRESNEL_NORMALIZED &&
                   s.face[POLMC_FLOOR].rho_s == 0.5 && s.face[POLMC_WALL_X0].a == 1,

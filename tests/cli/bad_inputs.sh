@@ -43,6 +43,10 @@ expect 2 "--set detectors[9].name: index 9 out of range" -- "${ref[@]}" --set de
 expect 2 "--set room.size: missing '='" -- "${ref[@]}" --set room.size
 expect 2 "--set room.size: the value is not valid JSON: [1,1" -- "${ref[@]}" --set 'room.size=[1,1'
 expect 2 "materials.paper.ior: must be > 1 (got 0.5)" -- "${ref[@]}" --set materials.paper.ior=0.5
+expect 2 "detectors[0].reference: must be perpendicular to the normal (r·n = 1;" \
+  -- "${ref[@]}" --set 'detectors[0].reference=[0,0,1]'
+expect 2 "detectors[0].reference: must be a unit vector perpendicular to the normal (|r| = 0.5)" \
+  -- "${ref[@]}" --set 'detectors[0].reference=[0.5,0,0]'
 expect 2 "materials.paper.specular_fraction: must be <= 1 (got 3)" \
   -- "${ref[@]}" --set materials.paper.specular_fraction=3
 expect 2 'estimator.image_series: must be "stochastic" or "deterministic" (got "exact")' \
