@@ -663,11 +663,15 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         }
     }
     /* Into the detector frame (METHOD §5.1): from the last reflection's
-     * reference p' ∝ s̃ × v to e'(v) ∝ ẽ = (1 + cos_d)·r − (r·v)(v − n), both
-     * unnormalised (cos 2φ, sin 2φ depend on the ratio of c = p'·e' and
-     * s = (p' × e')·v = s̃·ẽ only).  Degenerate only where the last
-     * reflection is at exactly normal incidence (s̃ = 0): no rotation, as
-     * between reflections. */
+     * reference p' ∝ p̃ = s̃ × v to e'(v) ∝ ẽ = (1 + cos_d)·r − (r·v)(v − n),
+     * both unnormalised: cos 2φ and sin 2φ depend on the ratio of
+     * c = p̃·ẽ and s = (p̃ × ẽ)·v = s̃·ẽ only, and on c² + s² for the norm (a
+     * division of its own: I·g must not depend on the frame).  (c = ẽ_a
+     * analytically, since p̃ = e_a − v_a·v, but that form loses the accuracy
+     * of the angle when the last reflection is near normal incidence.)
+     * Degenerate only where that reflection is at exactly normal incidence
+     * (s̃ = 0): no rotation, as between reflections. */
+    realv g, gq, c2n, s2n;
     {
         realv kk = (real)1 + cos_d;
         realv rv = d->rx * v0 + d->ry * v1 + d->rz * v2;
@@ -679,16 +683,15 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         realv ss = sp0 * e0 + sp1 * e1 + sp2 * e2;
         realv r2 = cc * cc + ss * ss;
         maskv deg = !(r2 > 0);
-        realv ir2 = (real)1 / select(r2, RV(1), deg);
-        realv cos2 = select((cc * cc - ss * ss) * ir2, RV(1), deg);
-        realv sin2 = select((2 * cc * ss) * ir2, RV(0), deg);
-        realv Qr = cos2 * Q + sin2 * U;
-        U = -sin2 * Q + cos2 * U;
-        Q = Qr;
+        r2 = select(r2, RV(1), deg);
+        c2n = select(cc * cc - ss * ss, RV(1), deg);
+        s2n = select(2 * cc * ss, RV(0), deg);
+        g = cos_p * cos_d / D2;
+        gq = g / r2;
     }
-    realv g = cos_p * cos_d / D2;
-    image_term t = { select(RV(0), I * g, ok), select(RV(0), w * g, ok), select(RV(0), Q * g, ok),
-                     select(RV(0), U * g, ok) };
+    image_term t = { select(RV(0), I * g, ok), select(RV(0), w * g, ok),
+                     select(RV(0), (c2n * Q + s2n * U) * gq, ok),
+                     select(RV(0), (c2n * U - s2n * Q) * gq, ok) };
     return t;
 }
 
