@@ -1236,17 +1236,24 @@ static inline void wg_flush(__global ulong *const *dst, const ulong *lo, const l
     barrier(CLK_LOCAL_MEM_FENCE);
 }
 
+/* Whether the kernel tallies detector slot s: the slots of channels it does
+ * not compute stay 0, and are neither initialised nor flushed (a scoring
+ * work-item of a Lambertian room with many detectors takes few and cheap
+ * histories, for which the Stokes slots would be dead weight). */
+static inline int slot_active(int s)
+{
+    int c;   /* the channel of slot s (-1: the squared difference) */
+    if (s < D_NCHAN) c = s;
+    else if (s < 2 * D_NCHAN) c = s - D_NCHAN;
+    else if (s == 2 * D_NCHAN || s == SQ_COARSE + 2 * D_NCHAN) c = -1;
+    else c = s - SQ_COARSE - D_NCHAN;
+    return c >= 0 ? DACT(c) : ACT_SCA;
+}
+
 static inline void dacc_flush(__global ulong *acc, const dacc *A, int chunk, __local ulong *L SC_DECL)
 {
     for (int s = 0; s < DSLOTS; s++) {
-        /* the channel of slot s (-1: the squared difference); slots of
-         * channels the kernel does not compute stay 0 */
-        int c;
-        if (s < D_NCHAN) c = s;
-        else if (s < 2 * D_NCHAN) c = s - D_NCHAN;
-        else if (s == 2 * D_NCHAN || s == SQ_COARSE + 2 * D_NCHAN) c = -1;
-        else c = s - SQ_COARSE - D_NCHAN;
-        if (c >= 0 ? !DACT(c) : !ACT_SCA) continue;
+        if (!slot_active(s)) continue;
         ulong lo[VW];
         long hi[VW];
         VSTORE(A->lo[s], 0, lo);
@@ -1286,6 +1293,7 @@ static inline void fg_flush(__global ulong *acc, int fgbase, const ulong *flo, c
 static inline void dacc_init(dacc *A, realv *sc, __global const real *SC, int chunk)
 {
     for (int s = 0; s < DSLOTS; s++) {
+        if (!slot_active(s)) continue;
         sc[s] = VLOAD(0, SC + (chunk * DSLOTS + s) * VW);
         A->lo[s] = (ulongv)(0);
         A->hi[s] = (longv)(0);
