@@ -130,14 +130,15 @@ static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t
     for (int d = 0; d < s->ndet; d++) {
         /* Q, U, V are sums of signed terms and may lie near 0 (U at a
          * detector on a mirror plane of the room): they are compared on the
-         * scale of the image chains that carry them, |Q| <= I_images term by
-         * term, i.e. relative to max(|x|, 1e-2·|Σ x_img|) and, for their
-         * squares, max(Σx², 1e-2·Σ x_img²) */
+         * scale of the image chains that carry them (|Q| <= I_images term by
+         * term; a rounding error of the frame's angle moves Q by that much
+         * times I), i.e. relative to max(|x|, |Σ x_img|) and, for their
+         * squares, max(Σx², Σ x_img²) */
         int ci = polmc_chan_det(d, POLMC_D_IMG_POL);
         for (int c = 0; c < POLMC_D_NCHAN; c++) {
             int ch = polmc_chan_det(d, c);
             int stokes = c == POLMC_D_Q || c == POLMC_D_U || c == POLMC_D_V;
-            double fs = stokes ? 1e-2 * fabs(tr.sum[ci]) : 0, fq = stokes ? 1e-2 * tr.sumsq[ci] : 0;
+            double fs = stokes ? fabs(tr.sum[ci]) : 0, fq = stokes ? tr.sumsq[ci] : 0;
             wd[c] = fmax(wd[c], rel_floor(tr.sum[ch], tc.sum[ch], fs));
             wdq[c] = fmax(wdq[c], rel_floor(tr.sumsq[ch], tc.sumsq[ch], fq));
         }

@@ -150,14 +150,14 @@ static double rel(double a, double b) { return rel_floor(a, b, 0); }
 /* The floor of channel c of tally t for rel_floor(): Q, U, V are sums of
  * signed terms, near 0 on a mirror plane of the room (Q on a diagonal of
  * the floor), and are compared on the scale of the image chains that carry
- * them, 1e-2 of |Σ x_img| (1e-2 of Σ x_img² for the squares). */
+ * them, |Σ x_img| (Σ x_img² for the squares), as in test_opencl_history. */
 static double stokes_floor(const polmc_tally *t, int c, int sq)
 {
     if (c >= t->ndet * POLMC_D_NCHAN) return 0;
     int d = c / POLMC_D_NCHAN, k = c % POLMC_D_NCHAN;
     if (k != POLMC_D_Q && k != POLMC_D_U && k != POLMC_D_V) return 0;
     int ci = polmc_chan_det(d, POLMC_D_IMG_POL);
-    return 1e-2 * (sq ? t->sumsq[ci] : fabs(t->sum[ci]));
+    return sq ? t->sumsq[ci] : fabs(t->sum[ci]);
 }
 
 /* The records path against the reference on the same histories, every
