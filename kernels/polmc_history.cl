@@ -24,8 +24,9 @@
  *   S_ABSORBING, room, source, w_min, areas, materials; S_NEAR (the bounded
  *   local estimate near faces, estimator.near_wall_radius > 0 with some near
  *   region not empty) and S_NEAR_EPS2 (ε²).  The detector positions and
- *   normals, and the near regions' mean kernels Ω_f/A_f per face and lane
- *   (−1 where empty), are rows of the buffer DET in both kernels.
+ *   normals (rows 0–5), the near regions' mean kernels Ω_f/A_f per face and
+ *   lane (−1 where empty; rows 6–11) and the polarization frames' reference
+ *   axes (rows 12–14) are rows of the buffer DET in both kernels.
  * Everything else is common code, so that the specialised and the generic
  * kernels perform the same floating-point operations in the same order and
  * give bitwise identical scores (the specialisation only removes code whose
@@ -212,11 +213,13 @@ typedef CAT(ulong, VW) ulongv;
 #endif
 
 /* Channels per detector (tally.h), and the slots of a detector chunk:
- * 9 sums, 9 squares, 1 squared difference (x_tot_pol − x_tot_sca)² (the
- * squared slots' fine ranges), then the coarse ranges of those 10 squared
- * slots (slot s + SQ_COARSE; see acc_sq). */
+ * D_NCHAN sums, D_NCHAN squares, 1 squared difference (x_tot_pol − x_tot_sca)²
+ * (the squared slots' fine ranges), then the coarse ranges of those
+ * D_NCHAN + 1 squared slots (slot s + SQ_COARSE; see acc_sq). */
 enum { D_DIRECT, D_IMG_POL, D_IMG_SCA, D_DIF_POL, D_DIF_SCA, D_IMGK_POL, D_IMGK_SCA,
-       D_TOT_POL, D_TOT_SCA, D_NCHAN };
+       D_TOT_POL, D_TOT_SCA, D_Q, D_U, D_V, D_NCHAN };
+/* the host's layout is this one (the prelude says how many channels it has) */
+typedef char d_nchan_matches_host[D_NCHAN == POLMC_HOST_D_NCHAN ? 1 : -1];
 #define SQ_COARSE (D_NCHAN + 1)
 #define DSLOTS (3 * D_NCHAN + 2)
 /* Face/global slots after the detector slots: 24 face sums, 3 global sums,
@@ -225,9 +228,14 @@ enum { F_INC_POL, F_INC_SCA, F_ABS_POL, F_ABS_SCA, F_NCHAN };
 enum { G_ABS_POL = 24, G_ABS_SCA, G_EVENTS, FG_NCHAN };
 
 /* Channels the kernel computes; the host fills in the others (SCA = POL
- * when no face is specular, images 0 without image code). */
+ * when no face is specular, images and Q, U, V 0 without image code).
+ * V: a chain starts unpolarized, and a dielectric's block has a real
+ * C = r_s·r_p acting on U and V alike, so without a metal V stays exactly 0
+ * and is not carried; a metal's block (S ≠ 0) turns U into V, and
+ * image_one() carries it (METAL). */
 #define ACT_SCA HAS_SPEC
 #define ACT_IMG IMAGES
+#define ACT_V METAL
 
 #if POLMC_DOUBLE
 typedef double4 real4;
@@ -439,6 +447,9 @@ typedef struct {
 #if NEAR
     realv nk[6];   /* Ω_f/A_f of the lane's near region on face f, −1: none */
 #endif
+#if IMAGES
+    realv rx, ry, rz;   /* the polarization frame's reference axis (METHOD §5.1) */
+#endif
 } detv;
 
 /* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes; Np = sgn·e_a.  With
@@ -510,7 +521,12 @@ static inline realv face_sel(real m0, real m1, real m2, real m3, real m4, real m
 #endif
 #endif
 
-typedef struct { realv pol, sca, polK, scaK; } image_sums;
+typedef struct {
+    realv pol, sca, polK, scaK, q, u;
+#if METAL
+    realv v;
+#endif
+} image_sums;
 typedef struct {
     realv A, B, C;
 #if METAL
@@ -573,7 +589,12 @@ static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)
  * back into I, and the first rotation acts on (1,0,0,0), so the state is
  * (I, Q, U) and the first reflection needs no rotation; with a metal face
  * (METAL) the block's S turns U into V and back, and V joins the state. */
-typedef struct { realv pol, sca; } image_term;
+typedef struct {
+    realv pol, sca, q, u;   /* I, the scalar weight, Q and U in the detector frame */
+#if METAL
+    realv v;                /* V: no rotation changes it */
+#endif
+} image_term;
 
 /* The chain of image (i, j, k), 1 <= |i|+|j|+|k| = order, from p (on face
  * axis pa, plane side pside, normal sgn·e_a) to all lanes: chain·cos_p·cos_d/D²
@@ -583,7 +604,7 @@ typedef struct { realv pol, sca; } image_term;
 static inline image_term image_one(const real *p, int pa, int pside, real sgn, int i, int j, int k,
                                    const detv *d SC_DECL)
 {
-    const image_term z = { RV(0), RV(0) };
+    const image_term z = { RV(0), RV(0), RV(0), RV(0) };
     int ai = abs(i), aj = abs(j), ak = abs(k);
     int order = ai + aj + ak;
     int idx[3] = { i, j, k };
@@ -783,14 +804,45 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             t2 = (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2;
         }
     }
-    realv g = cos_p * cos_d / D2;
-    image_term t = { select(RV(0), I * g, ok), select(RV(0), w * g, ok) };
+    /* Into the detector frame (METHOD §5.1): from the last reflection's
+     * reference p' ∝ p̃ = s̃ × v to e'(v) ∝ ẽ = (1 + cos_d)·r − (r·v)(v − n),
+     * both unnormalised: cos 2φ and sin 2φ depend on the ratio of
+     * c = p̃·ẽ and s = (p̃ × ẽ)·v = s̃·ẽ only, and on c² + s² for the norm (a
+     * division of its own: I·g must not depend on the frame).  (c = ẽ_a
+     * analytically, since p̃ = e_a − v_a·v, but that form loses the accuracy
+     * of the angle when the last reflection is near normal incidence.)
+     * Degenerate only where that reflection is at exactly normal incidence
+     * (s̃ = 0): no rotation, as between reflections. */
+    realv g, gq, c2n, s2n;
+    {
+        realv kk = (real)1 + cos_d;
+        realv rv = d->rx * v0 + d->ry * v1 + d->rz * v2;
+        realv e0 = kk * d->rx - rv * (v0 - d->nx);
+        realv e1 = kk * d->ry - rv * (v1 - d->ny);
+        realv e2 = kk * d->rz - rv * (v2 - d->nz);
+        realv p0 = sp1 * v2 - sp2 * v1, p1 = sp2 * v0 - sp0 * v2, p2 = sp0 * v1 - sp1 * v0;
+        realv cc = p0 * e0 + p1 * e1 + p2 * e2;
+        realv ss = sp0 * e0 + sp1 * e1 + sp2 * e2;
+        realv r2 = cc * cc + ss * ss;
+        maskv deg = !(r2 > 0);
+        r2 = select(r2, RV(1), deg);
+        c2n = select(cc * cc - ss * ss, RV(1), deg);
+        s2n = select(2 * cc * ss, RV(0), deg);
+        g = cos_p * cos_d / D2;
+        gq = g / r2;
+    }
+    image_term t = { select(RV(0), I * g, ok), select(RV(0), w * g, ok),
+                     select(RV(0), (c2n * Q + s2n * U) * gq, ok),
+                     select(RV(0), (c2n * U - s2n * Q) * gq, ok) };
+#if METAL
+    t.v = select(RV(0), V * g, ok);
+#endif
     return t;
 }
 
 static image_sums image_chains(const real *p, int pa, int pside, real sgn, const detv *d SC_DECL)
 {
-    image_sums r = { RV(0), RV(0), RV(0), RV(0) };
+    image_sums r = { RV(0), RV(0), RV(0), RV(0), RV(0), RV(0) };
     const int K = KORD;
     /* ILO(a)..IHI(a): the image indices on axis a whose chains reflect only
      * on faces with a > 0 (the others are exactly 0; the host computes the
@@ -806,6 +858,11 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
                 image_term t = image_one(p, pa, pside, sgn, i, j, k, d SC_PASS);
                 r.pol += t.pol;
                 r.sca += t.sca;
+                r.q += t.q;
+                r.u += t.u;
+#if METAL
+                r.v += t.v;
+#endif
                 if (!TAIL && order == K) {
                     r.polK += t.pol;
                     r.scaK += t.sca;
@@ -1001,6 +1058,11 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
         image_sums is = image_chains(p, pa, pside, sgn, d SC_PASS);
         x->det[D_IMG_POL] += f_pol * is.pol;
         x->det[D_IMG_SCA] += f_sca * is.sca;
+        x->det[D_Q] += f_pol * is.q;
+        x->det[D_U] += f_pol * is.u;
+#if METAL
+        x->det[D_V] += f_pol * is.v;
+#endif
         if (!TAIL) {
             x->det[D_IMGK_POL] += f_pol * is.polK;
             x->det[D_IMGK_SCA] += f_sca * is.scaK;
@@ -1026,6 +1088,11 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
             x->det[D_IMG_SCA] += ss;
             x->det[D_IMGK_POL] += sp;
             x->det[D_IMGK_SCA] += ss;
+            x->det[D_Q] += f_pol * (W * it.q);
+            x->det[D_U] += f_pol * (W * it.u);
+#if METAL
+            x->det[D_V] += f_pol * (W * it.v);
+#endif
         }
     }
 #endif
@@ -1245,6 +1312,7 @@ static inline void totals(dscores *x)
 /* Which per-detector sums the kernel tallies (the host derives the rest). */
 #define DACT(c) ((c) == D_DIRECT || (c) == D_DIF_POL || (c) == D_TOT_POL || \
                  (ACT_IMG && ((c) == D_IMG_POL || (c) == D_IMGK_POL)) || \
+                 (ACT_IMG && ((c) == D_Q || (c) == D_U || (ACT_V && (c) == D_V))) || \
                  (ACT_SCA && ((c) == D_DIF_SCA || (c) == D_TOT_SCA)) || \
                  (ACT_IMG && ACT_SCA && ((c) == D_IMG_SCA || (c) == D_IMGK_SCA)))
 #define FACT(c) ((c) < 24 ? (ACT_SCA || ((c) % 2) == 0) : (c) == G_ABS_POL || ACT_SCA)
@@ -1263,6 +1331,9 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
     d.nx = DETP(3, chunk), d.ny = DETP(4, chunk), d.nz = DETP(5, chunk);
 #if NEAR
     for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
+#endif
+#if IMAGES
+    d.rx = DETP(12, chunk), d.ry = DETP(13, chunk), d.rz = DETP(14, chunk);
 #endif
     return d;
 }
@@ -1319,17 +1390,24 @@ static inline void wg_flush(__global ulong *const *dst, const ulong *lo, const l
     barrier(CLK_LOCAL_MEM_FENCE);
 }
 
+/* Whether the kernel tallies detector slot s: the slots of channels it does
+ * not compute stay 0, and are neither initialised nor flushed (a scoring
+ * work-item of a Lambertian room with many detectors takes few and cheap
+ * histories, for which the Stokes slots would be dead weight). */
+static inline int slot_active(int s)
+{
+    int c;   /* the channel of slot s (-1: the squared difference) */
+    if (s < D_NCHAN) c = s;
+    else if (s < 2 * D_NCHAN) c = s - D_NCHAN;
+    else if (s == 2 * D_NCHAN || s == SQ_COARSE + 2 * D_NCHAN) c = -1;
+    else c = s - SQ_COARSE - D_NCHAN;
+    return c >= 0 ? DACT(c) : ACT_SCA;
+}
+
 static inline void dacc_flush(__global ulong *acc, const dacc *A, int chunk, __local ulong *L SC_DECL)
 {
     for (int s = 0; s < DSLOTS; s++) {
-        /* the channel of slot s (-1: the squared difference); slots of
-         * channels the kernel does not compute stay 0 */
-        int c;
-        if (s < D_NCHAN) c = s;
-        else if (s < 2 * D_NCHAN) c = s - D_NCHAN;
-        else if (s == 2 * D_NCHAN || s == SQ_COARSE + 2 * D_NCHAN) c = -1;
-        else c = s - SQ_COARSE - D_NCHAN;
-        if (c >= 0 ? !DACT(c) : !ACT_SCA) continue;
+        if (!slot_active(s)) continue;
         ulong lo[VW];
         long hi[VW];
         VSTORE(A->lo[s], 0, lo);
@@ -1369,6 +1447,7 @@ static inline void fg_flush(__global ulong *acc, int fgbase, const ulong *flo, c
 static inline void dacc_init(dacc *A, realv *sc, __global const real *SC, int chunk)
 {
     for (int s = 0; s < DSLOTS; s++) {
+        if (!slot_active(s)) continue;
         sc[s] = VLOAD(0, SC + (chunk * DSLOTS + s) * VW);
         A->lo[s] = (ulongv)(0);
         A->hi[s] = (longv)(0);

@@ -15,6 +15,8 @@ polmc_test(test_image_tail)
 polmc_test(test_batch)
 polmc_test(test_jones)
 polmc_test(test_metals)
+# the polarization state at the detectors (METHOD §5.1)
+polmc_test(test_stokes)
 polmc_test(test_convergence)
 # calculation grids: generation, bad grids, summaries, --target-delta-se
 polmc_test(test_grids)
