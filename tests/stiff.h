@@ -147,11 +147,16 @@ typedef struct {
      * weights 0.999^k over ~8000 collisions, relative drift ~1e-4), float
      * histories part from the reference's after some collisions */
     int hbh_double;
+    /* detectors (bit d) whose Q, U, V are not compared history by history:
+     * a chain through an edge of the box (two reflections at one point, in
+     * an order the engines may break differently) has a polarization, not
+     * an intensity, that depends on that order */
+    uint64_t no_stokes_hbh;
 } stiff_opts;
 
 static stiff_opts stiff_defaults(void)
 {
-    stiff_opts o = { 4000, 100000, 2000, 101, 202, 1e-4, 0, 0, 0 };
+    stiff_opts o = { 4000, 100000, 2000, 101, 202, 1e-4, 0, 0, 0, 0 };
     return o;
 }
 
@@ -303,9 +308,10 @@ static double rel_floor(double a, double b, double fl)
     return m == 0 ? 0 : fabs(a - b) / m;
 }
 
-/* History by history: every sum of the two tallies within tol. */
-static double compare_hbh(const char *label, const polmc_scene *s, const polmc_tally *r,
-                          const polmc_tally *c, double tol)
+/* History by history: every sum of the two tallies within tol (but the Q,
+ * U, V of the detectors in the mask no_stokes). */
+static double compare_hbh_mask(const char *label, const polmc_scene *s, const polmc_tally *r,
+                               const polmc_tally *c, double tol, uint64_t no_stokes)
 {
     double worst = 0;
     int worst_ch = -1;
@@ -315,9 +321,15 @@ static double compare_hbh(const char *label, const polmc_scene *s, const polmc_t
     for (int d = 0; d < s->ndet; d++) {
         double scale = fmax(fabs(r->sum[polmc_chan_det(d, POLMC_D_TOT_POL)]),
                             fabs(r->sum[polmc_chan_det(d, POLMC_D_TOT_SCA)]));
+        /* Q, U, V on the scale of the image chains that carry them (they
+         * cross 0; a float rounding of a frame's angle moves Q by that much
+         * times I), as in test_opencl_history */
+        double iscale = fabs(r->sum[polmc_chan_det(d, POLMC_D_IMG_POL)]);
         for (int ch = 0; ch < POLMC_D_NCHAN; ch++) {
             int i = polmc_chan_det(d, ch);
-            double e = rel_floor(r->sum[i], c->sum[i], 1e-2 * scale);
+            int stokes = ch == POLMC_D_Q || ch == POLMC_D_U || ch == POLMC_D_V;
+            if (stokes && d < 64 && (no_stokes >> d & 1)) continue;
+            double e = rel_floor(r->sum[i], c->sum[i], stokes ? iscale : 1e-2 * scale);
             if (e > worst) worst = e, worst_ch = i;
         }
     }
@@ -359,6 +371,12 @@ static double compare_hbh(const char *label, const polmc_scene *s, const polmc_t
           worst_ch >= 0 ? c->sum[worst_ch] : 0);
     printf("%s: history by history, the largest difference %.2e is in %s\n", label, worst, where);
     return worst;
+}
+
+static double compare_hbh(const char *label, const polmc_scene *s, const polmc_tally *r,
+                          const polmc_tally *c, double tol)
+{
+    return compare_hbh_mask(label, s, r, c, tol, 0);
 }
 
 static int have_device(void)
@@ -437,7 +455,7 @@ static void stiff_run(const char *label, const polmc_scene *s, const stiff_opts 
                 CHECK(rc == 0, "%s: OpenCL run: %s", label, err);
                 if (hcl && hcl != cl) polmc_cl_free(hcl);
                 t_hbh = polmc_now() - t0;
-                worst_hbh = compare_hbh(label, s, &hr, &hc, o->hbh_tol);
+                worst_hbh = compare_hbh_mask(label, s, &hr, &hc, o->hbh_tol, o->no_stokes_hbh);
                 polmc_tally_free(&hr);
                 polmc_tally_free(&hc);
             }

@@ -210,6 +210,16 @@ static void case_normal(void)
             set_dets(&s, 4, d);
             stiff_opts o = stiff_defaults();
             o.n_ref = 3000, o.n_cl = 50000, o.n_hbh = 2000;
+            /* every detector here lies on the vertical axis through the
+             * source, so with K >= 2 it receives corner chains that run
+             * through a vertical edge of the box (x and y reflect at one
+             * point): the reference's emission point, 1e-9 off the centre,
+             * orders the two reflections by that offset, the float kernel's,
+             * exactly at the centre, meets a tie; the intensity does not
+             * depend on the order, the polarization does (its Q changes
+             * sign), so with K = 3 the detectors' Q, U, V are not compared
+             * history by history (K = 1 compares them: no edge there) */
+            o.no_stokes_hbh = K >= 2 ? 0xF : 0;
             char label[64];
             snprintf(label, sizeof label, "normal n %g K %d", ns[i], K);
             stiff_out out;
@@ -340,7 +350,10 @@ static void case_brewster(void)
 }
 
 /* Refractive indices 1.0001 (R ≈ 2.5e-9 at normal incidence: the normalized
- * model divides by it) and 100 (R ≈ 0.96: long specular histories). */
+ * model divides by it) and 100 (R ≈ 0.96: long specular histories).  At
+ * n = 1.0001 r_s and r_p are differences of nearly equal numbers, and the
+ * float kernel's Q differs history by history by up to 6.5e-5 of the image
+ * chains' I (measured; the bound is 1e-4). */
 static void case_ior(void)
 {
     struct { const char *label; double a, n; int model; double rho_s; } c[] = {
