@@ -34,6 +34,10 @@ polmc_cl_test(test_opencl_stats)
 polmc_cl_test(test_opencl_generic)
 # the two scoring paths (records, fused) bitwise identical; records vs reference at 1..4096 detectors
 polmc_cl_test(test_opencl_paths)
+# ~20 kernel variants (paths, capacities, reductions, lanes): 29 s on an idle
+# machine, past 300 s twice with the machine shared at load 4-8 and PoCL's
+# cache cold, so a longer limit (a hang still ends it)
+set_tests_properties(test_opencl_paths PROPERTIES TIMEOUT 900)
 # bitwise identical tallies for any local size / launch split / call split
 polmc_cl_test(test_opencl_determinism)
 # exact fixed-point accumulation

@@ -62,7 +62,10 @@ grep -q '^grid wp: 10 x 6 points on the plane z = 0.8 m, normal (0, 0, 1)$' t.ou
   fail "no grid block for wp: $(grep '^grid' t.out)"
 grep -q '^wp\[i,j\]: 60 points, not listed' t.out || fail "the 60 points of wp are not summarised"
 grep -q '^wp\[[0-9]' t.out && fail "points of a grid over 25 points are listed"
-[ "$(grep -c '^w\[' t.out)" -eq 6 ] || fail "the 6 points of w are not listed"
+# in the detector table (the polarization block, when a face is specular,
+# lists them again)
+[ "$(awk '/^polarization/ { exit } /^w\[/ { n++ } END { print n + 0 }' t.out)" -eq 6 ] ||
+  fail "the 6 points of w are not listed"
 grep -q '^U0 = E_min/E_avg ' t.out || fail "no U0 row"
 grep -q 'biased (E_min' t.out || fail "the note on the bias of E_min is missing"
 long=$(awk '{ gsub(/±|§/, "x"); if (length($0) > 100) print }' t.out)   # bytes: one column each
