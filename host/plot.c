@@ -229,6 +229,20 @@ static double px_u(const layout *l, double u) { return ML + u / l->Lu * l->mw; }
 static double px_v(const layout *l, double v) { return MT + l->mh - v / l->Lv * l->mh; }
 
 /* The plane's outline, the grid's rectangle (dashed) and the axes in m. */
+/* A white picture with the plane's extent in the room pale grey (the
+ * margin's part stays grey; the grid's rectangle is painted over it). */
+static cairo_t *new_canvas(const layout *l, cairo_surface_t **sf)
+{
+    *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, l->W, l->H);
+    cairo_t *cr = cairo_create(*sf);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    cairo_set_source_rgb(cr, 0.93, 0.93, 0.93);
+    cairo_rectangle(cr, ML, MT, l->mw, l->mh);
+    cairo_fill(cr);
+    return cr;
+}
+
 static void draw_frame(cairo_t *cr, const layout *l, const polmc_grid *g)
 {
     static const char axis[] = "xyz";
@@ -510,15 +524,10 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
         lo -= d, hi += d;
     }
     double step = nice_step(hi - lo, 7);
-    cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, l.W, l.H);
-    cairo_t *cr = cairo_create(sf);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    /* the margin's part of the plane, pale grey; the grid's rectangle in colour,
-     * bilinear between the points and constant out to the rectangle's edge */
-    cairo_set_source_rgb(cr, 0.93, 0.93, 0.93);
-    cairo_rectangle(cr, ML, MT, l.mw, l.mh);
-    cairo_fill(cr);
+    cairo_surface_t *sf;
+    cairo_t *cr = new_canvas(&l, &sf);
+    /* the grid's rectangle in colour, bilinear between the points and
+     * constant out to the rectangle's edge */
     int x0 = (int)floor(px_u(&l, g->lo[0])), x1 = (int)ceil(px_u(&l, g->hi[0]));
     int y0 = (int)floor(px_v(&l, g->hi[1])), y1 = (int)ceil(px_v(&l, g->lo[1]));
     int iw = x1 - x0 > 0 ? x1 - x0 : 1, ih = y1 - y0 > 0 ? y1 - y0 : 1;
@@ -662,13 +671,8 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
     if (!(amax > 0)) amax = 1e-6;
     double step = nice_step(2 * amax, 6);
     amax = ceil(amax / step - 1e-9) * step;   /* the bar ends on ticks */
-    cairo_surface_t *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, l.W, l.H);
-    cairo_t *cr = cairo_create(sf);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    cairo_paint(cr);
-    cairo_set_source_rgb(cr, 0.93, 0.93, 0.93);
-    cairo_rectangle(cr, ML, MT, l.mw, l.mh);
-    cairo_fill(cr);
+    cairo_surface_t *sf;
+    cairo_t *cr = new_canvas(&l, &sf);
     /* one cell per point, not interpolated: Δ is as noisy as it is */
     double cu = (g->hi[0] - g->lo[0]) / g->nx, cv = (g->hi[1] - g->lo[1]) / g->ny;
     for (int j = 0; j < g->ny; j++)
