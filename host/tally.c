@@ -14,10 +14,14 @@ int polmc_tally_init(polmc_tally *t, int ndet)
     t->sum = calloc((size_t)t->nchan, sizeof *t->sum);
     t->sumsq = calloc((size_t)t->nchan, sizeof *t->sumsq);
     t->cross = calloc((size_t)(ndet > 0 ? ndet : 1), sizeof *t->cross);
-    if (!t->sum || !t->sumsq || !t->cross) {
+    size_t nd = (size_t)(ndet > 0 ? ndet : 1);
+    t->tail = calloc(nd * POLMC_TAIL_ROWS * POLMC_TAIL_BINS, sizeof *t->tail);
+    t->tail_exp = malloc(nd * sizeof *t->tail_exp);
+    if (!t->sum || !t->sumsq || !t->cross || !t->tail || !t->tail_exp) {
         polmc_tally_free(t);
         return -1;
     }
+    for (int d = 0; d < ndet; d++) t->tail_exp[d] = POLMC_TAIL_OFF;
     return 0;
 }
 
@@ -27,6 +31,7 @@ void polmc_tally_zero(polmc_tally *t)
     memset(t->sum, 0, (size_t)t->nchan * sizeof *t->sum);
     memset(t->sumsq, 0, (size_t)t->nchan * sizeof *t->sumsq);
     memset(t->cross, 0, (size_t)t->ndet * sizeof *t->cross);
+    memset(t->tail, 0, (size_t)t->ndet * POLMC_TAIL_ROWS * POLMC_TAIL_BINS * sizeof *t->tail);
 }
 
 void polmc_tally_free(polmc_tally *t)
@@ -34,7 +39,11 @@ void polmc_tally_free(polmc_tally *t)
     free(t->sum);
     free(t->sumsq);
     free(t->cross);
+    free(t->tail);
+    free(t->tail_exp);
     t->sum = t->sumsq = t->cross = NULL;
+    t->tail = NULL;
+    t->tail_exp = NULL;
 }
 
 void polmc_tally_add(polmc_tally *t, const polmc_tally *o)
@@ -46,6 +55,7 @@ void polmc_tally_add(polmc_tally *t, const polmc_tally *o)
         t->sumsq[c] += o->sumsq[c];
     }
     for (int d = 0; d < t->ndet; d++) t->cross[d] += o->cross[d];
+    for (size_t i = 0; i < (size_t)t->ndet * POLMC_TAIL_ROWS * POLMC_TAIL_BINS; i++) t->tail[i] += o->tail[i];
 }
 
 void polmc_tally_add_history(polmc_tally *t, const double *x)

@@ -17,6 +17,7 @@
 
 #include <stdint.h>
 #include "polmc/scene.h"
+#include "polmc/tail_bins.h"
 
 /* Channels per detector.  TOT_* are the per-history totals, tallied as
  * channels of their own because their squares are not the sum of the parts'. */
@@ -77,6 +78,10 @@ typedef struct {
     double *sum;          /* [nchan] Σ x */
     double *sumsq;        /* [nchan] Σ x² */
     double *cross;        /* [ndet]  Σ (x_tot_pol − x_tot_sca)² */
+    /* The high-score tail (polmc/tail_bins.h): tail[(d·POLMC_TAIL_ROWS + row)·POLMC_TAIL_BINS + j]
+     * histories in bin j of detector d's threshold 2^tail_exp[d]. */
+    uint64_t *tail;       /* [ndet·POLMC_TAIL_ROWS·POLMC_TAIL_BINS] */
+    int *tail_exp;        /* [ndet], POLMC_TAIL_OFF where none */
 } polmc_tally;
 
 int polmc_tally_init(polmc_tally *t, int ndet);
