@@ -6,10 +6,13 @@
 #include "runner.h"
 #include "stokes.h"
 
-int polmc_batches_init(polmc_batches *b, int nchan, uint64_t size0)
+int polmc_batches_init(polmc_batches *b, int ndet, uint64_t size0)
 {
     memset(b, 0, sizeof *b);
-    b->nchan = nchan;
+    b->ndet = ndet;
+    b->nsum = polmc_nchan(ndet);
+    b->nchan = b->nsum + 2 * ndet;
+    int nchan = b->nchan;
     b->size = size0 ? size0 : 1;
     b->n = calloc(POLMC_BATCH_CAP, sizeof *b->n);
     b->sum = calloc((size_t)POLMC_BATCH_CAP * (size_t)nchan, sizeof *b->sum);
@@ -47,10 +50,17 @@ uint64_t polmc_batches_room(const polmc_batches *b, uint64_t histories)
 static void close_batch(polmc_batches *b, const polmc_tally *t)
 {
     double *row = b->sum + (size_t)b->nbatch * (size_t)b->nchan;
-    for (int c = 0; c < b->nchan; c++) {
+    for (int c = 0; c < b->nsum; c++) {
         row[c] = t->sum[c] - b->last[c];
         b->last[c] = t->sum[c];
     }
+    for (int d = 0; d < b->ndet; d++)
+        for (int k = 0; k < 2; k++) {
+            int c = polmc_batch_sq(b, d, k);
+            double v = t->sumsq[polmc_chan_det(d, k ? POLMC_D_TOT_SCA : POLMC_D_TOT_POL)];
+            row[c] = v - b->last[c];
+            b->last[c] = v;
+        }
     b->n[b->nbatch++] = t->histories - b->last_histories;
     b->last_histories = t->histories;
     if (b->nbatch < POLMC_BATCH_CAP) return;

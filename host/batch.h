@@ -29,17 +29,27 @@
 #define POLMC_BATCH_MIN 16
 
 typedef struct polmc_batches {
-    int nchan;
+    int nchan;             /* the width of a row: nsum sums, then the squares */
+    int nsum;              /* the tally's channels */
+    int ndet;
     int nbatch;            /* closed batches */
     uint64_t size;         /* histories per batch now */
     uint64_t *n;           /* [POLMC_BATCH_CAP] histories of batch b */
-    double *sum;           /* [POLMC_BATCH_CAP][nchan] Σ x over batch b */
+    double *sum;           /* [POLMC_BATCH_CAP][nchan] over batch b: Σ x of every channel,
+                              then Σ x² of each detector's TOT_POL and TOT_SCA
+                              (polmc_batch_sq; the statistical checks, host/checks.h) */
     double *last;          /* [nchan] the tally's sums at the last boundary */
     uint64_t last_histories;
 } polmc_batches;
 
-/* size0: histories of the first batches (≥ 1). */
-int polmc_batches_init(polmc_batches *b, int nchan, uint64_t size0);
+/* The column of Σ x² of detector d's TOT_POL (row 0) or TOT_SCA (row 1). */
+static inline int polmc_batch_sq(const polmc_batches *b, int d, int row)
+{
+    return b->nsum + 2 * d + row;
+}
+
+/* For the tally of ndet detectors; size0: histories of the first batches (≥ 1). */
+int polmc_batches_init(polmc_batches *b, int ndet, uint64_t size0);
 void polmc_batches_free(polmc_batches *b);
 
 /* The first batch size for a run of `photons` histories, so that a bounded

@@ -171,7 +171,7 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
      * from it (--photons 1e12 --time-limit 60) would leave one batch. */
     int ruled = c->time_limit > 0 || c->target_rse > 0 || c->target_delta_se > 0;
     uint64_t planned = ruled ? POLMC_MAX_PHOTONS : c->photons;
-    if (polmc_batches_init(&bm, t.nchan,
+    if (polmc_batches_init(&bm, s->ndet,
                            polmc_batches_first_size(planned, e->min_batch >= 1024 ? e->min_batch / 16 : 64,
                                                     e->min_batch / 64)) != 0) {
         polmc_tally_free(&t);

@@ -62,8 +62,8 @@ static void test_schedule(void)
     polmc_tally_init(&t, 1);
     polmc_batches a, b;
     uint64_t n = 10000;
-    polmc_batches_init(&a, t.nchan, 7);
-    polmc_batches_init(&b, t.nchan, 7);
+    polmc_batches_init(&a, t.ndet, 7);
+    polmc_batches_init(&b, t.ndet, 7);
     run_schedule(&a, &t, n, 1);
     run_schedule(&b, &t, n, 500);
     CHECK(a.nbatch == b.nbatch && a.size == b.size, "batches %d/%d sizes %llu/%llu", a.nbatch,
@@ -103,7 +103,7 @@ static void test_formula(void)
     polmc_tally_init(&t, 1);
     polmc_batches b;
     const int B = 20, m = 50;
-    polmc_batches_init(&b, t.nchan, m);
+    polmc_batches_init(&b, t.ndet, m);
     double *x = calloc((size_t)t.nchan, sizeof *x);
     double bm[20];
     for (int k = 0; k < B; k++) {
@@ -125,7 +125,7 @@ static void test_formula(void)
     CHECK(check_rel(got, want, 1e-12, 0), "batch SE %.17g, two-pass %.17g", got, want);
     /* Too few batches: NaN, never a number made of 4 values. */
     polmc_batches few;
-    polmc_batches_init(&few, t.nchan, 1000);
+    polmc_batches_init(&few, t.ndet, 1000);
     polmc_batches_finish(&few, &t);
     CHECK(isnan(polmc_batches_channel_se(&few, t.sum, t.histories, 0)), "SE from 1 batch");
     polmc_batches_free(&few);
@@ -150,7 +150,7 @@ static void test_calibration(void)
     double vm[2] = { 0, 0 }, vv[2] = { 0, 0 };
     for (int r = 0; r < R; r++) {
         polmc_batches b;
-        polmc_batches_init(&b, t.nchan, N / 32);
+        polmc_batches_init(&b, t.ndet, N / 32);
         polmc_tally_zero(&t);
         for (uint64_t h = 0; h < N; h++) {
             x[0] = -log(1 - uniform());
