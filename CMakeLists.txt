@@ -35,6 +35,7 @@ add_library(polmc_core STATIC
   host/scene_json.c
   host/tally.c
   host/batch.c
+  host/checks.c
   host/grid.c
   host/mueller.c
   host/images.c

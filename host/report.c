@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include "batch.h"
+#include "checks.h"
 #include "grid.h"
 #include "image_tail.h"
 #include "report.h"
@@ -77,8 +78,70 @@ static void report_series(FILE *out, const polmc_scene *s, const polmc_results *
     }
 }
 
+/* What failed at detector d, one phrase per failed check (the polarized
+ * total's value, or the scalar's where only that one fails), and the cause
+ * where it is known. */
+static void checks_failures(char *b, size_t n, const polmc_scene *s, const polmc_det_checks *c)
+{
+    size_t at = 0;
+    b[0] = 0;
+#define PUT(...) do { if (at < n) at += (size_t)snprintf(b + at, n - at, __VA_ARGS__); } while (0)
+    for (int k = 0; k < POLMC_CK_N; k++) {
+        int row = c->q[0].status[k] == POLMC_CK_FAIL ? 0 : (c->q[1].status[k] == POLMC_CK_FAIL ? 1 : -1);
+        if (row < 0) continue;
+        const polmc_check_row *q = &c->q[row];
+        PUT("%s", at ? ", " : "");
+        switch (k) {
+        case POLMC_CK_RSE: PUT("RSE %.3g > %.3g", q->rse, POLMC_CK_RSE_MAX); break;
+        case POLMC_CK_RSE_TREND: PUT("RSE falls as N^%.2f, not N^-0.5", q->rse_slope); break;
+        case POLMC_CK_VOV: PUT("VOV %.3g > %.3g", q->vov, POLMC_CK_VOV_MAX); break;
+        case POLMC_CK_VOV_TREND: PUT("VOV rose %.3g -> %.3g over the last half", q->vov_half, q->vov); break;
+        case POLMC_CK_FOM: PUT("FOM varies by %.0f %% (> %.0f %%)", 100 * q->fom_spread, 100 * q->fom_tol); break;
+        case POLMC_CK_BATCH_SE: PUT("batch SE / SE = %.3g", q->batch_ratio); break;
+        case POLMC_CK_TAIL: PUT("tail slope %.2f < %.0f", q->tail.slope, POLMC_CK_TAIL_MIN); break;
+        }
+        if (row == 1) PUT(" (scalar)");
+    }
+    if (c->causes & POLMC_CAUSE_NEAR_WALL)
+        PUT("; likely cause: %.3g m from the %s face without estimator.near_wall_radius "
+            "(README \"Near walls\")", c->wall_distance, polmc_face_names[c->wall_face]);
+    if (c->causes & POLMC_CAUSE_FEW)
+        PUT("; likely cause: only ~%.0f effective histories ((sum x)^2/sum x^2): run longer",
+            fmin(c->q[0].n_eff, c->q[1].n_eff));
+#undef PUT
+    (void)s;
+}
+
+/* The statistical checks (host/checks.h): one line per failing detector, at
+ * most a few, then a count. */
+static void report_check_warnings(FILE *err, const polmc_scene *s, const polmc_results *r)
+{
+    if (r->target_met_checks_failed)
+        fprintf(err, "polmc: warning: the SE target was met, but the statistical checks did not pass; "
+                     "stopped by the %s with the SE target met alone\n",
+                strcmp(r->stop_reason, "time_limit") == 0 ? "time limit"
+                : strcmp(r->stop_reason, "interrupted") == 0 ? "interruption" : "history count");
+    if (!r->checks) return;
+    int nf = polmc_checks_failed(r->checks, s->ndet);
+    if (nf == 0) return;
+    fprintf(err, "polmc: warning: the statistical checks fail at %d of %d detector%s: their error "
+                 "bars may be too small (METHOD §8.5; the JSON's \"checks\" hold every value)\n",
+            nf, s->ndet, s->ndet == 1 ? "" : "s");
+    enum { SHOWN = 8 };
+    int shown = 0;
+    for (int d = 0; d < s->ndet && shown < SHOWN; d++) {
+        if (r->checks[d].passed) continue;
+        char b[1024];
+        checks_failures(b, sizeof b, s, &r->checks[d]);
+        fprintf(err, "polmc: warning:   %s: %s\n", s->det[d].name, b);
+        shown++;
+    }
+    if (nf > shown) fprintf(err, "polmc: warning:   ... and %d more\n", nf - shown);
+}
+
 void polmc_report_warnings(FILE *err, const polmc_scene *s, const polmc_results *r)
 {
+    report_check_warnings(err, s, r);
     if (!polmc_scene_has_specular(s) || s->image_series != POLMC_SERIES_DETERMINISTIC ||
         r->ndet == 0)
         return;
@@ -255,6 +318,24 @@ static void report_polarization(FILE *out, const polmc_scene *s, const polmc_res
     }
 }
 
+/* The table's "checks" cell: "ok", "n/a" (nothing could be checked), or
+ * "FAIL n" with the number of checks failed (the warnings name them). */
+static void checks_cell(char *b, size_t n, const polmc_det_checks *c)
+{
+    if (!c) {
+        snprintf(b, n, "-");
+        return;
+    }
+    int applied = 0, failed = 0;
+    for (int k = 0; k < POLMC_CK_N; k++) {
+        int st0 = c->q[0].status[k], st1 = c->q[1].status[k];
+        applied += st0 != POLMC_CK_NA || st1 != POLMC_CK_NA;
+        failed += st0 == POLMC_CK_FAIL || st1 == POLMC_CK_FAIL;
+    }
+    if (failed) snprintf(b, n, "FAIL %d", failed);
+    else snprintf(b, n, applied ? "ok" : "n/a");
+}
+
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components)
 {
     fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
@@ -300,7 +381,8 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
             cell(out, "image chains (pol)", COL);
             cell(out, "diffuse coll. (pol)", COL);
         }
-        fprintf(out, "FOM 1/(RSE^2 T)\n");
+        cell(out, "FOM 1/(RSE^2 T)", 17);
+        fprintf(out, "checks\n");
     }
     for (int d = 0; d < s->ndet; d++) {
         if (!table_lists(s, d)) continue;
@@ -315,7 +397,11 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
         fmt_est(b[5], sizeof b[5], o->diffuse_pol.mean, o->diffuse_pol.se, 1);
         cell(out, s->det[d].name, nw);
         for (int k = 0; k < (components ? 6 : 3); k++) cell(out, b[k], COL);
-        fprintf(out, "%.3g\n", polmc_figure_of_merit(o, r->seconds));
+        char fom[32], ck[160];
+        snprintf(fom, sizeof fom, "%.3g", polmc_figure_of_merit(o, r->seconds));
+        cell(out, fom, 17);
+        checks_cell(ck, sizeof ck, r->checks ? &r->checks[d] : NULL);
+        fprintf(out, "%s\n", ck);
     }
     table_grids_omitted(out, s);
     if (s->ngrid) table_grids(out, s, r);
@@ -485,6 +571,46 @@ static void add_batch_est(cJSON *o, const char *key, polmc_estimate e)
 
 /* The detector's polarization (METHOD §5.1): its frame's reference axis,
  * the Stokes components in that frame, DoP and AoP. */
+/* Every check's value and verdict (true or false; the checks that could not
+ * be made are listed apart: null means "undefined Δ" in this JSON). */
+static cJSON *check_row_json(const polmc_check_row *q)
+{
+    cJSON *o = cJSON_CreateObject();
+    add_if_finite(o, "rse", q->rse);
+    add_if_finite(o, "rse_slope", q->rse_slope);
+    add_if_finite(o, "vov", q->vov);
+    add_if_finite(o, "vov_half", q->vov_half);
+    add_if_finite(o, "fom_per_history", q->fom_per_history);
+    add_if_finite(o, "fom_spread", q->fom_spread);
+    add_if_finite(o, "fom_tolerance", q->fom_tol);
+    add_if_finite(o, "batch_se_ratio", q->batch_ratio);
+    add_if_finite(o, "batch_se_tolerance", q->batch_tol);
+    add_if_finite(o, "tail_slope", q->tail.slope);
+    add_if_finite(o, "tail_slope_se", q->tail.se);
+    if (q->tail.n) cJSON_AddNumberToObject(o, "tail_histories", (double)q->tail.n);
+    add_if_finite(o, "tail_floor", q->tail_floor);
+    add_if_finite(o, "effective_histories", q->n_eff);
+    cJSON *p = cJSON_AddObjectToObject(o, "pass");
+    cJSON *na = cJSON_AddArrayToObject(o, "not_applicable");
+    for (int k = 0; k < POLMC_CK_N; k++) {
+        if (q->status[k] == POLMC_CK_NA) cJSON_AddItemToArray(na, cJSON_CreateString(polmc_check_names[k]));
+        else cJSON_AddBoolToObject(p, polmc_check_names[k], q->status[k] == POLMC_CK_PASS);
+    }
+    return o;
+}
+
+static void add_det_checks(cJSON *x, const polmc_det_checks *c)
+{
+    cJSON *o = cJSON_AddObjectToObject(x, "checks");
+    cJSON_AddBoolToObject(o, "passed", c->passed);
+    cJSON_AddItemToObject(o, "E_pol", check_row_json(&c->q[0]));
+    cJSON_AddItemToObject(o, "E_sca", check_row_json(&c->q[1]));
+    cJSON *causes = cJSON_AddArrayToObject(o, "causes");
+    if (c->causes & POLMC_CAUSE_NEAR_WALL) cJSON_AddItemToArray(causes, cJSON_CreateString("near_wall"));
+    if (c->causes & POLMC_CAUSE_FEW) cJSON_AddItemToArray(causes, cJSON_CreateString("few_histories"));
+    if (isfinite(c->wall_distance)) cJSON_AddNumberToObject(o, "wall_distance", c->wall_distance);
+}
+
 static void add_det_stokes(cJSON *x, const polmc_detector *det, const polmc_det_result *o)
 {
     double ref[3];
@@ -519,6 +645,20 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddNumberToObject(j, "truncated_histories", (double)r->truncated_histories);
     cJSON_AddNumberToObject(j, "image_order", s->image_order);
     cJSON_AddNumberToObject(j, "batches", r->nbatch);
+    if (r->checks) {
+        cJSON *ck = cJSON_AddObjectToObject(j, "checks");
+        cJSON_AddNumberToObject(ck, "detectors_failed", polmc_checks_failed(r->checks, s->ndet));
+        cJSON_AddBoolToObject(ck, "target_met_with_checks_failing", r->target_met_checks_failed);
+        cJSON *cr = cJSON_AddObjectToObject(ck, "criteria");
+        cJSON_AddStringToObject(cr, "rse", "RSE <= 0.05");
+        cJSON_AddStringToObject(cr, "rse_trend", "d ln RSE / d ln N in [-0.75, -0.25] over the last half");
+        cJSON_AddStringToObject(cr, "vov", "VOV <= 0.1 (batch estimate)");
+        cJSON_AddStringToObject(cr, "vov_trend", "not (VOV(N) > 2 VOV(N/2) and VOV(N) > 0.01)");
+        cJSON_AddStringToObject(cr, "fom", "|F_k/F - 1| <= fom_tolerance over the last half, F = 1/(RSE^2 N)");
+        cJSON_AddStringToObject(cr, "batch_se", "|SE_batch/SE - 1| <= batch_se_tolerance");
+        cJSON_AddStringToObject(cr, "tail", "Pareto slope of the largest scores' pdf >= 3");
+        cJSON_AddStringToObject(cr, "source", "docs/METHOD.md section 8.5");
+    }
     add_series(j, s, r);
     cJSON_AddBoolToObject(j, "delta_zero_by_construction", polmc_scene_delta_zero(s));
     cJSON *units = cJSON_AddObjectToObject(j, "units");
@@ -562,6 +702,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         add_if_finite(x, "rel_diff_se_batch", delta_defined(o) ? o->rel_diff_batch_se : NAN);
         add_det_stokes(x, &s->det[d], o);
         cJSON_AddNumberToObject(x, "figure_of_merit", polmc_figure_of_merit(o, r->seconds));
+        if (r->checks) add_det_checks(x, &r->checks[d]);
         cJSON_AddItemToArray(dets, x);
     }
     cJSON *faces = cJSON_AddArrayToObject(j, "faces");

@@ -1,9 +1,11 @@
 /* The batch loop; see runner.h. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include "batch.h"
 #include "checkpoint.h"
+#include "checks.h"
 #include "engine_reference.h"
 #include "report.h"
 #include "runner.h"
@@ -95,7 +97,7 @@ static double time_to_target(double elapsed, double se, double target)
  * (against --target-rse), the worst SE of Δ (with --target-delta-se) and the
  * time left to whichever rule stops first (both targets, when both are set). */
 static void show_progress(const polmc_scene *s, const polmc_tally *t, const polmc_run_config *c,
-                          double elapsed)
+                          double elapsed, int failing)
 {
     double rate = elapsed > 0 ? (double)t->histories / elapsed : 0;
     double rse = polmc_worst_rse(s, t);
@@ -126,7 +128,11 @@ static void show_progress(const polmc_scene *s, const polmc_tally *t, const polm
         to_targets = fmax(to_targets, time_to_target(elapsed, dse, c->target_delta_se));
     }
     if (c->target_rse > 0 || c->target_delta_se > 0) eta = fmin(eta, to_targets);
-    if (isfinite(eta)) fprintf(stderr, ", ETA ~%.0f s", eta);
+    if (failing > 0)
+        fprintf(stderr, ", SE target met, waiting for the checks (%d detector%s fail)", failing,
+                failing == 1 ? "" : "s");
+    else if (isfinite(eta))
+        fprintf(stderr, ", ETA ~%.0f s", eta);
     fprintf(stderr, "   ");
 }
 
@@ -199,6 +205,21 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
      * sizes; the final state is always logged. */
     uint64_t next_log = 0, logged = 0;
     double elapsed = 0;
+    /* The SE targets stop a run only once the statistical checks pass
+     * (host/checks.h): an SE that looks small early is often one that has
+     * not yet met the rare large scores.  failing: detectors failing them
+     * when the targets were last met (-1: not met). */
+    int failing = -1, targets_met_failing = 0;
+    polmc_det_checks *ck_now = NULL;
+    if (c->target_rse > 0 || c->target_delta_se > 0) {
+        ck_now = malloc((size_t)(s->ndet > 0 ? s->ndet : 1) * sizeof *ck_now);
+        if (!ck_now) {
+            snprintf(err, errlen, "out of memory for %d detectors", s->ndet);
+            polmc_batches_free(&bm);
+            polmc_tally_free(&t);
+            return -1;
+        }
+    }
     while (t.histories < c->photons) {
         if (c->stop_flag && *c->stop_flag) { stopped = 1; reason = "interrupted"; break; }
         uint64_t n = batch;
@@ -221,17 +242,28 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
             logged = t.histories;
             next_log = t.histories + t.histories / 4;
         }
-        if (c->progress) show_progress(s, &t, c, elapsed);
         /* The SE is itself an estimate, noisy at small N (relative error
          * ≳ 1/sqrt(2N), worse for heavy-tailed scores): the target rules wait
-         * for POLMC_TARGET_MIN_HISTORIES before they may stop a run. */
+         * for POLMC_TARGET_MIN_HISTORIES, and for the checks, before they may
+         * stop a run. */
+        failing = -1;
         if ((c->target_rse > 0 || c->target_delta_se > 0) &&
             t.histories >= POLMC_TARGET_MIN_HISTORIES &&
             (!(c->target_rse > 0) || polmc_worst_rse(s, &t) <= c->target_rse) &&
             (!(c->target_delta_se > 0) || polmc_worst_delta_se(s, &t) <= c->target_delta_se)) {
-            reason = c->target_delta_se > 0 ? "target_delta_se" : "target_rse";
-            break;
+            failing = s->ndet;
+            if (polmc_checks_applicable(&bm)) {
+                polmc_checks_compute(s, &t, &bm, 0, ck_now);
+                failing = polmc_checks_failed(ck_now, s->ndet);
+            }
+            if (failing == 0) {
+                reason = c->target_delta_se > 0 ? "target_delta_se" : "target_rse";
+                if (c->progress) show_progress(s, &t, c, elapsed, 0);
+                break;
+            }
+            targets_met_failing = 1;
         }
+        if (c->progress) show_progress(s, &t, c, elapsed, failing);
         if (c->time_limit > 0 && elapsed >= c->time_limit) {
             reason = "time_limit";
             break;
@@ -264,9 +296,18 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
         snprintf(err, errlen, "out of memory");
         rc = -1;
     }
+    free(ck_now);
     if (rc == 0) {
         polmc_batches_finish(&bm, &t);
         polmc_results_take_batches(r, &t, &bm);
+        r->checks = malloc((size_t)(s->ndet > 0 ? s->ndet : 1) * sizeof *r->checks);
+        if (!r->checks) {
+            snprintf(err, errlen, "out of memory");
+            rc = -1;
+        } else {
+            polmc_checks_compute(s, &t, r->batches, seconds, r->checks);
+        }
+        r->target_met_checks_failed = targets_met_failing && strncmp(reason, "target", 6) != 0;
     } else {
         polmc_batches_free(&bm);
     }

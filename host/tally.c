@@ -198,6 +198,8 @@ void polmc_results_free(polmc_results *r)
 {
     free(r->det);
     r->det = NULL;
+    free(r->checks);
+    r->checks = NULL;
     if (r->batches) polmc_batches_free(r->batches);
     free(r->batches);
     r->batches = NULL;

@@ -141,6 +141,12 @@ typedef struct {
     polmc_face_result face[POLMC_NFACES];
     int nbatch;                   /* batches behind the *_batch_se, 0 if none */
     struct polmc_batches *batches;  /* owned, or NULL (host/batch.h) */
+    struct polmc_det_checks *checks;  /* [ndet], owned, or NULL: the statistical checks
+                                         (host/checks.h) */
+    /* --target-rse/--target-delta-se: the SE targets were met at some
+     * point while the statistical checks had not passed (the run then went
+     * on, and stopped by another rule if stop_reason is not a target) */
+    int target_met_checks_failed;
 } polmc_results;
 
 /* Above this |order K's part of Δ| / SE(Δ) a run with the deterministic

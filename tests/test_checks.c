@@ -1,0 +1,221 @@
+/* The statistical checks (host/checks.h, METHOD §8.5) on per-history scores
+ * drawn from distributions with known answers, fed through the tally and
+ * batch code the engines' runs use.
+ *
+ * 1. VOV: R = 300 replicates of N = 32768 iid scores in 32 batches.  For an
+ *    exponential score the true VOV is (μ4/σ⁴ − 1)/N = 8/N, for a uniform one
+ *    0.8/N; the mean of the batch estimate over the replicates must match
+ *    within 4 of its standard errors (chance failure 6e-5 each).
+ *    (Measured over 3000 replicates: the uniform's estimate is 1.3 % high,
+ *    2.9 of those SEs; over 300 that is 0.9 SE.)
+ * 2. False alarms: on those exponential runs no check may fail.  Over 5000
+ *    replicates (POLMC_TEST_CHECKS_R=5000) none did: the largest values seen
+ *    were 0.62 of the FOM bound, |RSE slope + 0.5| = 0.032 (bound 0.25) and a
+ *    VOV ratio of 2.6 at VOV ~ 2e-4 (bound: 2, above 0.01 only).  A true
+ *    rate of 1e-3 would fail this 26 % of the time, 1e-4 3 %.
+ * 3. An infinite variance (Pareto index 1.5, pdf ∝ x^−2.5): at least 90 %
+ *    of the replicates must fail some check (measured: all).
+ * 4. The tail fit: Pareto indices 1.5 and 3.5 (pdf slopes 2.5 and 4.5),
+ *    10^5 scores binned by the rule of polmc/tail_bins.h (written here from
+ *    that header's comment, not taken from an engine) above τ = 1: the mean
+ *    slope over 200 replicates within 4 SE + 1 % of the truth (the 1 %: the
+ *    fit's small-sample bias, measured +0.7 % at 4.5, from a floor chosen
+ *    by the counts themselves), the fit's own SE
+ *    within 25 % of the replicates' spread, and the tail check failing
+ *    (2.5) or passing (4.5) in ≥ 90 % of them.  A bounded score (uniform)
+ *    reports the capped slope 10.
+ * 5. The bin edges and the fit's bookkeeping, exactly.
+ * Fixed seeds. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "batch.h"
+#include "check.h"
+#include "checks.h"
+
+static uint64_t rng_state = 0x2545F4914F6CDD1Dull;
+static double uniform(void)
+{
+    uint64_t z = (rng_state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return ((double)(z >> 11) + 0.5) * 0x1p-53;
+}
+
+enum { EXPONENTIAL, UNIFORM, PARETO15, PARETO35 };
+
+static double draw(int kind)
+{
+    double u = uniform();
+    switch (kind) {
+    case EXPONENTIAL: return -log(u);
+    case UNIFORM: return u;
+    case PARETO15: return pow(u, -1 / 1.5);
+    default: return pow(u, -1 / 3.5);
+    }
+}
+
+/* The bin of x ≥ τ = 2^e by tail_bins.h's rule; -1 below τ. */
+static int tail_bin(double x, int e)
+{
+    int ex;
+    double m = frexp(x, &ex);   /* x = m·2^ex, m in [0.5, 1) */
+    int o = ex - 1 - e;         /* floor(log2 x) − e */
+    if (o < 0) return -1;
+    int j = POLMC_TAIL_SUB * o + (2 * m >= 1.5);
+    return j < POLMC_TAIL_BINS ? j : POLMC_TAIL_BINS - 1;
+}
+
+/* One run of n histories of one detector scoring draw(kind) in both totals,
+ * batched as host/runner.c does, the tail counted above τ = 1. */
+static void run(int kind, uint64_t n, polmc_tally *t, polmc_batches *b, polmc_det_checks *c,
+                const polmc_scene *s)
+{
+    polmc_tally_zero(t);
+    t->tail_exp[0] = 0;
+    polmc_batches_init(b, 1, n / 32);
+    double *x = calloc((size_t)t->nchan, sizeof *x);
+    for (uint64_t h = 0; h < n; h++) {
+        double v = draw(kind);
+        x[polmc_chan_det(0, POLMC_D_TOT_POL)] = v;
+        x[polmc_chan_det(0, POLMC_D_TOT_SCA)] = v;
+        polmc_tally_add_history(t, x);
+        int j = tail_bin(v, 0);
+        if (j >= 0) {
+            t->tail[j]++;
+            t->tail[POLMC_TAIL_BINS + j]++;
+        }
+        polmc_batches_update(b, t);
+    }
+    polmc_batches_finish(b, t);
+    polmc_checks_compute(s, t, b, 1.0, c);
+    free(x);
+}
+
+static void mean_sd(const double *v, int n, double *m, double *sd)
+{
+    double a = 0, q = 0;
+    for (int i = 0; i < n; i++) a += v[i];
+    a /= n;
+    for (int i = 0; i < n; i++) q += (v[i] - a) * (v[i] - a);
+    *m = a, *sd = sqrt(q / (n - 1));
+}
+
+static void test_vov_and_alarms(const polmc_scene *s)
+{
+    /* POLMC_TEST_CHECKS_R: more replicates, to measure the rates better */
+    const char *env = getenv("POLMC_TEST_CHECKS_R");
+    int R = env ? atoi(env) : 300;
+    if (R < 300) R = 300;
+    const uint64_t N = 32768;
+    polmc_tally t;
+    polmc_tally_init(&t, 1);
+    polmc_batches b;
+    polmc_det_checks c;
+    double *v = malloc((size_t)R * sizeof *v);
+    int kinds[2] = { EXPONENTIAL, UNIFORM };
+    double truth[2] = { 8.0 / 32768, 0.8 / 32768 };
+    for (int k = 0; k < 2; k++) {
+        int fails[POLMC_CK_N] = { 0 }, any = 0;
+        for (int r = 0; r < R; r++) {
+            run(kinds[k], N, &t, &b, &c, s);
+            v[r] = c.q[0].vov;
+            for (int i = 0; i < POLMC_CK_N; i++) fails[i] += c.q[0].status[i] == POLMC_CK_FAIL;
+            any += !c.passed;
+            polmc_batches_free(&b);
+        }
+        double m, sd;
+        mean_sd(v, R, &m, &sd);
+        printf("%s: VOV %.4g ± %.2g (truth %.4g), replicate sd %.2g; failures of %d:",
+               k ? "uniform" : "exponential", m, sd / sqrt(R), truth[k], sd, R);
+        for (int i = 0; i < POLMC_CK_N; i++) printf(" %s %d", polmc_check_names[i], fails[i]);
+        printf(", any %d\n", any);
+        CHECK(fabs(m - truth[k]) <= 4 * sd / sqrt(R), "VOV %.4g ± %.2g, truth %.4g", m, sd / sqrt(R),
+              truth[k]);
+        if (kinds[k] == EXPONENTIAL)
+            for (int i = 0; i < POLMC_CK_N; i++)
+                CHECK(fails[i] == 0, "%s failed %d of %d well-behaved runs", polmc_check_names[i],
+                      fails[i], R);
+    }
+    int failed = 0;
+    for (int r = 0; r < 100; r++) {
+        run(PARETO15, N, &t, &b, &c, s);
+        failed += !c.passed;
+        polmc_batches_free(&b);
+    }
+    free(v);
+    printf("Pareto 1.5: %d of 100 runs fail a check\n", failed);
+    CHECK(failed >= 90, "an infinite variance failed the checks in only %d of 100 runs", failed);
+    polmc_tally_free(&t);
+}
+
+static void test_tail_fit(void)
+{
+    enum { R = 200 };
+    const int n = 100000;
+    static double sl[R], se[R];
+    int kinds[2] = { PARETO15, PARETO35 };
+    double truth[2] = { 2.5, 4.5 };
+    for (int k = 0; k < 2; k++) {
+        int fail = 0;
+        for (int r = 0; r < R; r++) {
+            uint64_t c[POLMC_TAIL_BINS] = { 0 };
+            for (int i = 0; i < n; i++) c[tail_bin(draw(kinds[k]), 0)]++;
+            polmc_tail_fit f = polmc_tail_fit_counts(c);
+            sl[r] = f.slope, se[r] = f.se;
+            fail += f.slope < POLMC_CK_TAIL_MIN;
+        }
+        double m, sd, mse, sdse;
+        mean_sd(sl, R, &m, &sd);
+        mean_sd(se, R, &mse, &sdse);
+        printf("Pareto pdf slope %.1f: fitted %.4f ± %.3f, replicate sd %.3f, fit SE %.3f; "
+               "tail check fails %d of %d\n", truth[k], m, sd / sqrt(R), sd, mse, fail, R);
+        CHECK(fabs(m - truth[k]) <= 4 * sd / sqrt(R) + 0.01 * truth[k], "slope %.4f ± %.3f, truth %.1f", m, sd / sqrt(R),
+              truth[k]);
+        CHECK(fabs(mse / sd - 1) <= 0.25, "fit SE %.3f against the spread %.3f", mse, sd);
+        if (truth[k] < POLMC_CK_TAIL_MIN) CHECK(fail >= R * 9 / 10, "heavy tail passed: %d fails", fail);
+        else CHECK(fail <= R / 10, "light tail failed %d times", fail);
+    }
+    uint64_t c[POLMC_TAIL_BINS] = { 0 };
+    for (int i = 0; i < n; i++) {
+        int j = tail_bin(1 + 3 * uniform(), 0);   /* bounded: [1, 4) */
+        c[j]++;
+    }
+    polmc_tail_fit f = polmc_tail_fit_counts(c);
+    CHECK(f.slope == POLMC_CK_TAIL_CAP, "a bounded score: slope %g", f.slope);
+}
+
+static void test_bookkeeping(void)
+{
+    CHECK(polmc_tail_edge(0) == 1 && polmc_tail_edge(1) == 1.5 && polmc_tail_edge(2) == 2 &&
+              polmc_tail_edge(3) == 3 && polmc_tail_edge(63) == 1.5 * 0x1p31,
+          "tail edges");
+    CHECK(tail_bin(1, 0) == 0 && tail_bin(nextafter(1.5, 0), 0) == 0 && tail_bin(1.5, 0) == 1 &&
+              tail_bin(nextafter(1, 0), 0) == -1 && tail_bin(0x1p40, 0) == POLMC_TAIL_BINS - 1 &&
+              tail_bin(4, 1) == 2,
+          "the test's own binning");
+    uint64_t c[POLMC_TAIL_BINS] = { 0 };
+    c[5] = 24;
+    polmc_tail_fit f = polmc_tail_fit_counts(c);
+    CHECK(f.n == 0 && isnan(f.slope), "24 scores: n/a (n %llu)", (unsigned long long)f.n);
+    c[3] = 1000, c[7] = 150, c[9] = 100;
+    f = polmc_tail_fit_counts(c);
+    /* from the top: 100 (bin 9), 250 (bin 7): the fit starts at bin 7 */
+    CHECK(f.floor_bin == 7 && f.n == 250, "floor bin %d, n %llu", f.floor_bin, (unsigned long long)f.n);
+}
+
+int main(void)
+{
+    polmc_scene s;
+    memset(&s, 0, sizeof s);
+    polmc_detector det;
+    memset(&det, 0, sizeof det);
+    s.size[0] = s.size[1] = s.size[2] = 1;
+    det.pos[0] = det.pos[1] = det.pos[2] = 0.5;
+    s.ndet = 1, s.det = &det, s.source.flux = 1;
+    test_bookkeeping();
+    test_tail_fit();
+    test_vov_and_alarms(&s);
+    return check_finish("test_checks");
+}
