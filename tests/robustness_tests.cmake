@@ -67,3 +67,9 @@ add_test(NAME fuzz_scene_replay
 add_test(NAME readme_commands
   COMMAND bash ${POLMC_CLI}/readme_commands.sh $<TARGET_FILE:polmc> ${CMAKE_SOURCE_DIR})
 set_tests_properties(readme_commands PROPERTIES TIMEOUT 300)
+
+# The statistical checks (issue 13): the paper room passes, a detector 1e-4 m
+# from a wall fails without the remedy and passes with it, --target-rse waits
+# for the checks
+add_test(NAME cli_checks COMMAND bash ${POLMC_CLI}/checks.sh $<TARGET_FILE:polmc>)
+set_tests_properties(cli_checks PROPERTIES TIMEOUT 300)
