@@ -765,7 +765,7 @@ static int csv_num(char *b, size_t n, const char *fmt, double v)
     return isfinite(v) ? snprintf(b, n, fmt, v) : snprintf(b, n, "%s", "");
 }
 
-/* The polarization columns at the end of a detector row, and its newline. */
+/* The polarization columns near the end of a detector row. */
 static size_t csv_stokes(char *b, size_t n, const polmc_det_result *o)
 {
     double v[10] = { o->S_Q.mean, o->S_Q.se, o->S_U.mean, o->S_U.se, o->S_V.mean, o->S_V.se,
@@ -773,8 +773,28 @@ static size_t csv_stokes(char *b, size_t n, const polmc_det_result *o)
     size_t len = 0;
     for (int i = 0; i < 10 && len < n; i++) {
         len += (size_t)csv_num(b + len, n - len, i % 2 ? "%.4g" : "%.10g", v[i]);
-        if (len < n) len += (size_t)snprintf(b + len, n - len, i < 9 ? "," : "\n");
+        if (len < n) len += (size_t)snprintf(b + len, n - len, ",");
     }
+    return len;
+}
+
+/* The checks column: ok, n/a, or FAIL: and the failed checks' names joined
+ * by ';' (no comma, no quoting needed); empty without checks.  Ends the row. */
+static size_t csv_checks(char *b, size_t n, const polmc_det_checks *c)
+{
+    size_t len = 0;
+    if (c) {
+        int applied = 0, failed = 0;
+        for (int k = 0; k < POLMC_CK_N; k++) {
+            int st0 = c->q[0].status[k], st1 = c->q[1].status[k];
+            applied += st0 != POLMC_CK_NA || st1 != POLMC_CK_NA;
+            if ((st0 == POLMC_CK_FAIL || st1 == POLMC_CK_FAIL) && len < n)
+                len += (size_t)snprintf(b + len, n - len, "%s%s", failed++ ? ";" : "FAIL:",
+                                        polmc_check_names[k]);
+        }
+        if (!failed && len < n) len += (size_t)snprintf(b + len, n - len, applied ? "ok" : "n/a");
+    }
+    if (len < n) len += (size_t)snprintf(b + len, n - len, "\n");
     return len;
 }
 
@@ -787,7 +807,7 @@ char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
     len += (size_t)snprintf(buf + len, cap - len,
                             "detector,x,y,z,nx,ny,nz,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se,"
                             "E_direct,E_direct_se,E_images,E_images_se,E_diffuse,E_diffuse_se,"
-                            "S_Q,S_Q_se,S_U,S_U_se,S_V,S_V_se,dop,dop_se,aop_deg,aop_deg_se\n");
+                            "S_Q,S_Q_se,S_U,S_U_se,S_V,S_V_se,dop,dop_se,aop_deg,aop_deg_se,checks\n");
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];
         const double *p = s->det[d].pos, *nv = s->det[d].normal;
@@ -803,6 +823,7 @@ char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
                                 o->direct.se, o->images_pol.mean, o->images_pol.se,
                                 o->diffuse_pol.mean, o->diffuse_pol.se);
         len += csv_stokes(buf + len, cap - len, o);
+        len += csv_checks(buf + len, cap - len, r->checks ? &r->checks[d] : NULL);
     }
     return buf;
 }
