@@ -28,6 +28,8 @@ include(opencl_tests.cmake)
 include(robustness_tests.cmake)
 # Validation: analog estimator, stiff and extreme cases
 include(validation_tests.cmake)
+# Validation: do the reported standard errors cover the truth as often as they should
+include(coverage_tests.cmake)
 # Scale-out: checkpoints, several devices, MPI ranks (bitwise)
 include(scale_tests.cmake)
 # The repository explains itself: docs/METHOD.md exists with §1–§10, and no
