@@ -106,6 +106,7 @@ for c in $CASES; do
     fi
     for size in small large; do
         if [ $size = small ]; then n=$N_SMALL; m=$RUNS_SMALL; base=100000; else n=$N_LARGE; m=$RUNS_LARGE; base=200000; fi
+        [ "$m" -gt 0 ] || continue
         echo "coverage.sh: $c: $m runs of $n histories" >&2
         mkdir -p "$tmp/$c/$size"
         for ((i = 1; i <= m; i++)); do

@@ -28,7 +28,7 @@
 #  * s, the sample SD of z, in the band of its sampling distribution for a
 #    normal z: (M − 1)s² ~ χ²(M − 1), quantiles at α/2 and 1 − α/2 by
 #    Wilson–Hilferty, χ²_p(ν) ≈ ν(1 − 2/(9ν) + z_p·sqrt(2/(9ν)))³,
-#    z_{1−α/2} = 4.4172.  M = 100: s ∈ [0.700, 1.327].
+#    z_{1−α/2} = 4.4172.  M = 100: s ∈ [0.700, 1.326].
 #
 # The chance of any failure is ≤ 12·α = 1.2·10⁻⁴ by the union bound, which
 # holds whatever the correlations between the detectors and quantities of
@@ -39,10 +39,12 @@
 #    SE's ratio to the true one at these two detectors.  bench/coverage.sh
 #    measured this case with 300 runs of N = 1000 (README, "Are the error
 #    bars right?"): within 2 SE 0.950–0.977, SD of z 0.94–1.00, excess
-#    kurtosis κ ≤ 0.54.  Excess kurtosis widens the SD's sampling
-#    distribution, Var(s²) ≈ (2 + κ)/(M − 1): at κ = 0.6 the SD band's α is
-#    ≈ 1.1·10⁻⁴ (z_{α/2} 4.42 → 4.42·sqrt(2/2.6) = 3.87), so the test's
-#    chance failure rate is ≤ 6·(10⁻⁵ + 1.1·10⁻⁴) ≈ 7·10⁻⁴ at worst.
+#    kurtosis κ ≤ 0.54; this test's own 100 runs show κ ≤ 0.9 (Δ; an
+#    estimate from 100 runs is itself uncertain by ±0.5).  Excess kurtosis
+#    widens the SD's sampling distribution, Var(s²) ≈ (2 + κ)/(M − 1): at
+#    κ = 1 the SD band's α is ≈ 3·10⁻⁴ (z_{α/2} 4.42 → 4.42·sqrt(2/3) =
+#    3.61), so the test's chance failure rate is ≤ 6·(10⁻⁵ + 3·10⁻⁴) ≈
+#    2·10⁻³ at worst.
 #  * Runs independent: every run has its own seed (its own Philox key).  The
 #    common truth makes the z of different runs correlated, by
 #    ρ = se_truth²/(se² + se_truth²) ≈ 1/101: it changes the count k's
@@ -50,9 +52,12 @@
 #    negligible against the bands.
 #
 # It can fail: `check DIR 0.7` (the short runs' SEs understated by 30 %) must
-# fail (SD of z ≈ 1.43 > 1.327; k ≈ 84, at the band's edge): the CTest
-# coverage_calibration_se_x0.7 (WILL_FAIL).  An SE overstated by 40 %
-# (`check DIR 1.4`: SD ≈ 0.71) is at the edge of what 100 runs can see.
+# fail (SD of z ≈ 1.43 > 1.326; k ≈ 84, at the band's edge): the CTest
+# coverage_calibration_se_x0.7 (WILL_FAIL).  Measured with the seeds above:
+# SEs × 1: SD of z 1.005–1.084, 92–97 runs within 2 SE, pass; × 0.7: SD
+# 1.43–1.54, 80–86 within 2 SE, all 6 pairs fail; × 0.8: Δ at x0.3 fails
+# (SD 1.351); × 1.25 and × 1.4 pass (SD ≥ 0.72): an SE overstated by 40 %
+# is at the edge of what 100 runs can see (the band's lower end is 0.700).
 # Exit 0 pass, 1 fail, 2 usage or missing tool, 77 no OpenCL device.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
