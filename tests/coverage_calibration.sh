@@ -58,7 +58,7 @@
 # 1.43–1.54, 80–86 within 2 SE, all 6 pairs fail; × 0.8: Δ at x0.3 fails
 # (SD 1.351); × 1.25 and × 1.4 pass (SD ≥ 0.72): an SE overstated by 40 %
 # is at the edge of what 100 runs can see (the band's lower end is 0.700).
-# Exit 0 pass, 1 fail, 2 usage or missing tool, 77 no OpenCL device.
+# Exit 0 pass, 1 fail, 2 usage or missing tool, 77 no OpenCL device (check: no runs).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 stats=$here/../bench/coverage_stats.awk
@@ -78,6 +78,7 @@ extract() {
 
 runs() {  # POLMC DIR
     local polmc=$1 dir=$2 i rc
+    rm -rf "$dir"
     mkdir -p "$dir/json"
     "$polmc" scene | jq '.detectors |= map(select(.name == "x0.3" or .name == "x0.5"))' > "$dir/scene.json"
     rc=0
@@ -88,13 +89,15 @@ runs() {  # POLMC DIR
     for ((i = 1; i <= M; i++)); do
         "$polmc" run "$dir/scene.json" --quiet --seed $((300000 + i)) --photons $N --json "$dir/json/$i.json"
     done
-    extract paper_a0.6 "$dir/json"/[0-9]*.json > "$dir/runs.csv"
+    extract paper_a0.6 "$dir/json"/[0-9]*.json > "$dir/runs.csv.tmp"
+    mv "$dir/runs.csv.tmp" "$dir/runs.csv"
     rm -rf "$dir/json"
 }
 
 check() {  # DIR SCALE
     local dir=$1 scale=$2
-    [ -f "$dir/runs.csv" ] && [ -f "$dir/truth.csv" ] || { echo "coverage_calibration.sh: no runs in $dir" >&2; exit 1; }
+    # no runs: `all` was skipped (no OpenCL device) or failed; skip (77), do not pass
+    [ -f "$dir/runs.csv" ] && [ -f "$dir/truth.csv" ] || { echo "coverage_calibration.sh: no runs in $dir: skipped" >&2; exit 77; }
     awk -F, -v se_scale="$scale" -f "$stats" "$dir/truth.csv" "$dir/runs.csv" > "$dir/coverage_$scale.csv"
     awk -F, -v M=$M -v alpha=1e-5 -v zq=4.4172 -v scale="$scale" '
         BEGIN {

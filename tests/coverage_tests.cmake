@@ -15,5 +15,6 @@ set_tests_properties(coverage_calibration PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT
   FIXTURES_SETUP coverage_runs)
 # the same runs with their SEs multiplied by 0.7 (understated by 30 %): must fail
 add_test(NAME coverage_calibration_se_x0.7 COMMAND bash ${_cov} check ${_cov_dir} 0.7)
-set_tests_properties(coverage_calibration_se_x0.7 PROPERTIES WILL_FAIL TRUE TIMEOUT 60
+# (skipped, not passed, when there are no runs: SKIP_RETURN_CODE wins over WILL_FAIL)
+set_tests_properties(coverage_calibration_se_x0.7 PROPERTIES WILL_FAIL TRUE SKIP_RETURN_CODE 77 TIMEOUT 60
   FIXTURES_REQUIRED coverage_runs)
