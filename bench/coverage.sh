@@ -17,7 +17,9 @@
 #   near_wall_eps0, near_wall_eps0.02   the paper's room at a = 0.6 with one
 #       floor detector 10⁻⁴ m from the wall x = 0, (1e-4, 0.5, 0) facing up
 #       (bench/near_wall.sh's wall_0.0001), with the ordinary local estimate
-#       and with the remedy estimator.near_wall_radius = 0.02.  The truth of
+#       and with the remedy estimator.near_wall_radius = 0.02 (10⁻⁴ m from
+#       the face it sees: a floor detector facing up at 10⁻⁴ m above the
+#       floor would not see the floor at all, cos_d < 0).  The truth of
 #       BOTH is the long run of the remedied estimator: the ordinary
 #       estimator's own long run misses the collisions within a few 10⁻⁴ m of
 #       the detector's foot, from which the wall's light is scored, just as the
@@ -35,7 +37,8 @@
 # Writes $OUT/coverage.csv (bench/coverage_stats.awk's columns, then
 # cpu,cores,load_average,date) and keeps the runs' values in
 # $OUT/coverage_runs/ (runs.csv, truth.csv, truth_ordinary.csv).  Needs jq
-# and awk.  About 15 min on a loaded 2-core machine (README).
+# and awk.  474 s on this project's 2-core machine at load 0.6–3 (README,
+# "Are the error bars right? Coverage").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${1:-build}

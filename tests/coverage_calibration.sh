@@ -97,7 +97,9 @@ runs() {  # POLMC DIR
 check() {  # DIR SCALE
     local dir=$1 scale=$2
     # no runs: `all` was skipped (no OpenCL device) or failed; skip (77), do not pass
-    [ -f "$dir/runs.csv" ] && [ -f "$dir/truth.csv" ] || { echo "coverage_calibration.sh: no runs in $dir: skipped" >&2; exit 77; }
+    if [ ! -f "$dir/runs.csv" ] || [ ! -f "$dir/truth.csv" ]; then
+        echo "coverage_calibration.sh: no runs in $dir: skipped" >&2; exit 77
+    fi
     awk -F, -v se_scale="$scale" -f "$stats" "$dir/truth.csv" "$dir/runs.csv" > "$dir/coverage_$scale.csv"
     awk -F, -v M=$M -v alpha=1e-5 -v zq=4.4172 -v scale="$scale" '
         BEGIN {
