@@ -13,6 +13,10 @@ add_test(NAME coverage_stats_known COMMAND bash ${_cov} selftest)
 add_test(NAME coverage_calibration COMMAND bash ${_cov} all $<TARGET_FILE:polmc> ${_cov_dir})
 set_tests_properties(coverage_calibration PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
   FIXTURES_SETUP coverage_runs)
+# 101 polmc processes: under ASan each starts PoCL slowly (not measured yet)
+if(POLMC_SANITIZE)
+  set_tests_properties(coverage_calibration PROPERTIES TIMEOUT 900)
+endif()
 # the same runs with their SEs multiplied by 0.7 (understated by 30 %): must fail
 add_test(NAME coverage_calibration_se_x0.7 COMMAND bash ${_cov} check ${_cov_dir} 0.7)
 # (skipped, not passed, when there are no runs: SKIP_RETURN_CODE wins over WILL_FAIL)
