@@ -25,8 +25,13 @@
  *              |SE_batch/SE − 1| ≤ 5/√(2(B−1)), five of the ratio's standard
  *              deviations for iid scores of finite variance
  *   tail       the pdf of the largest scores falls faster than x⁻³ (so the
- *              variance exists): the slope s of a Pareto fit to the ~200
- *              largest scores, pdf ∝ x^−s, is ≥ 3 (10: no tail to speak of) */
+ *              variance exists): the slope s of a Pareto fit to the ~25
+ *              largest scores, pdf ∝ x^−s, is ≥ 3 (10: no tail to speak of).
+ *              MCNP fits its 201 largest; near a face with the bounded
+ *              estimate the largest scores form clusters (the near regions'
+ *              average kernel times the weights ρ^n) far above the bulk, and
+ *              a fit reaching below a cluster reads gap-then-cluster as a
+ *              shallow tail: the top 25 see the cluster's own steep end. */
 #ifndef POLMC_CHECKS_H
 #define POLMC_CHECKS_H
 
@@ -54,8 +59,8 @@ enum { POLMC_CK_NA = -1, POLMC_CK_FAIL = 0, POLMC_CK_PASS = 1 };
 #define POLMC_CK_VOV_TREND_FLOOR 0.01
 #define POLMC_CK_TAIL_MIN 3.0
 #define POLMC_CK_TAIL_CAP 10.0      /* the slope reported when the fit finds no tail */
-#define POLMC_CK_TAIL_FIT 200       /* histories the tail fit aims at (MCNP: 201) */
-#define POLMC_CK_TAIL_FEWEST 25     /* fewer in the fit and the slope is n/a */
+#define POLMC_CK_TAIL_FIT 25        /* histories the tail fit aims at (MCNP: 201) */
+#define POLMC_CK_TAIL_FEWEST 25     /* fewer above the threshold and the slope is n/a */
 /* A failing detector this close to a face, without estimator.near_wall_radius,
  * is said to be failing because of the wall (README "Near walls"). */
 #define POLMC_CK_NEAR_WALL 0.01

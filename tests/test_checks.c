@@ -13,17 +13,19 @@
  *    were 0.62 of the FOM bound, |RSE slope + 0.5| = 0.032 (bound 0.25) and a
  *    VOV ratio of 2.6 at VOV ~ 2e-4 (bound: 2, above 0.01 only).  A true
  *    rate of 1e-3 would fail this 26 % of the time, 1e-4 3 %.
- * 3. An infinite variance (Pareto index 1.5, pdf ∝ x^−2.5): at least 90 %
- *    of the replicates must fail some check (measured: all).
+ * 3. An infinite variance (Pareto index 1.5, pdf ∝ x^−2.5): at least 85 %
+ *    of the replicates must fail some check (measured: 94 %, 3.8 binomial
+ *    SDs above 85 %).
  * 4. The tail fit: Pareto indices 1.5 and 3.5 (pdf slopes 2.5 and 4.5),
  *    10^5 scores binned by the rule of polmc/tail_bins.h (written here from
  *    that header's comment, not taken from an engine) above τ = 1: the mean
- *    slope over 200 replicates within 4 SE + 1 % of the truth (the 1 %: the
- *    fit's small-sample bias, measured +0.7 % at 4.5, from a floor chosen
- *    by the counts themselves), the fit's own SE
- *    within 25 % of the replicates' spread, and the tail check failing
- *    (2.5) or passing (4.5) in ≥ 90 % of them.  A bounded score (uniform)
- *    reports the capped slope 10.
+ *    slope of the ~25 largest scores over 200 replicates within 4 SE + 3 %
+ *    of the truth (the 3 %: the fit's small-sample bias, measured +1.6 % at
+ *    4.5 and +2.2 % at 2.5, from a floor chosen by the counts themselves),
+ *    the fit's own SE within 25 % of the replicates' spread, and the tail
+ *    check failing for 2.5 in ≥ 85 % of them (measured 94 %: 5 binomial SDs
+ *    above 85 %) and passing for 4.5 in ≥ 90 % (measured 100 %).  A bounded
+ *    score (uniform) reports the capped slope 10.
  * 5. The bin edges and the fit's bookkeeping, exactly.
  * Fixed seeds. */
 #include <math.h>
@@ -146,7 +148,7 @@ static void test_vov_and_alarms(const polmc_scene *s)
     }
     free(v);
     printf("Pareto 1.5: %d of 100 runs fail a check\n", failed);
-    CHECK(failed >= 90, "an infinite variance failed the checks in only %d of 100 runs", failed);
+    CHECK(failed >= 85, "an infinite variance failed the checks in only %d of 100 runs", failed);
     polmc_tally_free(&t);
 }
 
@@ -171,10 +173,10 @@ static void test_tail_fit(void)
         mean_sd(se, R, &mse, &sdse);
         printf("Pareto pdf slope %.1f: fitted %.4f ± %.3f, replicate sd %.3f, fit SE %.3f; "
                "tail check fails %d of %d\n", truth[k], m, sd / sqrt(R), sd, mse, fail, R);
-        CHECK(fabs(m - truth[k]) <= 4 * sd / sqrt(R) + 0.01 * truth[k], "slope %.4f ± %.3f, truth %.1f", m, sd / sqrt(R),
+        CHECK(fabs(m - truth[k]) <= 4 * sd / sqrt(R) + 0.03 * truth[k], "slope %.4f ± %.3f, truth %.1f", m, sd / sqrt(R),
               truth[k]);
         CHECK(fabs(mse / sd - 1) <= 0.25, "fit SE %.3f against the spread %.3f", mse, sd);
-        if (truth[k] < POLMC_CK_TAIL_MIN) CHECK(fail >= R * 9 / 10, "heavy tail passed: %d fails", fail);
+        if (truth[k] < POLMC_CK_TAIL_MIN) CHECK(fail >= R * 85 / 100, "heavy tail passed: %d fails", fail);
         else CHECK(fail <= R / 10, "light tail failed %d times", fail);
     }
     uint64_t c[POLMC_TAIL_BINS] = { 0 };
@@ -199,10 +201,10 @@ static void test_bookkeeping(void)
     c[5] = 24;
     polmc_tail_fit f = polmc_tail_fit_counts(c);
     CHECK(f.n == 0 && isnan(f.slope), "24 scores: n/a (n %llu)", (unsigned long long)f.n);
-    c[3] = 1000, c[7] = 150, c[9] = 100;
+    c[3] = 1000, c[7] = 20, c[9] = 10;
     f = polmc_tail_fit_counts(c);
-    /* from the top: 100 (bin 9), 250 (bin 7): the fit starts at bin 7 */
-    CHECK(f.floor_bin == 7 && f.n == 250, "floor bin %d, n %llu", f.floor_bin, (unsigned long long)f.n);
+    /* from the top: 10 (bin 9), 30 (bin 7) ≥ POLMC_CK_TAIL_FIT: the fit starts at bin 7 */
+    CHECK(f.floor_bin == 7 && f.n == 30, "floor bin %d, n %llu", f.floor_bin, (unsigned long long)f.n);
 }
 
 int main(void)
