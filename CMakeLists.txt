@@ -34,6 +34,7 @@ add_library(polmc_core STATIC
   host/scene.c
   host/scene_json.c
   host/tally.c
+  host/tail.c
   host/batch.c
   host/grid.c
   host/mueller.c

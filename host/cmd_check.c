@@ -26,6 +26,7 @@
 #include "image_tail.h"
 #include "runner.h"
 #include "scene_json.h"
+#include "tail.h"
 
 enum { CHECK_OK = 0, CHECK_DISAGREE = 1, CHECK_INPUT = 2, CHECK_DEVICE = 3 };
 
@@ -239,6 +240,8 @@ int polmc_cmd_check(int argc, char **argv)
         rc = CHECK_DISAGREE;
         goto done;
     }
+    polmc_tail_thresholds(&s, tr.tail_exp);   /* the tail counts (METHOD §8.4) */
+    polmc_tail_thresholds(&s, tc.tail_exp);
     double t0 = polmc_now();
     if (polmc_reference_run(&s, seed, 0, photons, &tr) != 0) {
         fprintf(stderr, "polmc check: reference engine: out of memory\n");

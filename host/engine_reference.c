@@ -335,7 +335,7 @@ int polmc_reference_run(const polmc_scene *s, uint64_t seed, uint64_t first, uin
     }
     for (uint64_t i = 0; i < count; i++) {
         t->truncated += (uint64_t)history(s, tail, seed, first + i, x, NULL, NULL);
-        polmc_tally_add_history(t, x);
+        polmc_tally_add_history(t, x, s->source.flux);
     }
     free(tail);
     free(x);

@@ -6,9 +6,13 @@
 #include "engine_reference.h"
 #include "engine_reference_exact.h"
 #include "exact_sum.h"
+#include "tail.h"
 
 #define D POLMC_XSUM_DIGITS
 #define HEAD 4   /* state words before the accumulators: histories, truncated (2 digits each) */
+/* After the accumulators: the tail counts (METHOD §8.4), tally.h's layout,
+ * 2 digits each (polmc_digits_from_u64), so that they add like the rest. */
+#define TAIL_COUNTS(ndet) ((size_t)(ndet) * POLMC_TAIL_ROWS * POLMC_TAIL_BINS)
 
 /* The 67 digits of an accumulator span 536 bytes, and a history adds to
  * thousands of them when there are many detectors: that walk through
@@ -23,6 +27,8 @@ struct polmc_xref {
     int64_t *acc;         /* [nacc][D] */
     polmc_xwin *win;      /* [nacc] */
     uint64_t histories, truncated;
+    int *tail_exp;        /* [ndet] the thresholds' exponents (polmc_tail_thresholds) */
+    uint64_t *tail;       /* [TAIL_COUNTS] */
     uint64_t since_norm;  /* additions to any one accumulator since it was normalised */
     uint64_t bad_index;   /* the history whose score was not finite */
 };
@@ -53,11 +59,14 @@ polmc_xref *polmc_xref_create(const polmc_scene *s)
     r->nacc = 2 * (size_t)r->nchan + (size_t)r->ndet;
     r->acc = calloc(r->nacc * D, sizeof *r->acc);
     r->win = calloc(r->nacc, sizeof *r->win);
-    if (!r->acc || !r->win) {
+    r->tail_exp = calloc((size_t)(r->ndet > 0 ? r->ndet : 1), sizeof *r->tail_exp);
+    r->tail = calloc(TAIL_COUNTS(r->ndet) + 1, sizeof *r->tail);
+    if (!r->acc || !r->win || !r->tail_exp || !r->tail) {
         polmc_xref_free(r);
         return NULL;
     }
     for (size_t i = 0; i < r->nacc; i++) polmc_xwin_init(&r->win[i]);
+    polmc_tail_thresholds(s, r->tail_exp);
     return r;
 }
 
@@ -66,6 +75,8 @@ void polmc_xref_free(polmc_xref *r)
     if (!r) return;
     free(r->acc);
     free(r->win);
+    free(r->tail_exp);
+    free(r->tail);
     free(r);
 }
 
@@ -92,6 +103,13 @@ static int add_history(void *ctx, uint64_t index, const double *x, int capped)
         double q = dd * dd;
         if (q != 0) add_value(r, 2 * (size_t)r->nchan + (size_t)d, q);
     }
+    /* the tail of the totals per unit source flux (the history ran with w0 = Φ) */
+    for (int d = 0; d < r->ndet; d++)
+        for (int row = 0; row < POLMC_TAIL_ROWS; row++) {
+            int c = polmc_chan_det(d, row == 0 ? POLMC_D_TOT_POL : POLMC_D_TOT_SCA);
+            int j = polmc_tail_bin(x[c] / r->s->source.flux, r->tail_exp[d]);
+            if (j >= 0) r->tail[((size_t)d * POLMC_TAIL_ROWS + (size_t)row) * POLMC_TAIL_BINS + (size_t)j]++;
+        }
     r->histories++;
     r->truncated += (uint64_t)capped;
     r->since_norm++;
@@ -123,12 +141,15 @@ static void x_save(void *ctx, int64_t *w)
     polmc_digits_from_u64(r->histories, w);
     polmc_digits_from_u64(r->truncated, w + 2);
     memcpy(w + HEAD, r->acc, r->nacc * D * sizeof *w);
+    int64_t *wt = w + HEAD + r->nacc * D;
+    for (size_t i = 0; i < TAIL_COUNTS(r->ndet); i++) polmc_digits_from_u64(r->tail[i], wt + 2 * i);
 }
 
 static void x_clear(void *ctx)
 {
     polmc_xref *r = ctx;
     memset(r->acc, 0, r->nacc * D * sizeof *r->acc);
+    memset(r->tail, 0, TAIL_COUNTS(r->ndet) * sizeof *r->tail);
     for (size_t i = 0; i < r->nacc; i++) polmc_xwin_init(&r->win[i]);
     r->histories = r->truncated = r->since_norm = 0;
 }
@@ -142,6 +163,12 @@ static int x_add(void *ctx, const int64_t *w, char *err, size_t errlen)
     r->truncated += polmc_digits_to_u64(w + 2);
     polmc_digits_add(r->acc, w + HEAD, r->nacc * D);
     normalize_all(r);
+    const int64_t *wt = w + HEAD + r->nacc * D;
+    for (size_t i = 0; i < TAIL_COUNTS(r->ndet); i++) {
+        int64_t c[2] = { wt[2 * i], wt[2 * i + 1] };   /* a sum of states: normalise first */
+        polmc_digits_normalize(c, 2);
+        r->tail[i] += polmc_digits_to_u64(c);
+    }
     return 0;
 }
 
@@ -159,6 +186,8 @@ static int x_fill(void *ctx, polmc_tally *t, char *err, size_t errlen)
     }
     for (int d = 0; d < r->ndet; d++)
         t->cross[d] = polmc_digits_value(acc_at(r, 2 * (size_t)r->nchan + (size_t)d), D, -1074);
+    memcpy(t->tail, r->tail, TAIL_COUNTS(r->ndet) * sizeof *t->tail);
+    memcpy(t->tail_exp, r->tail_exp, (size_t)r->ndet * sizeof *t->tail_exp);
     t->histories = r->histories;
     t->truncated = r->truncated;
     return 0;
@@ -169,10 +198,16 @@ polmc_xengine polmc_xref_engine(polmc_xref *r)
     polmc_xengine x;
     memset(&x, 0, sizeof x);
     x.ctx = r;
-    x.words = HEAD + r->nacc * D;
+    x.words = HEAD + r->nacc * D + 2 * TAIL_COUNTS(r->ndet);
     uint64_t h = polmc_fnv1a64(POLMC_FNV1A64_INIT, "reference/xsum", 14);
     int dims[3] = { D, r->ndet, r->nchan };
-    x.signature = polmc_fnv1a64(h, dims, sizeof dims);
+    h = polmc_fnv1a64(h, dims, sizeof dims);
+    /* the tail counts: their layout and thresholds (counts above other
+     * thresholds must never be added to these) */
+    int tdims[3] = { POLMC_TAIL_ROWS, POLMC_TAIL_BINS, POLMC_TAIL_SUB };
+    h = polmc_fnv1a64(h, "tail", 4);
+    h = polmc_fnv1a64(h, tdims, sizeof tdims);
+    x.signature = polmc_fnv1a64(h, r->tail_exp, (size_t)r->ndet * sizeof *r->tail_exp);
     x.accumulate = x_accumulate;
     x.save = x_save;
     x.clear = x_clear;

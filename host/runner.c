@@ -7,6 +7,7 @@
 #include "engine_reference.h"
 #include "report.h"
 #include "runner.h"
+#include "tail.h"
 
 double polmc_now(void)
 {
@@ -167,6 +168,7 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
         snprintf(err, errlen, "out of memory for %d detectors", s->ndet);
         return -1;
     }
+    polmc_tail_thresholds(s, t.tail_exp);   /* the tail counts (METHOD §8.4) */
     /* With a stopping rule the count is only an upper bound: batches sized
      * from it (--photons 1e12 --time-limit 60) would leave one batch. */
     int ruled = c->time_limit > 0 || c->target_rse > 0 || c->target_delta_se > 0;

@@ -5,6 +5,7 @@
 #include "polmc/tally.h"
 #include "batch.h"
 #include "stokes.h"
+#include "tail.h"
 
 int polmc_tally_init(polmc_tally *t, int ndet)
 {
@@ -58,7 +59,7 @@ void polmc_tally_add(polmc_tally *t, const polmc_tally *o)
     for (size_t i = 0; i < (size_t)t->ndet * POLMC_TAIL_ROWS * POLMC_TAIL_BINS; i++) t->tail[i] += o->tail[i];
 }
 
-void polmc_tally_add_history(polmc_tally *t, const double *x)
+void polmc_tally_add_history(polmc_tally *t, const double *x, double flux)
 {
     t->histories++;
     for (int c = 0; c < t->nchan; c++) {
@@ -70,6 +71,13 @@ void polmc_tally_add_history(polmc_tally *t, const double *x)
         double dd = x[polmc_chan_det(d, POLMC_D_TOT_POL)] - x[polmc_chan_det(d, POLMC_D_TOT_SCA)];
         t->cross[d] += dd * dd;
     }
+    /* the high-score tail (METHOD §8.4) of the totals per unit source flux */
+    for (int d = 0; d < t->ndet; d++)
+        for (int row = 0; row < POLMC_TAIL_ROWS; row++) {
+            int c = polmc_chan_det(d, row == 0 ? POLMC_D_TOT_POL : POLMC_D_TOT_SCA);
+            int j = polmc_tail_bin(x[c] / flux, t->tail_exp[d]);
+            if (j >= 0) t->tail[((size_t)d * POLMC_TAIL_ROWS + (size_t)row) * POLMC_TAIL_BINS + (size_t)j]++;
+        }
 }
 
 /* The sample variance of the mean, (<x²> - <x>²)/N, clamped at 0 against

@@ -185,7 +185,7 @@ static void reference_watched(const polmc_scene *s, uint64_t seed, uint64_t n, p
         w->prev_face = -1;
         t->truncated += (uint64_t)polmc_reference_history_hook(s, seed, h, x, watch_hit, w);
         nonfinite += !all_finite(x, nchan);
-        polmc_tally_add_history(t, x);
+        polmc_tally_add_history(t, x, s->source.flux);
     }
     CHECK(nonfinite == 0, "%s: %llu reference histories with non-finite scores", label,
           (unsigned long long)nonfinite);

@@ -48,7 +48,7 @@ static void run_schedule(polmc_batches *b, polmc_tally *t, uint64_t n, uint64_t 
         for (uint64_t k = 0; k < len; k++) {
             x[0] = (double)t->histories;
             x[1] = 1;
-            polmc_tally_add_history(t, x);
+            polmc_tally_add_history(t, x, 1.0);
         }
         polmc_batches_update(b, t);
     }
@@ -111,7 +111,7 @@ static void test_formula(void)
         for (int i = 0; i < m; i++) {
             x[0] = -log(1 - uniform());
             s += x[0];
-            polmc_tally_add_history(&t, x);
+            polmc_tally_add_history(&t, x, 1.0);
         }
         bm[k] = s / m;
         polmc_batches_update(&b, &t);
@@ -155,7 +155,7 @@ static void test_calibration(void)
         for (uint64_t h = 0; h < N; h++) {
             x[0] = -log(1 - uniform());
             x[1] = x[0] + uniform();
-            polmc_tally_add_history(&t, x);
+            polmc_tally_add_history(&t, x, 1.0);
             polmc_batches_update(&b, &t);
         }
         double se[2] = { polmc_batches_channel_se(&b, t.sum, N, 0),

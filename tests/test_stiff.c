@@ -161,7 +161,7 @@ static void case_grazing(void)
         tr.truncated += (uint64_t)polmc_reference_history_hook(&s, seed, found[i], x, watch_hit, &w2);
         CHECK(all_finite(x, polmc_nchan(s.ndet)), "grazing history %llu: non-finite scores",
               (unsigned long long)found[i]);
-        polmc_tally_add_history(&tr, x);
+        polmc_tally_add_history(&tr, x, s.source.flux);
     }
     CHECK(w2.escapes == 0 && w2.unphysical == 0, "grazing histories: %s", w2.first);
     if (have_device()) {

@@ -89,8 +89,9 @@ void polmc_tally_zero(polmc_tally *t);
 void polmc_tally_free(polmc_tally *t);
 /* t += o (same layout). */
 void polmc_tally_add(polmc_tally *t, const polmc_tally *o);
-/* Adds one history's scores x[nchan]. */
-void polmc_tally_add_history(polmc_tally *t, const double *x);
+/* Adds one history's scores x[nchan], traced with source flux Φ = flux:
+ * the tail counts (polmc/tail_bins.h) bin x_tot/Φ above 2^tail_exp[d]. */
+void polmc_tally_add_history(polmc_tally *t, const double *x, double flux);
 
 typedef struct { double mean, se; } polmc_estimate;
 
