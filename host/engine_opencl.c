@@ -66,6 +66,7 @@
 #include "exact_sum.h"
 #include "image_tail.h"
 #include "near_wall.h"
+#include "tail.h"
 
 extern const char polmc_kernel_source[];
 extern const size_t polmc_kernel_source_len;
@@ -77,7 +78,9 @@ static const double PI = 3.14159265358979323846;
  * coarse ranges of those POLMC_D_NCHAN + 1 squared slots at slot + SQ_COARSE */
 #define DSLOTS (3 * POLMC_D_NCHAN + 2)
 #define SQ_COARSE (POLMC_D_NCHAN + 1)
-#define DET_ROWS 15         /* the detector table: position, normal, 6 near rows, reference */
+#define DET_ROWS 16         /* the detector table: position, normal, 6 near rows, reference,
+                               the tail's threshold */
+#define TAIL_COUNTS(ndet) ((size_t)(ndet) * POLMC_TAIL_ROWS * POLMC_TAIL_BINS)
 #define FG_NCHAN 27         /* 24 face channels, global ABS_POL, ABS_SCA, EVENTS */
 #define FG_EVENTS 26
 #define XLIM 108            /* |scaled score| < 2^XLIM */
@@ -508,6 +511,11 @@ struct polmc_cl {
     cl_mem acc, cnt, P, IP, DET, SC;
     cl_mem REC, TAG, NREC, OVF;   /* the collision records of a launch (see the kernel) */
     cl_mem TT;                    /* the image tail's threshold table */
+    cl_mem TC;                    /* the high-score tail's counts of a launch (tally.h's layout) */
+    int *ht_exp;                  /* [ndet] their thresholds 2^e (polmc_tail_thresholds) */
+    uint64_t *ht;                 /* [TAIL_COUNTS] the counts of the accumulation in progress */
+    uint64_t *ht_words;           /* [TAIL_COUNTS] a launch's, read back */
+    uint64_t *ht_base, *ht_snap;  /* [TAIL_COUNTS] the tally's counts, like base and snap */
     polmc_tail *tail;             /* the image tail (host/image_tail.h): on, q, table */
     uint32_t cap;                 /* records per history */
     uint32_t overflowed;          /* histories of the last launch whose records did not fit */
@@ -558,7 +566,7 @@ void polmc_cl_free(polmc_cl *e)
 {
     if (!e) return;
     cl_mem *mems[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG, &e->NREC,
-                       &e->OVF, &e->TT };
+                       &e->OVF, &e->TT, &e->TC };
     for (size_t i = 0; i < sizeof mems / sizeof *mems; i++)
         if (*mems[i]) clReleaseMemObject(*mems[i]);
     cl_kernel ks[] = { e->ktrace, e->kscore, e->khist, e->klanes, e->klanes_trace };
@@ -568,6 +576,11 @@ void polmc_cl_free(polmc_cl *e)
     if (e->q) clReleaseCommandQueue(e->q);
     if (e->ctx) clReleaseContext(e->ctx);
     free(e->tail);
+    free(e->ht_exp);
+    free(e->ht);
+    free(e->ht_words);
+    free(e->ht_base);
+    free(e->ht_snap);
     free(e->E);
     free(e->host_words);
     free(e->sum);
@@ -886,6 +899,11 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
         if ((int)l < s->ndet) polmc_detector_reference(&s->det[l], r);
         for (int q = 0; q < 3; q++) det[(size_t)(12 + q) * lanes + l] = r[q];
     }
+    /* the high-score tail's thresholds τ = 2^e, exact in float (e in
+     * [−126, 127], polmc_tail_thresholds); NaN, which no score reaches, for
+     * padding lanes and detectors without a threshold */
+    for (size_t l = 0; l < lanes; l++)
+        det[15 * lanes + l] = (int)l < s->ndet && e->ht_exp[l] != POLMC_TAIL_OFF ? ldexp(1.0, e->ht_exp[l]) : NAN;
     choose_scales(e, s, scale);
     for (int i = 0; i < 3; i++) P[P_L + i] = k->L[i], P[P_SRC + i] = k->src[i];
     P[P_WMIN] = k->wmin;
@@ -935,6 +953,8 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
     if (!e->acc) return cl_fail(err, errlen, "clCreateBuffer (tallies)", rc);
     e->cnt = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, 4 * sizeof(cl_uint), NULL, &rc);
     if (!e->cnt) return cl_fail(err, errlen, "clCreateBuffer (counters)", rc);
+    e->TC = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, TAIL_COUNTS(e->ndet) * sizeof(cl_ulong), NULL, &rc);
+    if (!e->TC) return cl_fail(err, errlen, "clCreateBuffer (tail counts)", rc);
     return 0;
 }
 
@@ -1025,6 +1045,12 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     e->nchan = polmc_nchan(s->ndet);
     e->flux = s->source.flux;
     e->max_events = s->max_events;
+    e->ht_exp = malloc((size_t)s->ndet * sizeof *e->ht_exp);
+    if (!e->ht_exp) {
+        set_err(err, errlen, "out of memory");
+        return -1;
+    }
+    polmc_tail_thresholds(s, e->ht_exp);
     e->tail = malloc(sizeof *e->tail);
     if (!e->tail || polmc_tail_init(e->tail, s) != 0) {
         set_err(err, errlen, "estimator.image_tail_ratio: no threshold table for this ratio");
@@ -1172,7 +1198,12 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     size_t nt = 2 * (size_t)e->nchan + (size_t)e->ndet;
     e->base = calloc(nt, sizeof *e->base);
     e->snap = calloc(nt, sizeof *e->snap);
-    if (!e->E || !e->host_words || !e->sum || !e->base || !e->snap) {
+    e->ht = calloc(TAIL_COUNTS(e->ndet), sizeof *e->ht);
+    e->ht_words = calloc(TAIL_COUNTS(e->ndet), sizeof *e->ht_words);
+    e->ht_base = calloc(TAIL_COUNTS(e->ndet), sizeof *e->ht_base);
+    e->ht_snap = calloc(TAIL_COUNTS(e->ndet), sizeof *e->ht_snap);
+    if (!e->E || !e->host_words || !e->sum || !e->base || !e->snap || !e->ht || !e->ht_words ||
+        !e->ht_base || !e->ht_snap) {
         set_err(err, errlen, "out of memory");
         goto fail;
     }
@@ -1303,6 +1334,8 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     cl_ulong zero = 0;
     CL_CHECK(clEnqueueFillBuffer(e->q, e->acc, &zero, sizeof zero, 0, 2 * e->nslot * sizeof(cl_ulong),
                                  0, NULL, NULL), "clEnqueueFillBuffer (tallies)");
+    CL_CHECK(clEnqueueFillBuffer(e->q, e->TC, &zero, sizeof zero, 0, TAIL_COUNTS(e->ndet) * sizeof(cl_ulong),
+                                 0, NULL, NULL), "clEnqueueFillBuffer (tail counts)");
     /* written, not filled: oclgrind (tests/oclgrind.sh) takes a filled
      * buffer's contents for uninitialised, and these are 16 bytes */
     static const cl_uint cnt0[4] = { 0, 0, 0, 0 };
@@ -1317,9 +1350,9 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     size_t lbytes = e->local * 2 * 16 * sizeof(cl_ulong);
     if (e->lanes) {
         cl_uint groups = lane_groups(e, n);
-        const void *v[] = { &e->acc, &e->cnt, &e->DET, &e->SC, &cseed, &cfirst, &ccount, &groups };
-        size_t z[] = { M, M, M, M, 8, 8, 8, 4 };
-        if (set_args(e->klanes, "polmc_lanes", 8, z, v, err, errlen)) return -1;
+        const void *v[] = { &e->acc, &e->cnt, &e->TC, &e->DET, &e->SC, &cseed, &cfirst, &ccount, &groups };
+        size_t z[] = { M, M, M, M, M, 8, 8, 8, 4 };
+        if (set_args(e->klanes, "polmc_lanes", 9, z, v, err, errlen)) return -1;
         size_t gsz = global_size(e, n, (uint64_t)groups * (uint64_t)e->hw), lsz = e->local;
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->klanes, 1, NULL, &gsz, &lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_lanes)");
@@ -1328,10 +1361,10 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     }
     if (e->fused) {
         cl_uint from_list = 0;
-        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
+        const void *v[] = { &e->acc, &e->cnt, &e->TC, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
                             &cseed, &cfirst, &ccount, &chpw, &cmax, &from_list, NULL };
-        size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
-        if (set_args(e->khist, "polmc_histories", 15, z, v, err, errlen)) return -1;
+        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
+        if (set_args(e->khist, "polmc_histories", 16, z, v, err, errlen)) return -1;
         size_t gsz[2] = { global_size(e, n, hpw), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
@@ -1368,10 +1401,10 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
         if (hps > n) hps = n;
         if (hps > 0xffffffffu) hps = 0xffffffffu;
         cl_uint chps = (cl_uint)hps;
-        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG,
+        const void *v[] = { &e->acc, &e->cnt, &e->TC, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG,
                             &e->NREC, &e->TT, &cseed, &cfirst, &ccount, &chps, &ccap, &cnh, NULL };
-        size_t z[] = { M, M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8, lbytes };
-        if (set_args(e->kscore, "polmc_score", 17, z, v, err, errlen)) return -1;
+        size_t z[] = { M, M, M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8, lbytes };
+        if (set_args(e->kscore, "polmc_score", 18, z, v, err, errlen)) return -1;
         size_t gsz[2] = { global_size(e, n, hps), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->kscore, 2, NULL, gsz, lsz, 0, NULL, NULL),
@@ -1384,10 +1417,10 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     if (cnt[2] > 0 || e->warming) {
         cl_ulong novf = cnt[2];
         cl_uint h1 = 1, from_list = 1;
-        const void *v[] = { &e->acc, &e->cnt, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
+        const void *v[] = { &e->acc, &e->cnt, &e->TC, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
                             &cseed, &cfirst, &novf, &h1, &cmax, &from_list, NULL };
-        size_t z[] = { M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
-        if (set_args(e->khist, "polmc_histories", 15, z, v, err, errlen)) return -1;
+        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
+        if (set_args(e->khist, "polmc_histories", 16, z, v, err, errlen)) return -1;
         size_t gsz[2] = { global_size(e, novf, 1), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
@@ -1404,6 +1437,8 @@ static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, siz
              "clEnqueueReadBuffer (counters)");
     CL_CHECK(clEnqueueReadBuffer(e->q, e->acc, CL_TRUE, 0, 2 * e->nslot * sizeof(cl_ulong),
                                  e->host_words, 0, NULL, NULL), "clEnqueueReadBuffer (tallies)");
+    CL_CHECK(clEnqueueReadBuffer(e->q, e->TC, CL_TRUE, 0, TAIL_COUNTS(e->ndet) * sizeof(cl_ulong),
+                                 e->ht_words, 0, NULL, NULL), "clEnqueueReadBuffer (tail counts)");
     if (cnt[0] != 0) {
         set_err(err, errlen, "OpenCL engine: %u score%s of histories %llu..%llu out of the fixed-point "
                              "range (not finite, or above 2^%d units; see engine_opencl.c); "
@@ -1414,6 +1449,16 @@ static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, siz
     }
     for (size_t i = 0; i < e->nslot; i++)
         i192_add128(&e->sum[i], e->host_words[2 * i], (int64_t)e->host_words[2 * i + 1]);
+    /* the tail counts; without a specular face the kernel counts TOT_POL
+     * only, and TOT_SCA is the same score */
+    for (int d = 0; d < e->ndet; d++) {
+        const uint64_t *src = e->ht_words + (size_t)d * POLMC_TAIL_ROWS * POLMC_TAIL_BINS;
+        uint64_t *dst = e->ht + (size_t)d * POLMC_TAIL_ROWS * POLMC_TAIL_BINS;
+        for (int j = 0; j < POLMC_TAIL_BINS; j++) {
+            dst[j] += src[j];
+            dst[POLMC_TAIL_BINS + j] += e->act_sca ? src[POLMC_TAIL_BINS + j] : src[j];
+        }
+    }
     e->hist += n;
     e->trunc += cnt[1];
     return 0;
@@ -1492,6 +1537,8 @@ static void fill_tally(const polmc_cl *e, polmc_tally *t)
         sum[tc] = bs[tc] + fs[c];
         sq[tc] = bq[tc] + fq[c];
     }
+    for (size_t i = 0; i < TAIL_COUNTS(nd); i++) t->tail[i] = e->ht_base[i] + e->ht[i];
+    memcpy(t->tail_exp, e->ht_exp, (size_t)nd * sizeof *t->tail_exp);
     t->histories = e->base_hist + e->hist;
     t->truncated = e->base_trunc + e->trunc;
 }
@@ -1518,9 +1565,12 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
     tally_pack(t, cur);
     int cont = e->ct == t && e->ct_seed == seed && e->ct_next == first &&
                t->histories == e->base_hist + e->hist && t->truncated == e->base_trunc + e->trunc &&
-               memcmp(cur, e->snap, nt * sizeof *cur) == 0;
+               memcmp(cur, e->snap, nt * sizeof *cur) == 0 &&
+               memcmp(t->tail, e->ht_snap, TAIL_COUNTS(e->ndet) * sizeof *t->tail) == 0;
     if (!cont) {
         memcpy(e->base, cur, nt * sizeof *cur);
+        memcpy(e->ht_base, t->tail, TAIL_COUNTS(e->ndet) * sizeof *t->tail);
+        memset(e->ht, 0, TAIL_COUNTS(e->ndet) * sizeof *e->ht);
         e->base_hist = t->histories;
         e->base_trunc = t->truncated;
         memset(e->sum, 0, e->nslot * sizeof *e->sum);
@@ -1531,6 +1581,7 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
     if (run_launches(e, seed, first, count, err, errlen) != 0) return -1;
     fill_tally(e, t);
     tally_pack(t, e->snap);
+    memcpy(e->ht_snap, t->tail, TAIL_COUNTS(e->ndet) * sizeof *t->tail);
     e->ct = t;
     e->ct_seed = seed;
     e->ct_next = first + count;
@@ -1599,13 +1650,13 @@ char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, 
     polmc_cl e;
     memset(&e, 0, sizeof e);
     if (configure(&e, s, o, gpu, constant_limit, err, errlen) != 0) {
-        free(e.tail);
+        free(e.tail), free(e.ht_exp);
         return NULL;
     }
     kscene k;
     kernel_scene(s, &k);
     char *prelude = build_prelude(&e, s, &k);
-    free(e.tail);
+    free(e.tail), free(e.ht_exp);
     size_t n = prelude ? strlen(prelude) : 0;
     char *src = prelude ? malloc(n + polmc_kernel_source_len + 1) : NULL;
     if (!src) {
@@ -1624,11 +1675,13 @@ char *polmc_cl_generate_source(const polmc_scene *s, const polmc_cl_options *o, 
  *
  * Exported per detector, not per lane slot: detector d's DSLOTS slots, then
  * the face and global slots, each 192-bit sum as six 32-bit digits
- * (host/exact_sum.h), after the history and truncation counts.  A slot's
+ * (host/exact_sum.h), after the history and truncation counts; then the
+ * high-score tail's counts (tally.h's layout, 2 digits each).  A slot's
  * unit 2^-E depends on the scene and the precision only (choose_scales()),
  * not on the lane width or the path, so engines on devices of different
- * kinds export states that add; the signature hashes the units and the
- * channels computed, so states of different meaning never do. */
+ * kinds export states that add; the signature hashes the units, the
+ * channels computed and the tail's layout and thresholds, so states of
+ * different meaning never do. */
 
 #define I192_DIGITS 6
 #define STATE_HEAD 4
@@ -1652,7 +1705,7 @@ static size_t lane_slot(const polmc_cl *e, size_t i)
 
 size_t polmc_cl_state_words(const polmc_cl *e)
 {
-    return STATE_HEAD + canonical_slots(e) * I192_DIGITS;
+    return STATE_HEAD + canonical_slots(e) * I192_DIGITS + 2 * TAIL_COUNTS(e->ndet);
 }
 
 uint64_t polmc_cl_state_signature(const polmc_cl *e)
@@ -1661,7 +1714,10 @@ uint64_t polmc_cl_state_signature(const polmc_cl *e)
     int dims[5] = { e->ndet, e->nchan, e->dbl, e->act_sca, e->act_img };
     h = polmc_fnv1a64(h, dims, sizeof dims);
     for (size_t i = 0; i < canonical_slots(e); i++) h = polmc_fnv1a64(h, &e->E[lane_slot(e, i)], sizeof(int));
-    return h;
+    int tdims[3] = { POLMC_TAIL_ROWS, POLMC_TAIL_BINS, POLMC_TAIL_SUB };
+    h = polmc_fnv1a64(h, "tail", 4);
+    h = polmc_fnv1a64(h, tdims, sizeof tdims);
+    return polmc_fnv1a64(h, e->ht_exp, (size_t)e->ndet * sizeof *e->ht_exp);
 }
 
 int polmc_cl_accumulate(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, char *err,
@@ -1684,11 +1740,14 @@ void polmc_cl_state_save(const polmc_cl *e, int64_t *w)
         }
         if (d[5] >= 2147483648LL) d[5] -= 4294967296LL;   /* the sign digit */
     }
+    int64_t *wt = w + STATE_HEAD + canonical_slots(e) * I192_DIGITS;
+    for (size_t i = 0; i < TAIL_COUNTS(e->ndet); i++) polmc_digits_from_u64(e->ht[i], wt + 2 * i);
 }
 
 void polmc_cl_state_clear(polmc_cl *e)
 {
     memset(e->sum, 0, e->nslot * sizeof *e->sum);
+    memset(e->ht, 0, TAIL_COUNTS(e->ndet) * sizeof *e->ht);
     e->hist = e->trunc = 0;
     e->ct = NULL;
 }
@@ -1720,6 +1779,12 @@ int polmc_cl_state_add(polmc_cl *e, const int64_t *w, char *err, size_t errlen)
         c1 += s1c < c0;
         a->w[0] = s0, a->w[1] = s1c, a->w[2] += hi + c1;
     }
+    const int64_t *wt = w + STATE_HEAD + canonical_slots(e) * I192_DIGITS;
+    for (size_t i = 0; i < TAIL_COUNTS(e->ndet); i++) {
+        int64_t c[2] = { wt[2 * i], wt[2 * i + 1] };
+        polmc_digits_normalize(c, 2);
+        e->ht[i] += polmc_digits_to_u64(c);
+    }
     e->ct = NULL;
     return 0;
 }
@@ -1728,6 +1793,7 @@ void polmc_cl_state_fill(polmc_cl *e, polmc_tally *t)
 {
     size_t nt = 2 * (size_t)e->nchan + (size_t)e->ndet;
     memset(e->base, 0, nt * sizeof *e->base);
+    memset(e->ht_base, 0, TAIL_COUNTS(e->ndet) * sizeof *e->ht_base);
     e->base_hist = e->base_trunc = 0;
     fill_tally(e, t);
     e->ct = NULL;

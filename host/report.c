@@ -497,6 +497,26 @@ static void add_det_stokes(cJSON *x, const polmc_detector *det, const polmc_det_
     add_batch_est(x, "aop_deg", o->aop_deg);
 }
 
+/* The high-score tail's counts (METHOD §8.4): "tail": {"exp": e, "pol": [...],
+ * "sca": [...]}, all POLMC_TAIL_BINS bins of TOT_POL and TOT_SCA above 2^e
+ * (exp null and zeros where the detector has no threshold), as exact
+ * integer tokens. */
+static void add_det_tail(cJSON *x, const polmc_det_result *o)
+{
+    cJSON *t = cJSON_AddObjectToObject(x, "tail");
+    if (o->tail_exp == POLMC_TAIL_OFF) cJSON_AddNullToObject(t, "exp");
+    else cJSON_AddNumberToObject(t, "exp", o->tail_exp);
+    const char *rows[POLMC_TAIL_ROWS] = { "pol", "sca" };
+    for (int row = 0; row < POLMC_TAIL_ROWS; row++) {
+        cJSON *a = cJSON_AddArrayToObject(t, rows[row]);
+        for (int j = 0; j < POLMC_TAIL_BINS; j++) {
+            char n[24];
+            snprintf(n, sizeof n, "%llu", (unsigned long long)o->tail[row * POLMC_TAIL_BINS + j]);
+            cJSON_AddItemToArray(a, cJSON_CreateRaw(n));
+        }
+    }
+}
+
 cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJSON *scene_tree)
 {
     cJSON *j = cJSON_CreateObject();
@@ -561,6 +581,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         add_if_finite(x, "E_sca_se_batch", o->E_sca_batch_se);
         add_if_finite(x, "rel_diff_se_batch", delta_defined(o) ? o->rel_diff_batch_se : NAN);
         add_det_stokes(x, &s->det[d], o);
+        add_det_tail(x, o);
         cJSON_AddNumberToObject(x, "figure_of_merit", polmc_figure_of_merit(o, r->seconds));
         cJSON_AddItemToArray(dets, x);
     }

@@ -161,6 +161,8 @@ int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_r
         o->diffuse_sca = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_DIF_SCA));
         o->imgK_pol = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_IMGK_POL));
         o->imgK_sca = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_IMGK_SCA));
+        o->tail_exp = t->tail_exp[d];
+        memcpy(o->tail, t->tail + (size_t)d * POLMC_TAIL_ROWS * POLMC_TAIL_BINS, sizeof o->tail);
         /* Truncation indicator: the share of the highest image order in the
          * whole estimate, the larger of the polarized and scalar ones; its
          * error neglects the (positive) covariance with E, so it is an upper

@@ -26,7 +26,9 @@
  *   region not empty) and S_NEAR_EPS2 (ε²).  The detector positions and
  *   normals (rows 0–5), the near regions' mean kernels Ω_f/A_f per face and
  *   lane (−1 where empty; rows 6–11) and the polarization frames' reference
- *   axes (rows 12–14) are rows of the buffer DET in both kernels.
+ *   axes (rows 12–14) and the high-score tail's thresholds τ (row 15, NaN
+ *   where a lane counts nothing; include/polmc/tail_bins.h) are rows of the
+ *   buffer DET in both kernels.
  * Everything else is common code, so that the specialised and the generic
  * kernels perform the same floating-point operations in the same order and
  * give bitwise identical scores (the specialisation only removes code whose
@@ -75,6 +77,7 @@
 
 #include "polmc/rng_layout.h"
 #include "polmc/image_tail.h"
+#include "polmc/tail_bins.h"
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
@@ -1309,6 +1312,55 @@ static inline void totals(dscores *x)
     x->det[D_TOT_SCA] = x->det[D_DIRECT] + x->det[D_IMG_SCA] + x->det[D_DIF_SCA];
 }
 
+/* ---- the high-score tail (include/polmc/tail_bins.h, METHOD §8.4) ----------
+ *
+ * A history's total x of detector d counts once in bin j of row TOT_POL (0)
+ * or TOT_SCA (1) when x >= τ_d = 2^e_d, into the ulong counters
+ * TC[(d·POLMC_TAIL_ROWS + row)·POLMC_TAIL_BINS + j].  Integers again: the
+ * counts are the same whatever the order of the increments, the launch
+ * split, the path or the shape. */
+
+/* The bin of x >= tau, both normal (tau = 2^e, e in [−126, 127]): twice the
+ * difference of their exponent fields plus x's first significand bit
+ * (x/2^floor(log2 x) >= 1.5), clamped to the open top bin. */
+static inline int tail_bin(real x, real tau)
+{
+#if POLMC_DOUBLE
+    const ulong bx = as_ulong(x), bt = as_ulong(tau);
+    const int o = (int)((bx >> 52) & 0x7ff) - (int)((bt >> 52) & 0x7ff);
+    const int sb = (int)((bx >> 51) & 1);
+#else
+    const uint bx = as_uint(x), bt = as_uint(tau);
+    const int o = (int)((bx >> 23) & 0xff) - (int)((bt >> 23) & 0xff);
+    const int sb = (int)((bx >> 22) & 1);
+#endif
+    return min(POLMC_TAIL_SUB * o + sb, POLMC_TAIL_BINS - 1);
+}
+
+static inline void tail_inc(__global ulong *TC, int det, int row, real x, real tau)
+{
+    atom_inc((volatile __global ulong *)(TC + (det * POLMC_TAIL_ROWS + row) * POLMC_TAIL_BINS +
+                                         tail_bin(x, tau)));
+}
+
+/* The totals of a chunk's detector lanes against their thresholds (NaN for
+ * padding lanes and detectors without one: never reached): a vector compare
+ * per row for every history, the bins and atomics only for the few % of
+ * histories above a threshold.  TOT_SCA only where the kernel computes it
+ * (the host copies row 0 otherwise: the scalar weight is then I). */
+static inline void tail_count(__global ulong *TC, const dscores *x, realv tau, int chunk SC_DECL)
+{
+    for (int row = 0; row < (ACT_SCA ? 2 : 1); row++) {
+        const realv v = row ? x->det[D_TOT_SCA] : x->det[D_TOT_POL];
+        if (!any(v >= tau)) continue;
+        real xs[VW], ts[VW];
+        VSTORE(v, 0, xs);
+        VSTORE(tau, 0, ts);
+        for (int l = 0; l < VW; l++)
+            if (xs[l] >= ts[l] && chunk * VW + l < NDET) tail_inc(TC, chunk * VW + l, row, xs[l], ts[l]);
+    }
+}
+
 /* Which per-detector sums the kernel tallies (the host derives the rest). */
 #define DACT(c) ((c) == D_DIRECT || (c) == D_DIF_POL || (c) == D_TOT_POL || \
                  (ACT_IMG && ((c) == D_IMG_POL || (c) == D_IMGK_POL)) || \
@@ -1517,7 +1569,7 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
 /* Pass 2: work-item (g, chunk) scores the records of launch histories
  * [g·hps, min((g+1)·hps, count)) for the VW detectors of chunk get_global_id(1);
  * histories whose records did not fit (NREC > cap) are left to polmc_histories. */
-__kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant real *P,
+__kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global ulong *TC, __constant real *P,
                           __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                           __global const real *REC, __global const uint *TAG,
                           __global const uint *NREC, __constant uint *TT, ulong seed, ulong first,
@@ -1530,6 +1582,7 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
     (void)P, (void)IP;
 #endif
     detv d = load_lanes(DET, chunk SC_PASS);
+    const realv tau = DETP(15, chunk);
     realv sc[DSLOTS];
     dacc A;
     dacc_init(&A, sc, SC, chunk);
@@ -1547,6 +1600,7 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
         }
         totals(&x);
         dacc_add(&A, &x, sc, &bad);
+        tail_count(TC, &x, tau, chunk SC_PASS);
     }
     dacc_flush(acc, &A, chunk, L SC_PASS);
     if (bad) atomic_add(&cnt[0], bad);
@@ -1560,7 +1614,7 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __constant re
  * chunk 0, their face and global channels too (the engine takes this path
  * for scenes of one detector chunk, where records would only add memory
  * traffic). */
-__kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constant real *P,
+__kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __global ulong *TC, __constant real *P,
                               __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                               __global const uint *OVF, __constant uint *TT, ulong seed, ulong first,
                               ulong n, uint hpw, long maxev, uint from_list, __local ulong *L)
@@ -1572,6 +1626,7 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constan
     (void)P, (void)IP;
 #endif
     detv d = load_lanes(DET, chunk SC_PASS);
+    const realv tau = DETP(15, chunk);
     realv sc[DSLOTS];
     dacc A;
     dacc_init(&A, sc, SC, chunk);
@@ -1590,6 +1645,7 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __constan
                 0, 0, 0, &nrec TT_PASS SC_PASS);
         totals(&x);
         dacc_add(&A, &x, sc, &bad);
+        tail_count(TC, &x, tau, chunk SC_PASS);
         if (do_fg) {
             capped += (uint)xf.capped;
             fg_add(flo, fhi, &xf, SC, fgbase, &bad);
@@ -1922,7 +1978,7 @@ static inline void lanes_fg_add(ulongh *flo, longh *fhi, const realh *fg, inth e
 /* The fused walk: launch histories [g·hpw·HW, min((g+1)·hpw·HW, n)) in
  * groups of HW lanes, the detector slots of chunk 0 and the face and global
  * slots (the tallies of polmc_histories with from_list 0). */
-__kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, DET_SPACE const real *DET,
+__kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global ulong *TC, DET_SPACE const real *DET,
                           __global const real *SC, ulong seed, ulong first, ulong n, uint hpw)
 {
     const ulong begin = (ulong)get_global_id(0) * hpw * HW;
@@ -1949,6 +2005,14 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, DET_SPACE con
         for (int d = 0; d < S_NDET; d++) {
             realh tot = (dir[d] + RH(0)) + dif[d];
             realh v[LANE_CH] = { dir[d], dif[d], tot };
+            /* the tail (tail_count() for history lanes; lanes past the end score 0) */
+            const real tau = DET[15 * VW + d];
+            if (any(tot >= tau)) {
+                real ts[HW];
+                VSTOREH(tot, 0, ts);
+                for (int i = 0; i < HW; i++)
+                    if (ts[i] >= tau) tail_inc(TC, d, 0, ts[i], tau);
+            }
             for (int c = 0; c < LANE_CH; c++) {
                 const int s = d;   /* chunk 0, lane d */
                 const int q = D_NCHAN + chn[c], qc = SQ_COARSE + q;

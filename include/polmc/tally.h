@@ -117,6 +117,10 @@ typedef struct {
      * for the angle). */
     polmc_estimate S_Q, S_U, S_V;
     polmc_estimate dop, aop_deg;
+    /* The high-score tail's counts (polmc/tail_bins.h): row 0 TOT_POL, row 1
+     * TOT_SCA, above 2^tail_exp (POLMC_TAIL_OFF: none counted). */
+    int tail_exp;
+    uint64_t tail[POLMC_TAIL_ROWS * POLMC_TAIL_BINS];
 } polmc_det_result;
 
 typedef struct {
