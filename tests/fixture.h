@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "polmc/scene.h"
+#include "polmc/tally.h"
 
 /* The paper's room (METHOD §1): 1×1×1, R = 0.05 at the ceiling centre, nine
  * floor detectors at (x, 0.5, 0), x = 0.1 … 0.9, facing +z. */
@@ -51,6 +52,23 @@ static inline void fixture_set_detectors(polmc_scene *s, int n, const double (*p
         memcpy(s->det[i].pos, pos[i], sizeof pos[i]);
         memcpy(s->det[i].normal, nrm[i], sizeof nrm[i]);
     }
+}
+
+/* The high-score tail's counts and thresholds of two tallies are the same
+ * (the bitwise tests compare them with the sums: METHOD §8.4). */
+static inline int fixture_same_tail(const polmc_tally *a, const polmc_tally *b)
+{
+    return a->ndet == b->ndet &&
+           !memcmp(a->tail_exp, b->tail_exp, (size_t)a->ndet * sizeof *a->tail_exp) &&
+           !memcmp(a->tail, b->tail, (size_t)a->ndet * POLMC_TAIL_ROWS * POLMC_TAIL_BINS * sizeof *a->tail);
+}
+
+/* The histories counted in the tail of detector d, row 0 (TOT_POL) or 1. */
+static inline uint64_t fixture_tail_total(const polmc_tally *t, int d, int row)
+{
+    uint64_t n = 0;
+    for (int j = 0; j < POLMC_TAIL_BINS; j++) n += t->tail[((size_t)d * POLMC_TAIL_ROWS + (size_t)row) * POLMC_TAIL_BINS + (size_t)j];
+    return n;
 }
 
 #endif

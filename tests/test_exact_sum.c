@@ -28,6 +28,8 @@
 #include "exact_sum.h"
 #include "image_tail.h"
 #include "scene_json.h"
+#include "fixture.h"
+#include "tail.h"
 
 #define D POLMC_XSUM_DIGITS
 
@@ -158,7 +160,7 @@ static int same_tally(const polmc_tally *a, const polmc_tally *b)
     return a->histories == b->histories && a->truncated == b->truncated &&
            !memcmp(a->sum, b->sum, (size_t)a->nchan * sizeof *a->sum) &&
            !memcmp(a->sumsq, b->sumsq, (size_t)a->nchan * sizeof *a->sumsq) &&
-           !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof *a->cross);
+           !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof *a->cross) && fixture_same_tail(a, b);
 }
 
 static void test_xref(void)
@@ -202,7 +204,14 @@ static void test_xref(void)
         CHECK(same_tally(&tw, &tp), "one engine and three added: different tallies");
         CHECK(tw.histories == N, "histories %llu", (unsigned long long)tw.histories);
         /* the double sums of the same scores: equal to rounding */
+        polmc_tail_thresholds(&s, td.tail_exp);
         polmc_reference_run(&s, seed, 0, N, &td);
+        /* and the tail counts of the same scores: equal, and not all zero */
+        uint64_t counted = 0;
+        for (int d = 0; d < s.ndet; d++) counted += fixture_tail_total(&tw, d, 0) + fixture_tail_total(&tw, d, 1);
+        CHECK(fixture_same_tail(&tw, &td), "exact and plain reference paths: different tail counts");
+        CHECK(counted > 0, "no history in any detector's tail");
+        printf("tail counts: %llu, the exact engine's equal the plain path's\n", (unsigned long long)counted);
         double worst = 0;
         for (int c = 0; c < tw.nchan; c++) {
             double a = tw.sum[c], b = td.sum[c], m = fmax(fabs(a), fabs(b));

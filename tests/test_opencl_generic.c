@@ -33,7 +33,7 @@ static void same(const char *label, const polmc_scene *s, uint64_t n)
     size_t bytes = (size_t)ta.nchan * sizeof(double);
     int eq = !memcmp(ta.sum, tb.sum, bytes) && !memcmp(ta.sumsq, tb.sumsq, bytes) &&
              !memcmp(ta.cross, tb.cross, (size_t)s->ndet * sizeof(double)) &&
-             ta.histories == tb.histories && ta.truncated == tb.truncated;
+             ta.histories == tb.histories && ta.truncated == tb.truncated && fixture_same_tail(&ta, &tb);
     int first = -1;
     for (int c = 0; c < ta.nchan && first < 0; c++)
         if (ta.sum[c] != tb.sum[c] || ta.sumsq[c] != tb.sumsq[c]) first = c;
