@@ -40,6 +40,9 @@ polmc_cl_test(test_opencl_paths)
 set_tests_properties(test_opencl_paths PROPERTIES TIMEOUT 900)
 # bitwise identical tallies for any local size / launch split / call split
 polmc_cl_test(test_opencl_determinism)
+# the high-score tail's counts: the kernel's bins at the edges, every path
+# against the reference, near the floor (METHOD §8.4)
+polmc_cl_test(test_opencl_tail)
 # exact fixed-point accumulation
 polmc_cl_test(test_opencl_accum)
 # histories capped by max_events counted once, whatever the detector chunks
