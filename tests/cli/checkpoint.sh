@@ -31,9 +31,12 @@ fi
 . "$(dirname "$(realpath "$0")")/lib.sh"
 RANDOM=14   # the points are drawn reproducibly
 
+tails=0   # non-zero tail counts compared
 same() {  # same A.json B.json WHAT
   "$tallies" "$1" >a.tallies && "$tallies" "$2" >b.tallies || { fail "$3: unreadable JSON"; return; }
   cmp -s a.tallies b.tallies || fail "$3: tallies differ: $(diff a.tallies b.tallies | head -4 | tr '\n' ' ')"
+  # the high-score tail's counts are among the numbers compared (METHOD §8.4)
+  tails=$((tails + $(grep -c '\.tail\.\(pol\|sca\)\[[0-9]*\] [1-9]' a.tallies)))
 }
 
 # --- 1. stops at chosen points ------------------------------------------------
@@ -162,5 +165,6 @@ cmp -s "$good" "$work/pristine.ck" || fail "a refusal touched the checkpoint"
 "$polmc" run --photons 20000 --seed 5 --quiet --json d.json --resume "$good" || fail "the good checkpoint"
 same ref.json d.json "the checkpoint the refusals were made from"
 
+[ "$tails" -gt 0 ] || fail "no non-zero tail count was compared"
 echo "cli_checkpoint: $n checks, $failed failed"
 [ "$failed" -eq 0 ]

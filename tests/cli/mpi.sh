@@ -35,9 +35,12 @@ fi
 limit=240
 mkdir -p out
 
+tails=0   # non-zero tail counts compared
 same() {  # same A.json B.json WHAT
   "$tallies" "$1" >a.tallies && "$tallies" "$2" >b.tallies || { fail "$3: unreadable JSON"; return; }
   cmp -s a.tallies b.tallies || fail "$3: tallies differ: $(diff a.tallies b.tallies | head -4 | tr '\n' ' ')"
+  # the high-score tail's counts are among the numbers compared (METHOD §8.4)
+  tails=$((tails + $(grep -c '\.tail\.\(pol\|sca\)\[[0-9]*\] [1-9]' a.tallies)))
   n=$((n + 1))
 }
 
@@ -119,5 +122,6 @@ else
   failing "--resume $work/none.ck: cannot read" -np 2 "$polmc" run --photons 100 --resume "$work/none.ck"
   [ -z "$(ls -A out)" ] || fail "a failed run left files: $(ls -A out)"
 fi
+[ "$mode" != bitwise ] || [ "$tails" -gt 0 ] || fail "no non-zero tail count was compared"
 echo "mpi $mode: $n checks, $failed failed"
 [ "$failed" -eq 0 ]

@@ -18,9 +18,12 @@ if ! "$polmc" devices >/dev/null 2>&1; then
 fi
 . "$(dirname "$(realpath "$0")")/lib.sh"
 
+tails=0   # non-zero tail counts compared
 same() {  # same A.json B.json WHAT
   "$tallies" "$1" >a.tallies && "$tallies" "$2" >b.tallies || { fail "$3: unreadable JSON"; return; }
   cmp -s a.tallies b.tallies || fail "$3: tallies differ: $(diff a.tallies b.tallies | head -4 | tr '\n' ' ')"
+  # the high-score tail's counts are among the numbers compared (METHOD §8.4)
+  tails=$((tails + $(grep -c '\.tail\.\(pol\|sca\)\[[0-9]*\] [1-9]' a.tallies)))
   n=$((n + 1))
 }
 
@@ -50,5 +53,6 @@ done
 expect 2 "--device '0,': an empty entry in the list" -- run --photons 10 --quiet --device 0,
 expect 2 "--device ',0': an empty entry in the list" -- run --photons 10 --quiet --device ,0
 expect 3 "--device 9: no such device index" -- run --photons 10 --quiet --device 0,9
+[ "$tails" -gt 0 ] || fail "no non-zero tail count was compared"
 echo "cli_multi_device: $n checks, $failed failed"
 [ "$failed" -eq 0 ]
