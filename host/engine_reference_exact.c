@@ -28,6 +28,8 @@ struct polmc_xref {
     polmc_xwin *win;      /* [nacc] */
     uint64_t histories, truncated;
     int *tail_exp;        /* [ndet] the thresholds' exponents (polmc_tail_thresholds) */
+    double *tail_below;   /* [ndet] Φ·2^(e − 1): a score below it is below the threshold
+                             2^e per unit flux, whatever the rounding of x/Φ (+inf: off) */
     uint64_t *tail;       /* [TAIL_COUNTS] */
     uint64_t since_norm;  /* additions to any one accumulator since it was normalised */
     uint64_t bad_index;   /* the history whose score was not finite */
@@ -61,12 +63,16 @@ polmc_xref *polmc_xref_create(const polmc_scene *s)
     r->win = calloc(r->nacc, sizeof *r->win);
     r->tail_exp = calloc((size_t)(r->ndet > 0 ? r->ndet : 1), sizeof *r->tail_exp);
     r->tail = calloc(TAIL_COUNTS(r->ndet) + 1, sizeof *r->tail);
-    if (!r->acc || !r->win || !r->tail_exp || !r->tail) {
+    r->tail_below = calloc((size_t)(r->ndet > 0 ? r->ndet : 1), sizeof *r->tail_below);
+    if (!r->acc || !r->win || !r->tail_exp || !r->tail || !r->tail_below) {
         polmc_xref_free(r);
         return NULL;
     }
     for (size_t i = 0; i < r->nacc; i++) polmc_xwin_init(&r->win[i]);
     polmc_tail_thresholds(s, r->tail_exp);
+    for (int d = 0; d < r->ndet; d++)
+        r->tail_below[d] = r->tail_exp[d] == POLMC_TAIL_OFF ? INFINITY
+                                                            : ldexp(s->source.flux, r->tail_exp[d] - 1);
     return r;
 }
 
@@ -76,6 +82,7 @@ void polmc_xref_free(polmc_xref *r)
     free(r->acc);
     free(r->win);
     free(r->tail_exp);
+    free(r->tail_below);
     free(r->tail);
     free(r);
 }
@@ -103,10 +110,12 @@ static int add_history(void *ctx, uint64_t index, const double *x, int capped)
         double q = dd * dd;
         if (q != 0) add_value(r, 2 * (size_t)r->nchan + (size_t)d, q);
     }
-    /* the tail of the totals per unit source flux (the history ran with w0 = Φ) */
+    /* the tail of the totals per unit source flux (the history ran with w0 = Φ);
+     * most scores are far below the threshold and skip the division */
     for (int d = 0; d < r->ndet; d++)
         for (int row = 0; row < POLMC_TAIL_ROWS; row++) {
             int c = polmc_chan_det(d, row == 0 ? POLMC_D_TOT_POL : POLMC_D_TOT_SCA);
+            if (!(x[c] >= r->tail_below[d])) continue;
             int j = polmc_tail_bin(x[c] / r->s->source.flux, r->tail_exp[d]);
             if (j >= 0) r->tail[((size_t)d * POLMC_TAIL_ROWS + (size_t)row) * POLMC_TAIL_BINS + (size_t)j]++;
         }

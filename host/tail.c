@@ -89,12 +89,17 @@ void polmc_tail_thresholds(const polmc_scene *s, int *e)
     }
 }
 
+/* One frexp (exact, also for subnormals), no comparison with 2^e: x >= 2^e
+ * iff floor(log2 x) >= e for x > 0.  Called for every detector and history
+ * by the reference engine, so it is kept to that. */
 int polmc_tail_bin(double x, int e)
 {
-    if (e == POLMC_TAIL_OFF || !(x >= ldexp(1.0, e))) return -1;
+    if (e == POLMC_TAIL_OFF || !(x > 0)) return -1;   /* NaN too */
     if (isinf(x)) return POLMC_TAIL_BINS - 1;
     int ex;
     double m = frexp(x, &ex);   /* x = m·2^ex: floor(log2 x) = ex − 1, significand 2m */
-    long j = (long)POLMC_TAIL_SUB * (ex - 1 - e) + (m >= 0.75);
+    long o = (long)ex - 1 - e;
+    if (o < 0) return -1;
+    long j = (long)POLMC_TAIL_SUB * o + (m >= 0.75);
     return j < POLMC_TAIL_BINS - 1 ? (int)j : POLMC_TAIL_BINS - 1;
 }
