@@ -511,10 +511,13 @@ struct polmc_cl {
     cl_mem acc, cnt, P, IP, DET, SC;
     cl_mem REC, TAG, NREC, OVF;   /* the collision records of a launch (see the kernel) */
     cl_mem TT;                    /* the image tail's threshold table */
-    cl_mem TC;                    /* the high-score tail's counts of a launch (tally.h's layout) */
+    cl_mem TC;                    /* the high-score tail's 32-bit counters on the device (fold_tail) */
+    size_t tc_words;              /* their number: ndet × the rows computed × POLMC_TAIL_BINS */
+    uint64_t tc_pending;          /* histories run since the device counters were last folded */
+    int tc_dirty;                 /* they may hold counts of a call that failed */
     int *ht_exp;                  /* [ndet] their thresholds 2^e (polmc_tail_thresholds) */
     uint64_t *ht;                 /* [TAIL_COUNTS] the counts of the accumulation in progress */
-    uint64_t *ht_words;           /* [TAIL_COUNTS] a launch's, read back */
+    cl_uint *ht_words;            /* [tc_words] the device counters, read back */
     uint64_t *ht_base, *ht_snap;  /* [TAIL_COUNTS] the tally's counts, like base and snap */
     polmc_tail *tail;             /* the image tail (host/image_tail.h): on, q, table */
     uint32_t cap;                 /* records per history */
@@ -953,8 +956,11 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
     if (!e->acc) return cl_fail(err, errlen, "clCreateBuffer (tallies)", rc);
     e->cnt = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, 4 * sizeof(cl_uint), NULL, &rc);
     if (!e->cnt) return cl_fail(err, errlen, "clCreateBuffer (counters)", rc);
-    e->TC = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, TAIL_COUNTS(e->ndet) * sizeof(cl_ulong), NULL, &rc);
+    e->TC = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, e->tc_words * sizeof(cl_uint), NULL, &rc);
     if (!e->TC) return cl_fail(err, errlen, "clCreateBuffer (tail counts)", rc);
+    cl_uint zero = 0;
+    CL_CHECK(clEnqueueFillBuffer(e->q, e->TC, &zero, sizeof zero, 0, e->tc_words * sizeof(cl_uint), 0, NULL,
+                                 NULL), "clEnqueueFillBuffer (tail counts)");
     return 0;
 }
 
@@ -1058,6 +1064,8 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     }
     e->act_sca = e->generic || polmc_scene_has_specular(s);
     e->act_img = e->generic || (e->act_sca && (s->image_order > 0 || e->tail->on));
+    /* the tail rows the kernel counts: TOT_SCA only where it computes it */
+    e->tc_words = (size_t)e->ndet * (e->act_sca ? 2 : 1) * POLMC_TAIL_BINS;
     /* Detector lanes: wide vectors on a CPU device (PoCL maps them onto its
      * SIMD registers), 4 on a GPU, where a work-item is one SIMT lane and
      * wide vectors only cost registers; more chunks then run as more
@@ -1199,7 +1207,7 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     e->base = calloc(nt, sizeof *e->base);
     e->snap = calloc(nt, sizeof *e->snap);
     e->ht = calloc(TAIL_COUNTS(e->ndet), sizeof *e->ht);
-    e->ht_words = calloc(TAIL_COUNTS(e->ndet), sizeof *e->ht_words);
+    e->ht_words = calloc(e->tc_words, sizeof *e->ht_words);
     e->ht_base = calloc(TAIL_COUNTS(e->ndet), sizeof *e->ht_base);
     e->ht_snap = calloc(TAIL_COUNTS(e->ndet), sizeof *e->ht_snap);
     if (!e->E || !e->host_words || !e->sum || !e->base || !e->snap || !e->ht || !e->ht_words ||
@@ -1334,8 +1342,6 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     cl_ulong zero = 0;
     CL_CHECK(clEnqueueFillBuffer(e->q, e->acc, &zero, sizeof zero, 0, 2 * e->nslot * sizeof(cl_ulong),
                                  0, NULL, NULL), "clEnqueueFillBuffer (tallies)");
-    CL_CHECK(clEnqueueFillBuffer(e->q, e->TC, &zero, sizeof zero, 0, TAIL_COUNTS(e->ndet) * sizeof(cl_ulong),
-                                 0, NULL, NULL), "clEnqueueFillBuffer (tail counts)");
     /* written, not filled: oclgrind (tests/oclgrind.sh) takes a filled
      * buffer's contents for uninitialised, and these are 16 bytes */
     static const cl_uint cnt0[4] = { 0, 0, 0, 0 };
@@ -1437,8 +1443,6 @@ static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, siz
              "clEnqueueReadBuffer (counters)");
     CL_CHECK(clEnqueueReadBuffer(e->q, e->acc, CL_TRUE, 0, 2 * e->nslot * sizeof(cl_ulong),
                                  e->host_words, 0, NULL, NULL), "clEnqueueReadBuffer (tallies)");
-    CL_CHECK(clEnqueueReadBuffer(e->q, e->TC, CL_TRUE, 0, TAIL_COUNTS(e->ndet) * sizeof(cl_ulong),
-                                 e->ht_words, 0, NULL, NULL), "clEnqueueReadBuffer (tail counts)");
     if (cnt[0] != 0) {
         set_err(err, errlen, "OpenCL engine: %u score%s of histories %llu..%llu out of the fixed-point "
                              "range (not finite, or above 2^%d units; see engine_opencl.c); "
@@ -1449,16 +1453,7 @@ static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, siz
     }
     for (size_t i = 0; i < e->nslot; i++)
         i192_add128(&e->sum[i], e->host_words[2 * i], (int64_t)e->host_words[2 * i + 1]);
-    /* the tail counts; without a specular face the kernel counts TOT_POL
-     * only, and TOT_SCA is the same score */
-    for (int d = 0; d < e->ndet; d++) {
-        const uint64_t *src = e->ht_words + (size_t)d * POLMC_TAIL_ROWS * POLMC_TAIL_BINS;
-        uint64_t *dst = e->ht + (size_t)d * POLMC_TAIL_ROWS * POLMC_TAIL_BINS;
-        for (int j = 0; j < POLMC_TAIL_BINS; j++) {
-            dst[j] += src[j];
-            dst[POLMC_TAIL_BINS + j] += e->act_sca ? src[POLMC_TAIL_BINS + j] : src[j];
-        }
-    }
+    e->tc_pending += n;
     e->hist += n;
     e->trunc += cnt[1];
     return 0;
@@ -1546,6 +1541,35 @@ static void fill_tally(const polmc_cl *e, polmc_tally *t)
 static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, char *err,
                         size_t errlen);
 
+/* The device's tail counters into the host's counts, and zeroed.  They are
+ * 32-bit (a history adds at most 1 to a counter), so this is due before
+ * 2^32 histories have run since the last fold, and is done at the end of
+ * every call that runs histories: once per batch, not per launch (reading
+ * and zeroing ndet·128 counters per launch cost 10 % at 1024 detectors in
+ * launches of 1000 histories).  Without a specular face the kernel counts
+ * TOT_POL only, and TOT_SCA is the same score. */
+static int fold_tail(polmc_cl *e, char *err, size_t errlen)
+{
+    CL_CHECK(clEnqueueReadBuffer(e->q, e->TC, CL_TRUE, 0, e->tc_words * sizeof(cl_uint), e->ht_words, 0,
+                                 NULL, NULL), "clEnqueueReadBuffer (tail counts)");
+    cl_uint zero = 0;
+    CL_CHECK(clEnqueueFillBuffer(e->q, e->TC, &zero, sizeof zero, 0, e->tc_words * sizeof(cl_uint), 0, NULL,
+                                 NULL), "clEnqueueFillBuffer (tail counts)");
+    const int ra = e->act_sca ? 2 : 1;
+    for (int d = 0; d < e->ndet; d++) {
+        const cl_uint *src = e->ht_words + (size_t)d * (size_t)ra * POLMC_TAIL_BINS;
+        uint64_t *dst = e->ht + (size_t)d * POLMC_TAIL_ROWS * POLMC_TAIL_BINS;
+        for (int j = 0; j < POLMC_TAIL_BINS; j++) {
+            if (!src[j] && !src[(ra - 1) * POLMC_TAIL_BINS + j]) continue;
+            dst[j] += src[j];
+            dst[POLMC_TAIL_BINS + j] += src[(ra - 1) * POLMC_TAIL_BINS + j];
+        }
+    }
+    e->tc_pending = 0;
+    e->tc_dirty = 0;
+    return 0;
+}
+
 int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, polmc_tally *t,
                  char *err, size_t errlen)
 {
@@ -1595,6 +1619,13 @@ int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, pol
 static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, char *err,
                         size_t errlen)
 {
+    if (e->tc_dirty) {   /* counts of a failed call: not the state's */
+        cl_uint zero = 0;
+        CL_CHECK(clEnqueueFillBuffer(e->q, e->TC, &zero, sizeof zero, 0, e->tc_words * sizeof(cl_uint), 0,
+                                     NULL, NULL), "clEnqueueFillBuffer (tail counts)");
+        e->tc_pending = 0;
+    }
+    e->tc_dirty = 1;
     uint64_t done = 0;
     while (done < count) {
         uint64_t n;
@@ -1609,6 +1640,7 @@ static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t cou
         if (n > MAX_LAUNCH) n = MAX_LAUNCH;
         if (!e->fused && n > e->nh) n = e->nh;
         if (n > count - done) n = count - done;
+        if (e->tc_pending + n > UINT32_MAX && fold_tail(e, err, errlen) != 0) return -1;
         uint64_t per = n / ((uint64_t)e->local * e->cu * 4);
         uint32_t hpw = per < 1 ? 1 : (per < e->hpw ? (uint32_t)per : e->hpw);
         double t0 = now_seconds();
@@ -1626,7 +1658,7 @@ static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t cou
         }
         done += n;
     }
-    return 0;
+    return fold_tail(e, err, errlen);
 }
 
 /* ---- the source without a device (polmc kernel-source) --------------------------- */

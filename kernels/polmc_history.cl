@@ -1315,10 +1315,14 @@ static inline void totals(dscores *x)
 /* ---- the high-score tail (include/polmc/tail_bins.h, METHOD §8.4) ----------
  *
  * A history's total x of detector d counts once in bin j of row TOT_POL (0)
- * or TOT_SCA (1) when x >= τ_d = 2^e_d, into the ulong counters
- * TC[(d·POLMC_TAIL_ROWS + row)·POLMC_TAIL_BINS + j].  Integers again: the
- * counts are the same whatever the order of the increments, the launch
- * split, the path or the shape. */
+ * or TOT_SCA (1) when x >= τ_d = 2^e_d, into the counters
+ * TC[(d·TAIL_RA + row)·POLMC_TAIL_BINS + j], TAIL_RA the rows the kernel
+ * computes (TOT_SCA only with ACT_SCA).  32-bit counters: the host folds
+ * them into its 64-bit counts and zeroes them before 2^32 histories have
+ * run (engine_opencl.c, fold_tail), and 32-bit atomics are core OpenCL.
+ * Integers again: the counts are the same whatever the order of the
+ * increments, the launch split, the path or the shape. */
+#define TAIL_RA (ACT_SCA ? 2 : 1)
 
 /* The bin of x >= tau, both normal (tau = 2^e, e in [−126, 127]): twice the
  * difference of their exponent fields plus x's first significand bit
@@ -1337,10 +1341,9 @@ static inline int tail_bin(real x, real tau)
     return min(POLMC_TAIL_SUB * o + sb, POLMC_TAIL_BINS - 1);
 }
 
-static inline void tail_inc(__global ulong *TC, int det, int row, real x, real tau)
+static inline void tail_inc(__global uint *TC, int det, int row, real x, real tau)
 {
-    atom_inc((volatile __global ulong *)(TC + (det * POLMC_TAIL_ROWS + row) * POLMC_TAIL_BINS +
-                                         tail_bin(x, tau)));
+    atomic_inc(TC + (det * TAIL_RA + row) * POLMC_TAIL_BINS + tail_bin(x, tau));
 }
 
 /* The totals of a chunk's detector lanes against their thresholds (NaN for
@@ -1348,9 +1351,9 @@ static inline void tail_inc(__global ulong *TC, int det, int row, real x, real t
  * per row for every history, the bins and atomics only for the few % of
  * histories above a threshold.  TOT_SCA only where the kernel computes it
  * (the host copies row 0 otherwise: the scalar weight is then I). */
-static inline void tail_count(__global ulong *TC, const dscores *x, realv tau, int chunk SC_DECL)
+static inline void tail_count(__global uint *TC, const dscores *x, realv tau, int chunk SC_DECL)
 {
-    for (int row = 0; row < (ACT_SCA ? 2 : 1); row++) {
+    for (int row = 0; row < TAIL_RA; row++) {
         const realv v = row ? x->det[D_TOT_SCA] : x->det[D_TOT_POL];
         if (!any(v >= tau)) continue;
         real xs[VW], ts[VW];
@@ -1569,7 +1572,7 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
 /* Pass 2: work-item (g, chunk) scores the records of launch histories
  * [g·hps, min((g+1)·hps, count)) for the VW detectors of chunk get_global_id(1);
  * histories whose records did not fit (NREC > cap) are left to polmc_histories. */
-__kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global ulong *TC, __constant real *P,
+__kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global uint *TC, __constant real *P,
                           __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                           __global const real *REC, __global const uint *TAG,
                           __global const uint *NREC, __constant uint *TT, ulong seed, ulong first,
@@ -1614,7 +1617,7 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global ulon
  * chunk 0, their face and global channels too (the engine takes this path
  * for scenes of one detector chunk, where records would only add memory
  * traffic). */
-__kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __global ulong *TC, __constant real *P,
+__kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __global uint *TC, __constant real *P,
                               __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                               __global const uint *OVF, __constant uint *TT, ulong seed, ulong first,
                               ulong n, uint hpw, long maxev, uint from_list, __local ulong *L)
@@ -1978,7 +1981,7 @@ static inline void lanes_fg_add(ulongh *flo, longh *fhi, const realh *fg, inth e
 /* The fused walk: launch histories [g·hpw·HW, min((g+1)·hpw·HW, n)) in
  * groups of HW lanes, the detector slots of chunk 0 and the face and global
  * slots (the tallies of polmc_histories with from_list 0). */
-__kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global ulong *TC, DET_SPACE const real *DET,
+__kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global uint *TC, DET_SPACE const real *DET,
                           __global const real *SC, ulong seed, ulong first, ulong n, uint hpw)
 {
     const ulong begin = (ulong)get_global_id(0) * hpw * HW;
