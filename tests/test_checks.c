@@ -70,7 +70,7 @@ static int tail_bin(double x, int e)
 }
 
 /* One run of n histories of one detector scoring draw(kind) in both totals,
- * batched as host/runner.c does, the tail counted above τ = 1. */
+ * batched as host/runner.c does, the tail counted by the tally above τ = 1. */
 static void run(int kind, uint64_t n, polmc_tally *t, polmc_batches *b, polmc_det_checks *c,
                 const polmc_scene *s)
 {
@@ -82,12 +82,7 @@ static void run(int kind, uint64_t n, polmc_tally *t, polmc_batches *b, polmc_de
         double v = draw(kind);
         x[polmc_chan_det(0, POLMC_D_TOT_POL)] = v;
         x[polmc_chan_det(0, POLMC_D_TOT_SCA)] = v;
-        polmc_tally_add_history(t, x);
-        int j = tail_bin(v, 0);
-        if (j >= 0) {
-            t->tail[j]++;
-            t->tail[POLMC_TAIL_BINS + j]++;
-        }
+        polmc_tally_add_history(t, x, 1);
         polmc_batches_update(b, t);
     }
     polmc_batches_finish(b, t);
