@@ -872,6 +872,17 @@ static cl_mem make_real_buffer(polmc_cl *e, const double *v, size_t n, cl_int *r
     return m;
 }
 
+/* The device's tail counters set to 0 by writing zeros (e->ht_words, read
+ * back already), not by clEnqueueFillBuffer, whose contents oclgrind takes
+ * for uninitialised (tests/oclgrind.sh). */
+static int zero_tail_counters(polmc_cl *e, char *err, size_t errlen)
+{
+    memset(e->ht_words, 0, e->tc_words * sizeof *e->ht_words);
+    CL_CHECK(clEnqueueWriteBuffer(e->q, e->TC, CL_TRUE, 0, e->tc_words * sizeof(cl_uint), e->ht_words, 0, NULL,
+                                  NULL), "clEnqueueWriteBuffer (tail counts)");
+    return 0;
+}
+
 static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, char *err,
                           size_t errlen)
 {
@@ -958,10 +969,7 @@ static int create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k, ch
     if (!e->cnt) return cl_fail(err, errlen, "clCreateBuffer (counters)", rc);
     e->TC = clCreateBuffer(e->ctx, CL_MEM_READ_WRITE, e->tc_words * sizeof(cl_uint), NULL, &rc);
     if (!e->TC) return cl_fail(err, errlen, "clCreateBuffer (tail counts)", rc);
-    cl_uint zero = 0;
-    CL_CHECK(clEnqueueFillBuffer(e->q, e->TC, &zero, sizeof zero, 0, e->tc_words * sizeof(cl_uint), 0, NULL,
-                                 NULL), "clEnqueueFillBuffer (tail counts)");
-    return 0;
+    return zero_tail_counters(e, err, errlen);
 }
 
 /* The record buffers for nh histories of cap records each (nh from the
@@ -1552,9 +1560,6 @@ static int fold_tail(polmc_cl *e, char *err, size_t errlen)
 {
     CL_CHECK(clEnqueueReadBuffer(e->q, e->TC, CL_TRUE, 0, e->tc_words * sizeof(cl_uint), e->ht_words, 0,
                                  NULL, NULL), "clEnqueueReadBuffer (tail counts)");
-    cl_uint zero = 0;
-    CL_CHECK(clEnqueueFillBuffer(e->q, e->TC, &zero, sizeof zero, 0, e->tc_words * sizeof(cl_uint), 0, NULL,
-                                 NULL), "clEnqueueFillBuffer (tail counts)");
     const int ra = e->act_sca ? 2 : 1;
     for (int d = 0; d < e->ndet; d++) {
         const cl_uint *src = e->ht_words + (size_t)d * (size_t)ra * POLMC_TAIL_BINS;
@@ -1567,7 +1572,7 @@ static int fold_tail(polmc_cl *e, char *err, size_t errlen)
     }
     e->tc_pending = 0;
     e->tc_dirty = 0;
-    return 0;
+    return zero_tail_counters(e, err, errlen);
 }
 
 int polmc_cl_run(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t count, polmc_tally *t,
@@ -1620,9 +1625,7 @@ static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t cou
                         size_t errlen)
 {
     if (e->tc_dirty) {   /* counts of a failed call: not the state's */
-        cl_uint zero = 0;
-        CL_CHECK(clEnqueueFillBuffer(e->q, e->TC, &zero, sizeof zero, 0, e->tc_words * sizeof(cl_uint), 0,
-                                     NULL, NULL), "clEnqueueFillBuffer (tail counts)");
+        if (zero_tail_counters(e, err, errlen) != 0) return -1;
         e->tc_pending = 0;
     }
     e->tc_dirty = 1;

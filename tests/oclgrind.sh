@@ -37,8 +37,11 @@ one() {
   if [ $rc -ne 0 ]; then
     fail "$name: oclgrind run exited $rc"; sed 's/^/  /' "$name.og.txt" | head -20; return
   fi
-  if [ -s "$name.og.txt" ]; then
-    fail "$name: oclgrind reported:"; sed 's/^/  /' "$name.og.txt" | head -40; return
+  # polmc's own warnings (a run this short fails the statistical checks) are
+  # not oclgrind's findings
+  grep -v '^polmc: warning:' "$name.og.txt" > "$name.og.found" || true
+  if [ -s "$name.og.found" ]; then
+    fail "$name: oclgrind reported:"; sed 's/^/  /' "$name.og.found" | head -40; return
   fi
   # every detector's E_pol and E_sca, and the absorbed total, to 1e-5
   paste <(jq -r '.detectors[] | .E_pol, .E_sca' "$name.og.json"; jq -r .absorbed_total "$name.og.json") \

@@ -36,6 +36,20 @@ static const char *test_kernel =
     "\n__kernel void tail_bin_test(__global const real *x, __global const real *tau, __global int *j)\n"
     "{\n    size_t i = get_global_id(0);\n    j[i] = x[i] >= tau[i] ? tail_bin(x[i], tau[i]) : -1;\n}\n";
 
+/* The first device of the first platform that has one. */
+static cl_device_id first_device(void)
+{
+    cl_platform_id pl[8];
+    cl_uint np = 0;
+    cl_device_id dev = NULL;
+    clGetPlatformIDs(8, pl, &np);
+    for (cl_uint p = 0; p < np && !dev; p++) {
+        cl_uint nd = 0;
+        if (clGetDeviceIDs(pl[p], CL_DEVICE_TYPE_ALL, 1, &dev, &nd) != CL_SUCCESS || nd == 0) dev = NULL;
+    }
+    return dev;
+}
+
 /* j[i] = the kernel's bin of x[i] against tau[i] (reals of the precision);
  * 0 on success. */
 static int kernel_bins(const polmc_scene *s, int dbl, const void *x, const void *tau, int *j, size_t n)
@@ -51,14 +65,7 @@ static int kernel_bins(const polmc_scene *s, int dbl, const void *x, const void 
     char *full = malloc(len);
     snprintf(full, len, "%s%s", src, test_kernel);
     free(src);
-    cl_platform_id pl[8];
-    cl_uint np = 0;
-    cl_device_id dev = NULL;
-    clGetPlatformIDs(8, pl, &np);
-    for (cl_uint p = 0; p < np && !dev; p++) {
-        cl_uint nd = 0;
-        if (clGetDeviceIDs(pl[p], CL_DEVICE_TYPE_ALL, 1, &dev, &nd) != CL_SUCCESS || nd == 0) dev = NULL;
-    }
+    cl_device_id dev = first_device();
     cl_int rc;
     cl_context ctx = dev ? clCreateContext(NULL, 1, &dev, NULL, NULL, &rc) : NULL;
     cl_command_queue q = ctx ? clCreateCommandQueue(ctx, dev, 0, &rc) : NULL;
@@ -89,14 +96,7 @@ static int kernel_bins(const polmc_scene *s, int dbl, const void *x, const void 
 
 static int have_fp64(void)
 {
-    cl_platform_id pl[8];
-    cl_uint np = 0;
-    cl_device_id dev = NULL;
-    clGetPlatformIDs(8, pl, &np);
-    for (cl_uint p = 0; p < np && !dev; p++) {
-        cl_uint nd = 0;
-        if (clGetDeviceIDs(pl[p], CL_DEVICE_TYPE_ALL, 1, &dev, &nd) != CL_SUCCESS || nd == 0) dev = NULL;
-    }
+    cl_device_id dev = first_device();
     cl_device_fp_config fp = 0;
     return dev && clGetDeviceInfo(dev, CL_DEVICE_DOUBLE_FP_CONFIG, sizeof fp, &fp, NULL) == CL_SUCCESS && fp;
 }
