@@ -530,6 +530,7 @@ struct polmc_cl {
     int lanes, hw;                /* the fused walk with hw histories as vector lanes */
     int lanes_trace;              /* the trace pass with hw histories as lanes */
     int wg_reduce;                /* exact sums reduced per work group (local memory) */
+    int pieces;                   /* detector lanes' sums as 24-bit pieces (POLMC_PIECES) */
     cl_kernel klanes, klanes_trace;
     int no_chain_skip;            /* POLMC_CL_NO_CHAIN_SKIP: keep the zero image chains */
     size_t rec_budget;            /* bytes for the record buffers */
@@ -756,7 +757,8 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
                   "#define POLMC_HOST_D_NCHAN %d\n",
               d, e->generic, e->vw, xlim, xlim - 64, e->sq_fine - 64, (int)POLMC_D_NCHAN);
     if (e->det_constant) sb_printf(&b, "#define DET_SPACE __constant\n");
-    sb_printf(&b, "#define POLMC_REC_SOA %d\n#define POLMC_WG_REDUCE %d\n", e->gpu, e->wg_reduce);
+    sb_printf(&b, "#define POLMC_REC_SOA %d\n#define POLMC_WG_REDUCE %d\n#define POLMC_PIECES %d\n", e->gpu,
+              e->wg_reduce, e->pieces);
     if (e->lanes || e->lanes_trace) sb_printf(&b, "#define HW %d\n", e->hw);
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
@@ -1115,6 +1117,13 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
      * work-item takes many histories.  POLMC_CL_WG_REDUCE=0|1 overrides. */
     const char *wr = getenv("POLMC_CL_WG_REDUCE");
     e->wg_reduce = wr ? strcmp(wr, "0") != 0 : gpu;
+    /* The detector lanes' per-history sums as 24-bit pieces in 32-bit lanes
+     * (the kernel's piece_add): on CPU devices, whose vector units lack (AVX2)
+     * or split (AVX-512) float-to-64-bit conversions; a GPU converts per
+     * lane anyway.  The same integers either way (tested: the GPU shape
+     * against the CPU shape); POLMC_CL_PIECES=0/1 overrides. */
+    const char *pv = getenv("POLMC_CL_PIECES");
+    e->pieces = pv ? strcmp(pv, "0") != 0 : !gpu;
     e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
     if (e->xlim > XLIM) e->xlim = XLIM;
     /* POLMC_CL_TEST_SQ_FINE lowers the squares' fine range, so that a test

@@ -89,6 +89,7 @@ typedef CAT(long, VW) maskv;      /* what comparisons of realv return */
 #define CONVERT_REALV CAT(convert_double, VW)
 #define R_PI 3.14159265358979323846
 #define R_HUGE HUGE_VAL
+#define R_INT_EDGE 0x1p52   /* reals from here up are integers */
 /* The reference's u = ((x >> 8) + 0.5)·2^-24, exact in double. */
 static inline real u01(uint x) { return ((real)(x >> 8) + 0.5) * (1.0 / 16777216.0); }
 #else
@@ -98,6 +99,7 @@ typedef CAT(int, VW) maskv;
 #define CONVERT_REALV CAT(convert_float, VW)
 #define R_PI M_PI_F
 #define R_HUGE HUGE_VALF
+#define R_INT_EDGE 0x1p23f
 /* rng_layout.h's float mapping: 24 bits, rounded above 1/2 (where
  * (2m+1)·2^-25 needs 25 significant bits) and clamped to 0x1.fffffep-1f so
  * that u is never 0 or 1 (METHOD §7). */
@@ -969,6 +971,93 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
 
 POLMC_FIXED_POINT_ADDS(acc_v, acc_pos, acc_sq, VW, realv, maskv, longv, ulongv)
 
+#if POLMC_PIECES
+/* The same integers, added without 64-bit conversions (the detector lanes'
+ * per-history sums on CPU devices, whose vector units convert floats to
+ * 32-bit integers natively but to 64-bit ones lane by lane: AVX2 has no
+ * such instruction, and acc_v/acc_pos were half of the scoring kernel's
+ * time there).  rint(X), |X| < 2^120, is cut into NPIECE signed pieces,
+ * X = Σ_k p_k·2^(24k): t_{k+1} = rint(t_k·2^-24) and p_k = t_k −
+ * t_{k+1}·2^24 (|p_k| <= 2^23) are exact, because t_k and t_{k+1}·2^24 are
+ * integers that agree in their high bits and an integer of at most 24 bits
+ * is a float.  Each piece is added to a 32-bit lane sum (64 histories stay
+ * below 2^30), and every PIECE_FOLD
+ * histories (and before the flush) the sums are folded into the 128-bit
+ * (lo, hi) as Σ_k P_k·2^(24k).  So the 128-bit sums receive exactly
+ * Σ rint(X), the integers acc_v and acc_pos add (rint(Y·2^64) for the fine
+ * squares: Y·2^64 is exact): bitwise the same tallies (tested against the
+ * GPU shape, which keeps acc_v and acc_pos, and against the lanes walk). */
+#define NPIECE 5
+#define PIECE_FOLD 64
+#define PSLOTS (2 * D_NCHAN + 1)   /* sums and fine squares; coarse ones stay on acc_pos */
+typedef CAT(int, VW) intv;
+
+/* rint, as a select of two additions: v ± 2^23 (2^52) lies where the
+ * spacing is 1, so the addition rounds v to the nearest integer, ties to
+ * even, and the subtraction is exact; from 2^23 (2^52) up v is an integer
+ * already.  (PoCL's rint and trunc are a dozen instructions each here.) */
+static inline realv rne(realv v)
+{
+    realv m = copysign((realv)(R_INT_EDGE), v);
+    return select((v + m) - m, v, fabs(v) >= (real)R_INT_EDGE);
+}
+
+/* One piece: p += t − u·2^24 with u = rne(t·2^-24), both parts exact
+ * integers (|t − u·2^24| <= 2^23); t becomes u. */
+static inline void piece_step(intv *p, realv *t)
+{
+    realv u = rne(*t * (real)0x1p-24);
+    *p += CAT(convert_int, VW)(*t - u * (real)0x1p24);
+    *t = u;
+}
+
+/* The pieces that can be non-zero: three below 2^72 (almost every sum),
+ * four below 2^96 (almost every square), five up to 2^120. */
+static inline void piece_add(intv *p, realv X)
+{
+    realv t = rne(X);
+    const realv a = fabs(t);
+    piece_step(&p[0], &t);
+    piece_step(&p[1], &t);
+    if (any(a >= (real)0x1p72)) {
+        piece_step(&p[2], &t);
+        if (any(a >= (real)0x1p96)) {
+            piece_step(&p[3], &t);
+            p[4] += CAT(convert_int, VW)(t);
+        } else {
+            p[3] += CAT(convert_int, VW)(t);
+        }
+    } else {
+        p[2] += CAT(convert_int, VW)(t);
+    }
+}
+
+static inline void piece_fold(ulongv *lo, longv *hi, intv *p)
+{
+    for (int k = 0; k < NPIECE; k++) {
+        const int sh = 24 * k;
+        longv a = CAT(convert_long, VW)(p[k]);
+        ulongv l;
+        longv h;
+        if (sh == 0) {
+            l = CAT(as_ulong, VW)(a);
+            h = a >> 63;
+        } else if (sh < 64) {
+            l = CAT(as_ulong, VW)(a) << (ulong)sh;
+            h = a >> (long)(64 - sh);
+        } else {
+            l = (ulongv)(0);
+            h = CAT(as_long, VW)(CAT(as_ulong, VW)(a) << (ulong)(sh - 64));
+        }
+        ulongv nl = *lo + l;
+        longv carry = CAT(as_long, VW)(nl < *lo);   /* -1 where the low word wrapped */
+        *hi = *hi + h - carry;
+        *lo = nl;
+        p[k] = (intv)(0);
+    }
+}
+#endif
+
 /* The scalar form of ACC for the face and global channels (zeros skipped). */
 static inline void acc_s(ulong *lo, long *hi, real X, uint *bad)
 {
@@ -1398,21 +1487,79 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
 typedef struct {
     ulongv lo[DSLOTS];
     longv hi[DSLOTS];
+#if POLMC_PIECES
+    intv p[PSLOTS][NPIECE];   /* piece sums not yet folded into (lo, hi) */
+    int unfolded;             /* histories added to them */
+#endif
 } dacc;
+
+static inline int slot_active(int s);
+
+#if POLMC_PIECES
+/* acc_v's integer, added as pieces (piece_add) */
+static inline void pacc_v(intv *p, realv X, uint *bad)
+{
+    realv ax = fabs(X);
+    maskv range_ok = ax < (real)POLMC_XLIM_VALUE; /* false for NaN */
+    if (!all(range_ok)) {
+        *bad += 1;
+        X = select((realv)(0), X, range_ok);
+    }
+    piece_add(p, X);
+}
+
+/* acc_sq's integers: the fine range as pieces of rint(Y·2^64), the rare
+ * coarse one by acc_pos, as there */
+static inline void pacc_sq(intv *pf, ulongv *clo, longv *chi, realv x2, realv sf, realv sc, uint *bad)
+{
+    realv Y = x2 * sf;
+    maskv fine = Y < (real)POLMC_SQ_FINE_LIM; /* 2^(XLIM − 64); false for NaN */
+    if (!all(fine)) {
+        realv Yc = select(x2 * sc, (realv)(0), fine);
+        maskv ok = Yc < (real)POLMC_SQ_XLIM_VALUE; /* 2^(POLMC_XLIM − 64) */
+        if (!all(ok)) {
+            *bad += 1;
+            Yc = select((realv)(0), Yc, ok);
+        }
+        acc_pos(clo, chi, Yc);
+        Y = select((realv)(0), Y, fine);
+    }
+    piece_add(pf, Y * (real)0x1p64);
+}
+
+static inline void dacc_fold(dacc *A)
+{
+    for (int s = 0; s < PSLOTS; s++)
+        if (slot_active(s)) piece_fold(&A->lo[s], &A->hi[s], A->p[s]);
+    A->unfolded = 0;
+}
+#endif
 
 static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *bad)
 {
     for (int c = 0; c < D_NCHAN; c++) {
         if (!DACT(c)) continue;
         const int q = D_NCHAN + c, qc = SQ_COARSE + q;
+#if POLMC_PIECES
+        pacc_v(A->p[c], x->det[c] * sc[c], bad);
+        pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], x->det[c] * x->det[c], sc[q], sc[qc], bad);
+#else
         acc_v(&A->lo[c], &A->hi[c], x->det[c] * sc[c], bad);
         acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], x->det[c] * x->det[c], sc[q], sc[qc], bad);
+#endif
     }
     if (ACT_SCA) {
         const int q = 2 * D_NCHAN, qc = SQ_COARSE + q;
         realv dx = x->det[D_TOT_POL] - x->det[D_TOT_SCA];
+#if POLMC_PIECES
+        pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], dx * dx, sc[q], sc[qc], bad);
+#else
         acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], dx * dx, sc[q], sc[qc], bad);
+#endif
     }
+#if POLMC_PIECES
+    if (++A->unfolded == PIECE_FOLD) dacc_fold(A);
+#endif
 }
 
 #define WG_SLOTS 16   /* slots per reduction: L holds 2·WG_SLOTS words per work-item */
@@ -1459,8 +1606,11 @@ static inline int slot_active(int s)
     return c >= 0 ? DACT(c) : ACT_SCA;
 }
 
-static inline void dacc_flush(__global ulong *acc, const dacc *A, int chunk, __local ulong *L SC_DECL)
+static inline void dacc_flush(__global ulong *acc, dacc *A, int chunk, __local ulong *L SC_DECL)
 {
+#if POLMC_PIECES
+    dacc_fold(A);
+#endif
     for (int s = 0; s < DSLOTS; s++) {
         if (!slot_active(s)) continue;
         ulong lo[VW];
@@ -1506,7 +1656,14 @@ static inline void dacc_init(dacc *A, realv *sc, __global const real *SC, int ch
         sc[s] = VLOAD(0, SC + (chunk * DSLOTS + s) * VW);
         A->lo[s] = (ulongv)(0);
         A->hi[s] = (longv)(0);
+#if POLMC_PIECES
+        if (s < PSLOTS)
+            for (int k = 0; k < NPIECE; k++) A->p[s][k] = (intv)(0);
+#endif
     }
+#if POLMC_PIECES
+    A->unfolded = 0;
+#endif
 }
 
 /* Adds one history's face and global channels to the private sums. */

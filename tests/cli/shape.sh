@@ -5,7 +5,8 @@
 # histories as lanes, per-work-item flush) give bitwise the same tallies:
 # POLMC_CL_SHAPE=gpu runs the GPU shape on PoCL, so a GPU-only path is
 # tested here, not first on a user's GPU.  Every number of the run JSON
-# except the timings and the device's name must be identical.
+# except the timings and the device's name must be identical.  Likewise the
+# CPU shape with and without the piecewise sums (POLMC_CL_PIECES).
 #
 #   tests/cli/shape.sh POLMC
 set -u
@@ -39,6 +40,34 @@ both lambertian --photons 20000 --set materials.paper.specular_fraction=0 --set 
 # double precision, deterministic series, black disk, near-wall estimate
 both double --photons 5000 --precision double --set estimator.image_series='"deterministic"' \
     --set source.absorbing=true --set estimator.near_wall_radius=0.01
+# pieces NAME ARGS...: the CPU shape with the detector lanes' sums added as
+# 24-bit pieces (POLMC_CL_PIECES=1, the default there) and by the 64-bit
+# conversions (=0, the GPU shape's way): the same integers, so the same JSON
+pieces() {
+  local name=$1
+  shift
+  n=$((n + 1))
+  for pc in 0 1; do
+    POLMC_CL_PIECES=$pc "$polmc" run "$@" --quiet --json "$name.p$pc.json" 2> "$name.p$pc.err" ||
+      { fail "$name: POLMC_CL_PIECES=$pc failed: $(head -1 "$name.p$pc.err")"; return; }
+  done
+  local f='del(.seconds, .histories_per_second) | del(.detectors[].figure_of_merit)'
+  if ! cmp -s <(jq -S "$f" "$name.p0.json") <(jq -S "$f" "$name.p1.json"); then
+    fail "$name: pieces and 64-bit conversions differ:"
+    diff <(jq -S "$f" "$name.p0.json") <(jq -S "$f" "$name.p1.json") | head -10
+  fi
+}
+# 40 detectors at a = 0.6: records, Stokes channels of both signs
+pieces stokes40 --photons 5000 --set "detectors=$(cat dets.json)"
+# 40 detectors 10^-4 m above the floor's edge line, no remedy: the largest
+# scores of the room, near the top of the range (four and five pieces)
+awk 'BEGIN { printf "["; for (i = 0; i < 40; i++) printf "%s{\"position\": [%.6f, 0.0001, 0.0001], \"normal\": [0, 1, 0]}",
+             (i ? "," : ""), 0.0125 + 0.025 * i; print "]" }' > edge.json
+pieces edge40 --photons 20000 --set materials.paper.specular_fraction=0 --set "detectors=$(cat edge.json)"
+# most squares through the coarse range; double precision
+POLMC_CL_TEST_SQ_FINE=70 pieces coarse40 --photons 5000 --set "detectors=$(cat dets.json)"
+pieces double40 --photons 3000 --precision double --set "detectors=$(cat dets.json)"
+
 # an unknown shape is refused
 n=$((n + 1))
 POLMC_CL_SHAPE=tpu "$polmc" run --photons 10 --quiet --json x.json 2> bad.err
