@@ -530,7 +530,7 @@ struct polmc_cl {
     int lanes, hw;                /* the fused walk with hw histories as vector lanes */
     int lanes_trace;              /* the trace pass with hw histories as lanes */
     int wg_reduce;                /* exact sums reduced per work group (local memory) */
-    int pieces;                   /* detector lanes' sums as 24-bit pieces (POLMC_PIECES) */
+    int pieces;                   /* exact sums added as 24-bit pieces (POLMC_PIECES) */
     cl_kernel klanes, klanes_trace;
     int no_chain_skip;            /* POLMC_CL_NO_CHAIN_SKIP: keep the zero image chains */
     size_t rec_budget;            /* bytes for the record buffers */
@@ -1117,10 +1117,10 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
      * work-item takes many histories.  POLMC_CL_WG_REDUCE=0|1 overrides. */
     const char *wr = getenv("POLMC_CL_WG_REDUCE");
     e->wg_reduce = wr ? strcmp(wr, "0") != 0 : gpu;
-    /* The detector lanes' per-history sums as 24-bit pieces in 32-bit lanes
-     * (the kernel's piece_add): on CPU devices, whose vector units lack (AVX2)
-     * or split (AVX-512) float-to-64-bit conversions; a GPU converts per
-     * lane anyway.  The same integers either way (tested: the GPU shape
+    /* The per-history exact sums of the detector and history lanes as 24-bit
+     * pieces in 32-bit lanes (the kernel's POLMC_PIECE_ADDS): on CPU devices,
+     * whose vector units lack (AVX2) or split (AVX-512) float-to-64-bit
+     * conversions; a GPU converts per lane anyway.  The same integers either way (tested: the GPU shape
      * against the CPU shape); POLMC_CL_PIECES=0/1 overrides. */
     const char *pv = getenv("POLMC_CL_PIECES");
     e->pieces = pv ? strcmp(pv, "0") != 0 : !gpu;

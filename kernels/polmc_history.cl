@@ -972,90 +972,129 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
 POLMC_FIXED_POINT_ADDS(acc_v, acc_pos, acc_sq, VW, realv, maskv, longv, ulongv)
 
 #if POLMC_PIECES
-/* The same integers, added without 64-bit conversions (the detector lanes'
- * per-history sums on CPU devices, whose vector units convert floats to
- * 32-bit integers natively but to 64-bit ones lane by lane: AVX2 has no
- * such instruction, and acc_v/acc_pos were half of the scoring kernel's
- * time there).  rint(X), |X| < 2^120, is cut into NPIECE signed pieces,
+/* The same integers, added without 64-bit conversions (the per-history
+ * sums of the detector and history lanes on CPU devices, whose vector
+ * units convert floats to 32-bit integers natively but to 64-bit ones lane
+ * by lane: AVX2 has no such instruction; README "Performance").  rint(X),
+ * |X| < 2^120, is cut into NPIECE signed pieces,
  * X = Σ_k p_k·2^(24k): t_{k+1} = rint(t_k·2^-24) and p_k = t_k −
  * t_{k+1}·2^24 (|p_k| <= 2^23) are exact, because t_k and t_{k+1}·2^24 are
  * integers that agree in their high bits and an integer of at most 24 bits
  * is a float.  Each piece is added to a 32-bit lane sum (64 histories stay
- * below 2^30), and every PIECE_FOLD
- * histories (and before the flush) the sums are folded into the 128-bit
+ * below 2^30), and every PIECE_FOLD histories (and before the flush) the
+ * sums are folded into the 128-bit
  * (lo, hi) as Σ_k P_k·2^(24k).  So the 128-bit sums receive exactly
  * Σ rint(X), the integers acc_v and acc_pos add (rint(Y·2^64) for the fine
- * squares: Y·2^64 is exact): bitwise the same tallies (tested against the
- * GPU shape, which keeps acc_v and acc_pos, and against the lanes walk). */
+ * squares: Y·2^64 is exact): bitwise the same tallies (tests/cli/shape.sh:
+ * against POLMC_PIECES 0 and the GPU shape, which keeps acc_v and acc_pos). */
 #define NPIECE 5
 #define PIECE_FOLD 64
 #define PSLOTS (2 * D_NCHAN + 1)   /* sums and fine squares; coarse ones stay on acc_pos */
 typedef CAT(int, VW) intv;
 
-/* rint, as a select of two additions: v ± 2^23 (2^52) lies where the
- * spacing is 1, so the addition rounds v to the nearest integer, ties to
- * even, and the subtraction is exact; from 2^23 (2^52) up v is an integer
- * already.  (PoCL's rint and trunc are a dozen instructions each here.) */
-static inline realv rne(realv v)
-{
-    realv m = copysign((realv)(R_INT_EDGE), v);
-    return select((v + m) - m, v, fabs(v) >= (real)R_INT_EDGE);
-}
-
-/* One piece: p += t − u·2^24 with u = rne(t·2^-24), both parts exact
- * integers (|t − u·2^24| <= 2^23); t becomes u. */
-static inline void piece_step(intv *p, realv *t)
-{
-    realv u = rne(*t * (real)0x1p-24);
-    *p += CAT(convert_int, VW)(*t - u * (real)0x1p24);
-    *t = u;
-}
-
-/* The pieces that can be non-zero: three below 2^72 (almost every sum),
- * four below 2^96 (almost every square), five up to 2^120. */
-static inline void piece_add(intv *p, realv X)
-{
-    realv t = rne(X);
-    const realv a = fabs(t);
-    piece_step(&p[0], &t);
-    piece_step(&p[1], &t);
-    if (any(a >= (real)0x1p72)) {
-        piece_step(&p[2], &t);
-        if (any(a >= (real)0x1p96)) {
-            piece_step(&p[3], &t);
-            p[4] += CAT(convert_int, VW)(t);
-        } else {
-            p[3] += CAT(convert_int, VW)(t);
-        }
-    } else {
-        p[2] += CAT(convert_int, VW)(t);
+/* Instantiated, like POLMC_FIXED_POINT_ADDS, for the detector lanes (VW:
+ * rne, piece_add, piece_fold, pacc, pacc_sq) and the history lanes (HW).
+ *
+ * RNE(v): rint, as a select of two additions: v ± 2^23 (2^52) lies where
+ * the spacing is 1, so the addition rounds v to the nearest integer, ties
+ * to even, and the subtraction is exact; from 2^23 (2^52) up v is an
+ * integer already.  (PoCL's rint and trunc are a dozen instructions each.)
+ *
+ * STEP(p, t): one piece, p += t − u·2^24 with u = RNE(t·2^-24), both parts
+ * exact integers (|t − u·2^24| <= 2^23); t becomes u.
+ *
+ * PADD(p, X): the pieces of rint(X) that can be non-zero: three below 2^72
+ * (almost every sum), four below 2^96 (almost every square), five up to
+ * 2^120.
+ *
+ * FOLD(lo, hi, p): Σ_k p_k·2^(24k) into the 128-bit (lo, hi); p zeroed.
+ *
+ * PACC(p, X, bad): ACC's integer rint(X), range check included, as pieces.
+ * PSQ(pf, clo, chi, x2, sf, sc, bad): SQ's integers, the fine range as the
+ * pieces of rint(Y·2^64) (exact: a power of two), the rare coarse one by
+ * POS, as there. */
+#define POLMC_PIECE_ADDS(RNE, STEP, PADD, FOLD, PACC, PSQ, POS, N, RT, MT, IT, LT, ULT)          \
+    static inline RT RNE(RT v)                                                             \
+    {                                                                                      \
+        RT m = copysign((RT)(R_INT_EDGE), v);                                              \
+        return select((v + m) - m, v, fabs(v) >= (real)R_INT_EDGE);                        \
+    }                                                                                      \
+    static inline void STEP(IT *p, RT *t)                                                  \
+    {                                                                                      \
+        RT u = RNE(*t * (real)0x1p-24);                                                    \
+        *p += CAT(convert_int, N)(*t - u * (real)0x1p24);                                  \
+        *t = u;                                                                            \
+    }                                                                                      \
+    static inline void PADD(IT *p, RT X)                                                   \
+    {                                                                                      \
+        RT t = RNE(X);                                                                     \
+        const RT a = fabs(t);                                                              \
+        STEP(&p[0], &t);                                                                   \
+        STEP(&p[1], &t);                                                                   \
+        if (any(a >= (real)0x1p72)) {                                                      \
+            STEP(&p[2], &t);                                                               \
+            if (any(a >= (real)0x1p96)) {                                                  \
+                STEP(&p[3], &t);                                                           \
+                p[4] += CAT(convert_int, N)(t);                                            \
+            } else {                                                                       \
+                p[3] += CAT(convert_int, N)(t);                                            \
+            }                                                                              \
+        } else {                                                                           \
+            p[2] += CAT(convert_int, N)(t);                                                \
+        }                                                                                  \
+    }                                                                                      \
+    static inline void FOLD(ULT *lo, LT *hi, IT *p)                                        \
+    {                                                                                      \
+        for (int k = 0; k < NPIECE; k++) {                                                 \
+            const int sh = 24 * k;                                                         \
+            LT a = CAT(convert_long, N)(p[k]);                                             \
+            ULT l;                                                                         \
+            LT h;                                                                          \
+            if (sh == 0) {                                                                 \
+                l = CAT(as_ulong, N)(a);                                                   \
+                h = a >> 63;                                                               \
+            } else if (sh < 64) {                                                          \
+                l = CAT(as_ulong, N)(a) << (ulong)sh;                                      \
+                h = a >> (long)(64 - sh);                                                  \
+            } else {                                                                       \
+                l = (ULT)(0);                                                              \
+                h = CAT(as_long, N)(CAT(as_ulong, N)(a) << (ulong)(sh - 64));              \
+            }                                                                              \
+            ULT nl = *lo + l;                                                              \
+            LT carry = CAT(as_long, N)(nl < *lo); /* -1 where the low word wrapped */      \
+            *hi = *hi + h - carry;                                                         \
+            *lo = nl;                                                                      \
+            p[k] = (IT)(0);                                                                \
+        }                                                                                  \
+    }                                                                                      \
+    static inline void PACC(IT *p, RT X, uint *bad)                                        \
+    {                                                                                      \
+        MT range_ok = fabs(X) < (real)POLMC_XLIM_VALUE; /* false for NaN */                \
+        if (!all(range_ok)) {                                                              \
+            *bad += 1;                                                                     \
+            X = select((RT)(0), X, range_ok);                                              \
+        }                                                                                  \
+        PADD(p, X);                                                                        \
+    }                                                                                      \
+    static inline void PSQ(IT *pf, ULT *clo, LT *chi, RT x2, RT sf, RT sc, uint *bad)      \
+    {                                                                                      \
+        RT Y = x2 * sf;                                                                    \
+        MT fine = Y < (real)POLMC_SQ_FINE_LIM; /* 2^(XLIM − 64); false for NaN */          \
+        if (!all(fine)) {                                                                  \
+            RT Yc = select(x2 * sc, (RT)(0), fine);                                        \
+            MT ok = Yc < (real)POLMC_SQ_XLIM_VALUE; /* 2^(POLMC_XLIM − 64) */              \
+            if (!all(ok)) {                                                                \
+                *bad += 1;                                                                 \
+                Yc = select((RT)(0), Yc, ok);                                              \
+            }                                                                              \
+            POS(clo, chi, Yc);                                                             \
+            Y = select((RT)(0), Y, fine);                                                  \
+        }                                                                                  \
+        PADD(pf, Y * (real)0x1p64);                                                        \
     }
-}
 
-static inline void piece_fold(ulongv *lo, longv *hi, intv *p)
-{
-    for (int k = 0; k < NPIECE; k++) {
-        const int sh = 24 * k;
-        longv a = CAT(convert_long, VW)(p[k]);
-        ulongv l;
-        longv h;
-        if (sh == 0) {
-            l = CAT(as_ulong, VW)(a);
-            h = a >> 63;
-        } else if (sh < 64) {
-            l = CAT(as_ulong, VW)(a) << (ulong)sh;
-            h = a >> (long)(64 - sh);
-        } else {
-            l = (ulongv)(0);
-            h = CAT(as_long, VW)(CAT(as_ulong, VW)(a) << (ulong)(sh - 64));
-        }
-        ulongv nl = *lo + l;
-        longv carry = CAT(as_long, VW)(nl < *lo);   /* -1 where the low word wrapped */
-        *hi = *hi + h - carry;
-        *lo = nl;
-        p[k] = (intv)(0);
-    }
-}
+POLMC_PIECE_ADDS(rne, piece_step, piece_add, piece_fold, pacc_v, pacc_sq, acc_pos, VW, realv, maskv, intv,
+                 longv, ulongv)
 #endif
 
 /* The scalar form of ACC for the face and global channels (zeros skipped). */
@@ -1496,37 +1535,6 @@ typedef struct {
 static inline int slot_active(int s);
 
 #if POLMC_PIECES
-/* acc_v's integer, added as pieces (piece_add) */
-static inline void pacc_v(intv *p, realv X, uint *bad)
-{
-    realv ax = fabs(X);
-    maskv range_ok = ax < (real)POLMC_XLIM_VALUE; /* false for NaN */
-    if (!all(range_ok)) {
-        *bad += 1;
-        X = select((realv)(0), X, range_ok);
-    }
-    piece_add(p, X);
-}
-
-/* acc_sq's integers: the fine range as pieces of rint(Y·2^64), the rare
- * coarse one by acc_pos, as there */
-static inline void pacc_sq(intv *pf, ulongv *clo, longv *chi, realv x2, realv sf, realv sc, uint *bad)
-{
-    realv Y = x2 * sf;
-    maskv fine = Y < (real)POLMC_SQ_FINE_LIM; /* 2^(XLIM − 64); false for NaN */
-    if (!all(fine)) {
-        realv Yc = select(x2 * sc, (realv)(0), fine);
-        maskv ok = Yc < (real)POLMC_SQ_XLIM_VALUE; /* 2^(POLMC_XLIM − 64) */
-        if (!all(ok)) {
-            *bad += 1;
-            Yc = select((realv)(0), Yc, ok);
-        }
-        acc_pos(clo, chi, Yc);
-        Y = select((realv)(0), Y, fine);
-    }
-    piece_add(pf, Y * (real)0x1p64);
-}
-
 static inline void dacc_fold(dacc *A)
 {
     for (int s = 0; s < PSLOTS; s++)
@@ -1926,6 +1934,16 @@ static inline realh geometry_h(const realh *p, inth a, realh sgn, real dx, real 
 }
 
 POLMC_FIXED_POINT_ADDS(acc_h, acc_pos_h, acc_sq_h, HW, realh, maskh, longh, ulongh)
+#if POLMC_PIECES
+POLMC_PIECE_ADDS(rne_h, piece_step_h, piece_add_h, piece_fold_h, pacc_h, pacc_sq_h, acc_pos_h, HW, realh, maskh,
+                 inth, longh, ulongh)
+/* the face and global channels' pieces, an argument of lanes_fg_add */
+#define FGP_DECL , inth (*fp)[NPIECE]
+#define FGP_PASS , fp
+#else
+#define FGP_DECL
+#define FGP_PASS
+#endif
 
 /* Adds the lanes' 128-bit values and the result atomically to slot p. */
 static inline void flush_h(__global ulong *p, ulongh lo, longh hi)
@@ -2114,13 +2132,18 @@ static inline void lanes_walk(ulong seed, ulong first, ulong h0, ulong end, cons
 
 /* The face and global channels of a group into the private sums (fg_add
  * for every lane), and the capped count. */
-static inline void lanes_fg_add(ulongh *flo, longh *fhi, const realh *fg, inth events, inth capd,
+static inline void lanes_fg_add(ulongh *flo, longh *fhi FGP_DECL, const realh *fg, inth events, inth capd,
                                 __global const real *SC, int fgbase, uint *bad, uint *capped)
 {
     for (int c = 0; c < G_EVENTS; c++) {
         if (!FACT(c)) continue;
+#if POLMC_PIECES
+        pacc_h(fp[c], fg[c] * SC[fgbase + c], bad);
+        pacc_h(fp[FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + FG_NCHAN + c], bad);
+#else
         acc_h(&flo[c], &fhi[c], fg[c] * SC[fgbase + c], bad);
         acc_h(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + FG_NCHAN + c], bad);
+#endif
     }
     ulongh ev = CONVERT_ULONGH(CONVERT_LONGH(events));
     ulongh nl = flo[G_EVENTS] + ev;
@@ -2133,6 +2156,23 @@ static inline void lanes_fg_add(ulongh *flo, longh *fhi, const realh *fg, inth e
     CAT(vstore, HW)(capd, 0, cv);
     for (int j = 0; j < HW; j++) *capped += cv[j] ? 1u : 0u;
 }
+
+#if POLMC_PIECES
+static inline void fgp_init(inth (*fp)[NPIECE])
+{
+    for (int c = 0; c < 2 * FG_NCHAN; c++)
+        for (int k = 0; k < NPIECE; k++) fp[c][k] = (inth)(0);
+}
+
+static inline void fgp_fold(ulongh *flo, longh *fhi, inth (*fp)[NPIECE])
+{
+    for (int c = 0; c < G_EVENTS; c++) {
+        if (!FACT(c)) continue;
+        piece_fold_h(&flo[c], &fhi[c], fp[c]);
+        piece_fold_h(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], fp[FG_NCHAN + c]);
+    }
+}
+#endif
 
 #if S_NCHUNK == 1
 /* The fused walk: launch histories [g·hpw·HW, min((g+1)·hpw·HW, n)) in
@@ -2155,6 +2195,16 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global uint
     ulongh flo[2 * FG_NCHAN];
     longh fhi[2 * FG_NCHAN];
     for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
+#if POLMC_PIECES
+    /* the pieces of the sums and the fine squares, folded every PIECE_FOLD steps */
+    inth dp[S_NDET][LANE_CH][2][NPIECE], fp[2 * FG_NCHAN][NPIECE];
+    for (int d = 0; d < S_NDET; d++)
+        for (int c = 0; c < LANE_CH; c++)
+            for (int r = 0; r < 2; r++)
+                for (int k = 0; k < NPIECE; k++) dp[d][c][r][k] = (inth)(0);
+    fgp_init(fp);
+    int unfolded = 0;
+#endif
     uint bad = 0, capped = 0;
     for (ulong h0 = begin; h0 < end; h0 += HW) {
         realh dir[S_NDET], dif[S_NDET], fg[FG_NCHAN];
@@ -2176,12 +2226,27 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global uint
             for (int c = 0; c < LANE_CH; c++) {
                 const int s = d;   /* chunk 0, lane d */
                 const int q = D_NCHAN + chn[c], qc = SQ_COARSE + q;
+#if POLMC_PIECES
+                pacc_h(dp[d][c][0], v[c] * SC[s + chn[c] * VW], &bad);
+                pacc_sq_h(dp[d][c][1], &dlo[d][c][2], &dhi[d][c][2], v[c] * v[c], RH(SC[s + q * VW]),
+                          RH(SC[s + qc * VW]), &bad);
+#else
                 acc_h(&dlo[d][c][0], &dhi[d][c][0], v[c] * SC[s + chn[c] * VW], &bad);
                 acc_sq_h(&dlo[d][c][1], &dhi[d][c][1], &dlo[d][c][2], &dhi[d][c][2], v[c] * v[c],
                          RH(SC[s + q * VW]), RH(SC[s + qc * VW]), &bad);
+#endif
             }
         }
-        lanes_fg_add(flo, fhi, fg, events, capd, SC, fgbase, &bad, &capped);
+        lanes_fg_add(flo, fhi FGP_PASS, fg, events, capd, SC, fgbase, &bad, &capped);
+#if POLMC_PIECES
+        if (++unfolded == PIECE_FOLD || h0 + HW >= end) {
+            for (int d = 0; d < S_NDET; d++)
+                for (int c = 0; c < LANE_CH; c++)
+                    for (int r = 0; r < 2; r++) piece_fold_h(&dlo[d][c][r], &dhi[d][c][r], dp[d][c][r]);
+            fgp_fold(flo, fhi, fp);
+            unfolded = 0;
+        }
+#endif
     }
     for (int d = 0; d < S_NDET; d++)
         for (int c = 0; c < LANE_CH; c++) {
@@ -2210,13 +2275,24 @@ __kernel void polmc_lanes_trace(__global ulong *acc, __global uint *cnt, __globa
     ulongh flo[2 * FG_NCHAN];
     longh fhi[2 * FG_NCHAN];
     for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
+#if POLMC_PIECES
+    inth fp[2 * FG_NCHAN][NPIECE];
+    fgp_init(fp);
+    int unfolded = 0;
+#endif
     uint bad = 0, capped = 0;
     for (ulong h0 = begin; h0 < end; h0 += HW) {
         realh fg[FG_NCHAN];
         inth events, capd;
         lanes_walk(seed, first, h0, end, 1, (DET_SPACE const real *)0, (realh *)0, (realh *)0, fg, &events,
                    &capd, REC, TAG, NREC, OVF, cnt, cap, nh);
-        lanes_fg_add(flo, fhi, fg, events, capd, SC, fgbase, &bad, &capped);
+        lanes_fg_add(flo, fhi FGP_PASS, fg, events, capd, SC, fgbase, &bad, &capped);
+#if POLMC_PIECES
+        if (++unfolded == PIECE_FOLD || h0 + HW >= end) {
+            fgp_fold(flo, fhi, fp);
+            unfolded = 0;
+        }
+#endif
     }
     for (int c = 0; c < 2 * FG_NCHAN; c++) flush_h(acc + 2 * (fgbase + c), flo[c], fhi[c]);
     if (bad) atomic_add(&cnt[0], bad);

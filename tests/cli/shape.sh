@@ -64,6 +64,11 @@ pieces stokes40 --photons 5000 --set "detectors=$(cat dets.json)"
 awk 'BEGIN { printf "["; for (i = 0; i < 40; i++) printf "%s{\"position\": [%.6f, 0.0001, 0.0001], \"normal\": [0, 1, 0]}",
              (i ? "," : ""), 0.0125 + 0.025 * i; print "]" }' > edge.json
 pieces edge40 --photons 20000 --set materials.paper.specular_fraction=0 --set "detectors=$(cat edge.json)"
+# a Lambertian room: histories as lanes, one chunk (polmc_lanes, whose
+# history lanes add pieces too) and 40 detectors (polmc_lanes_trace, then
+# polmc_score)
+pieces lanes9 --photons 50000 --set materials.paper.specular_fraction=0
+pieces lanes40 --photons 20000 --set materials.paper.specular_fraction=0 --set "detectors=$(cat dets.json)"
 # most squares through the coarse range; double precision
 POLMC_CL_TEST_SQ_FINE=70 pieces coarse40 --photons 5000 --set "detectors=$(cat dets.json)"
 pieces double40 --photons 3000 --precision double --set "detectors=$(cat dets.json)"
