@@ -1025,7 +1025,7 @@ typedef CAT(int, VW) intv;
         *p += CAT(convert_int, N)(*t - u * (real)0x1p24);                                  \
         *t = u;                                                                            \
     }                                                                                      \
-    static inline void PADD(IT *p, RT X)                                                   \
+    static inline __attribute__((always_inline)) void PADD(IT *p, RT X)                    \
     {                                                                                      \
         RT t = RNE(X);                                                                     \
         const RT a = fabs(t);                                                              \
