@@ -42,10 +42,18 @@ add_test(NAME docs_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_check.sh 
 # The sanitizer build: every test (this block comes last, after every file
 # that adds tests) runs with these settings, and so do the polmc processes the
 # scripts start.  PoCL runs under ASan; its own leaks are suppressed (see
-# sanitizer/lsan.supp), ours are not.
+# sanitizer/lsan.supp), ours are not.  intercept_tls_get_addr=0: the
+# sanitizer runtime of GCC 12 takes a dynamic TLS block whose address is
+# 16 bytes past a page boundary for glibc 2.19's header, reads a bogus range
+# from it and its leak checker's tracer dies at exit ("Tracer caught signal
+# 11", google/sanitizers#1322); PoCL's dlopen'ed kernels made that happen
+# with two devices and 64 detectors (cli_multi_device), and whether it does
+# depends on where malloc puts a block, not on polmc.  Leaks held only in
+# dynamic TLS would go unseen; polmc keeps none there.
 if(POLMC_SANITIZE)
   get_property(polmc_all_tests DIRECTORY PROPERTY TESTS)
   set_property(TEST ${polmc_all_tests} APPEND PROPERTY ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
+    "ASAN_OPTIONS=intercept_tls_get_addr=0"
     "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 endif()
