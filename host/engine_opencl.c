@@ -1120,8 +1120,9 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     /* The per-history exact sums of the detector and history lanes as 24-bit
      * pieces in 32-bit lanes (the kernel's POLMC_PIECE_ADDS): on CPU devices,
      * whose vector units lack (AVX2) or split (AVX-512) float-to-64-bit
-     * conversions; a GPU converts per lane anyway.  The same integers either way (tested: the GPU shape
-     * against the CPU shape); POLMC_CL_PIECES=0/1 overrides. */
+     * conversions; a GPU work-item converts its own scalars anyway.  The
+     * same integers either way (tests/cli/shape.sh); POLMC_CL_PIECES=0/1
+     * overrides. */
     const char *pv = getenv("POLMC_CL_PIECES");
     e->pieces = pv ? strcmp(pv, "0") != 0 : !gpu;
     e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);

@@ -69,6 +69,7 @@ pieces edge40 --photons 20000 --set materials.paper.specular_fraction=0 --set "d
 # polmc_score)
 pieces lanes9 --photons 50000 --set materials.paper.specular_fraction=0
 pieces lanes40 --photons 20000 --set materials.paper.specular_fraction=0 --set "detectors=$(cat dets.json)"
+pieces lanes9_double --photons 20000 --precision double --set materials.paper.specular_fraction=0
 # most squares through the coarse range; double precision
 POLMC_CL_TEST_SQ_FINE=70 pieces coarse40 --photons 5000 --set "detectors=$(cat dets.json)"
 pieces double40 --photons 3000 --precision double --set "detectors=$(cat dets.json)"
