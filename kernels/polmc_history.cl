@@ -913,7 +913,9 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
  * rint(x2·2^E_c).  E_f − E_c <= XLIM − 24, so a square routed to the coarse
  * range is >= 2^24 coarse units: a float square is an integer there, exact
  * like every fine one >= 2^24 fine units.  A coarse value that is not
- * finite or >= 2^POLMC_XLIM units is counted in bad and dropped. */
+ * finite or >= 2^POLMC_XLIM units is counted in bad and dropped.  SQ_fine
+ * (the name SQ with _fine) does that routing: it adds the coarse range and
+ * returns Y with the coarse lanes zeroed, for SQ (or PSQ) to add. */
 #define POLMC_FIXED_POINT_ADDS(ACC, POS, SQ, N, RT, MT, LT, ULT)                           \
     static inline void ACC(ULT *lo, LT *hi, RT X, uint *bad)                               \
     {                                                                                      \
@@ -952,7 +954,7 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
         *hi = *hi + CAT(as_long, N)(hq) - carry;                                           \
         *lo = nl;                                                                          \
     }                                                                                      \
-    static inline void SQ(ULT *flo, LT *fhi, ULT *clo, LT *chi, RT x2, RT sf, RT sc, uint *bad) \
+    static inline RT CAT(SQ, _fine)(ULT *clo, LT *chi, RT x2, RT sf, RT sc, uint *bad)    \
     {                                                                                      \
         RT Y = x2 * sf;                                                                    \
         MT fine = Y < (real)POLMC_SQ_FINE_LIM; /* 2^(XLIM − 64); false for NaN */          \
@@ -966,7 +968,11 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
             POS(clo, chi, Yc);                                                             \
             Y = select((RT)(0), Y, fine);                                                  \
         }                                                                                  \
-        POS(flo, fhi, Y);                                                                  \
+        return Y;                                                                          \
+    }                                                                                      \
+    static inline void SQ(ULT *flo, LT *fhi, ULT *clo, LT *chi, RT x2, RT sf, RT sc, uint *bad) \
+    {                                                                                      \
+        POS(flo, fhi, CAT(SQ, _fine)(clo, chi, x2, sf, sc, bad));                          \
     }
 
 POLMC_FIXED_POINT_ADDS(acc_v, acc_pos, acc_sq, VW, realv, maskv, longv, ulongv)
@@ -1011,9 +1017,9 @@ typedef CAT(int, VW) intv;
  *
  * PACC(p, X, bad): ACC's integer rint(X), range check included, as pieces.
  * PSQ(pf, clo, chi, x2, sf, sc, bad): SQ's integers, the fine range as the
- * pieces of rint(Y·2^64) (exact: a power of two), the rare coarse one by
- * POS, as there. */
-#define POLMC_PIECE_ADDS(RNE, STEP, PADD, FOLD, PACC, PSQ, POS, N, RT, MT, IT, LT, ULT)          \
+ * pieces of rint(Y·2^64) (exact: a power of two); SQ's own routing
+ * (SQ_fine) adds the rare coarse ones and returns the fine Y. */
+#define POLMC_PIECE_ADDS(RNE, STEP, PADD, FOLD, PACC, PSQ, SQ, N, RT, MT, IT, LT, ULT)           \
     static inline RT RNE(RT v)                                                             \
     {                                                                                      \
         RT m = copysign((RT)(R_INT_EDGE), v);                                              \
@@ -1078,22 +1084,10 @@ typedef CAT(int, VW) intv;
     }                                                                                      \
     static inline void PSQ(IT *pf, ULT *clo, LT *chi, RT x2, RT sf, RT sc, uint *bad)      \
     {                                                                                      \
-        RT Y = x2 * sf;                                                                    \
-        MT fine = Y < (real)POLMC_SQ_FINE_LIM; /* 2^(XLIM − 64); false for NaN */          \
-        if (!all(fine)) {                                                                  \
-            RT Yc = select(x2 * sc, (RT)(0), fine);                                        \
-            MT ok = Yc < (real)POLMC_SQ_XLIM_VALUE; /* 2^(POLMC_XLIM − 64) */              \
-            if (!all(ok)) {                                                                \
-                *bad += 1;                                                                 \
-                Yc = select((RT)(0), Yc, ok);                                              \
-            }                                                                              \
-            POS(clo, chi, Yc);                                                             \
-            Y = select((RT)(0), Y, fine);                                                  \
-        }                                                                                  \
-        PADD(pf, Y * (real)0x1p64);                                                        \
+        PADD(pf, CAT(SQ, _fine)(clo, chi, x2, sf, sc, bad) * (real)0x1p64);                \
     }
 
-POLMC_PIECE_ADDS(rne, piece_step, piece_add, piece_fold, pacc_v, pacc_sq, acc_pos, VW, realv, maskv, intv,
+POLMC_PIECE_ADDS(rne, piece_step, piece_add, piece_fold, pacc_v, pacc_sq, acc_sq, VW, realv, maskv, intv,
                  longv, ulongv)
 #endif
 
@@ -1935,7 +1929,7 @@ static inline realh geometry_h(const realh *p, inth a, realh sgn, real dx, real 
 
 POLMC_FIXED_POINT_ADDS(acc_h, acc_pos_h, acc_sq_h, HW, realh, maskh, longh, ulongh)
 #if POLMC_PIECES
-POLMC_PIECE_ADDS(rne_h, piece_step_h, piece_add_h, piece_fold_h, pacc_h, pacc_sq_h, acc_pos_h, HW, realh, maskh,
+POLMC_PIECE_ADDS(rne_h, piece_step_h, piece_add_h, piece_fold_h, pacc_h, pacc_sq_h, acc_sq_h, HW, realh, maskh,
                  inth, longh, ulongh)
 /* the face and global channels' pieces, an argument of lanes_fg_add */
 #define FGP_DECL , inth (*fp)[NPIECE]
