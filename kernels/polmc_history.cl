@@ -449,6 +449,7 @@ static inline real reflect_specular(int f, real *l, real *e, real4 *S SC_DECL)
 
 typedef struct {
     realv px, py, pz, nx, ny, nz;
+    realv hf[6];   /* Np·(r_d − p) for p on face f: the lane's height over the plane of f */
 #if NEAR
     realv nk[6];   /* Ω_f/A_f of the lane's near region on face f, −1: none */
 #endif
@@ -457,25 +458,46 @@ typedef struct {
 #endif
 } detv;
 
-/* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes; Np = sgn·e_a.  With
- * u = r_d − p unnormalised, cos_p·cos_d = (Np·u)(−n_d·u)/r², so
+/* (np·nd)/(r2·r2) where np > 0 and nd > 0, else 0, with one mask: the
+ * clamps fmax(·, 0) give the same product where both are positive and 0
+ * (or −0, which adds as 0) elsewhere; only r2 = 0 (then np = nd = 0, and
+ * 0/0) needs the select.  ((np > 0) & (nd > 0) & (r2 != 0) as a mask of 16
+ * lanes compiled, on AVX2, to packs and unpacks of three compares through
+ * bytes.) */
+static inline realv g_clamped(realv np, realv nd, realv r2)
+{
+    return select(RV(0), (fmax(np, RV(0)) * fmax(nd, RV(0))) / (r2 * r2), r2 != 0);
+}
+
+/* Np·(r_d − p) for a point p on face f = 2a + side, Np = sgn·e_a: p_a is
+ * the plane's coordinate exactly (fly() and the emission put it there), so
+ * sgn·(r_d,a − p_a) is a per-lane constant of the face, computed once per
+ * chunk with the same two roundings as from the record's p. */
+static inline void face_heights(detv *d SC_DECL)
+{
+    for (int f = 0; f < 6; f++) {
+        const int a = f / 2, side = f % 2;
+        const real plane = side ? LSIZE(a) : (real)0, sgn = side ? (real)-1 : (real)1;
+        const realv ra = a == 0 ? d->px : (a == 1 ? d->py : d->pz);
+        d->hf[f] = sgn * (ra - plane);
+    }
+}
+
+/* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes, p on face f with normal Np.
+ * With u = r_d − p unnormalised, cos_p·cos_d = (Np·u)(−n_d·u)/r², so
  * G = (Np·u)(−n_d·u)/(r²)²: one division and no square root (the hot loop
  * of the scoring; r² down to 1e-19 m², i.e. r ≥ 3e-10 m, keeps (r²)² a
- * normal float).  Rounding differs from the reference's normalised form by
- * an ulp or two. */
-static inline realv geometry_v(const real *p, int a, real sgn, const detv *d)
+ * normal float).  Np·u is the face's height table (face_heights), indexed
+ * by f: the face changes from record to record at random, and choosing u's
+ * component by the axis, or Np's components, compiled to branches that were
+ * mispredicted about half the time.  Rounding differs from the reference's
+ * normalised form by an ulp or two. */
+static inline realv geometry_v(const real *p, int f, const detv *d)
 {
     realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
     realv r2 = ux * ux + uy * uy + uz * uz;
-    /* Np·u as a dot product with Np's components (0 or ±1: exact, the same
-     * value as sgn·u_a), not u's component chosen by the axis: the axis
-     * changes from record to record at random, and that choice compiled to
-     * branches that were mispredicted about half the time. */
-    const real n0 = a == 0 ? sgn : (real)0, n1 = a == 1 ? sgn : (real)0, n2 = a == 2 ? sgn : (real)0;
-    realv np = n0 * ux + n1 * uy + n2 * uz;
     realv nd = -(d->nx * ux + d->ny * uy + d->nz * uz);
-    maskv ok = (np > 0) & (nd > 0) & (r2 != 0);
-    return select(RV(0), (np * nd) / (r2 * r2), ok);
+    return g_clamped(d->hf[f], nd, r2);
 }
 
 #if NEAR
@@ -1234,7 +1256,7 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
     const int emission = id.event == 0;
     int k = face / 2, side = face % 2;
     real sgn = side ? -1 : 1;
-    realv g = geometry_v(p, k, sgn, d);
+    realv g = geometry_v(p, face, d);
     if (emission) {
         x->det[D_DIRECT] += fp * g;
     } else {
@@ -1506,6 +1528,7 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
     detv d;
     d.px = DETP(0, chunk), d.py = DETP(1, chunk), d.pz = DETP(2, chunk);
     d.nx = DETP(3, chunk), d.ny = DETP(4, chunk), d.nz = DETP(5, chunk);
+    face_heights(&d SC_PASS);
 #if NEAR
     for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
 #endif
@@ -1923,8 +1946,7 @@ static inline realh geometry_h(const realh *p, inth a, realh sgn, real dx, real 
     realh ua = select(select(uz, uy, MASK_H(a == 1)), ux, MASK_H(a == 0));
     realh np = sgn * ua;
     realh nd = -(nx * ux + ny * uy + nz * uz);
-    maskh ok = (np > 0) & (nd > 0) & (r2 != 0);
-    return select(RH(0), (np * nd) / (r2 * r2), ok);
+    return select(RH(0), (fmax(np, RH(0)) * fmax(nd, RH(0))) / (r2 * r2), r2 != 0);   /* g_clamped() */
 }
 
 POLMC_FIXED_POINT_ADDS(acc_h, acc_pos_h, acc_sq_h, HW, realh, maskh, longh, ulongh)
