@@ -1023,10 +1023,13 @@ typedef CAT(int, VW) intv;
 /* Instantiated, like POLMC_FIXED_POINT_ADDS, for the detector lanes (VW:
  * rne, piece_add, piece_fold, pacc, pacc_sq) and the history lanes (HW).
  *
- * RNE(v): rint, as a select of two additions: v ± 2^23 (2^52) lies where
- * the spacing is 1, so the addition rounds v to the nearest integer, ties
- * to even, and the subtraction is exact; from 2^23 (2^52) up v is an
- * integer already.  (PoCL's rint and trunc are a dozen instructions each.)
+ * RNE(v): rint, ties to even.  Clang's __builtin_elementwise_roundeven
+ * where the target rounds in one instruction (PoCL on x86: vroundps),
+ * else a select of two additions: v ± 2^23 (2^52) lies where the spacing
+ * is 1, so the addition rounds v to the nearest integer, ties to even, and
+ * the subtraction is exact; from 2^23 (2^52) up v is an integer already.
+ * The same integer either way.  (PoCL's rint and trunc are a dozen
+ * instructions each.)
  *
  * STEP(p, t): one piece, p += t − u·2^24 with u = RNE(t·2^-24), both parts
  * exact integers (|t − u·2^24| <= 2^23); t becomes u.
@@ -1041,11 +1044,25 @@ typedef CAT(int, VW) intv;
  * PSQ(pf, clo, chi, x2, sf, sc, bad): SQ's integers, the fine range as the
  * pieces of rint(Y·2^64) (exact: a power of two); SQ's own routing
  * (SQ_fine) adds the rare coarse ones and returns the fine Y. */
+/* x86 with SSE4.1 and AArch64 round to even in one instruction; elsewhere
+ * (NVPTX's LLVM 14 backend, for one, cannot lower llvm.roundeven) the
+ * additions.  POLMC_NO_ROUNDEVEN forces those (tests/cli/shape.sh). */
+#if defined(__has_builtin) && !defined(POLMC_NO_ROUNDEVEN) && (defined(__SSE4_1__) || defined(__aarch64__))
+#if __has_builtin(__builtin_elementwise_roundeven)
+#define POLMC_HAS_ROUNDEVEN 1
+#endif
+#endif
+#ifdef POLMC_HAS_ROUNDEVEN
+#define RNE_BODY(RT, v) return __builtin_elementwise_roundeven(v);
+#else
+#define RNE_BODY(RT, v)                                                                    \
+    RT m = copysign((RT)(R_INT_EDGE), v);                                                  \
+    return select((v + m) - m, v, fabs(v) >= (real)R_INT_EDGE);
+#endif
 #define POLMC_PIECE_ADDS(RNE, STEP, PADD, FOLD, PACC, PSQ, SQ, N, RT, MT, IT, LT, ULT)           \
     static inline RT RNE(RT v)                                                             \
     {                                                                                      \
-        RT m = copysign((RT)(R_INT_EDGE), v);                                              \
-        return select((v + m) - m, v, fabs(v) >= (real)R_INT_EDGE);                        \
+        RNE_BODY(RT, v)                                                                    \
     }                                                                                      \
     static inline void STEP(IT *p, RT *t)                                                  \
     {                                                                                      \

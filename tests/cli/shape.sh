@@ -64,6 +64,12 @@ pieces stokes40 --photons 5000 --set "detectors=$(cat dets.json)"
 awk 'BEGIN { printf "["; for (i = 0; i < 40; i++) printf "%s{\"position\": [%.6f, 0.0001, 0.0001], \"normal\": [0, 1, 0]}",
              (i ? "," : ""), 0.0125 + 0.025 * i; print "]" }' > edge.json
 pieces edge40 --photons 20000 --set materials.paper.specular_fraction=0 --set "detectors=$(cat edge.json)"
+# the same with rint as two additions (compilers without clang's
+# __builtin_elementwise_roundeven), on the detector and the history lanes
+POLMC_CL_BUILD_OPTIONS=-DPOLMC_NO_ROUNDEVEN pieces edge40_sel --photons 20000 \
+    --set materials.paper.specular_fraction=0 --set "detectors=$(cat edge.json)"
+POLMC_CL_BUILD_OPTIONS=-DPOLMC_NO_ROUNDEVEN pieces lanes9_sel --photons 50000 \
+    --set materials.paper.specular_fraction=0
 # a Lambertian room: histories as lanes, one chunk (polmc_lanes, whose
 # history lanes add pieces too) and 40 detectors (polmc_lanes_trace, then
 # polmc_score)
