@@ -541,6 +541,7 @@ struct polmc_cl {
     size_t nslot;             /* 128-bit slots */
     size_t local;
     int local_from_user;
+    uint64_t score_block;     /* histories per scoring work-item on a CPU device (launch) */
     int xlim;                 /* the kernel's range check, 2^xlim units */
     int sq_fine;              /* the squares' fine range: below 2^sq_fine fine units */
     uint32_t cu;              /* compute units */
@@ -1270,6 +1271,7 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
      * where the options leave the choice to the engine. */
     e->local = o->local_size ? o->local_size : env_count("POLMC_CL_LOCAL_SIZE", gpu ? 64 : 8);
     e->local_from_user = o->local_size != 0 || getenv("POLMC_CL_LOCAL_SIZE") != NULL;
+    e->score_block = env_count("POLMC_CL_SCORE_BLOCK", 256);
     e->hpw = (uint32_t)env_count("POLMC_CL_HPW", gpu ? 2 : 16);
     e->launch_fixed = o->launch_size ? o->launch_size : env_count("POLMC_CL_LAUNCH_SIZE", 0);
     if (e->launch_fixed > MAX_LAUNCH) e->launch_fixed = MAX_LAUNCH;
@@ -1415,22 +1417,40 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
                  "clEnqueueNDRangeKernel (polmc_trace)");
     }
     {
-        /* Histories per scoring work-item: as many as leave every compute
-         * unit a few work groups, since each work-item flushes its exact
-         * sums once (atomics) and scoring a history's records costs the
-         * same wherever it runs. */
-        uint64_t target = (uint64_t)e->cu * e->local * (e->gpu ? 16 : 4);
-        uint64_t hps = (n * (uint64_t)e->nchunk + target - 1) / target;
-        if (hps < 1) hps = 1;
-        if (hps > n) hps = n;
-        if (hps > 0xffffffffu) hps = 0xffffffffu;
+        /* Histories per scoring work-item (hps) and the work groups.  On a
+         * GPU: as many as leave every compute unit a few work groups, since
+         * each work-item flushes its exact sums once (atomics), one detector
+         * chunk per group.  A CPU device runs the work-items of a group one
+         * after another on one thread, so there a group is one block of
+         * score_block histories and up to 16 of its chunks: the block's
+         * records (~0.3 kB per history at a = 0) are then read from the
+         * cache by every chunk instead of from memory by each (README
+         * "Performance"); the flush, ~2·7·VW atomics per work-item, is
+         * spread over the block.  Which work-item adds which history does
+         * not change the integer sums. */
+        uint64_t hps;
+        size_t gsz[2], lsz[2];
+        if (e->gpu) {
+            uint64_t target = (uint64_t)e->cu * e->local * 16;
+            hps = (n * (uint64_t)e->nchunk + target - 1) / target;
+            if (hps < 1) hps = 1;
+            if (hps > n) hps = n;
+            if (hps > 0xffffffffu) hps = 0xffffffffu;
+            gsz[0] = global_size(e, n, hps), lsz[0] = e->local;
+            lsz[1] = 1;
+        } else {
+            hps = e->score_block < n ? e->score_block : (n ? n : 1);
+            gsz[0] = n ? (size_t)((n + hps - 1) / hps) : 1, lsz[0] = 1;
+            lsz[1] = 1;
+            for (size_t c = 2; c <= 16; c++)
+                if ((size_t)e->nchunk % c == 0) lsz[1] = c;
+        }
+        gsz[1] = (size_t)e->nchunk;
         cl_uint chps = (cl_uint)hps;
         const void *v[] = { &e->acc, &e->cnt, &e->TC, &e->P, &e->IP, &e->DET, &e->SC, &e->REC, &e->TAG,
                             &e->NREC, &e->TT, &cseed, &cfirst, &ccount, &chps, &ccap, &cnh, NULL };
         size_t z[] = { M, M, M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 4, 8, lbytes };
         if (set_args(e->kscore, "polmc_score", 18, z, v, err, errlen)) return -1;
-        size_t gsz[2] = { global_size(e, n, hps), (size_t)e->nchunk };
-        size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->kscore, 2, NULL, gsz, lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_score)");
     }

@@ -80,6 +80,28 @@ pieces lanes9_double --photons 20000 --precision double --set materials.paper.sp
 POLMC_CL_TEST_SQ_FINE=70 pieces coarse40 --photons 5000 --set "detectors=$(cat dets.json)"
 pieces double40 --photons 3000 --precision double --set "detectors=$(cat dets.json)"
 
+# blocks NAME ARGS...: the CPU shape's scoring work-items with blocks of 1,
+# 7 and the default 256 histories (POLMC_CL_SCORE_BLOCK; work groups of a
+# block's chunks): integer sums, so the same JSON
+blocks() {
+  local name=$1
+  shift
+  n=$((n + 1))
+  for b in 1 7 256; do
+    POLMC_CL_SCORE_BLOCK=$b "$polmc" run "$@" --quiet --json "$name.b$b.json" 2> "$name.b$b.err" ||
+      { fail "$name: POLMC_CL_SCORE_BLOCK=$b failed: $(head -1 "$name.b$b.err")"; return; }
+  done
+  local f='del(.seconds, .histories_per_second) | del(.detectors[].figure_of_merit)'
+  for b in 1 7; do
+    if ! cmp -s <(jq -S "$f" "$name.b$b.json") <(jq -S "$f" "$name.b256.json"); then
+      fail "$name: blocks of $b and 256 histories differ:"
+      diff <(jq -S "$f" "$name.b$b.json") <(jq -S "$f" "$name.b256.json") | head -10
+    fi
+  done
+}
+# 40 detectors (3 chunks: groups of 3), a = 0.6 with the records path and a = 0 with the lanes trace
+blocks block40 --photons 3000 --set "detectors=$(cat dets.json)"
+blocks block40_a0 --photons 20000 --set materials.paper.specular_fraction=0 --set "detectors=$(cat dets.json)"
 # an unknown shape is refused
 n=$((n + 1))
 POLMC_CL_SHAPE=tpu "$polmc" run --photons 10 --quiet --json x.json 2> bad.err
