@@ -66,6 +66,7 @@
 #include "exact_sum.h"
 #include "image_tail.h"
 #include "near_wall.h"
+#include "polmc/groups.h"
 #include "tail.h"
 
 extern const char polmc_kernel_source[];
@@ -542,6 +543,7 @@ struct polmc_cl {
     size_t local;
     int local_from_user;
     uint64_t score_block;     /* histories per scoring work-item on a CPU device (launch) */
+    int grouped;              /* the detector sums converted per group of POLMC_GROUP histories */
     int xlim;                 /* the kernel's range check, 2^xlim units */
     int sq_fine;              /* the squares' fine range: below 2^sq_fine fine units */
     uint32_t cu;              /* compute units */
@@ -760,6 +762,7 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
     if (e->det_constant) sb_printf(&b, "#define DET_SPACE __constant\n");
     sb_printf(&b, "#define POLMC_REC_SOA %d\n#define POLMC_WG_REDUCE %d\n#define POLMC_PIECES %d\n", e->gpu,
               e->wg_reduce, e->pieces);
+    sb_printf(&b, "#define POLMC_GROUPED %d\n", e->grouped);
     if (e->lanes || e->lanes_trace) sb_printf(&b, "#define HW %d\n", e->hw);
     if (e->generic) {
         sb_printf(&b, "#define P_L %d\n#define P_SRC %d\n#define P_WMIN %d\n#define P_AREA %d\n"
@@ -1113,6 +1116,10 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     /* more chunks: the trace pass walks the lanes too (polmc_lanes_trace) */
     e->lanes_trace = lanes_ok && !e->fused;
     e->hw = e->lanes || e->lanes_trace ? (e->dbl ? 8 : 16) : 1;
+    /* Detector sums converted per group of histories (include/polmc/groups.h)
+     * beyond one CPU chunk of detectors, where no path sums across history
+     * lanes: a property of the scene, so every path and shape agrees. */
+    e->grouped = s->ndet > VW_MAX;
     /* Exact sums reduced per work group in local memory on a GPU (many
      * work-items, few histories each); per work-item on a CPU, where a
      * work-item takes many histories.  POLMC_CL_WG_REDUCE=0|1 overrides. */
@@ -1346,6 +1353,24 @@ static size_t global_size(const polmc_cl *e, uint64_t n, uint64_t per)
     return (size_t)((items + e->local - 1) / e->local * e->local);
 }
 
+/* The work-items for n launch histories from absolute index first at per
+ * each, as the kernel's range_start() cuts them: with groups, one more for
+ * the histories before the first multiple of POLMC_GROUP. */
+static uint64_t range_items(const polmc_cl *e, uint64_t first, uint64_t n, uint64_t per)
+{
+    if (n == 0 || per == 0) return 1;   /* the empty launch of warm_kernels */
+    if (!e->grouped) return (n + per - 1) / per;
+    uint64_t o = (POLMC_GROUP - first % POLMC_GROUP) % POLMC_GROUP;
+    if (o > n) o = n;
+    return 1 + (n - o + per - 1) / per;
+}
+
+/* per rounded up to a multiple of POLMC_GROUP when the sums are grouped */
+static uint64_t group_multiple(const polmc_cl *e, uint64_t per)
+{
+    return e->grouped ? (per + POLMC_GROUP - 1) / POLMC_GROUP * POLMC_GROUP : per;
+}
+
 /* The lanes kernels' groups of hw histories per work-item: as many as leave
  * every compute unit a few work groups (each work-item flushes once). */
 static cl_uint lane_groups(const polmc_cl *e, uint64_t n)
@@ -1387,11 +1412,15 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     }
     if (e->fused) {
         cl_uint from_list = 0;
+        hpw = (uint32_t)group_multiple(e, hpw);
+        chpw = hpw;
         const void *v[] = { &e->acc, &e->cnt, &e->TC, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
-                            &cseed, &cfirst, &ccount, &chpw, &cmax, &from_list, NULL };
-        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
-        if (set_args(e->khist, "polmc_histories", 16, z, v, err, errlen)) return -1;
-        size_t gsz[2] = { global_size(e, n, hpw), (size_t)e->nchunk };
+                            &cseed, &cfirst, &ccount, &chpw, &cmax, &from_list, &e->NREC, &ccap, &ccount,
+                            NULL };
+        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, M, 4, 8, lbytes };
+        if (set_args(e->khist, "polmc_histories", 19, z, v, err, errlen)) return -1;
+        uint64_t items = range_items(e, first, n, hpw);
+        size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_histories)");
@@ -1418,9 +1447,11 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     }
     {
         /* Histories per scoring work-item (hps) and the work groups.  On a
-         * GPU: as many as leave every compute unit a few work groups, since
-         * each work-item flushes its exact sums once (atomics), one detector
-         * chunk per group.  A CPU device runs the work-items of a group one
+         * GPU, and wherever the sums are reduced per work group (whose
+         * reduction spans the group's first dimension): as many as leave
+         * every compute unit a few work groups, since each work-item flushes
+         * its exact sums once (atomics), one detector chunk per group.
+         * Otherwise a CPU device runs the work-items of a group one
          * after another on one thread, so there a group is one block of
          * score_block histories and up to 16 of its chunks: the block's
          * records (~0.3 kB per history at a = 0) are then read from the
@@ -1430,17 +1461,20 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
          * not change the integer sums. */
         uint64_t hps;
         size_t gsz[2], lsz[2];
-        if (e->gpu) {
-            uint64_t target = (uint64_t)e->cu * e->local * 16;
+        if (e->gpu || e->wg_reduce) {   /* the reduction spans a group's first dimension */
+            uint64_t target = (uint64_t)e->cu * e->local * (e->gpu ? 16 : 4);
             hps = (n * (uint64_t)e->nchunk + target - 1) / target;
-            if (hps < 1) hps = 1;
             if (hps > n) hps = n;
-            if (hps > 0xffffffffu) hps = 0xffffffffu;
-            gsz[0] = global_size(e, n, hps), lsz[0] = e->local;
+            if (hps < 1) hps = 1;
+            if (hps > 0x7fffffffu) hps = 0x7fffffffu;
+            hps = group_multiple(e, hps);
+            uint64_t items = range_items(e, first, n, hps);
+            gsz[0] = (size_t)((items + e->local - 1) / e->local * e->local), lsz[0] = e->local;
             lsz[1] = 1;
         } else {
             hps = e->score_block < n ? e->score_block : (n ? n : 1);
-            gsz[0] = n ? (size_t)((n + hps - 1) / hps) : 1, lsz[0] = 1;
+            hps = group_multiple(e, hps);
+            gsz[0] = (size_t)range_items(e, first, n, hps), lsz[0] = 1;
             lsz[1] = 1;
             for (size_t c = 2; c <= 16; c++)
                 if ((size_t)e->nchunk % c == 0) lsz[1] = c;
@@ -1462,9 +1496,10 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
         cl_ulong novf = cnt[2];
         cl_uint h1 = 1, from_list = 1;
         const void *v[] = { &e->acc, &e->cnt, &e->TC, &e->P, &e->IP, &e->DET, &e->SC, &e->OVF, &e->TT,
-                            &cseed, &cfirst, &novf, &h1, &cmax, &from_list, NULL };
-        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, lbytes };
-        if (set_args(e->khist, "polmc_histories", 16, z, v, err, errlen)) return -1;
+                            &cseed, &cfirst, &novf, &h1, &cmax, &from_list, &e->NREC, &ccap, &ccount,
+                            NULL };
+        size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, M, 4, 8, lbytes };
+        if (set_args(e->khist, "polmc_histories", 19, z, v, err, errlen)) return -1;
         size_t gsz[2] = { global_size(e, novf, 1), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
@@ -1673,6 +1708,13 @@ static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t cou
         if (n > MAX_LAUNCH) n = MAX_LAUNCH;
         if (!e->fused && n > e->nh) n = e->nh;
         if (n > count - done) n = count - done;
+        if (e->grouped && done + n < count) {
+            /* end the launch at a group boundary (only the call's ends cut groups) */
+            uint64_t a = first + done, end = a + n;
+            end -= end % POLMC_GROUP;
+            if (end <= a) end = a - a % POLMC_GROUP + POLMC_GROUP;
+            n = end - a < count - done ? end - a : count - done;
+        }
         if (e->tc_pending + n > UINT32_MAX && fold_tail(e, err, errlen) != 0) return -1;
         uint64_t per = n / ((uint64_t)e->local * e->cu * 4);
         uint32_t hpw = per < 1 ? 1 : (per < e->hpw ? (uint32_t)per : e->hpw);

@@ -31,6 +31,7 @@ int polmc_mpi_serve(const polmc_xengine *inner)
 #else
 
 #include <mpi.h>
+#include "polmc/groups.h"
 
 #define MSG 512
 enum { CMD_RUN = 1, CMD_END = 2, CMD_FAIL = 3 };
@@ -152,12 +153,21 @@ int polmc_mpi_startup(int code, const char *msg, uint64_t fingerprint)
     return result;
 }
 
-/* Histories [lo, hi) of rank r in the batch [first, first+count). */
+/* The start of rank r's share of the batch [first, first+count): N/ranks
+ * histories each, the remainder to the first ranks, cut at multiples of
+ * POLMC_GROUP (the OpenCL engine's groups: include/polmc/groups.h). */
+static uint64_t share_start(uint64_t first, uint64_t count, uint64_t r)
+{
+    uint64_t q = count / (uint64_t)size, rem = count % (uint64_t)size;
+    if (r == 0) return first;
+    return polmc_group_cut(first, count, first + r * q + (r < rem ? r : rem));
+}
+
+/* Histories [lo, lo + n) of rank r in the batch [first, first+count). */
 static void share(uint64_t first, uint64_t count, int r, uint64_t *lo, uint64_t *n)
 {
-    uint64_t q = count / (uint64_t)size, rem = count % (uint64_t)size, ur = (uint64_t)r;
-    *lo = first + ur * q + (ur < rem ? ur : rem);
-    *n = q + (ur < rem ? 1 : 0);
+    *lo = share_start(first, count, (uint64_t)r);
+    *n = share_start(first, count, (uint64_t)r + 1) - *lo;
 }
 
 static int alloc_buffers(size_t words)

@@ -5,6 +5,7 @@
 #include <string.h>
 #include <time.h>
 #include "multi_device.h"
+#include "polmc/groups.h"
 
 #define MAX_DEVICES 64
 
@@ -164,6 +165,8 @@ static int m_accumulate(void *ctx, uint64_t seed, uint64_t first, uint64_t count
         double share = total > 0 ? d->rate / total : 1.0 / m->n;
         uint64_t k = i == m->n - 1 ? left : (uint64_t)(share * (double)count);
         if (k > left) k = left;
+        /* cut at a multiple of POLMC_GROUP (the OpenCL engine's groups) */
+        k = polmc_group_cut(first, count, at + k) - at;
         d->seed = seed, d->first = at, d->count = k, d->rc = 0, d->err[0] = '\0';
         at += k, left -= k;
     }

@@ -7,6 +7,7 @@
 #include "checkpoint.h"
 #include "checks.h"
 #include "engine_reference.h"
+#include "polmc/groups.h"
 #include "report.h"
 #include "runner.h"
 #include "tail.h"
@@ -222,14 +223,32 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
             return -1;
         }
     }
+    /* POLMC_TEST_STEP: engine calls of this many histories (before the cuts
+     * below), in place of the clock's choice (the tests: a machine of
+     * another speed) */
+    const char *test_step = getenv("POLMC_TEST_STEP");
+    uint64_t fixed_step = test_step ? strtoull(test_step, NULL, 10) : 0;
     while (t.histories < c->photons) {
         if (c->stop_flag && *c->stop_flag) { stopped = 1; reason = "interrupted"; break; }
-        uint64_t n = batch;
+        uint64_t n = fixed_step ? fixed_step : batch;
         if (n > c->photons - t.histories) n = c->photons - t.histories;
         /* Launches end at batch-means boundaries (batch.h); the engines'
          * tallies do not depend on how a run is split into launches. */
         uint64_t room = polmc_batches_room(&bm, t.histories);
         if (n > room) n = room;
+        /* ...and otherwise at multiples of POLMC_GROUP (or at the run's
+         * end): the OpenCL engine sums groups of histories that lie inside
+         * one call (include/polmc/groups.h), and the call sizes follow the
+         * clock, so only the batch-means boundaries, fixed by the count, may
+         * cut a group. */
+        if (n < room && t.histories + n < c->photons) {
+            uint64_t end = t.histories + n, left = c->photons - t.histories;
+            end -= end % POLMC_GROUP;
+            if (end <= t.histories) end = t.histories - t.histories % POLMC_GROUP + POLMC_GROUP;
+            n = end - t.histories;
+            if (n > room) n = room;
+            if (n > left) n = left;
+        }
         if (engine_step(e, s, c->seed, t.histories, n, &t, err, errlen) != 0) { rc = -1; break; }
         polmc_batches_update(&bm, &t);
         elapsed = polmc_now() - t0;

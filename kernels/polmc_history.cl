@@ -78,6 +78,7 @@
 #include "polmc/rng_layout.h"
 #include "polmc/image_tail.h"
 #include "polmc/tail_bins.h"
+#include "polmc/groups.h"
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
@@ -1564,6 +1565,10 @@ typedef struct {
     intv p[PSLOTS][NPIECE];   /* piece sums not yet folded into (lo, hi) */
     int unfolded;             /* histories added to them */
 #endif
+#if POLMC_GROUPED
+    realv gs[D_NCHAN], gsl[D_NCHAN];       /* the open group's Σx as gs + gsl (grp_add) */
+    realv gq[D_NCHAN + 1], gl[D_NCHAN + 1]; /* and its Σx² as gq + gl */
+#endif
 } dacc;
 
 static inline int slot_active(int s);
@@ -1577,30 +1582,184 @@ static inline void dacc_fold(dacc *A)
 }
 #endif
 
-static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *bad)
+/* The sums s[c] (x) and squares q[c] (x², and q[D_NCHAN] = (x_pol − x_sca)²)
+ * of one history, or of one group of them, into the exact sums. */
+static inline void dacc_add_sq(dacc *A, const realv *s, const realv *q2, const realv *sc, uint *bad)
 {
     for (int c = 0; c < D_NCHAN; c++) {
         if (!DACT(c)) continue;
         const int q = D_NCHAN + c, qc = SQ_COARSE + q;
 #if POLMC_PIECES
-        pacc_v(A->p[c], x->det[c] * sc[c], bad);
-        pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], x->det[c] * x->det[c], sc[q], sc[qc], bad);
+        pacc_v(A->p[c], s[c] * sc[c], bad);
+        pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], q2[c], sc[q], sc[qc], bad);
 #else
-        acc_v(&A->lo[c], &A->hi[c], x->det[c] * sc[c], bad);
-        acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], x->det[c] * x->det[c], sc[q], sc[qc], bad);
+        acc_v(&A->lo[c], &A->hi[c], s[c] * sc[c], bad);
+        acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], q2[c], sc[q], sc[qc], bad);
 #endif
     }
     if (ACT_SCA) {
         const int q = 2 * D_NCHAN, qc = SQ_COARSE + q;
-        realv dx = x->det[D_TOT_POL] - x->det[D_TOT_SCA];
 #if POLMC_PIECES
-        pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], dx * dx, sc[q], sc[qc], bad);
+        pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], q2[D_NCHAN], sc[q], sc[qc], bad);
 #else
-        acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], dx * dx, sc[q], sc[qc], bad);
+        acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], q2[D_NCHAN], sc[q], sc[qc], bad);
 #endif
     }
 #if POLMC_PIECES
     if (++A->unfolded == PIECE_FOLD) dacc_fold(A);
+#endif
+}
+
+/* A history's squares, in the one way every path forms them. */
+static inline void det_squares(const dscores *x, realv *q2)
+{
+    for (int c = 0; c < D_NCHAN; c++)
+        if (DACT(c)) q2[c] = x->det[c] * x->det[c];
+    if (ACT_SCA) {
+        realv dx = x->det[D_TOT_POL] - x->det[D_TOT_SCA];
+        q2[D_NCHAN] = dx * dx;
+    }
+}
+
+/* One history's scores, converted on their own. */
+static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *bad)
+{
+    realv q2[D_NCHAN + 1];
+    det_squares(x, q2);
+    dacc_add_sq(A, x->det, q2, sc, bad);
+}
+
+#if POLMC_GROUPED
+/* ---- groups of histories (include/polmc/groups.h) ----------------------------
+ *
+ * The histories of a group that lies wholly inside a launch are summed
+ * member by member in index order (grp_add) and the group is converted
+ * once (grp_close).  Every path (records, fused walk, overflow fallback;
+ * every shape) computes a history's scores bitwise alike and forms the
+ * same sums, so the integers are the same.  The engine cuts launches and
+ * work-item ranges at multiples of POLMC_GROUP (range_start), so only a
+ * call's first and last group can be cut; their histories are converted
+ * one by one.
+ *
+ * Not in plain float: the host forms a variance as Σx²/N − (Σx/N)², which
+ * loses the digits that a float group sum of x or x² would lose (a direct
+ * term nearly constant over the source disk has a variance 10⁻⁵ of its
+ * mean squared and below; plain float group sums moved its SE by 1e-4).
+ * So the group's Σx and Σx² are unevaluated sums hi + lo, added with
+ * Knuth's two-sum (no multiplication: nothing to contract), error ~2^-48
+ * of the sum; x² enters split exactly, x² = h + l with h = fl(x²) (sq_err:
+ * l by a fused multiply-add, or Dekker's product where the device has no
+ * fast one: the same l).  The hi and lo parts are converted separately,
+ * the squares' lo parts signed into the fine range.  A group sum is at most POLMC_GROUP times the bound on one
+ * score (engine_opencl.c): the range check still applies, and fails the
+ * run rather than saturate. */
+static inline int grp_whole(ulong first, ulong count, ulong h)
+{
+    const ulong a = first + h, g0 = a - a % POLMC_GROUP;
+    return g0 >= first && g0 + POLMC_GROUP <= first + count;
+}
+
+/* x·x − fl(x·x), exactly (x·x neither overflows nor underflows here) */
+static inline realv sq_err(realv x, realv h)
+{
+#if (POLMC_DOUBLE ? defined(FP_FAST_FMA) : defined(FP_FAST_FMAF)) || defined(__FMA__) || \
+    defined(__aarch64__) || defined(__NVPTX__) || defined(__AMDGCN__)
+    return fma(x, x, -h);
+#else
+    const real split = POLMC_DOUBLE ? (real)134217729.0 : (real)4097.0;   /* 2^27 + 1, 2^12 + 1 */
+    realv c = split * x;
+    realv t = c - x;
+    realv xh = c - t;
+    realv xl = x - xh;
+    realv e = xh * xh - h;
+    e = e + (real)2 * xh * xl;
+    return e + xl * xl;
+#endif
+}
+
+/* (hi, lo) += v + vl: two-sum of hi and v, the rounding error and vl to lo */
+static inline void two_add(realv *hi, realv *lo, realv v, realv vl, int member)
+{
+    if (!member) {
+        *hi = v, *lo = vl;
+        return;
+    }
+    realv s = *hi + v;
+    realv bb = s - *hi;
+    realv e = (*hi - (s - bb)) + (v - bb);
+    *lo = *lo + (vl + e);
+    *hi = s;
+}
+
+static inline void grp_sq(realv *gq, realv *gl, realv x, int member)
+{
+    realv h = x * x;
+    two_add(gq, gl, h, sq_err(x, h), member);
+}
+
+static inline void grp_add(dacc *A, const dscores *x, int member)
+{
+    for (int c = 0; c < D_NCHAN; c++) {
+        if (!DACT(c)) continue;
+        two_add(&A->gs[c], &A->gsl[c], x->det[c], RV(0), member);
+        grp_sq(&A->gq[c], &A->gl[c], x->det[c], member);
+    }
+    if (ACT_SCA) grp_sq(&A->gq[D_NCHAN], &A->gl[D_NCHAN], x->det[D_TOT_POL] - x->det[D_TOT_SCA], member);
+}
+
+static inline void grp_close(dacc *A, const realv *sc, uint *bad)
+{
+    dacc_add_sq(A, A->gs, A->gq, sc, bad);
+    /* the low parts: the sums' in their unit, the squares' signed in the
+     * fine unit (sc = 2^(E_f − 64)) */
+    for (int c = 0; c < D_NCHAN; c++) {
+        if (!DACT(c)) continue;
+#if POLMC_PIECES
+        pacc_v(A->p[c], A->gsl[c] * sc[c], bad);
+#else
+        acc_v(&A->lo[c], &A->hi[c], A->gsl[c] * sc[c], bad);
+#endif
+    }
+    for (int c = 0; c <= D_NCHAN; c++) {
+        if (c < D_NCHAN ? !DACT(c) : !ACT_SCA) continue;
+        const int q = D_NCHAN + c;
+        realv X = A->gl[c] * sc[q] * (real)0x1p64;
+#if POLMC_PIECES
+        pacc_v(A->p[q], X, bad);
+#else
+        acc_v(&A->lo[q], &A->hi[q], X, bad);
+#endif
+    }
+}
+#endif
+
+/* A history's scores: into its group's sums (member: its place in the
+ * group) or, outside a whole group, converted on their own. */
+static inline void add_scores(dacc *A, const dscores *x, int whole, int member, const realv *sc, uint *bad)
+{
+#if POLMC_GROUPED
+    if (whole) {
+        grp_add(A, x, member);
+        return;
+    }
+#else
+    (void)whole, (void)member;
+#endif
+    dacc_add(A, x, sc, bad);
+}
+
+/* The first launch history of work-item g when each takes `per` histories
+ * (count in all): with groups, work-item 0 takes those before the first
+ * multiple of POLMC_GROUP of the absolute index, and per is a multiple of
+ * it (the host's), so no work-item cuts a group. */
+static inline ulong range_start(ulong g, ulong per, ulong first, ulong count)
+{
+#if POLMC_GROUPED
+    const ulong o = min((ulong)((POLMC_GROUP - first % POLMC_GROUP) % POLMC_GROUP), count);
+    return g == 0 ? 0 : min(o + (g - 1) * per, count);
+#else
+    (void)first;
+    return min(g * per, count);
 #endif
 }
 
@@ -1768,9 +1927,30 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
     if (capped) atomic_add(&cnt[1], capped);
 }
 
-/* Pass 2: work-item (g, chunk) scores the records of launch histories
- * [g·hps, min((g+1)·hps, count)) for the VW detectors of chunk get_global_id(1);
- * histories whose records did not fit (NREC > cap) are left to polmc_histories. */
+/* The scores of launch history hl from its n records, with its totals. */
+static inline void score_records(dscores *x, ulong hl, uint n, __global const real *REC,
+                                 __global const uint *TAG, uint cap, ulong nh, ulong seed, ulong first,
+                                 const detv *d TT_DECL SC_DECL)
+{
+#if !POLMC_REC_SOA
+    (void)nh;
+#else
+    (void)cap;
+#endif
+    for (int c = 0; c < D_NCHAN; c++) x->det[c] = RV(0);
+    for (uint r = 0; r < n; r++) {
+        real p[3] = { REC[REC_AT(r, 0)], REC[REC_AT(r, 1)], REC[REC_AT(r, 2)] };
+        int face = (int)REC[REC_AT(r, 5)];
+        event_id id = { seed, first + hl, TAG[TAG_AT(r)] };
+        score_event(p, face, id, REC[REC_AT(r, 3)], REC[REC_AT(r, 4)], d, x TT_PASS SC_PASS);
+    }
+    totals(x);
+}
+
+/* Pass 2: work-item (g, chunk) scores the records of the launch histories
+ * [range_start(g), range_start(g + 1)) for the VW detectors of chunk
+ * get_global_id(1); histories whose records did not fit (NREC > cap), and
+ * with groups the whole groups that hold one, are left to polmc_histories. */
 __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global uint *TC, __constant real *P,
                           __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                           __global const real *REC, __global const uint *TAG,
@@ -1778,8 +1958,8 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global uint
                           ulong count, uint hps, uint cap, ulong nh, __local ulong *L)
 {
     const int chunk = (int)get_global_id(1);
-    const ulong begin = min((ulong)get_global_id(0) * hps, count);   /* no early return: see polmc_trace */
-    const ulong end = min(begin + hps, count);
+    const ulong gid = get_global_id(0);   /* no early return: see polmc_trace */
+    const ulong begin = range_start(gid, hps, first, count), end = range_start(gid + 1, hps, first, count);
 #if !POLMC_GENERIC
     (void)P, (void)IP;
 #endif
@@ -1790,19 +1970,38 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global uint
     dacc_init(&A, sc, SC, chunk);
     uint bad = 0;
     for (ulong hl = begin; hl < end; hl++) {
-        uint n = NREC[hl];
-        if (n > cap) continue;
-        dscores x;
-        for (int c = 0; c < D_NCHAN; c++) x.det[c] = RV(0);
-        for (uint r = 0; r < n; r++) {
-            real p[3] = { REC[REC_AT(r, 0)], REC[REC_AT(r, 1)], REC[REC_AT(r, 2)] };
-            int face = (int)REC[REC_AT(r, 5)];
-            event_id id = { seed, first + hl, TAG[TAG_AT(r)] };
-            score_event(p, face, id, REC[REC_AT(r, 3)], REC[REC_AT(r, 4)], &d, &x TT_PASS SC_PASS);
+        int whole = 0;
+#if POLMC_GROUPED
+        /* a whole group: at its first member (the ranges are cut at group
+         * boundaries); with a member whose records did not fit, the whole
+         * group is left to polmc_histories */
+        whole = grp_whole(first, count, hl);
+        if (whole) {
+            int all_fit = 1;
+            for (int k = 0; k < POLMC_GROUP; k++) all_fit &= NREC[hl + k] <= cap;
+            if (!all_fit) {
+                hl += POLMC_GROUP - 1;
+                continue;
+            }
         }
-        totals(&x);
-        dacc_add(&A, &x, sc, &bad);
-        tail_count(TC, &x, tau, chunk SC_PASS);
+        const ulong hend = whole ? hl + POLMC_GROUP : hl + 1;
+#else
+        const ulong hend = hl + 1;
+#endif
+        for (ulong hm = hl; hm < hend; hm++) {
+            uint n = NREC[hm];
+            if (n > cap) continue;
+            dscores x;
+            score_records(&x, hm, n, REC, TAG, cap, nh, seed, first, &d TT_PASS SC_PASS);
+            add_scores(&A, &x, whole, (int)(hm - hl), sc, &bad);
+            tail_count(TC, &x, tau, chunk SC_PASS);
+        }
+#if POLMC_GROUPED
+        if (whole) {
+            grp_close(&A, sc, &bad);
+            hl = hend - 1;
+        }
+#endif
     }
     dacc_flush(acc, &A, chunk, L SC_PASS);
     if (bad) atomic_add(&cnt[0], bad);
@@ -1810,20 +2009,27 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global uint
 
 /* The fused path: histories traced and scored on the way for the lanes of
  * chunk get_global_id(1).  With OVF (from_list 1): the launch histories
- * OVF[i] whose records did not fit, i in [g·hpw, min((g+1)·hpw, n)),
- * detector slots only (polmc_trace tallied their face and global channels).
- * Without (from_list 0): launch histories [g·hpw, min((g+1)·hpw, n)) and, in
+ * OVF[i] whose records did not fit, i in [g·hpw, min((g+1)·hpw, n)) (with
+ * groups, a whole group of the launch's count histories in place of its
+ * first such member), detector slots only (polmc_trace tallied their face
+ * and global channels).  Without (from_list 0): the launch histories
+ * [range_start(g), range_start(g + 1)) of n and, in
  * chunk 0, their face and global channels too (the engine takes this path
  * for scenes of one detector chunk, where records would only add memory
  * traffic). */
 __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __global uint *TC, __constant real *P,
                               __constant int *IP, DET_SPACE const real *DET, __global const real *SC,
                               __global const uint *OVF, __constant uint *TT, ulong seed, ulong first,
-                              ulong n, uint hpw, long maxev, uint from_list, __local ulong *L)
+                              ulong n, uint hpw, long maxev, uint from_list, __global const uint *NREC,
+                              uint cap, ulong count, __local ulong *L)
 {
     const int chunk = (int)get_global_id(1);
-    const ulong begin = min((ulong)get_global_id(0) * hpw, n);   /* no early return: see polmc_trace */
-    const ulong end = min(begin + hpw, n);
+    const ulong gid = get_global_id(0);   /* no early return: see polmc_trace */
+    const ulong begin = from_list ? min(gid * hpw, n) : range_start(gid, hpw, first, n);
+    const ulong end = from_list ? min(begin + hpw, n) : range_start(gid + 1, hpw, first, n);
+#if !POLMC_GROUPED
+    (void)NREC, (void)cap, (void)count;
+#endif
 #if !POLMC_GENERIC
     (void)P, (void)IP;
 #endif
@@ -1839,19 +2045,46 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __global 
     for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
     uint bad = 0, capped = 0;
     for (ulong i = begin; i < end; i++) {
-        dscores x;
-        fscores xf;
-        uint nrec;
         ulong h = from_list ? (ulong)OVF[i] : i;
-        history(seed, first + h, MODE_FUSED, &d, maxev, &x, &xf, (__global real *)0, (__global uint *)0,
-                0, 0, 0, &nrec TT_PASS SC_PASS);
-        totals(&x);
-        dacc_add(&A, &x, sc, &bad);
-        tail_count(TC, &x, tau, chunk SC_PASS);
-        if (do_fg) {
-            capped += (uint)xf.capped;
-            fg_add(flo, fhi, &xf, SC, fgbase, &bad);
+        ulong hend = h + 1;
+        int whole = 0;
+#if POLMC_GROUPED
+        /* A whole group (of the launch's count histories): walked whole,
+         * from its first member.  From the list of histories whose records
+         * did not fit (polmc_score left their whole groups out), by the
+         * group's first such member only. */
+        const ulong lc = from_list ? count : n;
+        whole = grp_whole(first, lc, h);
+        if (whole) {
+            const ulong g0 = h - (first + h) % POLMC_GROUP;
+            if (from_list) {
+                int lead = 1;
+                for (ulong k = g0; k < h; k++) lead &= NREC[k] <= cap;
+                if (!lead) continue;
+            }
+            h = g0, hend = g0 + POLMC_GROUP;
         }
+#endif
+        for (ulong hm = h; hm < hend; hm++) {
+            dscores x;
+            fscores xf;
+            uint nrec;
+            history(seed, first + hm, MODE_FUSED, &d, maxev, &x, &xf, (__global real *)0,
+                    (__global uint *)0, 0, 0, 0, &nrec TT_PASS SC_PASS);
+            totals(&x);
+            add_scores(&A, &x, whole, (int)(hm - h), sc, &bad);
+            tail_count(TC, &x, tau, chunk SC_PASS);
+            if (do_fg) {
+                capped += (uint)xf.capped;
+                fg_add(flo, fhi, &xf, SC, fgbase, &bad);
+            }
+        }
+#if POLMC_GROUPED
+        if (whole) {
+            grp_close(&A, sc, &bad);
+            if (!from_list) i = hend - 1;
+        }
+#endif
     }
     dacc_flush(acc, &A, chunk, L SC_PASS);
     /* chunk 0 of the walk of launch histories tallies the face and global

@@ -61,6 +61,10 @@ awk 'BEGIN { printf "["; for (i = 0; i < 32; i++) printf "%s{\"position\": [%.4f
 # polmc_histories over the overflow list; the work-group reduction
 one records POLMC_CL_RECORD_CAP=2 -- \
     --photons 4 --set estimator.image_order=1
+# the same with 32 detectors, whose sums are converted per group of 16
+# histories: two whole groups, re-walked whole by the overflow fallback
+one records_groups POLMC_CL_RECORD_CAP=2 -- \
+    --photons 32 --set estimator.image_order=1 --set "detectors=$(cat dets.json)"
 # Lambertian room, one chunk: polmc_lanes (histories as lanes)
 one lanes POLMC_CL_SHAPE=cpu POLMC_CL_WG_REDUCE=1 -- --photons 16 --set materials.paper.specular_fraction=0
 # Lambertian room, 2 chunks: polmc_lanes_trace, then polmc_score

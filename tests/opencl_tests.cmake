@@ -81,8 +81,16 @@ POLMC_CL_LOCAL_SIZE=32 POLMC_CL_HPW=5 $0 run --photons 20000 --quiet --json $d/b
 grep -q '\"engine\":.*\"opencl\"' $d/a.json || exit 1; \
 for f in a b; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; \
 cmp $d/a.txt $d/b.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
+# The same with 40 detectors, whose sums the engine converts per group of 16
+# histories (include/polmc/groups.h): engine calls of 777 and 50 histories
+# (POLMC_TEST_STEP, standing in for machines of other speeds) and launches
+# of 333, 777 and the default give the same JSON, because the runner and the
+# engine cut them at multiples of 16
+add_test(NAME opencl_run_json_deterministic_groups
+  COMMAND sh -c "${_nodev}; d=$(mktemp -d) || exit 1; ${CMAKE_SOURCE_DIR}/bench/grid_scene.sh 40 > $d/s.json || exit 1; $0 run $d/s.json --photons 20000 --quiet --json $d/a.json || exit 1; POLMC_TEST_STEP=777 POLMC_CL_LAUNCH_SIZE=333 $0 run $d/s.json --photons 20000 --quiet --json $d/b.json || exit 1; POLMC_TEST_STEP=50 POLMC_CL_LAUNCH_SIZE=777 $0 run $d/s.json --photons 20000 --quiet --json $d/c.json || exit 1; for f in a b c; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; cmp $d/a.txt $d/b.txt && cmp $d/a.txt $d/c.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
 set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement opencl_check_gates_delta
   opencl_check_no_such_device opencl_devices_lists opencl_run_json_deterministic
+  opencl_run_json_deterministic_groups
   PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # A score beyond the fixed-point range fails the run, in words (the test

@@ -17,6 +17,7 @@
 #include <string.h>
 #include "check.h"
 #include "engine_opencl.h"
+#include "polmc/groups.h"
 #include "fixture.h"
 
 static int same_tally(const polmc_tally *a, const polmc_tally *b)
@@ -58,7 +59,10 @@ static void run_case(const char *name, const polmc_scene *s, uint64_t N)
     polmc_cl_state_fill(a, &ta);
     CHECK(same_tally(&tr, &ta), "%s: accumulate + fill differs from polmc_cl_run", name);
 
-    uint64_t cut[4] = { 0, 1, N / 3 + 17, N };
+    /* cut at multiples of POLMC_GROUP, as the program cuts its shares: a
+     * scene of more than 16 detectors sums groups of histories, and only a
+     * call's ends may cut a group (include/polmc/groups.h) */
+    uint64_t cut[4] = { 0, POLMC_GROUP, (N / 3 / POLMC_GROUP + 1) * POLMC_GROUP, N };
     for (int i = 0; i < 3; i++)
         CHECK(polmc_cl_accumulate(p[i], seed, cut[i], cut[i + 1] - cut[i], err, sizeof err) == 0,
               "%s", err);
