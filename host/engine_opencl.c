@@ -52,7 +52,9 @@
  * function of the exact integer sums, hence bitwise independent of the local
  * size, the histories per work-item and the launch split, and (when
  * polmc_cl_run continues the previous call on the same tally) of how the
- * histories were divided among the calls.
+ * histories were divided among the calls — at multiples of POLMC_GROUP
+ * where the detector sums are converted per group (more than 16 detectors:
+ * include/polmc/groups.h; the engine cuts its launches and work-items so).
  */
 #include <ctype.h>
 #include <math.h>
