@@ -1650,16 +1650,18 @@ static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *ba
  * of the sum; x² enters split exactly, x² = h + l with h = fl(x²) (sq_err:
  * l by a fused multiply-add, or Dekker's product where the device has no
  * fast one: the same l).  The hi and lo parts are converted separately,
- * the squares' lo parts signed into the fine range.  A group sum is at most POLMC_GROUP times the bound on one
- * score (engine_opencl.c): the range check still applies, and fails the
- * run rather than saturate. */
+ * the squares' lo parts signed into the fine range.  A group sum is at
+ * most POLMC_GROUP times the bound on one score (engine_opencl.c): the
+ * range check still applies, and fails the run rather than saturate. */
 static inline int grp_whole(ulong first, ulong count, ulong h)
 {
     const ulong a = first + h, g0 = a - a % POLMC_GROUP;
     return g0 >= first && g0 + POLMC_GROUP <= first + count;
 }
 
-/* x·x − fl(x·x), exactly (x·x neither overflows nor underflows here) */
+/* x·x − fl(x·x): exact unless x² underflows, and then far below the fine
+ * unit of the squares; an x² that overflows gives NaN, which the range
+ * check counts (the run fails, as a per-history square would make it) */
 static inline realv sq_err(realv x, realv h)
 {
 #if (POLMC_DOUBLE ? defined(FP_FAST_FMA) : defined(FP_FAST_FMAF)) || defined(__FMA__) || \
