@@ -1346,13 +1346,17 @@ static int set_args(cl_kernel k, const char *name, int n, const size_t *sizes, c
 
 static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, size_t errlen);
 
-/* The global size for n histories at per histories per work-item: that many
- * work-items, rounded up to whole work groups; one group when n = 0 (the
- * empty launch of warm_kernels). */
+/* items work-items rounded up to whole work groups (a global size) */
+static size_t whole_groups(const polmc_cl *e, uint64_t items)
+{
+    return (size_t)((items + e->local - 1) / e->local * e->local);
+}
+
+/* The global size for n histories at per histories per work-item; one
+ * group when n = 0 (the empty launch of warm_kernels). */
 static size_t global_size(const polmc_cl *e, uint64_t n, uint64_t per)
 {
-    uint64_t items = n ? (n + per - 1) / per : 1;
-    return (size_t)((items + e->local - 1) / e->local * e->local);
+    return whole_groups(e, n ? (n + per - 1) / per : 1);
 }
 
 /* The work-items for n launch histories from absolute index first at per
@@ -1421,8 +1425,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
                             NULL };
         size_t z[] = { M, M, M, M, M, M, M, M, M, 8, 8, 8, 4, 8, 4, M, 4, 8, lbytes };
         if (set_args(e->khist, "polmc_histories", 19, z, v, err, errlen)) return -1;
-        uint64_t items = range_items(e, first, n, hpw);
-        size_t gsz[2] = { (size_t)((items + e->local - 1) / e->local * e->local), (size_t)e->nchunk };
+        size_t gsz[2] = { whole_groups(e, range_items(e, first, n, hpw)), (size_t)e->nchunk };
         size_t lsz[2] = { e->local, 1 };
         CL_CHECK(clEnqueueNDRangeKernel(e->q, e->khist, 2, NULL, gsz, lsz, 0, NULL, NULL),
                  "clEnqueueNDRangeKernel (polmc_histories)");
@@ -1470,8 +1473,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
             if (hps < 1) hps = 1;
             if (hps > 0x7fffffffu) hps = 0x7fffffffu;
             hps = group_multiple(e, hps);
-            uint64_t items = range_items(e, first, n, hps);
-            gsz[0] = (size_t)((items + e->local - 1) / e->local * e->local), lsz[0] = e->local;
+            gsz[0] = whole_groups(e, range_items(e, first, n, hps)), lsz[0] = e->local;
             lsz[1] = 1;
         } else {
             hps = e->score_block < n ? e->score_block : (n ? n : 1);
@@ -1712,10 +1714,8 @@ static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t cou
         if (n > count - done) n = count - done;
         if (e->grouped && done + n < count) {
             /* end the launch at a group boundary (only the call's ends cut groups) */
-            uint64_t a = first + done, end = a + n;
-            end -= end % POLMC_GROUP;
-            if (end <= a) end = a - a % POLMC_GROUP + POLMC_GROUP;
-            n = end - a < count - done ? end - a : count - done;
+            n = polmc_group_step(first + done, n);
+            if (n > count - done) n = count - done;
         }
         if (e->tc_pending + n > UINT32_MAX && fold_tail(e, err, errlen) != 0) return -1;
         uint64_t per = n / ((uint64_t)e->local * e->cu * 4);

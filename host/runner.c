@@ -242,10 +242,8 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
          * clock, so only the batch-means boundaries, fixed by the count, may
          * cut a group. */
         if (n < room && t.histories + n < c->photons) {
-            uint64_t end = t.histories + n, left = c->photons - t.histories;
-            end -= end % POLMC_GROUP;
-            if (end <= t.histories) end = t.histories - t.histories % POLMC_GROUP + POLMC_GROUP;
-            n = end - t.histories;
+            uint64_t left = c->photons - t.histories;
+            n = polmc_group_step(t.histories, n);
             if (n > room) n = room;
             if (n > left) n = left;
         }

@@ -22,10 +22,21 @@
  * order, some perhaps empty). */
 static inline uint64_t polmc_group_cut(uint64_t first, uint64_t count, uint64_t c)
 {
+    if (c >= first + count) return first + count;
     uint64_t a = c - c % POLMC_GROUP;
-    if (a < first) a = first;
-    if (a > first + count) a = first + count;
-    return c >= first + count ? first + count : a;
+    return a < first ? first : a;
+}
+
+/* The length of a step of about n >= 1 histories from index start that ends
+ * at a multiple of POLMC_GROUP: n cut down to one, or up to the first one
+ * after start where that would leave nothing (the caller caps it by what is
+ * left). */
+static inline uint64_t polmc_group_step(uint64_t start, uint64_t n)
+{
+    uint64_t end = start + n;
+    end -= end % POLMC_GROUP;
+    if (end <= start) end = start - start % POLMC_GROUP + POLMC_GROUP;
+    return end - start;
 }
 #endif
 
