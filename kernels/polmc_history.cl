@@ -597,6 +597,26 @@ static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)
     return M;
 }
 
+/* The Stokes rotation from the plane of incidence of an axis-a face into
+ * that of an axis-b face (b ≠ a, c the third axis) along the unit direction
+ * v: with the s-vectors s̃_a = v × e_a, c = s̃_a·s̃_b = −v_a·v_b and
+ * s = (s̃_a × s̃_b)·v = ε_abc·v_c, so cos 2φ = (v_a²v_b² − v_c²)/r²,
+ * sin 2φ = −2·ε_abc·v_a·v_b·v_c/r², r² = v_a²v_b² + v_c².  The chain
+ * negates one component of v per reflection, so after rr reflections
+ * v_a·v_b·v_c = (−1)^rr·u_0·u_1·u_2: cos 2φ is the pair's, and sin 2φ its
+ * `sn` = 2·u_0·u_1·u_2/r² times −ε_abc·(−1)^rr, chosen per step.  r² = 0 only
+ * at exactly normal incidence on a or b: no rotation.  mab = u_a·u_b,
+ * uc = u_c, p2 = 2·u_0·u_1·u_2. */
+static inline void pair_rotation(realv mab, realv uc, realv p2, realv *cs, realv *sn)
+{
+    realv m2 = mab * mab, c2 = uc * uc;
+    realv r2 = m2 + c2;
+    maskv deg = !(r2 > 0);
+    realv ir2 = (real)1 / select(r2, RV(1), deg);
+    *cs = select((m2 - c2) * ir2, RV(1), deg);
+    *sn = select(p2 * ir2, RV(0), deg);
+}
+
 /* Image chains from p (on face axis pa, plane side pside, normal sgn·e_pa) to
  * all lanes (polmc_image_chains): the same images in the same order, the same
  * skips, per detector the same sum.
@@ -609,11 +629,16 @@ static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)
  * Fresnel block of each axis is computed once per image; the final folded
  * direction (u with the components of odd index count negated) is known
  * before the chain, so images that no detector faces are skipped early.  The
- * Stokes rotation between two reflections is computed from the two planes'
- * s-vectors, s̃ = v × e_a, unnormalised: the reference's e = p' = s × l' and
- * next p = s_next × l' give c = s·s_next and s = (s × s_next)·l', and
- * cos 2φ, sin 2φ are invariant under scaling and sign of s̃ (c, s scale
- * together).  A dielectric's block only scales V, which then never feeds
+ * order of the crossings needs no division: the next crossing of axis a
+ * lies h_a/|u_a| along the path, compared across axes by cross
+ * multiplication.  The Stokes rotation between two reflections comes from
+ * the two planes' s-vectors, s̃ = v × e_a, unnormalised: the reference's
+ * e = p' = s × l' and next p = s_next × l' give c = s·s_next and
+ * s = (s × s_next)·l', and cos 2φ, sin 2φ are invariant under scaling and
+ * sign of s̃ (c, s scale together); since v is u with components negated,
+ * the rotation of each pair of axes is computed once per image
+ * (pair_rotation), and two reflections on one axis share their plane (no
+ * rotation).  A dielectric's block only scales V, which then never feeds
  * back into I, and the first rotation acts on (1,0,0,0), so the state is
  * (I, Q, U) and the first reflection needs no rotation; with a metal face
  * (METAL) the block's S turns U into V and back, and V joins the state. */
@@ -710,44 +735,66 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
 #if METAL
     realv V = RV(0);
 #endif
-    realv v0 = u0, v1 = u1, v2 = u2;
-    realv sp0 = RV(0), sp1 = RV(0), sp2 = RV(0);
-    maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(ak);
-    /* Next crossing per axis: planes m·L, m from 1 upwards
-     * (index > 0) or from 0 downwards (index < 0); only the
-     * order of the crossings matters (and, for a black disk,
-     * where they are), so 1/u replaces the reference's division. */
-    const int m0i = i > 0 ? 1 : 0, m1i = j > 0 ? 1 : 0, m2i = k > 0 ? 1 : 0;
-    const int st0 = i > 0 ? 1 : -1, st1 = j > 0 ? 1 : -1, st2 = k > 0 ? 1 : -1;
-    realv iu0 = RV(0), iu1 = RV(0), iu2 = RV(0);
-    realv t0 = RV(R_HUGE), t1 = RV(R_HUGE), t2 = RV(R_HUGE);
-    if (ai) iu0 = (real)1 / u0, t0 = ((real)m0i * LSIZE(0) - p[0]) * iu0;
-    if (aj) iu1 = (real)1 / u1, t1 = ((real)m1i * LSIZE(1) - p[1]) * iu1;
-    if (ak) iu2 = (real)1 / u2, t2 = ((real)m2i * LSIZE(2) - p[2]) * iu2;
-    maskv c0 = MV(0), c1 = MV(0), c2 = MV(0);   /* crossings consumed per axis */
+    const realv a0 = fabs(u0), a1 = fabs(u1), a2 = fabs(u2);
     const int naxes = (ai != 0) + (aj != 0) + (ak != 0);
+    /* The rotation between the planes of incidence of two axes, per pair
+     * (pair_rotation): cos 2φ, and sin 2φ without its sign. */
+    realv c01 = RV(1), s01 = RV(0), c12 = RV(1), s12 = RV(0), c20 = RV(1), s20 = RV(0);
+    if (naxes > 1) {
+        const realv P2 = (real)2 * (u0 * u1) * u2;
+        if (ai && aj) pair_rotation(u0 * u1, u2, P2, &c01, &s01);
+        if (aj && ak) pair_rotation(u1 * u2, u0, P2, &c12, &s12);
+        if (ak && ai) pair_rotation(u2 * u0, u1, P2, &c20, &s20);
+    }
+    /* The next crossing per axis, as its distance h along the axis from p
+     * (planes m·L, m from 1 upwards for index > 0, from 0 downwards for
+     * index < 0); at distance h_a/|u_a| along the path. */
+    realv h0 = RV(i > 0 ? LSIZE(0) - p[0] : p[0]);
+    realv h1 = RV(j > 0 ? LSIZE(1) - p[1] : p[1]);
+    realv h2 = RV(k > 0 ? LSIZE(2) - p[2] : p[2]);
+    maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(ak);
+    maskv pv0 = MV(0), pv1 = MV(0), pv2 = MV(0);   /* the previous reflection's axis */
+#if !CONST_MAT || POLMC_GENERIC || S_ABSORBING
+    realv v0 = u0, v1 = u1, v2 = u2;
+#endif
     for (int rr = 0; rr < order; rr++) {
         maskv isx, isy, isz;
         if (naxes == 1) {
             isx = MV(ai ? -1 : 0), isy = MV(aj ? -1 : 0), isz = MV(ak ? -1 : 0);
         } else {
-            realv T0 = select(RV(R_HUGE), t0, rem0 > 0);
-            realv T1 = select(RV(R_HUGE), t1, rem1 > 0);
-            realv T2 = select(RV(R_HUGE), t2, rem2 > 0);
-            isx = (T0 <= T1) & (T0 <= T2) & (rem0 > 0);
-            isy = ~isx & (T1 <= T2) & (rem1 > 0);
-            isz = ~isx & ~isy & (rem2 > 0);
+            /* the nearest crossing: h_a/|u_a| <= h_b/|u_b| as
+             * h_a·|u_b| <= h_b·|u_a| (ties: the lower axis) */
+            maskv r0 = rem0 > 0, r1 = rem1 > 0, r2 = rem2 > 0;
+            maskv x_y = MV(-1), x_z = MV(-1), y_z = MV(-1);
+            if (ai && aj) x_y = h0 * a1 <= h1 * a0;
+            if (ai && ak) x_z = h0 * a2 <= h2 * a0;
+            if (aj && ak) y_z = h1 * a2 <= h2 * a1;
+            isx = r0 & (~r1 | x_y) & (~r2 | x_z);
+            isy = ~isx & r1 & (~r2 | y_z);
+            isz = ~isx & ~isy & r2;
         }
+#if CONST_MAT
+        realv A, B, C;
+#if METAL
+        realv Sk;
+#endif
+        if (naxes == 1) {
+            fblockv F = ai ? F0 : (aj ? F1 : F2);
+            A = F.A, B = F.B, C = F.C;
+#if METAL
+            Sk = F.S;
+#endif
+        } else {
+            A = select(select(F2.A, F1.A, isy), F0.A, isx);
+            B = select(select(F2.B, F1.B, isy), F0.B, isx);
+            C = select(select(F2.C, F1.C, isy), F0.C, isx);
+#if METAL
+            Sk = select(select(F2.S, F1.S, isy), F0.S, isx);
+#endif
+        }
+#else
         realv va = select(select(v2, v1, isy), v0, isx);
         maskv side = va > 0;
-#if CONST_MAT
-        realv A = select(select(F2.A, F1.A, isy), F0.A, isx);
-        realv B = select(select(F2.B, F1.B, isy), F0.B, isx);
-        realv C = select(select(F2.C, F1.C, isy), F0.C, isx);
-#if METAL
-        realv Sk = select(select(F2.S, F1.S, isy), F0.S, isx);
-#endif
-#else
         maskv fv = select(select(MV(4), MV(2), isy), MV(0), isx) + (side & 1);
         realv af = FACE_SEL(MAT_A, fv);
         fblockv F = fresnel_v(fmin(fabs(va), RV(1)), FACE_SEL(MAT_N, fv),
@@ -776,8 +823,12 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
 #if POLMC_GENERIC || S_ABSORBING
         if (ABSORBING) {
             /* a reflection inside the black source disk blocks the chain */
+#if CONST_MAT
+            maskv side = select(select(v2, v1, isy), v0, isx) > 0;
+#endif
             maskv on_ceil = isz & side;
             if (any(on_ceil & ok)) {
+                realv t2 = h2 / a2;
                 realv x0 = fold_v(p[0] + t2 * u0, LSIZE(0));
                 realv x1 = fold_v(p[1] + t2 * u1, LSIZE(1));
                 realv dx = x0 - SRC_X, dy = x1 - SRC_Y;
@@ -785,21 +836,27 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             }
         }
 #endif
-        /* s̃ = v × e_a */
-        realv s0 = select(select(v1, -v2, isy), RV(0), isx);
-        realv s1 = select(select(-v0, RV(0), isy), v2, isx);
-        realv s2 = select(select(RV(0), v0, isy), -v1, isx);
-        if (rr > 0) {
-            realv cc = sp0 * s0 + sp1 * s1 + sp2 * s2;
-            realv x0 = sp1 * s2 - sp2 * s1;
-            realv x1 = sp2 * s0 - sp0 * s2;
-            realv x2 = sp0 * s1 - sp1 * s0;
-            realv ss = x0 * v0 + x1 * v1 + x2 * v2;
-            realv r2 = cc * cc + ss * ss;
-            maskv deg = !(r2 > 0);   /* normal incidence: no rotation */
-            realv ir2 = (real)1 / select(r2, RV(1), deg);
-            realv cos2 = select((cc * cc - ss * ss) * ir2, RV(1), deg);
-            realv sin2 = select((2 * cc * ss) * ir2, RV(0), deg);
+        if (rr > 0 && naxes > 1) {
+            /* from the previous reflection's plane into this one's: the
+             * pair's rotation where the axis changes, the sign of sin 2φ
+             * by the pair's orientation and the parity of rr */
+            maskv fwd = (pv0 & isy) | (pv1 & isz) | (pv2 & isx);
+            realv cos2, sm;
+            if (naxes == 2) {
+                maskv turn = (isx & ~pv0) | (isy & ~pv1) | (isz & ~pv2);
+                realv pc = (ai && aj) ? c01 : ((aj && ak) ? c12 : c20);
+                realv ps = (ai && aj) ? s01 : ((aj && ak) ? s12 : s20);
+                cos2 = select(RV(1), pc, turn);
+                sm = select(RV(0), ps, turn);
+            } else {
+                maskv t01 = (pv0 & isy) | (pv1 & isx);
+                maskv t12 = (pv1 & isz) | (pv2 & isy);
+                maskv t20 = (pv2 & isx) | (pv0 & isz);
+                cos2 = select(select(select(RV(1), c20, t20), c12, t12), c01, t01);
+                sm = select(select(select(RV(0), s20, t20), s12, t12), s01, t01);
+            }
+            realv sin2 = select(-sm, sm, fwd);
+            if (!(rr & 1)) sin2 = -sin2;
             realv Qr = cos2 * Q + sin2 * U;
             U = -sin2 * Q + cos2 * U;
             Q = Qr;
@@ -816,26 +873,34 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         U = (U * C) * af;
 #endif
         w *= af * A;
-        sp0 = s0, sp1 = s1, sp2 = s2;
-        /* flip the reflected component, advance that axis */
+        pv0 = isx, pv1 = isy, pv2 = isz;
+#if !CONST_MAT || POLMC_GENERIC || S_ABSORBING
+        /* flip the reflected component */
         v0 = select(v0, -v0, isx);
         v1 = select(v1, -v1, isy);
         v2 = select(v2, -v2, isz);
-        if (naxes > 1 && rr + 1 < order) {
-            rem0 -= isx & 1, rem1 -= isy & 1, rem2 -= isz & 1;
-            c0 += isx & 1, c1 += isy & 1, c2 += isz & 1;
-            if (ai) t0 = select(t0, (CONVERT_REALV(c0 * st0 + m0i) * LSIZE(0) - p[0]) * iu0, isx);
-            if (aj) t1 = select(t1, (CONVERT_REALV(c1 * st1 + m1i) * LSIZE(1) - p[1]) * iu1, isy);
-            if (ak) t2 = select(t2, (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2, isz);
-        } else if (ABSORBING && ak && rr + 1 < order) {
-            c2 += isz & 1;
-            t2 = (CONVERT_REALV(c2 * st2 + m2i) * LSIZE(2) - p[2]) * iu2;
+#endif
+        if (rr + 1 < order) {
+            /* advance the reflected axis */
+            if (naxes > 1) {
+                rem0 -= isx & 1, rem1 -= isy & 1, rem2 -= isz & 1;
+                if (ai) h0 = select(h0, h0 + LSIZE(0), isx);
+                if (aj) h1 = select(h1, h1 + LSIZE(1), isy);
+                if (ak) h2 = select(h2, h2 + LSIZE(2), isz);
+            } else if (ABSORBING && ak) {
+                h2 += LSIZE(2);
+            }
         }
     }
+    /* s̃ of the last reflection: v × e_a with v's a-component not yet
+     * flipped, i.e. f × e_a with the final direction f. */
+    realv sp0 = select(select(f1, -f2, pv1), RV(0), pv0);
+    realv sp1 = select(select(-f0, RV(0), pv1), f2, pv0);
+    realv sp2 = select(select(RV(0), f0, pv1), -f1, pv0);
     /* Into the detector frame (METHOD §5.1): from the last reflection's
      * reference p' ∝ p̃ = s̃ × v to e'(v) ∝ ẽ = (1 + cos_d)·r − (r·v)(v − n),
      * both unnormalised: cos 2φ and sin 2φ depend on the ratio of
-     * c = p̃·ẽ and s = (p̃ × ẽ)·v = s̃·ẽ only, and on c² + s² for the norm (a
+     * c = p̃·ẽ and s = (p̃ × ẽ)·v = s̃·ẽ only (v = f, the final direction), and on c² + s² for the norm (a
      * division of its own: I·g must not depend on the frame).  (c = ẽ_a
      * analytically, since p̃ = e_a − v_a·v, but that form loses the accuracy
      * of the angle when the last reflection is near normal incidence.)
@@ -844,11 +909,11 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     realv g, gq, c2n, s2n;
     {
         realv kk = (real)1 + cos_d;
-        realv rv = d->rx * v0 + d->ry * v1 + d->rz * v2;
-        realv e0 = kk * d->rx - rv * (v0 - d->nx);
-        realv e1 = kk * d->ry - rv * (v1 - d->ny);
-        realv e2 = kk * d->rz - rv * (v2 - d->nz);
-        realv p0 = sp1 * v2 - sp2 * v1, p1 = sp2 * v0 - sp0 * v2, p2 = sp0 * v1 - sp1 * v0;
+        realv rv = d->rx * f0 + d->ry * f1 + d->rz * f2;
+        realv e0 = kk * d->rx - rv * (f0 - d->nx);
+        realv e1 = kk * d->ry - rv * (f1 - d->ny);
+        realv e2 = kk * d->rz - rv * (f2 - d->nz);
+        realv p0 = sp1 * f2 - sp2 * f1, p1 = sp2 * f0 - sp0 * f2, p2 = sp0 * f1 - sp1 * f0;
         realv cc = p0 * e0 + p1 * e1 + p2 * e2;
         realv ss = sp0 * e0 + sp1 * e1 + sp2 * e2;
         realv r2 = cc * cc + ss * ss;
