@@ -304,6 +304,16 @@ int main(int argc, char **argv)
             compare("a0.6 fresnel-normalized", &t, 5000, 3, 1e-4, &o);
             polmc_scene_free(&t);
         }
+        if (a == 1) {
+            /* one material and a black source disk: the one-material
+             * kernel's blocked chains (a wide disk, so that enough chains
+             * reflect inside it for a wrong test to show) */
+            polmc_scene t = fixture_paper_room(0.5, 1.0, 1.5, POLMC_FRESNEL, 0);
+            t.source.absorbing = 1;
+            t.source.radius = 0.3;
+            compare("a1 black disk R = 0.3", &t, 5000, 8, 1e-4, &o);
+            polmc_scene_free(&t);
+        }
         polmc_scene_free(&s);
     } else if (!strcmp(which, "varied")) {
         polmc_scene s = varied_scene();
