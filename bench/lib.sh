@@ -50,3 +50,16 @@ cl_device_type() {
         / compute units/ && name == want { t = $1; sub(/,$/, "", t); print t; found = 1; exit }
         END { if (!found) print "?" }'
 }
+
+# near_wall_scene POLMC "DISTANCES" [corner]: the built-in scene with floor
+# detectors facing up, wall_δ at (δ, 0.5, 0) for each δ of DISTANCES (and
+# corner_δ at (δ, δ, 0) with "corner"); needs jq
+near_wall_scene() {
+    _dets=$(for _d in $2; do
+        printf '{"name":"wall_%s","position":[%s,0.5,0],"normal":[0,0,1]}\n' "$_d" "$_d"
+        if [ "${3:-}" = corner ]; then
+            printf '{"name":"corner_%s","position":[%s,%s,0],"normal":[0,0,1]}\n' "$_d" "$_d" "$_d"
+        fi
+    done | jq -s .) || return 1
+    "$1" scene | jq --argjson d "$_dets" '.detectors = $d'
+}

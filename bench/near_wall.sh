@@ -24,6 +24,8 @@
 # times: at small δ the *sample* SE misses them and understates the error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=bench/lib.sh disable=SC2154
+. bench/lib.sh
 BUILD=${1:-build}
 POLMC=$BUILD/polmc
 ENGINES=${ENGINES:-reference opencl}
@@ -41,11 +43,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 DISTANCES="0.1 0.03 0.01 0.003 0.001 0.0003 0.0001"
-dets=$(for d in $DISTANCES; do
-    printf '{"name":"wall_%s","position":[%s,0.5,0],"normal":[0,0,1]}\n' "$d" "$d"
-    printf '{"name":"corner_%s","position":[%s,%s,0],"normal":[0,0,1]}\n' "$d" "$d" "$d"
-done | jq -s .)
-"$POLMC" scene | jq --argjson d "$dets" '.detectors = $d' > "$tmp/scene.json"
+near_wall_scene "$POLMC" "$DISTANCES" corner > "$tmp/scene.json"
 
 CSV=$OUT/near_wall.csv
 echo "engine,series,distance,E_pol,E_pol_se,rse,rse_sqrt_n,photons,seconds,eps" > "$CSV.tmp"

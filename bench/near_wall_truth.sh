@@ -27,6 +27,8 @@
 # extrapolation beside each run's value at δ = 10⁻⁴.  Needs jq.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=bench/lib.sh disable=SC2154
+. bench/lib.sh
 BUILD=${1:-build}
 OUT=${2:-bench/results}
 POLMC=$BUILD/polmc
@@ -42,10 +44,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 DISTANCES="0.1 0.05 0.03 0.02 0.015 0.01 0.007 0.005 0.003 0.002 0.001 0.0001"
-dets=$(for d in $DISTANCES; do
-    printf '{"name":"wall_%s","position":[%s,0.5,0],"normal":[0,0,1]}\n' "$d" "$d"
-done | jq -s .)
-"$POLMC" scene | jq --argjson d "$dets" '.detectors = $d' > "$tmp/scene.json"
+near_wall_scene "$POLMC" "$DISTANCES" > "$tmp/scene.json"
 
 CSV=$OUT/near_wall_truth.csv
 echo "eps,distance,E_pol,E_pol_se,E_direct,E_direct_se,E_images,E_images_se,E_diffuse,E_diffuse_se,photons,seed,seconds" > "$CSV.tmp"
