@@ -738,7 +738,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     const realv a0 = fabs(u0), a1 = fabs(u1), a2 = fabs(u2);
     const int naxes = (ai != 0) + (aj != 0) + (ak != 0);
     /* The rotation between the planes of incidence of two axes, per pair
-     * (pair_rotation): cos 2φ, and sin 2φ without its sign. */
+     * (pair_rotation): cos 2φ, and sin 2φ up to the sign each step gives it. */
     realv c01 = RV(1), s01 = RV(0), c12 = RV(1), s12 = RV(0), c20 = RV(1), s20 = RV(0);
     if (naxes > 1) {
         const realv P2 = (real)2 * (u0 * u1) * u2;
