@@ -29,33 +29,42 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo fontconfig)
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 find_package(OpenCL REQUIRED)
 
-# ---- the core library: scene, reference engine, tallies, reports ----------
-add_library(polmc_core STATIC
-  host/scene.c
-  host/scene_json.c
-  host/tally.c
-  host/tail.c
-  host/batch.c
-  host/checks.c
-  host/grid.c
-  host/mueller.c
-  host/images.c
-  host/stokes.c
-  host/image_tail.c
-  host/engine_reference.c
-  host/analog.c
-  host/cmd_analog.c
-  host/near_wall.c
-  host/runner.c
-  host/report.c
-  host/plot.c
-  host/exact_sum.c
-  host/engine_reference_exact.c
-  host/checkpoint.c
+# ---- libpolmc: everything but the command line ------------------------------
+# One library, built static (libpolmc.a: the CLI and the tests, which also
+# reach its internal modules) and shared (libpolmc.so: only the public API of
+# include/polmc/polmc.h is exported).  host/ is grouped by concept; see
+# docs/ARCHITECTURE.md.
+set(POLMC_LIB_SOURCES
+  host/util/clock.c
+  host/util/files.c
+  host/scene/scene.c
+  host/scene/scene_json.c
+  host/physics/mueller.c
+  host/physics/images.c
+  host/physics/image_tail.c
+  host/physics/stokes.c
+  host/physics/near_wall.c
+  host/physics/tail.c
+  host/physics/analog.c
+  host/stats/tally.c
+  host/stats/batch.c
+  host/stats/checks.c
+  host/stats/grid.c
+  host/stats/exact_sum.c
+  host/stats/results.c
+  host/engines/reference/engine_reference.c
+  host/engines/reference/engine_reference_exact.c
+  host/output/report.c
+  host/output/plot.c
+  host/scale/runner.c
+  host/scale/checkpoint.c
+  host/scale/engine_setup.c
+  host/scale/multi_device.c
+  host/scale/mpi_run.c
 )
-target_include_directories(polmc_core PUBLIC include host ${RANDOM123_INCLUDE_DIR})
-# `polmc --version` and the run JSON: the version and the commit it was built
-# from (git describe at configure time; "unknown" outside a git checkout)
+# `polmc --version`, polmc_version() and the run JSON: the version and the
+# commit it was built from (git describe at configure time; "unknown" outside
+# a git checkout)
 set(POLMC_COMMIT "unknown")
 find_package(Git QUIET)
 if(GIT_FOUND)
@@ -67,38 +76,59 @@ if(GIT_FOUND)
     set(POLMC_COMMIT "${polmc_describe}")
   endif()
 endif()
-target_compile_definitions(polmc_core PUBLIC POLMC_VERSION="${PROJECT_VERSION}"
-                                             POLMC_COMMIT="${POLMC_COMMIT}")
-target_link_libraries(polmc_core PUBLIC PkgConfig::CJSON PkgConfig::CAIRO m)
 
-# ---- OpenCL engine (kernels embedded at build time) -------------------------
-# Defines the static library polmc_opencl (host/engine_opencl.c, host/cmd_check.c
-# and the embedded kernels/).
+# ---- the OpenCL engine's sources and the embedded kernel ------------------------
 include(cmake/opencl_engine.cmake)
 
-# ---- scale-out: several devices (threads), MPI ranks, the engine of a run ------
-# MPI is used when CMake finds it (Debian: libopenmpi-dev); without it the
-# build is a single process, as before, and the MPI tests are not registered.
+# ---- scale-out: MPI when CMake finds it (Debian: libopenmpi-dev); without it
+# the build is a single process and the MPI tests are not registered.
 find_package(Threads REQUIRED)
 option(POLMC_MPI "Use MPI when it is found" ON)
 if(POLMC_MPI)
   find_package(MPI COMPONENTS C)
 endif()
-add_library(polmc_scale STATIC host/engine_setup.c host/multi_device.c host/mpi_run.c)
-target_link_libraries(polmc_scale PUBLIC polmc_opencl Threads::Threads)
 if(POLMC_MPI AND MPI_C_FOUND)
   set(POLMC_HAVE_MPI ON)
-  target_link_libraries(polmc_scale PUBLIC MPI::MPI_C)
-  target_compile_definitions(polmc_scale PRIVATE POLMC_HAVE_MPI=1)
   message(STATUS "polmc: MPI found (MPI ${MPI_C_VERSION}): mpirun -np N polmc run ...")
 else()
   set(POLMC_HAVE_MPI OFF)
   message(STATUS "polmc: no MPI: a single process (the MPI tests are not registered)")
 endif()
 
-# ---- the command line --------------------------------------------------------
-add_executable(polmc host/main.c)
-target_link_libraries(polmc PRIVATE polmc_core polmc_opencl polmc_scale)
+add_library(polmc_objects OBJECT ${POLMC_LIB_SOURCES} ${POLMC_OPENCL_SOURCES})
+set_target_properties(polmc_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
+                                               C_VISIBILITY_PRESET hidden)
+target_include_directories(polmc_objects PUBLIC include host ${RANDOM123_INCLUDE_DIR})
+target_compile_definitions(polmc_objects PUBLIC POLMC_VERSION="${PROJECT_VERSION}"
+                                                POLMC_COMMIT="${POLMC_COMMIT}"
+                                         PRIVATE POLMC_BUILDING_LIBRARY=1
+                                                 CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(polmc_objects PUBLIC PkgConfig::CJSON PkgConfig::CAIRO OpenCL::OpenCL
+                                           Threads::Threads m)
+if(POLMC_HAVE_MPI)
+  target_link_libraries(polmc_objects PUBLIC MPI::MPI_C)
+  target_compile_definitions(polmc_objects PRIVATE POLMC_HAVE_MPI=1)
+endif()
+
+# the static library: the command line and the tests link it
+add_library(libpolmc STATIC $<TARGET_OBJECTS:polmc_objects>)
+set_target_properties(libpolmc PROPERTIES OUTPUT_NAME polmc)
+target_link_libraries(libpolmc PUBLIC polmc_objects)
+# the shared library: other programs (and the Python package)
+add_library(libpolmc_shared SHARED $<TARGET_OBJECTS:polmc_objects>)
+set_target_properties(libpolmc_shared PROPERTIES OUTPUT_NAME polmc
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_link_libraries(libpolmc_shared PRIVATE PkgConfig::CJSON PkgConfig::CAIRO OpenCL::OpenCL
+                                              Threads::Threads m)
+if(POLMC_HAVE_MPI)
+  target_link_libraries(libpolmc_shared PRIVATE MPI::MPI_C)
+endif()
+
+# ---- the command line: a client of libpolmc ------------------------------------
+add_executable(polmc host/cli/main.c host/cli/cmd_check.c host/cli/cmd_analog.c)
+target_link_libraries(polmc PRIVATE libpolmc)
+target_compile_definitions(polmc PRIVATE CL_TARGET_OPENCL_VERSION=120)
+
 
 # ---- tests ---------------------------------------------------------------------
 enable_testing()

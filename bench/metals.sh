@@ -69,7 +69,7 @@ echo "metals: wrote $csv ($bench_cpu, $bench_cores cores)"
 if [ "${SERIES:-0}" = 1 ]; then
     cc=${CC:-cc}
     "$cc" -std=c11 -O2 -I"$here/../host" -I"$here/../include" -o "$tmp/metals_series" \
-        "$here/metals_series.c" "$build/libpolmc_core.a" -lm
+        "$here/metals_series.c" "$build/libpolmc.a" -lm
     scsv=$out_dir/metals_series.csv
     echo "n,k,nmax,sum_pol,sum_sca,tail_pol,tail_sca,delta" > "$scsv"
     "$tmp/metals_series" 0.96 6.69 160 >> "$scsv"

@@ -4,7 +4,7 @@
  * is the emission point's: the direct term and the image series (METHOD
  * §5).  From the source centre to the centre detector (0.5, 0.5, 0) of the
  * paper's room, the series' orders 1 … NMAX are summed exactly with the
- * reference's chains (host/images.c), and the orders beyond from the
+ * reference's chains (host/physics/images.c), and the orders beyond from the
  * image sums of orders 250, 300, 341, 400 and 500, log-interpolated
  * between them and continued geometrically after 500 (without them when
  * NMAX >= 500: the last order's ratio to the one before).  With the exact
@@ -20,7 +20,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "images.h"
+#include "physics/images.h"
 
 static const double PI = 3.14159265358979323846;
 

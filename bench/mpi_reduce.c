@@ -1,5 +1,5 @@
 /* mpi_reduce WORDS [REPS]: the cost of the reduction polmc makes after
- * every batch (host/mpi_run.c), alone: MPI_Reduce of WORDS + 1 int64 words
+ * every batch (host/scale/mpi_run.c), alone: MPI_Reduce of WORDS + 1 int64 words
  * with MPI_SUM onto rank 0, REPS times (default 200) after a barrier each;
  * prints the minimum and the median over the repetitions in seconds (rank
  * 0).  On a shared machine the minimum is the cost of the reduction, the

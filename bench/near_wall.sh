@@ -5,7 +5,7 @@
 # (series "corner": (δ, δ, 0)), δ = 1e-1 ... 1e-4, in the paper's room
 # (a = 0.6, fresnel n = 1.5, K = 3), with the ordinary local estimate
 # (ε = 0) and with the bounded one (estimator.near_wall_radius = ε = $EPS,
-# host/near_wall.h): column eps of the CSV.
+# host/physics/near_wall.h): column eps of the CSV.
 #
 #   bench/near_wall.sh [BUILD_DIR]      (default build)
 #

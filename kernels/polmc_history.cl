@@ -34,8 +34,8 @@
  * give bitwise identical scores (the specialisation only removes code whose
  * result is known: a·x with a = 0, chains through a = 0, loops over K = 0).
  *
- * The kernel mirrors the reference engine (host/engine_reference.c,
- * host/images.c, host/mueller.c) step by step: the same random draws for the
+ * The kernel mirrors the reference engine (host/engines/reference/engine_reference.c,
+ * host/physics/images.c, host/physics/mueller.c) step by step: the same random draws for the
  * same purposes, the same scoring order, the same roulette.  It traces with
  * unit source flux; the host multiplies the tallies by Φ (sums) and Φ²
  * (squares and cross moments).
@@ -255,7 +255,7 @@ typedef struct {
     real w;      /* the scalar companion weight (METHOD §6) */
 } photon;
 
-/* ---- small helpers (mirroring host/vec3.h and host/mueller.c) ---------------- */
+/* ---- small helpers (mirroring host/physics/vec3.h and host/physics/mueller.c) ---------------- */
 
 static inline real dot3(const real *a, const real *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -502,7 +502,7 @@ static inline realv geometry_v(const real *p, int f, const detv *d)
 }
 
 #if NEAR
-/* The bounded local estimate near faces (host/near_wall.h; the reference's
+/* The bounded local estimate near faces (host/physics/near_wall.h; the reference's
  * local_kernel()): a collision at p on face f within ε of the detector, on a
  * face where its near region is not empty, scores the region's mean kernel
  * Ω_f/A_f instead of G.  The image chains keep their kernel (near_wall.h

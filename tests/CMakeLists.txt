@@ -2,7 +2,7 @@
 # often they would fail by chance.
 function(polmc_test name)
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE polmc_core ${ARGN})
+  target_link_libraries(${name} PRIVATE libpolmc ${ARGN})
   add_test(NAME ${name} COMMAND ${name})
 endfunction()
 

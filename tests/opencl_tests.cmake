@@ -7,7 +7,7 @@
 function(polmc_cl_test name)
   if(NOT TARGET ${name})
     add_executable(${name} ${name}.c)
-    target_link_libraries(${name} PRIVATE polmc_core polmc_opencl)
+    target_link_libraries(${name} PRIVATE libpolmc)
   endif()
   set(testname ${name})
   if(ARGN)

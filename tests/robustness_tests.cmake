@@ -5,7 +5,7 @@ set(POLMC_CLI ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 
 # json_check FILE [CHECK]...: validates JSON output (the tests do not depend on python)
 add_executable(json_check cli/json_check.c)
-target_link_libraries(json_check PRIVATE polmc_core)
+target_link_libraries(json_check PRIVATE libpolmc)
 
 # ≥ 40 bad inputs to `polmc` (scene files and command line), each with its
 # exit code and message, and valid JSON from the good runs
@@ -48,7 +48,7 @@ set_tests_properties(cli_ior_k0 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # SIGINT / SIGTERM: partial results, exit 130; a second signal aborts at once
 add_executable(test_sigint cli/test_sigint.c)
-target_link_libraries(test_sigint PRIVATE polmc_core)
+target_link_libraries(test_sigint PRIVATE libpolmc)
 target_include_directories(test_sigint PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME cli_sigint
   COMMAND test_sigint $<TARGET_FILE:polmc> ${CMAKE_CURRENT_BINARY_DIR}/sigint)
@@ -56,7 +56,7 @@ set_tests_properties(cli_sigint PROPERTIES TIMEOUT 180)
 
 # Every fuzzer input kept in the repository, through the fuzz target without libFuzzer
 add_executable(fuzz_scene_replay fuzz/fuzz_scene.c fuzz/replay_main.c)
-target_link_libraries(fuzz_scene_replay PRIVATE polmc_core)
+target_link_libraries(fuzz_scene_replay PRIVATE libpolmc)
 add_test(NAME fuzz_scene_replay
   COMMAND fuzz_scene_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus
           ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions)

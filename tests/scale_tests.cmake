@@ -2,9 +2,9 @@
 # Every comparison is bitwise: json_tallies prints every number of a run's
 # JSON but the clock's, and the scripts cmp them.
 add_executable(json_tallies cli/json_tallies.c)
-target_link_libraries(json_tallies PRIVATE polmc_core)
+target_link_libraries(json_tallies PRIVATE libpolmc)
 add_executable(ckpt_tool cli/ckpt_tool.c)
-target_link_libraries(ckpt_tool PRIVATE polmc_core)
+target_link_libraries(ckpt_tool PRIVATE libpolmc)
 
 # exact digit sums, the reference engine's exact accumulation
 polmc_test(test_exact_sum)

@@ -36,11 +36,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
-#include "engine_opencl.h"
-#include "engine_reference.h"
+#include "engines/opencl/engine_opencl.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
 #include "polmc/tally.h"
-#include "runner.h"
+#include "scale/runner.h"
+#include "util/clock.h"
 
 #define NSIGMA 4.0
 static const double PI = 3.14159265358979323846;

@@ -1,5 +1,5 @@
 /* The analog estimator (METHOD §5, validation only) against the local estimate
- * averaged over the same floor disks (host/analog.h), in the paper's room at
+ * averaged over the same floor disks (host/physics/analog.h), in the paper's room at
  * a = 0.3, 0.6, 1 for both specular models.  The two passes run on disjoint
  * history ranges of one stream, so they are independent and the difference
  * has the SE sqrt(SE_analog² + SE_local²).  Every comparison (9 detectors ×
@@ -37,13 +37,14 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "analog.h"
-#include "engine_reference.h"
+#include "physics/analog.h"
+#include "engines/reference/engine_reference.h"
 #include "check.h"
 #include "fixture.h"
-#include "images.h"
-#include "mueller.h"
-#include "runner.h"
+#include "physics/images.h"
+#include "physics/mueller.h"
+#include "scale/runner.h"
+#include "util/clock.h"
 
 static const double PI = 3.14159265358979323846;
 #define NSIGMA 4.0

@@ -1,4 +1,4 @@
-/* Batch means (host/batch.h).
+/* Batch means (host/stats/batch.h).
  *
  * 1. The schedule, exactly: batches end at history indices fixed by the
  *    count alone (multiples of the current size), hold the exact sums of
@@ -20,7 +20,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "batch.h"
+#include "stats/batch.h"
 #include "check.h"
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
@@ -35,7 +35,7 @@ static double uniform(void)
 
 /* Runs histories 0..n-1 with score x_h = h (channel 0) and 1 (channel 1)
  * in launches of random length (≤ maxlaunch, cut at the batch boundary),
- * the way host/runner.c does. */
+ * the way host/scale/runner.c does. */
 static void run_schedule(polmc_batches *b, polmc_tally *t, uint64_t n, uint64_t maxlaunch)
 {
     polmc_tally_zero(t);

@@ -1,4 +1,4 @@
-/* The statistical checks (host/checks.h, METHOD §8.5) on per-history scores
+/* The statistical checks (host/stats/checks.h, METHOD §8.5) on per-history scores
  * drawn from distributions with known answers, fed through the tally and
  * batch code the engines' runs use.
  *
@@ -31,9 +31,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "batch.h"
+#include "stats/batch.h"
 #include "check.h"
-#include "checks.h"
+#include "stats/checks.h"
 
 static uint64_t rng_state = 0x2545F4914F6CDD1Dull;
 static double uniform(void)
@@ -70,7 +70,7 @@ static int tail_bin(double x, int e)
 }
 
 /* One run of n histories of one detector scoring draw(kind) in both totals,
- * batched as host/runner.c does, the tail counted by the tally above τ = 1. */
+ * batched as host/scale/runner.c does, the tail counted by the tally above τ = 1. */
 static void run(int kind, uint64_t n, polmc_tally *t, polmc_batches *b, polmc_det_checks *c,
                 const polmc_scene *s)
 {

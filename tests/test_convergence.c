@@ -19,7 +19,7 @@
 #include <string.h>
 #include "check.h"
 #include "fixture.h"
-#include "runner.h"
+#include "scale/runner.h"
 
 #define HEADER "histories,seconds,detector,E_pol,E_pol_se,E_sca,E_sca_se,rel_diff,rel_diff_se\n"
 

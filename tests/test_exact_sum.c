@@ -1,5 +1,5 @@
-/* Exact sums (host/exact_sum.h) and the reference engine's exact
- * accumulation (host/engine_reference_exact.h).
+/* Exact sums (host/stats/exact_sum.h) and the reference engine's exact
+ * accumulation (host/engines/reference/engine_reference_exact.h).
  *
  * 1. Digits: normalisation keeps the value (x + (−x) normalises to zero
  *    digit by digit) and puts every digit but the top one in [0, 2^32);
@@ -23,13 +23,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
-#include "engine_reference.h"
-#include "engine_reference_exact.h"
-#include "exact_sum.h"
-#include "image_tail.h"
-#include "scene_json.h"
+#include "engines/reference/engine_reference.h"
+#include "engines/reference/engine_reference_exact.h"
+#include "stats/exact_sum.h"
+#include "physics/image_tail.h"
+#include "scene/scene_json.h"
 #include "fixture.h"
-#include "tail.h"
+#include "physics/tail.h"
 
 #define D POLMC_XSUM_DIGITS
 

@@ -29,11 +29,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "batch.h"
+#include "stats/batch.h"
 #include "check.h"
-#include "grid.h"
-#include "runner.h"
-#include "scene_json.h"
+#include "stats/grid.h"
+#include "scale/runner.h"
+#include "scene/scene_json.h"
 
 /* A 6 × 4 × 3 m room; EXTRA is spliced in after "source" (detectors, grids). */
 #define ROOM(EXTRA)                                                                       \
@@ -329,7 +329,7 @@ static void test_bad(void)
 /* ---- summaries ------------------------------------------------------------ */
 
 /* θ_b of the grid's channels over batch b, written out here independently of
- * host/grid.c: what ∈ {avg, u0, u1, delta}. */
+ * host/stats/grid.c: what ∈ {avg, u0, u1, delta}. */
 static double theta(const double *sum, double n, const polmc_grid *g, int chan, int min_at,
                     int max_at, int what)
 {

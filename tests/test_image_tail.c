@@ -1,5 +1,5 @@
 /* The stochastic tail of the image series (include/polmc/image_tail.h,
- * host/image_tail.h, README "The image series").
+ * host/physics/image_tail.h, README "The image series").
  *
  * 1. The integer sampling, exactly: for n = 1…6 every one of the 2^24 draws
  *    m1 is counted and the counts are k_t; for larger n the boundaries of
@@ -40,11 +40,11 @@
 #include <string.h>
 #include <time.h>
 #include "check.h"
-#include "engine_reference.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
-#include "image_tail.h"
-#include "images.h"
-#include "vec3.h"
+#include "physics/image_tail.h"
+#include "physics/images.h"
+#include "physics/vec3.h"
 
 /* ---- 1. the integer sampling ------------------------------------------------- */
 

@@ -18,9 +18,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
-#include "engine_reference.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
-#include "images.h"
+#include "physics/images.h"
 
 static const double PI = 3.14159265358979323846;
 

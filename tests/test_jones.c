@@ -1,6 +1,6 @@
 /* The polarization algebra checked without its conventions (issue 10, item 3).
  *
- * The reference's image chains (host/images.c: Stokes vectors, reference
+ * The reference's image chains (host/physics/images.c: Stokes vectors, reference
  * vectors, rotation angles, Mueller blocks with a signed r_s·r_p) depend on
  * conventions — the sense of the rotation angle, the sign of U and V, the
  * sign of r_p — that must fit together; a wrong pair cancels in the
@@ -38,7 +38,7 @@
  * whose blocked chains are found here independently.  Measured agreement:
  * ≤ 2.3e-15 relative in every case.  The test shows that it can fail: with
  * the sign of r_p flipped (C = r_s·r_p → −C in Mueller terms) orders 1 and 2
- * still agree and orders ≥ 3 change by ≥ 1.8e-2.  (Tried on host/mueller.c
+ * still agree and orders ≥ 3 change by ≥ 1.8e-2.  (Tried on host/physics/mueller.c
  * and not kept: −C, or the rotation by φ instead of 2φ, fails half of the
  * comparisons; reversing the sense of every rotation passes, as it must —
  * it conjugates the chain by diag(1, 1, −1, 1), which leaves I alone.  For
@@ -64,7 +64,7 @@
 #include <string.h>
 #include "check.h"
 #include "fixture.h"
-#include "images.h"
+#include "physics/images.h"
 
 #define KMAX 6
 

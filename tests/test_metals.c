@@ -1,6 +1,6 @@
 /* Metals: the Fresnel block for a complex index N = n + ik (METHOD §3.2).
  *
- * The reference's block (host/mueller.c) against numbers this file computes
+ * The reference's block (host/physics/mueller.c) against numbers this file computes
  * on its own from the complex Fresnel equations in complex.h:
  *   - normal incidence: R = ((n−1)² + k²)/((n+1)² + k²), B = S = 0, C = −R;
  *   - grazing incidence: R_s, R_p → 1;
@@ -35,11 +35,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
-#include "engine_reference.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
-#include "mueller.h"
+#include "physics/mueller.h"
 #include "polmc/tally.h"
-#include "vec3.h"
+#include "physics/vec3.h"
 
 typedef double complex cplx;
 

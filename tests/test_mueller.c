@@ -2,8 +2,8 @@
 #include <math.h>
 #include <stdlib.h>
 #include "check.h"
-#include "mueller.h"
-#include "vec3.h"
+#include "physics/mueller.h"
+#include "physics/vec3.h"
 
 static const double PI = 3.14159265358979323846;
 

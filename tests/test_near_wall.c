@@ -1,4 +1,4 @@
-/* The bounded local estimate near faces (host/near_wall.h): the near
+/* The bounded local estimate near faces (host/physics/near_wall.h): the near
  * region's area and kernel integral against closed forms and an independent
  * quadrature, the bias of the region average for a linear irradiance against
  * its bound, and, in the paper's room, the variance it removes at a detector
@@ -12,10 +12,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
-#include "engine_reference.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
-#include "near_wall.h"
-#include "runner.h"
+#include "physics/near_wall.h"
+#include "scale/runner.h"
+#include "util/clock.h"
 
 static const double PI = 3.14159265358979323846;
 

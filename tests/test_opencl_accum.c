@@ -11,7 +11,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "check.h"
-#include "engine_opencl.h"
+#include "engines/opencl/engine_opencl.h"
 #include "fixture.h"
 
 int main(void)

@@ -12,8 +12,8 @@
 #include <stdio.h>
 #include <string.h>
 #include "check.h"
-#include "engine_opencl.h"
-#include "engine_reference.h"
+#include "engines/opencl/engine_opencl.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
 
 /* ndet floor detectors on a grid, facing +z. */

@@ -9,8 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
-#include "engine_opencl.h"
-#include "engine_reference.h"
+#include "engines/opencl/engine_opencl.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
 
 static int same_tally(const polmc_tally *a, const polmc_tally *b)

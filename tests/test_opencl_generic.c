@@ -10,7 +10,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "check.h"
-#include "engine_opencl.h"
+#include "engines/opencl/engine_opencl.h"
 #include "fixture.h"
 
 static void same(const char *label, const polmc_scene *s, uint64_t n)

@@ -21,11 +21,12 @@
 #include <stdio.h>
 #include <string.h>
 #include "check.h"
-#include "engine_opencl.h"
-#include "engine_reference.h"
+#include "engines/opencl/engine_opencl.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
-#include "image_tail.h"
-#include "runner.h"
+#include "physics/image_tail.h"
+#include "scale/runner.h"
+#include "util/clock.h"
 #include "stokes_scenes.h"
 
 static double rel(double a, double b)

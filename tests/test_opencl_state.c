@@ -1,5 +1,5 @@
 /* The OpenCL engine's exact state (polmc_cl_accumulate, polmc_cl_state_*;
- * host/xengine.h), on the paper's room (9 detectors: one chunk, the fused
+ * host/engines/xengine.h), on the paper's room (9 detectors: one chunk, the fused
  * path) and on 20 floor detectors (two chunks, the records path):
  *
  * 1. polmc_cl_accumulate + polmc_cl_state_fill over [0, N) gives bitwise
@@ -16,7 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
-#include "engine_opencl.h"
+#include "engines/opencl/engine_opencl.h"
 #include "polmc/groups.h"
 #include "fixture.h"
 

@@ -10,8 +10,8 @@
 #include <stdio.h>
 #include <string.h>
 #include "check.h"
-#include "engine_opencl.h"
-#include "engine_reference.h"
+#include "engines/opencl/engine_opencl.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
 
 static const double PI_ = 3.14159265358979323846;

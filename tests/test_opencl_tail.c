@@ -23,10 +23,10 @@
 #define CL_TARGET_OPENCL_VERSION 120
 #include <CL/cl.h>
 #include "check.h"
-#include "engine_opencl.h"
-#include "engine_reference.h"
+#include "engines/opencl/engine_opencl.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
-#include "tail.h"
+#include "physics/tail.h"
 
 #define NT(ndet) ((size_t)(ndet) * POLMC_TAIL_ROWS * POLMC_TAIL_BINS)
 

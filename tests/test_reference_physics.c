@@ -16,7 +16,7 @@
 #include <string.h>
 #include <time.h>
 #include "check.h"
-#include "engine_reference.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
 #include "polmc/tally.h"
 

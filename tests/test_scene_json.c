@@ -17,8 +17,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include "check.h"
-#include "image_tail.h"
-#include "scene_json.h"
+#include "physics/image_tail.h"
+#include "scene/scene_json.h"
 
 /* ---- tree helpers (independent of scene_json's own walk) ------------------ */
 

@@ -6,8 +6,8 @@
  * (one CTest test each, see validation_tests.cmake).
  */
 #include "stiff.h"
-#include "analog.h"
-#include "mueller.h"
+#include "physics/analog.h"
+#include "physics/mueller.h"
 
 /* ---- scenes -------------------------------------------------------------- */
 
@@ -257,7 +257,7 @@ static void case_normal(void)
  * (R_p = 0 at θ_B: the light leaving the floor is fully s-polarized).  The
  * exact E is Φ/π Σ_chains I·cos_p·cos_d/D² for a point source (the disk
  * adds O((R/D)²) ≈ 1e-9), computed here with Snell's law independently of
- * host/mueller.c and host/images.c. */
+ * host/physics/mueller.c and host/physics/images.c. */
 static double brewster_exact(const polmc_scene *s, const polmc_detector *d, int pol)
 {
     double E = 0;

@@ -30,12 +30,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
-#include "engine_reference.h"
+#include "engines/reference/engine_reference.h"
 #include "fixture.h"
-#include "image_tail.h"
-#include "images.h"
-#include "runner.h"
-#include "stokes.h"
+#include "physics/image_tail.h"
+#include "physics/images.h"
+#include "scale/runner.h"
+#include "physics/stokes.h"
 #include "stokes_scenes.h"
 
 /* ---- 1 ---------------------------------------------------------------------- */

@@ -10,7 +10,7 @@
 #include <string.h>
 #include "check.h"
 #include "fixture.h"
-#include "tail.h"
+#include "physics/tail.h"
 
 static void test_bins(void)
 {

@@ -12,7 +12,7 @@
  *
  *   order: M = the largest m with m0 < T[m], where T[m] =
  *          #{v in [0, 2^24): (v + 0.5)·2^-24 < q^m} is tabulated by the host
- *          (host/image_tail.h, polmc_tail_table; T[0] = 2^24, the table ends
+ *          (host/physics/image_tail.h, polmc_tail_table; T[0] = 2^24, the table ends
  *          with its first 0), so P(M = m) = (T[m] − T[m+1])/2^24 exactly:
  *          geometric with ratio q, up to the rounding of q^m to 2^-24.
  *   image: of the C_n = 2n² + 2n + 1 images of order n that are not behind

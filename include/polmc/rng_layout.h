@@ -37,7 +37,7 @@ typedef uint32_t polmc_u32;
  * POLMC_TAIL_BLOCK + e holds the draws of the stochastic image tail at
  * scoring event e (0 the emission, e >= 1 the e-th collision; word 0 the
  * order, word 1 the image, include/polmc/image_tail.h); the analog
- * estimator's detector jitter uses 0xC0000000 + i (host/analog.h).  The
+ * estimator's detector jitter uses 0xC0000000 + i (host/physics/analog.h).  The
  * ranges [2^31, 2^31 + 1e9] and [0xC0000000, …) never meet. */
 #define POLMC_TAIL_BLOCK 0x80000000u
 #define POLMC_TAIL_WORD_ORDER 0

@@ -90,12 +90,12 @@ typedef struct {
     double image_tail_ratio;        /* q of the stochastic tail, (0, 0.99]; 0 = auto,
                                        which polmc_scene_tail_ratio() chooses and
                                        polmc_scene_resolve_tail_ratio() stores
-                                       (host/image_tail.h).  Ignored when
+                                       (host/physics/image_tail.h).  Ignored when
                                        deterministic. */
     double roulette_threshold;      /* w_min / w0 */
     long max_events;                /* cap of collisions per history */
     double near_wall_radius;        /* ε of the bounded local estimate near faces
-                                       (host/near_wall.h); 0 = off, the default */
+                                       (host/physics/near_wall.h); 0 = off, the default */
 } polmc_scene;
 
 extern const char *const polmc_face_names[POLMC_NFACES];

@@ -107,10 +107,10 @@ typedef struct {
      * The orders beyond K that the series leaves out are of this size or
      * less when the orders decay by 1/2 or faster (issue 10). */
     double delta_truncation, delta_truncation_over_se;
-    /* The same SEs from batch means (host/batch.h), NaN when the run has
+    /* The same SEs from batch means (host/stats/batch.h), NaN when the run has
      * fewer than POLMC_BATCH_MIN batches or no batches (polmc check). */
     double E_pol_batch_se, E_sca_batch_se, rel_diff_batch_se;
-    /* The polarization state (METHOD §5.1, host/stokes.h): Q, U, V of the
+    /* The polarization state (METHOD §5.1, host/physics/stokes.h): Q, U, V of the
      * irradiance in the detector frame (per-history SEs), the degree and the
      * angle of polarization (SEs from batch means: NaN without enough
      * batches; the means NaN where undefined: no light, or no linear part
@@ -145,14 +145,19 @@ typedef struct {
     polmc_det_result *det;        /* [ndet] */
     polmc_face_result face[POLMC_NFACES];
     int nbatch;                   /* batches behind the *_batch_se, 0 if none */
-    struct polmc_batches *batches;  /* owned, or NULL (host/batch.h) */
+    struct polmc_batches *batches;  /* owned, or NULL (host/stats/batch.h) */
     struct polmc_det_checks *checks;  /* [ndet], owned, or NULL: the statistical checks
-                                         (host/checks.h) */
+                                         (host/stats/checks.h) */
     /* --target-rse/--target-delta-se: the SE targets were met at some
      * point while the statistical checks had not passed (the run then went
      * on, and stopped by another rule if stop_reason is not a target) */
     int target_met_checks_failed;
 } polmc_results;
+
+/* The most histories a run may ask for (1e14: beyond that a run takes
+ * years); a run with a stopping rule and no count runs up to it, and its
+ * progress line shows no count. */
+#define POLMC_MAX_PHOTONS 100000000000000ULL
 
 /* Above this |order K's part of Δ| / SE(Δ) a run with the deterministic
  * series warns that Δ is truncated; above this share of E, that E is. */
@@ -165,5 +170,8 @@ void polmc_results_free(polmc_results *r);
 
 /* Mean and standard error of a channel. */
 polmc_estimate polmc_tally_estimate(const polmc_tally *t, int chan);
+
+/* Detector d's Δ = E_pol/E_sca − 1 with its delta-method SE (METHOD §8). */
+polmc_estimate polmc_tally_rel_diff(const polmc_tally *t, int d);
 
 #endif

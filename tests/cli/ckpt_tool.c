@@ -2,12 +2,12 @@
  * polmc version would have written it — the payload's first field (the
  * version string) replaced, length and checksum recomputed — so that the
  * test sees the version check refuse it, not the checksum.  The layout is
- * host/checkpoint.c's: a 32-byte header (magic, format, reserved, payload
+ * host/scale/checkpoint.c's: a 32-byte header (magic, format, reserved, payload
  * length, FNV-1a 64 of the payload), then length-prefixed fields. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "exact_sum.h"
+#include "stats/exact_sum.h"
 
 static void put64(unsigned char *p, uint64_t v)
 {

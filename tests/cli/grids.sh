@@ -4,7 +4,7 @@
 # * `polmc scene` prints the grids with their defaults; --set reaches them;
 # * the table: a block per grid, the points of a large grid not listed;
 #   the JSON's grids[];
-# * --plot DIR: the PNGs (signature, size by the rule of host/plot.h), the
+# * --plot DIR: the PNGs (signature, size by the rule of host/output/plot.h), the
 #   matrices (one row per j, one column per i), DIR created with its
 #   parents, no temporary left; a bad DIR refused before the run, in one line;
 # * --target-delta-se S: stop_reason target_delta_se and every SE(Δ) ≤ S;

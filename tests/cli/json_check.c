@@ -10,7 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "scene_json.h"
+#include "scene/scene_json.h"
 
 static int has_null(const cJSON *v)
 {

@@ -26,7 +26,7 @@
 #include <time.h>
 #include <unistd.h>
 #include "check.h"
-#include "scene_json.h"
+#include "scene/scene_json.h"
 
 static const char *polmc, *workdir;
 

@@ -1,0 +1,583 @@
+/* polmc: the command line.  It only wires the pieces together: scene
+ * (scene_json), engines (engine_reference, engine_opencl), the batch loop
+ * (runner) and the reports (report).
+ *
+ * Exit codes: 0 success; 1 the run or check failed (engine error, engines
+ * disagree); 2 bad input (command line, scene, output path); 3 no usable
+ * OpenCL device or kernel build failure; 130 interrupted (partial results written).
+ */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include "cli/cmd_analog.h"
+#include "cli/cmd_check.h"
+#include "engines/opencl/engine_opencl.h"
+#include "scale/engine_setup.h"
+#include "physics/image_tail.h"
+#include "output/plot.h"
+#include "scale/mpi_run.h"
+#include "output/report.h"
+#include "scale/runner.h"
+#include "scene/scene_json.h"
+#include "util/files.h"
+
+enum { EXIT_RUN = 1, EXIT_INPUT = 2, EXIT_DEVICE = 3, EXIT_INTERRUPTED = 130 };
+
+#define MAX_PHOTONS POLMC_MAX_PHOTONS   /* 1e14: beyond that a run takes years */
+
+static const char *usage =
+    "usage: polmc run [SCENE.json] [options]   trace photons, print illuminance\n"
+    "       polmc scene [SCENE.json] [--set PATH=VALUE]...  print the scene as JSON\n"
+    "       polmc check [SCENE.json] [--photons N] [--seed S] [--set ...] [--device D]\n"
+    "                                          cross-check the OpenCL engine against the reference\n"
+    "       polmc run [SCENE.json] --validate-analog R [--photons N] [--analog-photons M] [--csv FILE]\n"
+    "                                          analog estimator on floor disks of radius R beside\n"
+    "                                          the local estimate averaged over them (reference engine)\n"
+    "       polmc devices                      list OpenCL platforms and devices\n"
+    "       polmc --help, polmc --version, polmc COMMAND --help\n"
+    "run options:\n"
+    "  --engine reference|opencl  (default: opencl)\n"
+    "  --photons N                histories (default 100000; with --target-rse,\n"
+    "                             --target-delta-se or --time-limit: no limit unless given)\n"
+    "  --seed S                   random stream (default 1)\n"
+    "  --set PATH=VALUE           override a scene value, e.g. materials.paper.specular_fraction=0.3\n"
+    "  --json FILE, --csv FILE    write results ('-': standard output; the table then goes\n"
+    "                             to stderr)\n"
+    "  --faces-csv FILE           write the faces (E_avg, absorbed flux) as CSV\n"
+    "  --convergence FILE         CSV log of estimates and errors at increasing N ('-': stdout)\n"
+    "  --plot DIR                 per grid: NAME_E.png, NAME_delta.png and the matrices\n"
+    "                             NAME.csv, NAME_delta.csv, NAME_se.csv (DIR is created)\n"
+    "  --target-rse R             stop when every detector's relative SE <= R\n"
+    "  --target-delta-se S        stop when every detector's SE of delta (a fraction) <= S\n"
+    "                             (with --target-rse: when both hold)\n"
+    "  --time-limit SECONDS       stop after this time (within one batch)\n"
+    "  --device D                 OpenCL device: index or name substring; 'all' or a\n"
+    "                             comma list (0,1) for several devices at once\n"
+    "  --generic                  OpenCL: the unspecialised kernel\n"
+    "  --precision float|double   OpenCL arithmetic (double needs cl_khr_fp64)\n"
+    "  --checkpoint FILE          save the run's state to FILE every few seconds and at\n"
+    "                             its end (also when a signal stops it)\n"
+    "  --checkpoint-every S       seconds between checkpoints (default 5)\n"
+    "  --resume FILE              continue the run saved in FILE (same scene and options)\n"
+    "  --components               the table also gives the direct, image-chain and\n"
+    "                             diffuse-collision parts of E\n"
+    "  --quiet                    no table on stdout\n"
+    "Without SCENE.json the built-in scene (the paper's room) is used.\n"
+    "Under mpirun (or srun) the ranks share the histories; rank 0 writes the results.\n";
+
+static const char *usage_scene =
+    "usage: polmc scene [SCENE.json] [--set PATH=VALUE]...\n"
+    "  prints the scene as JSON with every default filled in (the scene a run uses);\n"
+    "  without SCENE.json the built-in scene (the paper's room)\n";
+
+static const char *usage_check =
+    "usage: polmc check [SCENE.json] [options]\n"
+    "  runs the OpenCL engine and the reference on the same histories and compares\n"
+    "  them history by history; exit 1 if they disagree, 3 without an OpenCL device\n"
+    "  --photons N                histories (default 10000, at most 1e8)\n"
+    "  --seed S                   random stream (default 1)\n"
+    "  --set PATH=VALUE           override a scene value\n"
+    "  --device D                 OpenCL device: index or name substring\n"
+    "  --generic                  the unspecialised kernel\n"
+    "  --precision float|double   OpenCL arithmetic\n"
+    "  --tolerance T              relative tolerance (default 1e-4)\n";
+
+static volatile sig_atomic_t stop_requested = 0;
+
+static void on_signal(int sig)
+{
+    static const char msg[] =
+        "\npolmc: stopping after the batch in flight; signal again to abort at once\n";
+    if (stop_requested) {
+        signal(sig, SIG_DFL);
+        raise(sig);           /* a second signal aborts at once (delivered on return) */
+        return;
+    }
+    stop_requested = 1;
+    ssize_t ignored = write(STDERR_FILENO, msg, sizeof msg - 1);
+    (void)ignored;
+}
+
+/* sigaction, not signal(): with strict POSIX, glibc's signal() resets the
+ * handler on delivery (System V semantics). */
+static void install_signal_handlers(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+#ifdef SA_RESTART
+    sa.sa_flags = SA_RESTART;
+#endif
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+/* Limits (issue 6): enormous image orders or detector counts are allowed,
+ * but the cost is said up front.  The image chains of METHOD §5 visit every
+ * image of order 1..K of every detector at every collision (the reference
+ * engine does so even when every face has a = 0 and they add nothing). */
+static void warn_cost(const polmc_scene *s, int reference)
+{
+    if (s->image_order == 0) return;
+    double K = s->image_order;
+    double images = (2 * K + 1) * (2 * K * K + 2 * K + 3) / 3 - 1;
+    double paths = images * s->ndet;
+    double builtin = 62.0 * 9;   /* 9 detectors, order 3 */
+    if (paths <= 50000) return;
+    int useless = !polmc_scene_has_specular(s);
+    if (useless && !reference) return;
+    fprintf(stderr,
+            "polmc: warning: estimator.image_order %d with %d detector%s: %.3g image paths at "
+            "every collision, ~%.0fx the work per history of the built-in scene; %s\n",
+            s->image_order, s->ndet, s->ndet == 1 ? "" : "s", paths, paths / builtin,
+            useless ? "every face has a = 0, so set estimator.image_order=0"
+                    : "expect a slow run");
+}
+
+static int fail(int code, const char *msg)
+{
+    /* under mpirun, before the run: agreed with the other ranks, said once by rank 0 */
+    if (polmc_mpi_startup_pending()) return polmc_mpi_startup(code, msg, 0);
+    fprintf(stderr, "polmc: %s\n", msg);
+    return code;
+}
+
+/* Parses an unsigned integer option value; 0 on success. */
+static int parse_u64(const char *opt, const char *v, uint64_t *out, char *err, size_t n)
+{
+    char *end;
+    errno = 0;
+    if (!v || *v == '-' || *v == '\0') {
+        snprintf(err, n, "%s: expects a non-negative integer", opt);
+        return -1;
+    }
+    double d = strtod(v, &end);  /* accepts 1e6 */
+    if (errno || *end || d != floor(d) || d < 0 || d > 1.8e19) {
+        snprintf(err, n, "%s: '%s' is not a non-negative integer", opt, v);
+        return -1;
+    }
+    *out = (uint64_t)d;
+    return 0;
+}
+
+static int parse_pos_double(const char *opt, const char *v, double *out, char *err, size_t n)
+{
+    char *end;
+    if (!v) {
+        snprintf(err, n, "%s: expects a number", opt);
+        return -1;
+    }
+    double d = strtod(v, &end);
+    if (*end || !(d > 0) || !isfinite(d)) {
+        snprintf(err, n, "%s: '%s' must be a positive number", opt, v);
+        return -1;
+    }
+    *out = d;
+    return 0;
+}
+
+typedef struct {
+    const char *scene_file;
+    const char *engine;
+    const char *json, *csv, *faces_csv, *convergence, *plot;
+    const char *sets[256];
+    int nsets;
+    uint64_t photons, seed;
+    double time_limit, target_rse, target_delta_se;
+    polmc_cl_options cl;
+    const char *precision;
+    int quiet, components;
+    const char *checkpoint, *resume;   /* host/scale/checkpoint.h */
+    double checkpoint_every;
+} run_args;
+
+static int is_stdout(const char *path) { return path && !strcmp(path, "-"); }
+
+static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t n)
+{
+    memset(a, 0, sizeof *a);
+    a->photons = 0;   /* 0: not given (see below) */
+    a->seed = 1;
+    a->checkpoint_every = 5;
+    int photons_given = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int takes = 1;
+        if (!strcmp(o, "--engine")) a->engine = v;
+        else if (!strcmp(o, "--photons")) {
+            if (parse_u64(o, v, &a->photons, err, n)) return -1;
+            photons_given = 1;
+        }
+        else if (!strcmp(o, "--seed")) { if (polmc_parse_seed(o, v, &a->seed, err, n)) return -1; }
+        else if (!strcmp(o, "--set")) {
+            if (a->nsets == 256) { snprintf(err, n, "--set: at most 256"); return -1; }
+            a->sets[a->nsets++] = v;
+        }
+        else if (!strcmp(o, "--json")) a->json = v;
+        else if (!strcmp(o, "--csv")) a->csv = v;
+        else if (!strcmp(o, "--faces-csv")) a->faces_csv = v;
+        else if (!strcmp(o, "--convergence")) a->convergence = v;
+        else if (!strcmp(o, "--plot")) a->plot = v;
+        else if (!strcmp(o, "--target-rse")) { if (parse_pos_double(o, v, &a->target_rse, err, n)) return -1; }
+        else if (!strcmp(o, "--target-delta-se")) {
+            if (parse_pos_double(o, v, &a->target_delta_se, err, n)) return -1;
+        }
+        else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
+        else if (!strcmp(o, "--device")) a->cl.device = v;
+        else if (!strcmp(o, "--precision")) a->precision = v;
+        else if (!strcmp(o, "--checkpoint")) a->checkpoint = v;
+        else if (!strcmp(o, "--resume")) a->resume = v;
+        else if (!strcmp(o, "--checkpoint-every")) { if (parse_pos_double(o, v, &a->checkpoint_every, err, n)) return -1; }
+        else if (!strcmp(o, "--generic")) { a->cl.generic = 1; takes = 0; }
+        else if (!strcmp(o, "--quiet")) { a->quiet = 1; takes = 0; }
+        else if (!strcmp(o, "--components")) { a->components = 1; takes = 0; }
+        else if (o[0] == '-' && o[1] == '-') { snprintf(err, n, "%s: unknown option (see polmc --help)", o); return -1; }
+        else if (!a->scene_file) { a->scene_file = o; takes = 0; }
+        else { snprintf(err, n, "%s: unexpected argument (one scene file at most)", o); return -1; }
+        if (takes) {
+            if (!v) { snprintf(err, n, "%s: missing value", o); return -1; }
+            i++;
+        }
+    }
+    /* Without --photons a run has 1e5 histories, or, when a stopping rule
+     * is given, runs until that rule stops it. */
+    if (!photons_given)
+        a->photons = (a->target_rse > 0 || a->target_delta_se > 0 || a->time_limit > 0)
+                         ? MAX_PHOTONS : 100000;
+    if (a->photons == 0) { snprintf(err, n, "--photons: must be at least 1"); return -1; }
+    if (a->photons > MAX_PHOTONS) {
+        snprintf(err, n, "--photons: %llu is absurd (at most 1e14); use --target-rse or --time-limit",
+                 (unsigned long long)a->photons);
+        return -1;
+    }
+    {
+        const char *names[4] = { "--json", "--csv", "--convergence", "--faces-csv" };
+        const char *paths[4] = { a->json, a->csv, a->convergence, a->faces_csv };
+        for (int i = 0; i < 4; i++)
+            for (int k = 0; k < i; k++)
+                if (is_stdout(paths[i]) && is_stdout(paths[k])) {
+                    snprintf(err, n, "%s: '-' (standard output) is already taken by %s", names[i],
+                             names[k]);
+                    return -1;
+                }
+    }
+    if (a->engine && strcmp(a->engine, "reference") && strcmp(a->engine, "opencl")) {
+        snprintf(err, n, "--engine: '%s' is not one of reference, opencl", a->engine);
+        return -1;
+    }
+    if (a->precision) {
+        if (!strcmp(a->precision, "double")) a->cl.double_precision = 1;
+        else if (strcmp(a->precision, "float")) {
+            snprintf(err, n, "--precision: '%s' is not one of float, double", a->precision);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* The scene tree: a file or the built-in one, with the --set edits applied. */
+static cJSON *load_scene_tree(const char *file, const char *const *sets, int nsets, char *err,
+                              size_t n)
+{
+    cJSON *root = file ? polmc_scene_read_file(file, err, n) : polmc_scene_builtin();
+    if (!root) return NULL;
+    polmc_scene_fill_defaults(root);   /* so that --set reaches a key left to its default */
+    for (int i = 0; i < nsets; i++)
+        if (polmc_scene_set(root, sets[i], err, n) != 0) {
+            cJSON_Delete(root);
+            return NULL;
+        }
+    return root;
+}
+
+static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_results *r,
+                         const cJSON *tree)
+{
+    char err[512];
+    if (a->json) {
+        cJSON *j = polmc_report_json(s, r, tree);
+        char *text = cJSON_Print(j);
+        int bad = !text || polmc_write_file_atomic(a->json, text, err, sizeof err) != 0;
+        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->json);
+        free(text);
+        cJSON_Delete(j);
+        if (bad) return fail(EXIT_INPUT, err);
+    }
+    if (a->csv) {
+        char *text = polmc_report_csv(s, r);
+        int bad = !text || polmc_write_file_atomic(a->csv, text, err, sizeof err) != 0;
+        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->csv);
+        free(text);
+        if (bad) return fail(EXIT_INPUT, err);
+    }
+    if (a->faces_csv) {
+        char *text = polmc_report_faces_csv(s, r);
+        int bad = !text || polmc_write_file_atomic(a->faces_csv, text, err, sizeof err) != 0;
+        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->faces_csv);
+        free(text);
+        if (bad) return fail(EXIT_INPUT, err);
+    }
+    if (a->plot) {
+        char label[POLMC_NAME_MAX + 16] = "built-in scene";
+        if (a->scene_file) {   /* the file's name without its folder and ".json" */
+            const char *b = strrchr(a->scene_file, '/');
+            b = b ? b + 1 : a->scene_file;
+            size_t n = strlen(b);
+            if (n > 5 && !strcmp(b + n - 5, ".json")) n -= 5;
+            snprintf(label, sizeof label, "%.*s", (int)(n < POLMC_NAME_MAX ? n : POLMC_NAME_MAX), b);
+        }
+        if (polmc_plot_write(a->plot, label, s, r, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
+    }
+    return 0;
+}
+
+static int uses_stdout(const run_args *a)
+{
+    return is_stdout(a->json) || is_stdout(a->csv) || is_stdout(a->convergence) ||
+           is_stdout(a->faces_csv);
+}
+
+static int cmd_run(int argc, char **argv)
+{
+    char err[1024];
+    run_args a;
+    /* under mpirun every rank gets here; rank 0 alone speaks and writes (host/scale/mpi_run.h) */
+    polmc_mpi_begin(NULL, NULL);
+    int root = polmc_mpi_rank() == 0;
+    if (parse_run_args(argc, argv, &a, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
+    cJSON *tree = load_scene_tree(a.scene_file, a.sets, a.nsets, err, sizeof err);
+    if (!tree) return fail(EXIT_INPUT, err);
+    polmc_scene s;
+    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
+        cJSON_Delete(tree);
+        return fail(EXIT_INPUT, err);
+    }
+    polmc_scene_resolve_tail_ratio(&s);   /* "auto": chosen once, read by both engines */
+    polmc_scene_fill_defaults(tree);      /* the JSON's "scene": every default written out */
+    polmc_scene_effective_ior(tree);
+    polmc_scene_fill_references(tree, &s);
+    int rc = 0;
+    FILE *conv = NULL;
+    polmc_setup *setup = NULL;
+    char *canon = NULL;
+    if (root) {
+        warn_cost(&s, a.engine && !strcmp(a.engine, "reference"));
+        polmc_scene_warn(stderr, &s);
+    }
+    /* Output paths are checked before the run, so an hour of work is not lost to a typo. */
+    if (root && (polmc_check_output_path(a.json, err, sizeof err) ||
+                 polmc_check_output_path(a.csv, err, sizeof err) ||
+                 polmc_check_output_path(a.faces_csv, err, sizeof err) ||
+                 (a.plot && polmc_plot_prepare(a.plot, &s, err, sizeof err)))) {
+        rc = fail(EXIT_INPUT, err);
+        goto done;
+    }
+    if (!root) {
+        /* rank 0 writes every output */
+    } else if (a.convergence && !strcmp(a.convergence, "-")) {
+        conv = stdout;
+    } else if (a.convergence && !(conv = fopen(a.convergence, "w"))) {
+        snprintf(err, sizeof err, "%s: cannot write: %s", a.convergence, strerror(errno));
+        rc = fail(EXIT_INPUT, err);
+        goto done;
+    }
+    /* From here on a signal is remembered, also during a long kernel build
+     * (a background job of a shell would otherwise ignore SIGINT until then);
+     * the run then stops before its first batch and reports 0 histories. */
+    if (root) install_signal_handlers();   /* the other ranks ignore signals (mpi_run.h) */
+    /* The engine (reference, one or several OpenCL devices, under mpirun
+     * the ranks) and the checkpoint: host/scale/engine_setup.h */
+    canon = cJSON_PrintUnformatted(tree);
+    {
+        polmc_setup_args sa = { a.engine, a.cl, a.checkpoint, a.resume, a.checkpoint_every,
+                                a.seed, a.photons, canon ? canon : "" };
+        int code = polmc_setup_create(&s, &sa, &setup, err, sizeof err);
+        if (code) { rc = fail(code, err); goto done; }
+    }
+    if ((rc = polmc_mpi_startup(0, NULL, polmc_setup_fingerprint(setup))) != 0) goto done;
+    if (!root) { rc = polmc_mpi_serve(polmc_setup_local(setup)); goto done; }
+    polmc_engine e = *polmc_setup_engine(setup);
+    polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
+                           isatty(STDERR_FILENO), a.target_delta_se };
+    /* once the engine is up (a failure before is its one line alone) */
+    if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence && !a.plot)
+        fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv, "
+                        "--convergence or --plot: the results are not printed or written "
+                        "anywhere\n");
+    polmc_results r;
+    int run_rc = polmc_run_checkpointed(&s, &e, &c, polmc_setup_checkpoint(setup), &r, err, sizeof err);
+    polmc_mpi_end();
+    if (run_rc != 0) {
+        rc = fail(EXIT_RUN, err);
+        goto done;
+    }
+    /* With an output on standard output ("-"), the table goes to stderr. */
+    if (!a.quiet) polmc_report_table(uses_stdout(&a) ? stderr : stdout, &s, &r, a.components);
+    polmc_report_warnings(stderr, &s, &r);
+    rc = write_outputs(&a, &s, &r, tree);
+    if (rc == 0 && r.partial) {
+        fprintf(stderr, "polmc: interrupted after %llu histories; results are partial\n",
+                (unsigned long long)r.photons);
+        rc = EXIT_INTERRUPTED;
+    }
+    if (rc == 0 && r.truncated_histories > 0)
+        fprintf(stderr, "polmc: warning: %llu histories hit estimator.max_events\n",
+                (unsigned long long)r.truncated_histories);
+    polmc_results_free(&r);
+done:
+    if (conv && conv != stdout) fclose(conv);
+    polmc_setup_free(setup);
+    free(canon);
+    polmc_scene_free(&s);
+    cJSON_Delete(tree);
+    return rc;
+}
+
+static int cmd_scene(int argc, char **argv)
+{
+    char err[1024];
+    const char *file = NULL;
+    const char *sets[256];
+    int nsets = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--set") && i + 1 < argc && nsets < 256) sets[nsets++] = argv[++i];
+        else if (argv[i][0] != '-' && !file) file = argv[i];
+        else {
+            snprintf(err, sizeof err, "%s: unexpected argument for 'scene'", argv[i]);
+            return fail(EXIT_INPUT, err);
+        }
+    }
+    cJSON *tree = load_scene_tree(file, sets, nsets, err, sizeof err);
+    if (!tree) return fail(EXIT_INPUT, err);
+    polmc_scene s;
+    int rc = 0;
+    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
+        rc = fail(EXIT_INPUT, err);
+    } else {
+        polmc_scene_warn(stderr, &s);
+        polmc_scene_fill_defaults(tree);   /* again: a --set may have replaced a whole object */
+        polmc_scene_effective_ior(tree);
+        polmc_scene_fill_references(tree, &s);
+        char *text = cJSON_Print(tree);
+        if (text) puts(text);
+        free(text);
+        polmc_scene_free(&s);
+    }
+    cJSON_Delete(tree);
+    return rc;
+}
+
+/* Hidden (not in --help): `polmc kernel-source [SCENE.json] [--set P=V]...
+ * [--generic] [--precision float|double] [--constant-limit BYTES]
+ * [--device-type gpu|cpu]` prints the complete OpenCL C source the engine
+ * would build for the scene (generated prelude + embedded kernel) on a device
+ * of that kind (default gpu: what the portability check compiles for)
+ * without a device, for offline compile checks (tests/portability.sh). */
+static int cmd_kernel_source(int argc, char **argv)
+{
+    char err[1024];
+    const char *file = NULL;
+    const char *sets[256];
+    int nsets = 0;
+    polmc_cl_options o;
+    memset(&o, 0, sizeof o);
+    uint64_t climit = 0;
+    int gpu = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--set") || !strcmp(a, "--precision") || !strcmp(a, "--constant-limit") ||
+            !strcmp(a, "--device-type")) {
+            if (!v) {
+                snprintf(err, sizeof err, "%s: missing value", a);
+                return fail(EXIT_INPUT, err);
+            }
+            i++;
+            if (!strcmp(a, "--set")) {
+                if (nsets == 256) return fail(EXIT_INPUT, "--set: at most 256");
+                sets[nsets++] = v;
+            } else if (!strcmp(a, "--precision")) {
+                if (!strcmp(v, "double")) o.double_precision = 1;
+                else if (strcmp(v, "float")) {
+                    snprintf(err, sizeof err, "--precision: '%s' is not one of float, double", v);
+                    return fail(EXIT_INPUT, err);
+                }
+            } else if (!strcmp(a, "--device-type")) {
+                if (!strcmp(v, "gpu") || !strcmp(v, "cpu")) gpu = !strcmp(v, "gpu");
+                else {
+                    snprintf(err, sizeof err, "--device-type: '%s' is not one of gpu, cpu", v);
+                    return fail(EXIT_INPUT, err);
+                }
+            } else if (parse_u64(a, v, &climit, err, sizeof err) != 0) {
+                return fail(EXIT_INPUT, err);
+            }
+        } else if (!strcmp(a, "--generic")) {
+            o.generic = 1;
+        } else if (a[0] != '-' && !file) {
+            file = a;
+        } else {
+            snprintf(err, sizeof err, "%s: unexpected argument for 'kernel-source'", a);
+            return fail(EXIT_INPUT, err);
+        }
+    }
+    cJSON *tree = load_scene_tree(file, sets, nsets, err, sizeof err);
+    if (!tree) return fail(EXIT_INPUT, err);
+    polmc_scene s;
+    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
+        cJSON_Delete(tree);
+        return fail(EXIT_INPUT, err);
+    }
+    int rc = 0;
+    char *src = polmc_cl_generate_source(&s, &o, climit ? (size_t)climit : 65536, gpu, err, sizeof err);
+    if (!src) rc = fail(EXIT_RUN, err);
+    else if (fputs(src, stdout) == EOF || fflush(stdout) != 0) rc = fail(EXIT_INPUT, "stdout: write failed");
+    free(src);
+    polmc_scene_free(&s);
+    cJSON_Delete(tree);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fputs(usage, stderr);
+        return EXIT_INPUT;
+    }
+    const char *cmd = argv[1];
+    if (!strcmp(cmd, "--help") || !strcmp(cmd, "-h") || !strcmp(cmd, "help")) {
+        fputs(usage, stdout);
+        return 0;
+    }
+    if (!strcmp(cmd, "--version")) {
+        printf("polmc %s (commit %s)\n", POLMC_VERSION, POLMC_COMMIT);
+        return 0;
+    }
+    /* polmc COMMAND --help (or -h) anywhere after the command: its usage */
+    for (int i = 2; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            if (!strcmp(cmd, "run")) fputs(usage, stdout);
+            else if (!strcmp(cmd, "scene")) fputs(usage_scene, stdout);
+            else if (!strcmp(cmd, "check")) fputs(usage_check, stdout);
+            else break;
+            return 0;
+        }
+    if (!strcmp(cmd, "run") && polmc_cmd_analog_requested(argc - 1, argv + 1))
+        return polmc_cmd_analog(argc - 1, argv + 1);
+    if (!strcmp(cmd, "run")) {
+        int rc = cmd_run(argc - 1, argv + 1);
+        polmc_mpi_finish();
+        return rc;
+    }
+    if (!strcmp(cmd, "scene")) return cmd_scene(argc - 1, argv + 1);
+    if (!strcmp(cmd, "check")) return polmc_cmd_check(argc - 1, argv + 1);
+    if (!strcmp(cmd, "kernel-source")) return cmd_kernel_source(argc - 1, argv + 1);
+    if (!strcmp(cmd, "devices")) return polmc_cl_list_devices(stdout) > 0 ? 0 : EXIT_DEVICE;
+    fprintf(stderr, "polmc: '%s' is not a command (run, scene, check, devices, --help)\n", cmd);
+    return EXIT_INPUT;
+}

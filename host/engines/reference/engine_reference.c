@@ -1,0 +1,359 @@
+/* The serial reference engine: METHOD §4 (photon history), §5 (estimators),
+ * §6 (scalar companion), §7 (random numbers), in double precision.
+ *
+ * It is the yardstick for the OpenCL engine, so it is written from the method
+ * document (docs/METHOD.md), in its order, and kept plain: no
+ * specialisation, no tricks.
+ */
+#include <math.h>
+#include <string.h>
+#include <stdlib.h>
+#include "engines/reference/engine_reference.h"
+#include "physics/image_tail.h"
+#include "physics/images.h"
+#include "physics/mueller.h"
+#include "physics/near_wall.h"
+#include "polmc/rng_layout.h"
+#include "physics/vec3.h"
+
+static const double PI = 3.14159265358979323846;
+
+/* A photon: position, direction l, reference vector e, Stokes S (polarized
+ * weight) and the scalar weight w riding on the same path (METHOD §6). */
+typedef struct {
+    double x[3], l[3], e[3];
+    double S[4];
+    double w;
+} photon;
+
+/* Four uniforms of block `block` of history `index` (METHOD §7). */
+static void draw(uint64_t seed, uint64_t index, uint32_t block, double u[4])
+{
+    philox4x32_ctr_t r = polmc_rng_block(seed, index, block);
+    for (int i = 0; i < 4; i++) u[i] = polmc_u01(r.v[i]);
+}
+
+/* Cosine-distributed direction about the unit normal N = ±e_k (METHOD §7):
+ * cosθ = √u_cos, azimuth 2π·u_az in the frame t1 = e_{(k+1)%3}, t2 = e_{(k+2)%3}. */
+static void cosine_direction(int k, double sign, double u_cos, double u_az, double l[3])
+{
+    double ct = sqrt(u_cos), st = sqrt(1.0 - u_cos), psi = 2 * PI * u_az;
+    l[k] = sign * ct;
+    l[(k + 1) % 3] = st * cos(psi);
+    l[(k + 2) % 3] = st * sin(psi);
+}
+
+/* G(p→d) = cos_p·cos_d/|r_d − p|², zero unless both cosines are positive (METHOD §5). */
+static double geometry_factor(const double p[3], const double Np[3], const polmc_detector *d)
+{
+    double u[3] = { d->pos[0] - p[0], d->pos[1] - p[1], d->pos[2] - p[2] };
+    double r2 = v3_dot(u, u);
+    if (r2 == 0) return 0;
+    double r = sqrt(r2);
+    double cos_p = v3_dot(Np, u) / r, cos_d = -v3_dot(d->normal, u) / r;
+    if (cos_p <= 0 || cos_d <= 0) return 0;
+    return cos_p * cos_d / r2;
+}
+
+/* The kernel of the local estimate at a collision at p on face f: G(p→d),
+ * or, with the bounded estimate on (estimator.near_wall_radius ε > 0) and p
+ * inside the near region R_f of d (|p − r_d| < ε on a face whose plane d is
+ * not on), the region's mean kernel Ω_f/A_f (host/physics/near_wall.h: the
+ * convention, its bias bound, why the image chains keep theirs).  Ω_f/A_f is
+ * computed where it is needed: only collisions within ε of a detector need
+ * it (a fraction ~ε² of them), so the reference keeps no per-scene table and
+ * cannot hold a stale one; the OpenCL host tabulates the same function once
+ * per scene.  With ε = 0 this is geometry_factor(), operation for operation. */
+static double local_kernel(const polmc_scene *s, int f, const double p[3], const double Np[3],
+                           const polmc_detector *d)
+{
+    double eps = s->near_wall_radius;
+    if (eps > 0) {
+        double u[3] = { d->pos[0] - p[0], d->pos[1] - p[1], d->pos[2] - p[2] };
+        if (v3_dot(u, u) < eps * eps) {
+            polmc_near_region r = polmc_near_region_of(s, d, f, eps);
+            if (r.area > 0) return r.omega / r.area;
+        }
+    }
+    return geometry_factor(p, Np, d);
+}
+
+/* What a history needs besides the scene: the stochastic tail's table (its
+ * `on` is 0 for the deterministic series) and the history's stream. */
+typedef struct {
+    const polmc_tail *tail;
+    uint64_t seed, index;
+} history_ctx;
+
+/* Adds the image chains from p (on face `face`, at scoring event `event`),
+ * scaled by the emitter factors of the polarized and the scalar weight (and
+ * their Q, U, V in the detector frames, METHOD §5.1, by the polarized one):
+ * orders 1..K exactly, and with the stochastic series one sampled image of
+ * order n > K with its weight W (include/polmc/image_tail.h), the same image
+ * for every detector.  The IMGK channels get order K (deterministic series)
+ * or the sampled tail (stochastic). */
+static void score_images(const polmc_scene *s, const history_ctx *h, int face, uint32_t event,
+                         const double p[3], const double Np[3], double f_pol, double f_sca,
+                         double *x)
+{
+    /* Without a specular face every chain has weight exactly 0: skipping
+     * them changes no sum (x + 0 = x) and saves the whole image walk.  The
+     * tail's draw has no side effect on the other draws, so skipping it
+     * changes nothing else either. */
+    if ((f_pol == 0 && f_sca == 0) || !polmc_scene_has_specular(s)) return;
+    int tail = h->tail->on;
+    if (s->image_order > 0)
+        for (int d = 0; d < s->ndet; d++) {
+            polmc_image_sum is = polmc_image_chains(s, p, Np, &s->det[d]);
+            x[polmc_chan_det(d, POLMC_D_IMG_POL)] += f_pol * is.pol;
+            x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += f_sca * is.sca;
+            x[polmc_chan_det(d, POLMC_D_Q)] += f_pol * is.q;
+            x[polmc_chan_det(d, POLMC_D_U)] += f_pol * is.u;
+            x[polmc_chan_det(d, POLMC_D_V)] += f_pol * is.v;
+            if (!tail) {
+                x[polmc_chan_det(d, POLMC_D_IMGK_POL)] += f_pol * is.pol_K;
+                x[polmc_chan_det(d, POLMC_D_IMGK_SCA)] += f_sca * is.sca_K;
+            }
+        }
+    if (!tail || s->ndet == 0) return;
+    polmc_tail_sample t = polmc_tail_draw(h->tail, s->image_order, h->seed, h->index, event,
+                                          polmc_face_axis(face), polmc_face_side(face));
+    for (int d = 0; d < s->ndet; d++) {
+        polmc_image_term c = polmc_image_chain_one(s, p, Np, &s->det[d], t.idx[0], t.idx[1], t.idx[2]);
+        double sp = f_pol * (t.W * c.pol), ss = f_sca * (t.W * c.sca);
+        x[polmc_chan_det(d, POLMC_D_IMG_POL)] += sp;
+        x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += ss;
+        x[polmc_chan_det(d, POLMC_D_IMGK_POL)] += sp;
+        x[polmc_chan_det(d, POLMC_D_IMGK_SCA)] += ss;
+        x[polmc_chan_det(d, POLMC_D_Q)] += f_pol * (t.W * c.q);
+        x[polmc_chan_det(d, POLMC_D_U)] += f_pol * (t.W * c.u);
+        x[polmc_chan_det(d, POLMC_D_V)] += f_pol * (t.W * c.v);
+    }
+}
+
+/* Step 1 of METHOD §4 with the direct (n = 0) estimate and the image chains
+ * from the emission point.  The source normal is −z. */
+static void emit(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
+{
+    double u[4];
+    draw(h->seed, h->index, 0, u);
+    double rr = s->source.radius * sqrt(u[POLMC_EMIT_RADIUS]);
+    double ang = 2 * PI * u[POLMC_EMIT_ANGLE];
+    ph->x[0] = s->source.center[0] + rr * cos(ang);
+    ph->x[1] = s->source.center[1] + rr * sin(ang);
+    ph->x[2] = s->size[2];
+    cosine_direction(2, -1.0, u[POLMC_EMIT_COS], u[POLMC_EMIT_AZIMUTH], ph->l);
+    polmc_any_perpendicular(ph->l, ph->e);
+    double w0 = s->source.flux;
+    ph->S[0] = w0, ph->S[1] = ph->S[2] = ph->S[3] = 0;
+    ph->w = w0;
+
+    const double Ns[3] = { 0, 0, -1 };
+    for (int d = 0; d < s->ndet; d++)
+        x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * geometry_factor(ph->x, Ns, &s->det[d]);
+    score_images(s, h, POLMC_CEILING, 0, ph->x, Ns, w0 / PI, w0 / PI, x);
+}
+
+/* Step 2: flight to the first face hit; the hit point is put exactly on the
+ * face plane and the other coordinates are kept inside the box.  Returns the
+ * face; raw gets the end point as computed, before either correction. */
+static int fly(const polmc_scene *s, photon *ph, double raw[3])
+{
+    double tmin = INFINITY;
+    int face = -1;
+    for (int k = 0; k < 3; k++) {
+        if (ph->l[k] == 0) continue;
+        int side = ph->l[k] > 0;
+        double t = ((side ? s->size[k] : 0.0) - ph->x[k]) / ph->l[k];
+        if (t < tmin) tmin = t, face = 2 * k + side;
+    }
+    if (tmin < 0) tmin = 0;
+    for (int k = 0; k < 3; k++) {
+        ph->x[k] += tmin * ph->l[k];
+        raw[k] = ph->x[k];
+        if (ph->x[k] < 0) ph->x[k] = 0;
+        if (ph->x[k] > s->size[k]) ph->x[k] = s->size[k];
+    }
+    int k = polmc_face_axis(face);
+    ph->x[k] = polmc_face_side(face) ? s->size[k] : 0.0;
+    return face;
+}
+
+static int in_absorbing_source(const polmc_scene *s, int face, const double x[3])
+{
+    if (!s->source.absorbing || face != POLMC_CEILING) return 0;
+    double dx = x[0] - s->source.center[0], dy = x[1] - s->source.center[1];
+    return dx * dx + dy * dy <= s->source.radius * s->source.radius;
+}
+
+/* Step 3: scoring at a collision with the incoming S (and w).  The specular
+ * outcome (S_spec, w_spec, l', e') is computed by the caller since the
+ * absorbed flux needs it. */
+static void score_collision(const polmc_scene *s, const history_ctx *h, int face, long event,
+                            const photon *in, const photon *spec, double *x)
+{
+    const polmc_material *m = &s->face[face];
+    double N[3];
+    v3_face_normal(face, N);
+    double I = in->S[0], w = in->w, A = polmc_face_area(s, face);
+
+    x[polmc_chan_face(s->ndet, face, POLMC_F_INC_POL)] += I / A;
+    x[polmc_chan_face(s->ndet, face, POLMC_F_INC_SCA)] += w / A;
+
+    /* Expected absorbed weight: incoming minus the expected reflected weight. */
+    double abs_pol = I - (m->a * spec->S[0] + (1 - m->a) * m->rho_d * I);
+    double abs_sca = w - (m->a * spec->w + (1 - m->a) * m->rho_d * w);
+    x[polmc_chan_face(s->ndet, face, POLMC_F_ABS_POL)] += abs_pol;
+    x[polmc_chan_face(s->ndet, face, POLMC_F_ABS_SCA)] += abs_sca;
+    x[polmc_chan_global(s->ndet, POLMC_G_ABS_POL)] += abs_pol;
+    x[polmc_chan_global(s->ndet, POLMC_G_ABS_SCA)] += abs_sca;
+
+    /* Local estimate through the diffuse part (paper eq. 19–20). */
+    double kd = (1 - m->a) * m->rho_d / PI;
+    if (kd > 0)
+        for (int d = 0; d < s->ndet; d++) {
+            double g = local_kernel(s, face, in->x, N, &s->det[d]);
+            x[polmc_chan_det(d, POLMC_D_DIF_POL)] += kd * I * g;
+            x[polmc_chan_det(d, POLMC_D_DIF_SCA)] += kd * w * g;
+        }
+    score_images(s, h, face, (uint32_t)event, in->x, N, kd * I, kd * w, x);
+}
+
+/* The hit on a black source disk: everything is absorbed, and the ceiling
+ * still counts the irradiance it received. */
+static void score_absorbing_source(const polmc_scene *s, const photon *in, double *x)
+{
+    double A = polmc_face_area(s, POLMC_CEILING);
+    x[polmc_chan_face(s->ndet, POLMC_CEILING, POLMC_F_INC_POL)] += in->S[0] / A;
+    x[polmc_chan_face(s->ndet, POLMC_CEILING, POLMC_F_INC_SCA)] += in->w / A;
+    x[polmc_chan_face(s->ndet, POLMC_CEILING, POLMC_F_ABS_POL)] += in->S[0];
+    x[polmc_chan_face(s->ndet, POLMC_CEILING, POLMC_F_ABS_SCA)] += in->w;
+    x[polmc_chan_global(s->ndet, POLMC_G_ABS_POL)] += in->S[0];
+    x[polmc_chan_global(s->ndet, POLMC_G_ABS_SCA)] += in->w;
+}
+
+/* Step 4, diffuse branch: unpolarized, cosine-distributed about N. */
+static void reflect_diffuse(const polmc_material *m, int face, double u_cos, double u_az,
+                            photon *ph)
+{
+    cosine_direction(polmc_face_axis(face), polmc_face_side(face) ? -1.0 : 1.0, u_cos, u_az, ph->l);
+    polmc_any_perpendicular(ph->l, ph->e);
+    ph->S[0] *= m->rho_d;
+    ph->S[1] = ph->S[2] = ph->S[3] = 0;
+    ph->w *= m->rho_d;
+}
+
+/* Step 5: Russian roulette on w = max(I, w_scalar); both weights share the
+ * decision.  Returns 0 when the photon dies. */
+static int roulette(double w_min, double u, photon *ph)
+{
+    double w = fmax(ph->S[0], ph->w);
+    if (w >= w_min) return 1;
+    double p = w / w_min;
+    if (!(u < p)) return 0;
+    for (int k = 0; k < 4; k++) ph->S[k] /= p;
+    ph->w /= p;
+    return 1;
+}
+
+/* One history (METHOD §4) with its tail table given. */
+static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, uint64_t index,
+                   double *x, polmc_hit_fn hook, void *ctx)
+{
+    memset(x, 0, (size_t)polmc_nchan(s->ndet) * sizeof *x);
+    history_ctx hc = { tail, seed, index };
+    photon ph;
+    emit(s, &hc, &ph, x);
+    double w_min = s->roulette_threshold * s->source.flux;
+    long events = 0;
+    int capped = 0;
+    for (;;) {
+        if (events >= s->max_events) { capped = 1; break; }
+        double from[3], raw[3];
+        v3_copy(from, ph.x);
+        int face = fly(s, &ph, raw);
+        events++;
+        if (hook) {
+            polmc_hit h = { events, face, from, raw, ph.x, ph.l, ph.S, ph.w };
+            hook(ctx, &h);
+        }
+        double u[4];
+        draw(seed, index, (uint32_t)events, u);
+        if (in_absorbing_source(s, face, ph.x)) {
+            score_absorbing_source(s, &ph, x);
+            break;
+        }
+        const polmc_material *m = &s->face[face];
+        photon spec = ph;
+        double N[3];
+        v3_face_normal(face, N);
+        spec.w *= polmc_reflect_specular(m, N, spec.l, spec.e, spec.S);
+        score_collision(s, &hc, face, events, &ph, &spec, x);
+        if (u[POLMC_HIT_SPECULAR] < m->a)
+            ph = spec;   /* the probability a cancels the factor a of ρ */
+        else
+            reflect_diffuse(m, face, u[POLMC_HIT_COS], u[POLMC_HIT_AZIMUTH], &ph);
+        if (!roulette(w_min, u[POLMC_HIT_ROULETTE], &ph)) break;
+    }
+    x[polmc_chan_global(s->ndet, POLMC_G_EVENTS)] = (double)events;
+    for (int d = 0; d < s->ndet; d++) {
+        double dir = x[polmc_chan_det(d, POLMC_D_DIRECT)];
+        x[polmc_chan_det(d, POLMC_D_TOT_POL)] =
+            dir + x[polmc_chan_det(d, POLMC_D_IMG_POL)] + x[polmc_chan_det(d, POLMC_D_DIF_POL)];
+        x[polmc_chan_det(d, POLMC_D_TOT_SCA)] =
+            dir + x[polmc_chan_det(d, POLMC_D_IMG_SCA)] + x[polmc_chan_det(d, POLMC_D_DIF_SCA)];
+    }
+    return capped;
+}
+
+int polmc_reference_history(const polmc_scene *s, uint64_t seed, uint64_t index, double *x)
+{
+    return polmc_reference_history_hook(s, seed, index, x, NULL, NULL);
+}
+
+int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t index, double *x,
+                                 polmc_hit_fn hook, void *ctx)
+{
+    /* Without detectors the tail scores nothing, and its table is not made
+     * (the analog walk traces detector-less histories by the million).  A q
+     * out of range (an unvalidated scene) leaves the tail off. */
+    polmc_tail tail;
+    if (s->ndet > 0) polmc_tail_init(&tail, s);
+    else tail.on = 0;
+    return history(s, &tail, seed, index, x, hook, ctx);
+}
+
+int polmc_reference_run(const polmc_scene *s, uint64_t seed, uint64_t first, uint64_t count,
+                        polmc_tally *t)
+{
+    double *x = malloc((size_t)polmc_nchan(s->ndet) * sizeof *x);
+    polmc_tail *tail = malloc(sizeof *tail);
+    if (!x || !tail || polmc_tail_init(tail, s) != 0) {
+        free(x);
+        free(tail);
+        return -1;
+    }
+    for (uint64_t i = 0; i < count; i++) {
+        t->truncated += (uint64_t)history(s, tail, seed, first + i, x, NULL, NULL);
+        polmc_tally_add_history(t, x, s->source.flux);
+    }
+    free(tail);
+    free(x);
+    return 0;
+}
+
+int polmc_reference_each(const polmc_scene *s, uint64_t seed, uint64_t first, uint64_t count,
+                         polmc_history_fn fn, void *ctx)
+{
+    double *x = malloc((size_t)polmc_nchan(s->ndet) * sizeof *x);
+    polmc_tail *tail = malloc(sizeof *tail);
+    int rc = 0;
+    if (!x || !tail || polmc_tail_init(tail, s) != 0) rc = -1;
+    for (uint64_t i = 0; rc == 0 && i < count; i++) {
+        int capped = history(s, tail, seed, first + i, x, NULL, NULL);
+        rc = fn(ctx, first + i, x, capped);
+    }
+    free(tail);
+    free(x);
+    return rc;
+}

@@ -1,0 +1,860 @@
+/* Pictures and matrices of the grids; see plot.h.  Drawn with cairo. */
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <cairo.h>
+#include <fontconfig/fontconfig.h>
+#include "stats/grid.h"
+#include "output/plot.h"
+#include "output/report.h"
+#include "util/files.h"
+
+#define PI 3.14159265358979323846
+
+/* ---- colour maps ------------------------------------------------------------ */
+
+typedef struct { double r, g, b; } rgb;
+
+/* viridis (matplotlib's, CC0): entries 0, 8, …, 248 and 255 of its 256,
+ * interpolated linearly in between; perceptually uniform and legible in grey. */
+static const double viridis[33][3] = {
+    { 0.267004, 0.004874, 0.329415 }, { 0.277018, 0.050344, 0.375715 },
+    { 0.282327, 0.094955, 0.417331 }, { 0.282884, 0.135920, 0.453427 },
+    { 0.278826, 0.175490, 0.483397 }, { 0.270595, 0.214069, 0.507052 },
+    { 0.258965, 0.251537, 0.524736 }, { 0.244972, 0.287675, 0.537260 },
+    { 0.229739, 0.322361, 0.545706 }, { 0.214298, 0.355619, 0.551184 },
+    { 0.199430, 0.387607, 0.554642 }, { 0.185556, 0.418570, 0.556753 },
+    { 0.172719, 0.448791, 0.557885 }, { 0.160665, 0.478540, 0.558115 },
+    { 0.149039, 0.508051, 0.557250 }, { 0.137770, 0.537492, 0.554906 },
+    { 0.127568, 0.566949, 0.550556 }, { 0.120565, 0.596422, 0.543611 },
+    { 0.120638, 0.625828, 0.533488 }, { 0.132268, 0.655014, 0.519661 },
+    { 0.157851, 0.683765, 0.501686 }, { 0.196571, 0.711827, 0.479221 },
+    { 0.246070, 0.738910, 0.452024 }, { 0.304148, 0.764704, 0.419943 },
+    { 0.369214, 0.788888, 0.382914 }, { 0.440137, 0.811138, 0.340967 },
+    { 0.515992, 0.831158, 0.294279 }, { 0.595839, 0.848717, 0.243329 },
+    { 0.678489, 0.863742, 0.189503 }, { 0.762373, 0.876424, 0.137064 },
+    { 0.845561, 0.887322, 0.099702 }, { 0.926106, 0.897330, 0.104071 },
+    { 0.993248, 0.906157, 0.143936 },
+};
+
+/* ColorBrewer RdBu (Cynthia Brewer, Apache 2.0), 11 classes, blue for
+ * Δ < 0 to red for Δ > 0, near-white at 0. */
+static const double rdbu[11][3] = {
+    { 5, 48, 97 },     { 33, 102, 172 }, { 67, 147, 195 }, { 146, 197, 222 },
+    { 209, 229, 240 }, { 247, 247, 247 }, { 253, 219, 199 }, { 244, 165, 130 },
+    { 214, 96, 77 },   { 178, 24, 43 },  { 103, 0, 31 },
+};
+
+typedef enum { MAP_VIRIDIS, MAP_DIVERGING } cmap;
+
+static double cmap_pos(cmap m, int k)   /* the stop's place in [0, 1] */
+{
+    if (m == MAP_DIVERGING) return k / 10.0;
+    return (k < 32 ? 8.0 * k : 255.0) / 255.0;
+}
+
+static rgb cmap_stop(cmap m, int k)
+{
+    if (m == MAP_DIVERGING) return (rgb){ rdbu[k][0] / 255, rdbu[k][1] / 255, rdbu[k][2] / 255 };
+    return (rgb){ viridis[k][0], viridis[k][1], viridis[k][2] };
+}
+
+static int cmap_nstops(cmap m) { return m == MAP_DIVERGING ? 11 : 33; }
+
+static rgb cmap_at(cmap m, double t)
+{
+    int n = cmap_nstops(m);
+    if (!(t > 0)) return cmap_stop(m, 0);
+    if (t >= 1) return cmap_stop(m, n - 1);
+    int k = 0;
+    while (k < n - 2 && cmap_pos(m, k + 1) < t) k++;
+    double a = cmap_pos(m, k), b = cmap_pos(m, k + 1), f = (t - a) / (b - a);
+    rgb x = cmap_stop(m, k), y = cmap_stop(m, k + 1);
+    return (rgb){ x.r + f * (y.r - x.r), x.g + f * (y.g - x.g), x.b + f * (y.b - x.b) };
+}
+
+/* ---- numbers ---------------------------------------------------------------- */
+
+/* 1, 2, 2.5 or 5 × 10^k: about `target` steps over range. */
+static double nice_step(double range, int target)
+{
+    double raw = range / target, p = pow(10, floor(log10(raw))), f = raw / p;
+    return p * (f < 1.5 ? 1 : f < 2.25 ? 2 : f < 3.5 ? 2.5 : f < 7.5 ? 5 : 10);
+}
+
+/* A leading '-' as the typographic minus, which a tick's dash does not
+ * swallow. */
+static void minus_sign(char *b, size_t n)
+{
+    size_t len = strlen(b);
+    if (b[0] != '-' || len + 3 > n) return;
+    memmove(b + 3, b + 1, len);   /* with the NUL */
+    memcpy(b, "\xe2\x88\x92", 3);
+}
+
+/* v on a scale of steps `step`: as many decimals as the step needs. */
+static void fmt_tick(char *b, size_t n, double v, double step)
+{
+    if (fabs(v) < 1e-9 * step) v = 0;   /* no "-0" */
+    double l = log10(step);
+    if (step >= 1e-4 && step < 1e6) {
+        int dec = (int)fmax(0, -floor(l + 1e-9));
+        double lead = step / pow(10, floor(l + 1e-9));
+        if (fabs(lead - 2.5) < 1e-6 && step < 10) dec++;
+        snprintf(b, n, "%.*f", dec, v);
+    } else {
+        snprintf(b, n, "%.3g", v);
+    }
+    minus_sign(b, n);
+}
+
+/* "mean ± se" at two significant digits of the SE (as the table does). */
+static void fmt_pm(char *b, size_t n, polmc_estimate e, double scale)
+{
+    double m = e.mean * scale, se = e.se * scale;
+    if (!isfinite(m)) {
+        snprintf(b, n, "n/a");
+        return;
+    }
+    if (!(se > 0) || !isfinite(se)) {
+        snprintf(b, n, "%.4g", m);
+        return;
+    }
+    int dec = (int)fmax(0, fmin(12, 1 - floor(log10(se))));
+    snprintf(b, n, "%.*f ± %.*f", dec, m, dec, se);
+    minus_sign(b, n);
+}
+
+/* ---- text ------------------------------------------------------------------- */
+
+#define FONT "DejaVu Sans"
+
+static void font(cairo_t *cr, double size, int bold)
+{
+    cairo_select_font_face(cr, FONT, CAIRO_FONT_SLANT_NORMAL,
+                           bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, size);
+}
+
+/* Text where "_{...}" is set as a subscript (E_{avg}); drawn at the current
+ * point when draw; returns the width. */
+static double rich(cairo_t *cr, const char *t, double size, int draw)
+{
+    double w = 0, x0 = 0, y0 = 0;
+    if (draw && cairo_has_current_point(cr)) cairo_get_current_point(cr, &x0, &y0);
+    char buf[512];
+    while (*t) {
+        int sub = t[0] == '_' && t[1] == '{' && strchr(t, '}');
+        if (sub) t += 2;
+        size_t len = sub ? strcspn(t, "}") : strcspn(t, "_");
+        if (!sub && len == 0) len = 1;   /* a "_" that starts no subscript */
+        if (len >= sizeof buf) len = sizeof buf - 1;
+        memcpy(buf, t, len);
+        buf[len] = '\0';
+        t += len;
+        if (sub && *t == '}') t++;
+        cairo_set_font_size(cr, sub ? 0.72 * size : size);
+        cairo_text_extents_t ex;
+        cairo_text_extents(cr, buf, &ex);
+        if (draw) {
+            cairo_move_to(cr, x0 + w, y0 + (sub ? 0.28 * size : 0));
+            cairo_show_text(cr, buf);
+        }
+        w += ex.x_advance;
+    }
+    cairo_set_font_size(cr, size);
+    if (draw) cairo_move_to(cr, x0 + w, y0);
+    return w;
+}
+
+/* One line at (x, y), anchored left (ax = 0), centred (0.5) or right (1);
+ * the font is shrunk until the line fits in maxw (if > 0). */
+static void text_at(cairo_t *cr, const char *t, double x, double y, double ax, double size,
+                    double maxw)
+{
+    while (maxw > 0 && size > 7 && rich(cr, t, size, 0) > maxw) size *= 0.94;
+    double w = rich(cr, t, size, 0);
+    cairo_move_to(cr, x - ax * w, y);
+    rich(cr, t, size, 1);
+    cairo_new_path(cr);
+}
+
+/* ---- layout ----------------------------------------------------------------- */
+
+#define ML 80.0    /* left of the map: the v ticks and label */
+#define MT 96.0    /* above: three title lines */
+#define MB 64.0    /* below: the u ticks and label */
+#define MR 160.0   /* right: the colour bar, its ticks and label */
+
+typedef struct {
+    int W, H;
+    double mw, mh;     /* the plane's extent, px; it starts at (ML, MT) */
+    double Lu, Lv;     /* and in m */
+    double bx, by, bh; /* the colour bar */
+} layout;
+
+static layout make_layout(const polmc_scene *s, const polmc_grid *g)
+{
+    layout l;
+    l.Lu = s->size[g->u];
+    l.Lv = s->size[g->v];
+    l.mw = 660;
+    l.mh = round(660 * l.Lv / l.Lu);
+    if (l.mh > 600) {
+        l.mh = 600;
+        l.mw = round(600 * l.Lu / l.Lv);
+    }
+    if (l.mw < 1) l.mw = 1;
+    if (l.mh < 1) l.mh = 1;
+    double area = fmax(l.mh, 240);
+    l.W = (int)fmax(l.mw + ML + MR, 640);
+    l.H = (int)(area + MT + MB);
+    l.bx = ML + l.mw + 28;
+    l.by = MT;
+    l.bh = area;
+    return l;
+}
+
+void polmc_plot_size(const polmc_scene *s, int g, int *width, int *height)
+{
+    layout l = make_layout(s, &s->grid[g]);
+    *width = l.W;
+    *height = l.H;
+}
+
+static double px_u(const layout *l, double u) { return ML + u / l->Lu * l->mw; }
+static double px_v(const layout *l, double v) { return MT + l->mh - v / l->Lv * l->mh; }
+
+/* The plane's outline, the grid's rectangle (dashed) and the axes in m. */
+/* A white picture with the plane's extent in the room pale grey (the
+ * margin's part stays grey; the grid's rectangle is painted over it). */
+static cairo_t *new_canvas(const layout *l, cairo_surface_t **sf)
+{
+    *sf = cairo_image_surface_create(CAIRO_FORMAT_RGB24, l->W, l->H);
+    cairo_t *cr = cairo_create(*sf);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    cairo_set_source_rgb(cr, 0.93, 0.93, 0.93);
+    cairo_rectangle(cr, ML, MT, l->mw, l->mh);
+    cairo_fill(cr);
+    return cr;
+}
+
+static void draw_frame(cairo_t *cr, const layout *l, const polmc_grid *g)
+{
+    static const char axis[] = "xyz";
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_line_width(cr, 1.5);
+    cairo_rectangle(cr, ML, MT, l->mw, l->mh);
+    cairo_stroke(cr);
+    if (g->margin > 0) {
+        double d[2] = { 4, 3 };
+        cairo_set_dash(cr, d, 2, 0);
+        cairo_set_line_width(cr, 0.8);
+        cairo_rectangle(cr, px_u(l, g->lo[0]), px_v(l, g->hi[1]),
+                        px_u(l, g->hi[0]) - px_u(l, g->lo[0]), px_v(l, g->lo[1]) - px_v(l, g->hi[1]));
+        cairo_stroke(cr);
+        cairo_set_dash(cr, NULL, 0, 0);
+    }
+    font(cr, 12, 0);
+    cairo_set_line_width(cr, 1);
+    for (int k = 0; k < 2; k++) {
+        double L = k ? l->Lv : l->Lu, len = k ? l->mh : l->mw;
+        double step = nice_step(L, len > 300 ? 6 : 3);
+        for (double x = 0; x <= L * (1 + 1e-9); x += step) {
+            char b[32];
+            fmt_tick(b, sizeof b, x, step);
+            if (!k) {
+                double p = px_u(l, x);
+                cairo_move_to(cr, p, MT + l->mh);
+                cairo_line_to(cr, p, MT + l->mh + 5);
+                cairo_stroke(cr);
+                text_at(cr, b, p, MT + l->mh + 19, 0.5, 12, 0);
+            } else {
+                double p = px_v(l, x);
+                cairo_move_to(cr, ML, p);
+                cairo_line_to(cr, ML - 5, p);
+                cairo_stroke(cr);
+                text_at(cr, b, ML - 8, p + 4, 1, 12, 0);
+            }
+        }
+    }
+    char lab[16];
+    font(cr, 13, 0);
+    snprintf(lab, sizeof lab, "%c [m]", axis[g->u]);
+    text_at(cr, lab, ML + l->mw / 2, MT + l->mh + 42, 0.5, 13, 0);
+    snprintf(lab, sizeof lab, "%c [m]", axis[g->v]);
+    cairo_save(cr);
+    cairo_translate(cr, 22, MT + l->mh / 2);
+    cairo_rotate(cr, -PI / 2);
+    text_at(cr, lab, 0, 0, 0.5, 13, 0);
+    cairo_restore(cr);
+}
+
+static double luminance(rgb c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
+
+/* The grid points: a dot, or a ring where filled[k] is 0 (filled NULL: all
+ * dots), black on a light colour under the point and white on a dark one
+ * (under[k]), so that dot and ring read the same over the whole map. */
+static void draw_points(cairo_t *cr, const layout *l, const polmc_scene *s, const polmc_grid *g,
+                        const int *filled, const rgb *under)
+{
+    int n = g->nx * g->ny;
+    double r = n > 1000 ? 1.3 : n > 200 ? 2 : 2.8;
+    cairo_set_line_width(cr, r > 2 ? 1.1 : 0.8);
+    for (int k = 0; k < n; k++) {
+        const double *p = s->det[g->first + k].pos;
+        double ink = luminance(under[k]) < 0.35 ? 1 : 0;
+        cairo_set_source_rgb(cr, ink, ink, ink);
+        cairo_new_sub_path(cr);
+        if (!filled || filled[k]) {
+            cairo_arc(cr, px_u(l, p[g->u]), px_v(l, p[g->v]), r, 0, 2 * PI);
+            cairo_fill(cr);
+        } else {
+            cairo_arc(cr, px_u(l, p[g->u]), px_v(l, p[g->v]), r + 0.6, 0, 2 * PI);
+            cairo_stroke(cr);
+        }
+    }
+}
+
+/* The colour bar over [lo, hi] with ticks every step (and, for E, the isolux
+ * levels across it); label along its right side. */
+static void draw_bar(cairo_t *cr, const layout *l, cmap m, double lo, double hi, double step,
+                     const char *label, int lines)
+{
+    const double bw = 22;
+    cairo_pattern_t *p = cairo_pattern_create_linear(0, l->by + l->bh, 0, l->by);
+    for (int k = 0; k < cmap_nstops(m); k++) {
+        rgb c = cmap_stop(m, k);
+        cairo_pattern_add_color_stop_rgb(p, cmap_pos(m, k), c.r, c.g, c.b);
+    }
+    cairo_rectangle(cr, l->bx, l->by, bw, l->bh);
+    cairo_set_source(cr, p);
+    cairo_fill(cr);
+    cairo_pattern_destroy(p);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_line_width(cr, 1);
+    cairo_rectangle(cr, l->bx, l->by, bw, l->bh);
+    cairo_stroke(cr);
+    font(cr, 12, 0);
+    /* by an integer count of steps: a sum of steps could stall on a value
+     * whose ulp is larger than the step */
+    double k0 = ceil(lo / step - 1e-9), k1 = floor(hi / step + 1e-9);
+    for (int i = 0; i < 1000 && k0 + i <= k1; i++) {
+        double v = (k0 + i) * step;
+        double y = l->by + l->bh - (v - lo) / (hi - lo) * l->bh;
+        cairo_move_to(cr, lines ? l->bx : l->bx + bw - 5, y);
+        cairo_line_to(cr, l->bx + bw + 4, y);
+        cairo_stroke(cr);
+        char b[32];
+        fmt_tick(b, sizeof b, v, step);
+        text_at(cr, b, l->bx + bw + 8, y + 4, 0, 12, 0);
+    }
+    cairo_save(cr);
+    cairo_translate(cr, l->bx + bw + 100, l->by + l->bh / 2);
+    cairo_rotate(cr, -PI / 2);
+    text_at(cr, label, 0, 0, 0.5, 13, l->bh);
+    cairo_restore(cr);
+}
+
+static void draw_title(cairo_t *cr, const layout *l, const char *const lines[3])
+{
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    font(cr, 17, 1);
+    text_at(cr, lines[0], 14, 26, 0, 17, l->W - 28);
+    font(cr, 14, 0);
+    text_at(cr, lines[1], 14, 50, 0, 14, l->W - 28);
+    cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
+    font(cr, 12, 0);
+    text_at(cr, lines[2], 14, 72, 0, 12, l->W - 28);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+}
+
+/* ---- isolux lines: marching squares on the point lattice ------------------- */
+
+typedef struct { double x0, y0, x1, y1; } seg;
+typedef struct {
+    seg *s;
+    int n, cap;
+} segs;
+
+static int seg_add(segs *v, double x0, double y0, double x1, double y1)
+{
+    if (v->n == v->cap) {
+        int cap = v->cap ? 2 * v->cap : 64;
+        seg *s = realloc(v->s, (size_t)cap * sizeof *s);
+        if (!s) return -1;
+        v->s = s, v->cap = cap;
+    }
+    v->s[v->n++] = (seg){ x0, y0, x1, y1 };
+    return 0;
+}
+
+/* The level's segments in lattice coordinates (i, j), z[j·nx + i] at the
+ * point (i, j): inside each cell of four points the crossings of its edges
+ * (linear along an edge, so the lines are those of the bilinear surface at
+ * the edges); a saddle is resolved by the cell's mean. */
+static int contour(const double *z, int nx, int ny, double level, segs *out)
+{
+    for (int j = 0; j + 1 < ny; j++)
+        for (int i = 0; i + 1 < nx; i++) {
+            double c[4] = { z[j * nx + i], z[j * nx + i + 1], z[(j + 1) * nx + i + 1],
+                            z[(j + 1) * nx + i] };   /* 00, 10, 11, 01: counter-clockwise */
+            static const double cx[4] = { 0, 1, 1, 0 }, cy[4] = { 0, 0, 1, 1 };
+            double ex[4], ey[4];
+            int cross[4], nc = 0;
+            for (int e = 0; e < 4; e++) {   /* edge e joins corners e and e+1 */
+                int a = e, b = (e + 1) % 4;
+                cross[e] = (c[a] >= level) != (c[b] >= level);
+                if (!cross[e]) continue;
+                double t = (level - c[a]) / (c[b] - c[a]);
+                ex[e] = i + cx[a] + t * (cx[b] - cx[a]);
+                ey[e] = j + cy[a] + t * (cy[b] - cy[a]);
+                nc++;
+            }
+            if (nc == 2) {
+                int p[2], k = 0;
+                for (int e = 0; e < 4; e++)
+                    if (cross[e]) p[k++] = e;
+                if (seg_add(out, ex[p[0]], ey[p[0]], ex[p[1]], ey[p[1]])) return -1;
+            } else if (nc == 4) {
+                /* corners 00 and 11 on one side, 10 and 01 on the other: the
+                 * mean decides which pair the region through the middle joins */
+                int joined = ((c[0] + c[1] + c[2] + c[3]) / 4 >= level) == (c[0] >= level);
+                int r = joined ? seg_add(out, ex[0], ey[0], ex[1], ey[1]) ||
+                                     seg_add(out, ex[2], ey[2], ex[3], ey[3])
+                               : seg_add(out, ex[3], ey[3], ex[0], ey[0]) ||
+                                     seg_add(out, ex[1], ey[1], ex[2], ey[2]);
+                if (r) return -1;
+            }
+        }
+    return 0;
+}
+
+/* ---- the pictures ----------------------------------------------------------- */
+
+typedef struct {
+    unsigned char *data;
+    size_t len, cap;
+    int failed;
+} membuf;
+
+static cairo_status_t png_sink(void *closure, const unsigned char *data, unsigned int len)
+{
+    membuf *m = closure;
+    if (m->len + len > m->cap) {
+        size_t cap = m->cap ? m->cap : 65536;
+        while (cap < m->len + len) cap *= 2;
+        unsigned char *d = realloc(m->data, cap);
+        if (!d) {
+            m->failed = 1;
+            return CAIRO_STATUS_WRITE_ERROR;
+        }
+        m->data = d, m->cap = cap;
+    }
+    memcpy(m->data + m->len, data, len);
+    m->len += len;
+    return CAIRO_STATUS_SUCCESS;
+}
+
+static int write_png(cairo_surface_t *sf, const char *path, char *err, size_t errlen)
+{
+    membuf m = { NULL, 0, 0, 0 };
+    cairo_status_t st = cairo_surface_write_to_png_stream(sf, png_sink, &m);
+    int rc;
+    if (st != CAIRO_STATUS_SUCCESS) {
+        snprintf(err, errlen, "%s: cannot draw: %s", path, cairo_status_to_string(st));
+        rc = -1;
+    } else {
+        rc = polmc_write_bytes_atomic(path, m.data, m.len, err, errlen);
+    }
+    free(m.data);
+    return rc;
+}
+
+/* The unit of E as the table says it. */
+static const char *e_unit(const polmc_scene *s) { return s->source.flux == 1 ? "lx/lm" : "lx"; }
+
+static void e_bar_label(char *b, size_t n, const polmc_scene *s)
+{
+    if (s->source.flux == 1)
+        snprintf(b, n, "E polarized [lx per lm of source flux: source.flux = 1]");
+    else
+        snprintf(b, n, "E polarized [lx]");
+}
+
+static void geometry_line(char *b, size_t n, const polmc_grid *g, const polmc_results *r,
+                          const char *what)
+{
+    static const char axis[] = "xyz";
+    char where[64];
+    if (g->face >= 0)
+        snprintf(where, sizeof where, "on the %s", polmc_face_names[g->face]);
+    else
+        snprintf(where, sizeof where, "on the plane %c = %.4g m", axis[g->axis], g->offset);
+    snprintf(b, n, "%d × %d points at the centres of %.3g × %.3g m cells %s; %s; %llu histories",
+             g->nx, g->ny, (g->hi[0] - g->lo[0]) / g->nx, (g->hi[1] - g->lo[1]) / g->ny, where,
+             what, (unsigned long long)r->photons);
+}
+
+static int draw_e(const char *path, const char *label, const polmc_scene *s,
+                  const polmc_results *r, int gi, char *err, size_t errlen)
+{
+    const polmc_grid *g = &s->grid[gi];
+    layout l = make_layout(s, g);
+    int nx = g->nx, ny = g->ny, n = nx * ny, rc = 0;
+    double *z = malloc((size_t)n * sizeof *z);
+    segs lines = { NULL, 0, 0 };
+    if (!z) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < n; k++) {
+        z[k] = r->det[g->first + k].E_pol.mean;
+        lo = fmin(lo, z[k]);
+        hi = fmax(hi, z[k]);
+    }
+    int flat = !(hi > lo);
+    if (flat) {   /* one value: a bar around it */
+        double d = hi != 0 ? 0.01 * fabs(hi) : 1;
+        lo -= d, hi += d;
+    }
+    double step = nice_step(hi - lo, 7);
+    cairo_surface_t *sf;
+    cairo_t *cr = new_canvas(&l, &sf);
+    /* the grid's rectangle in colour, bilinear between the points and
+     * constant out to the rectangle's edge */
+    int x0 = (int)floor(px_u(&l, g->lo[0])), x1 = (int)ceil(px_u(&l, g->hi[0]));
+    int y0 = (int)floor(px_v(&l, g->hi[1])), y1 = (int)ceil(px_v(&l, g->lo[1]));
+    int iw = x1 - x0 > 0 ? x1 - x0 : 1, ih = y1 - y0 > 0 ? y1 - y0 : 1;
+    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, iw, ih);
+    cairo_surface_flush(img);
+    unsigned char *px = cairo_image_surface_get_data(img);
+    int stride = cairo_image_surface_get_stride(img);
+    double cu = (g->hi[0] - g->lo[0]) / nx, cv = (g->hi[1] - g->lo[1]) / ny;
+    for (int y = 0; px && y < ih; y++)
+        for (int x = 0; x < iw; x++) {
+            double u = (x0 + x + 0.5 - ML) / l.mw * l.Lu, v = (MT + l.mh - (y0 + y + 0.5)) / l.mh * l.Lv;
+            double fi = fmin(fmax((u - g->lo[0]) / cu - 0.5, 0), nx - 1);
+            double fj = fmin(fmax((v - g->lo[1]) / cv - 0.5, 0), ny - 1);
+            int i = (int)fmin(floor(fi), nx - 2 < 0 ? 0 : nx - 2);
+            int j = (int)fmin(floor(fj), ny - 2 < 0 ? 0 : ny - 2);
+            double a = fi - i, b = fj - j;
+            int i1 = nx > 1 ? i + 1 : i, j1 = ny > 1 ? j + 1 : j;
+            double val = (1 - a) * (1 - b) * z[j * nx + i] + a * (1 - b) * z[j * nx + i1] +
+                         (1 - a) * b * z[j1 * nx + i] + a * b * z[j1 * nx + i1];
+            rgb c = cmap_at(MAP_VIRIDIS, (val - lo) / (hi - lo));
+            uint32_t *p = (uint32_t *)(void *)(px + (size_t)y * (size_t)stride) + x;
+            *p = (uint32_t)lround(c.r * 255) << 16 | (uint32_t)lround(c.g * 255) << 8 |
+                 (uint32_t)lround(c.b * 255);
+        }
+    cairo_surface_mark_dirty(img);
+    cairo_save(cr);
+    cairo_rectangle(cr, px_u(&l, g->lo[0]), px_v(&l, g->hi[1]),
+                    px_u(&l, g->hi[0]) - px_u(&l, g->lo[0]), px_v(&l, g->lo[1]) - px_v(&l, g->hi[1]));
+    cairo_clip(cr);
+    cairo_set_source_surface(cr, img, x0, y0);
+    cairo_paint(cr);
+    cairo_restore(cr);
+    cairo_surface_destroy(img);
+
+    /* isolux lines at the colour bar's ticks, each labelled once where it is
+     * farthest from the labels placed before */
+    double placed[64][2];
+    int nplaced = 0;
+    double k0 = ceil(lo / step - 1e-9), k1 = floor(hi / step + 1e-9);
+    for (int i = 0; !flat && i < 1000 && k0 + i <= k1; i++) {
+        double level = (k0 + i) * step;
+        if (level <= lo || level >= hi) continue;
+        lines.n = 0;
+        if (contour(z, nx, ny, level, &lines)) {
+            snprintf(err, errlen, "%s: out of memory", path);
+            rc = -1;
+            break;
+        }
+        if (lines.n == 0) continue;
+        /* an isoline lies on the colour of its own level: white on the dark
+         * part of the map, black on the light part */
+        rgb bg = cmap_at(MAP_VIRIDIS, (level - lo) / (hi - lo));
+        double ink = luminance(bg) < 0.3 ? 1 : 0;
+        cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+        cairo_set_source_rgb(cr, ink, ink, ink);
+        cairo_set_line_width(cr, 1.2);
+        for (int k = 0; k < lines.n; k++) {
+            const seg *q = &lines.s[k];
+            cairo_move_to(cr, px_u(&l, g->lo[0] + (q->x0 + 0.5) * cu),
+                          px_v(&l, g->lo[1] + (q->y0 + 0.5) * cv));
+            cairo_line_to(cr, px_u(&l, g->lo[0] + (q->x1 + 0.5) * cu),
+                          px_v(&l, g->lo[1] + (q->y1 + 0.5) * cv));
+        }
+        cairo_stroke(cr);
+        double best = -1, bx = 0, by = 0;
+        for (int k = 0; k < lines.n; k++) {
+            const seg *q = &lines.s[k];
+            double mx = px_u(&l, g->lo[0] + ((q->x0 + q->x1) / 2 + 0.5) * cu);
+            double my = px_v(&l, g->lo[1] + ((q->y0 + q->y1) / 2 + 0.5) * cv);
+            if (mx < ML + 24 || mx > ML + l.mw - 24 || my < MT + 12 || my > MT + l.mh - 12)
+                continue;
+            double dmin = 1e9;
+            for (int p = 0; p < nplaced; p++)
+                dmin = fmin(dmin, hypot((mx - placed[p][0]) / 2, my - placed[p][1]));
+            if (dmin > best) best = dmin, bx = mx, by = my;
+        }
+        if (best < 22 || nplaced == 64) continue;   /* no room for a label that reads */
+        placed[nplaced][0] = bx, placed[nplaced][1] = by, nplaced++;
+        char b[32];
+        fmt_tick(b, sizeof b, level, step);
+        font(cr, 11, 0);
+        cairo_text_extents_t ex;
+        cairo_text_extents(cr, b, &ex);
+        cairo_set_source_rgba(cr, 1, 1, 1, 0.8);
+        cairo_rectangle(cr, bx - ex.x_advance / 2 - 3, by - 8, ex.x_advance + 6, 15);
+        cairo_fill(cr);
+        cairo_set_source_rgb(cr, 0, 0, 0);
+        text_at(cr, b, bx, by + 4, 0.5, 11, 0);
+    }
+    free(lines.s);
+    rgb *under = malloc((size_t)n * sizeof *under);
+    for (int k = 0; under && k < n; k++) under[k] = cmap_at(MAP_VIRIDIS, (z[k] - lo) / (hi - lo));
+    if (under) draw_points(cr, &l, s, g, NULL, under);
+    free(under);
+    free(z);
+    draw_frame(cr, &l, g);
+    char bar[96];
+    e_bar_label(bar, sizeof bar, s);
+    draw_bar(cr, &l, MAP_VIRIDIS, lo, hi, step, bar, 1);
+    polmc_grid_summary m;
+    polmc_grid_summarize(s, r, gi, &m);
+    char t[3][320], a[3][80];
+    snprintf(t[0], sizeof t[0], "%s: grid %s, illuminance E (polarized)", label, g->name);
+    fmt_pm(a[0], sizeof a[0], m.pol.avg, 1);
+    fmt_pm(a[1], sizeof a[1], m.pol.u0, 1);
+    fmt_pm(a[2], sizeof a[2], m.pol.u1, 1);
+    snprintf(t[1], sizeof t[1],
+             "E_{avg} = %s %s     U_{0} = E_{min}/E_{avg} = %s     U_{1} = E_{min}/E_{max} = %s",
+             a[0], e_unit(s), a[1], a[2]);
+    geometry_line(t[2], sizeof t[2], g, r, "isolux lines at the bar's ticks");
+    const char *tl[3] = { t[0], t[1], t[2] };
+    draw_title(cr, &l, tl);
+    cairo_destroy(cr);
+    if (rc == 0) rc = write_png(sf, path, err, errlen);
+    cairo_surface_destroy(sf);
+    return rc;
+}
+
+static int draw_delta(const char *path, const char *label, const polmc_scene *s,
+                      const polmc_results *r, int gi, char *err, size_t errlen)
+{
+    const polmc_grid *g = &s->grid[gi];
+    layout l = make_layout(s, g);
+    int n = g->nx * g->ny;
+    int *sig = malloc((size_t)n * sizeof *sig);
+    double *se = malloc((size_t)n * sizeof *se);
+    rgb *under = malloc((size_t)n * sizeof *under);
+    if (!sig || !se || !under) {
+        free(sig), free(se), free(under);
+        snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    double amax = 0;
+    int nse = 0;
+    for (int k = 0; k < n; k++) {
+        const polmc_det_result *o = &r->det[g->first + k];
+        if (o->E_sca.mean == 0) continue;
+        amax = fmax(amax, fabs(o->rel_diff.mean) * 100);
+        se[nse++] = o->rel_diff.se * 100;
+    }
+    if (!(amax > 0)) amax = 1e-6;
+    double step = nice_step(2 * amax, 6);
+    amax = ceil(amax / step - 1e-9) * step;   /* the bar ends on ticks */
+    cairo_surface_t *sf;
+    cairo_t *cr = new_canvas(&l, &sf);
+    /* one cell per point, not interpolated: Δ is as noisy as it is */
+    double cu = (g->hi[0] - g->lo[0]) / g->nx, cv = (g->hi[1] - g->lo[1]) / g->ny;
+    for (int j = 0; j < g->ny; j++)
+        for (int i = 0; i < g->nx; i++) {
+            int k = j * g->nx + i;
+            const polmc_det_result *o = &r->det[g->first + k];
+            rgb c = { 0.6, 0.6, 0.6 };   /* undefined: E scalar = 0 */
+            if (o->E_sca.mean != 0) c = cmap_at(MAP_DIVERGING, 0.5 + o->rel_diff.mean * 100 / (2 * amax));
+            sig[k] = o->E_sca.mean != 0 && fabs(o->rel_diff.mean) >= 2 * o->rel_diff.se;
+            under[k] = c;
+            double u0 = px_u(&l, g->lo[0] + i * cu), u1 = px_u(&l, g->lo[0] + (i + 1) * cu);
+            double v0 = px_v(&l, g->lo[1] + (j + 1) * cv), v1 = px_v(&l, g->lo[1] + j * cv);
+            cairo_rectangle(cr, floor(u0), floor(v0), ceil(u1) - floor(u0), ceil(v1) - floor(v0));
+            cairo_set_source_rgb(cr, c.r, c.g, c.b);
+            cairo_fill(cr);
+        }
+    draw_points(cr, &l, s, g, sig, under);
+    draw_frame(cr, &l, g);
+    draw_bar(cr, &l, MAP_DIVERGING, -amax, amax, step, "Δ = E_{pol}/E_{sca} − 1 [%]", 0);
+    polmc_grid_summary m;
+    polmc_grid_summarize(s, r, gi, &m);
+    /* the median SE, to read the map's noise by */
+    for (int a = 1; a < nse; a++)
+        for (int b = a; b > 0 && se[b - 1] > se[b]; b--) {
+            double x = se[b];
+            se[b] = se[b - 1], se[b - 1] = x;
+        }
+    double med = nse ? se[nse / 2] : NAN;
+    char t[3][320], a[80], b[40];
+    if (med > 0 && isfinite(med))
+        snprintf(b, sizeof b, "%.*f", (int)fmax(0, fmin(12, 1 - floor(log10(med)))), med);
+    else
+        snprintf(b, sizeof b, "n/a");
+    snprintf(t[0], sizeof t[0], "%s: grid %s, polarization's effect Δ = E_{pol}/E_{sca} − 1",
+             label, g->name);
+    fmt_pm(a, sizeof a, m.delta, 100);
+    snprintf(t[1], sizeof t[1], "Δ of E_{avg} = %s %%     median SE of a point's Δ: %s %%     "
+                                "dots: |Δ| ≥ 2 SE, rings: less", a, b);
+    geometry_line(t[2], sizeof t[2], g, r,
+                  nse < n ? "grey: Δ undefined (E scalar = 0)" : "one cell per point");
+    const char *tl[3] = { t[0], t[1], t[2] };
+    draw_title(cr, &l, tl);
+    cairo_destroy(cr);
+    int rc = write_png(sf, path, err, errlen);
+    cairo_surface_destroy(sf);
+    free(sig);
+    free(se);
+    free(under);
+    return rc;
+}
+
+/* ---- the matrices ----------------------------------------------------------- */
+
+enum { MAT_E, MAT_DELTA, MAT_SE };
+
+static char *matrix_csv(const polmc_scene *s, const polmc_results *r, const polmc_grid *g,
+                        int what)
+{
+    static const char axis[] = "xyz";
+    static const char *const title[] = { "E polarized", "delta = E_pol/E_sca - 1 (a fraction, "
+                                         "nan where E_sca = 0)", "the standard error of E polarized" };
+    size_t cap = 4096 + (size_t)g->nx * g->ny * 24 + (size_t)(g->nx + g->ny) * 24, len = 0;
+    char *b = malloc(cap);
+    if (!b) return NULL;
+    double cu = (g->hi[0] - g->lo[0]) / g->nx, cv = (g->hi[1] - g->lo[1]) / g->ny;
+    len += (size_t)snprintf(b + len, cap - len,
+                            "# polmc %s (commit %s); grid %s: %s; E in lx (source.flux %.6g, in lm)"
+                            "; %llu histories\n"
+                            "# %d rows j = 0..%d (the first row j = 0: the smallest %c), %d columns "
+                            "i = 0..%d; point (i, j) is detector %s[i,j]\n# %c of the columns:",
+                            POLMC_VERSION, POLMC_COMMIT, g->name, title[what], s->source.flux,
+                            (unsigned long long)r->photons, g->ny, g->ny - 1, axis[g->v], g->nx,
+                            g->nx - 1, g->name, axis[g->u]);
+    for (int i = 0; i < g->nx; i++)
+        len += (size_t)snprintf(b + len, cap - len, " %.9g", g->lo[0] + (i + 0.5) * cu);
+    len += (size_t)snprintf(b + len, cap - len, "\n# %c of the rows:", axis[g->v]);
+    for (int j = 0; j < g->ny; j++)
+        len += (size_t)snprintf(b + len, cap - len, " %.9g", g->lo[1] + (j + 0.5) * cv);
+    len += (size_t)snprintf(b + len, cap - len, "\n");
+    for (int j = 0; j < g->ny; j++)
+        for (int i = 0; i < g->nx; i++) {
+            const polmc_det_result *o = &r->det[g->first + j * g->nx + i];
+            double v = what == MAT_E ? o->E_pol.mean : what == MAT_SE ? o->E_pol.se
+                       : o->E_sca.mean != 0 ? o->rel_diff.mean : NAN;
+            const char *sep = i + 1 < g->nx ? "," : "\n";
+            if (isfinite(v)) len += (size_t)snprintf(b + len, cap - len, "%.10g%s", v, sep);
+            else len += (size_t)snprintf(b + len, cap - len, "nan%s", sep);
+        }
+    return b;
+}
+
+/* ---- files ------------------------------------------------------------------ */
+
+static const char *const suffix[5] = { "_E.png", "_delta.png", ".csv", "_delta.csv", "_se.csv" };
+
+static char *file_path(const char *dir, const char *name, const char *sfx)
+{
+    size_t n = strlen(dir) + strlen(name) + strlen(sfx) + 2;
+    char *p = malloc(n);
+    if (p) snprintf(p, n, "%s/%s%s", dir, name, sfx);
+    return p;
+}
+
+/* mkdir -p */
+static int make_dirs(const char *dir, char *err, size_t errlen)
+{
+    char *p = strdup(dir);
+    if (!p) {
+        snprintf(err, errlen, "--plot %s: out of memory", dir);
+        return -1;
+    }
+    for (char *c = p + 1;; c++) {
+        if (*c != '/' && *c != '\0') continue;
+        char keep = *c;
+        *c = '\0';
+        struct stat st;
+        if (stat(p, &st) != 0 && mkdir(p, 0777) != 0 && errno != EEXIST) {
+            snprintf(err, errlen, "--plot %s: cannot create %s: %s", dir, p, strerror(errno));
+            free(p);
+            return -1;
+        }
+        *c = keep;
+        if (!keep) break;
+    }
+    free(p);
+    return 0;
+}
+
+int polmc_plot_prepare(const char *dir, const polmc_scene *s, char *err, size_t errlen)
+{
+    struct stat st;
+    if (s->ngrid == 0) {
+        snprintf(err, errlen, "--plot %s: the scene has no grids (see \"grids\" in README)", dir);
+        return -1;
+    }
+    if (!dir[0]) {
+        snprintf(err, errlen, "--plot: the directory name is empty");
+        return -1;
+    }
+    if (stat(dir, &st) == 0 && !S_ISDIR(st.st_mode)) {
+        snprintf(err, errlen, "--plot %s: not a directory", dir);
+        return -1;
+    }
+    if (make_dirs(dir, err, errlen)) return -1;
+    for (int g = 0; g < s->ngrid; g++)
+        for (int k = 0; k < 5; k++) {
+            char *p = file_path(dir, s->grid[g].name, suffix[k]);
+            int bad = !p || polmc_check_output_path(p, err, errlen) != 0;
+            if (!p) snprintf(err, errlen, "--plot %s: out of memory", dir);
+            free(p);
+            if (bad) return -1;
+        }
+    return 0;
+}
+
+int polmc_plot_write(const char *dir, const char *label, const polmc_scene *s,
+                     const polmc_results *r, char *err, size_t errlen)
+{
+    for (int g = 0; g < s->ngrid; g++) {
+        for (int k = 0; k < 5; k++) {
+            char *p = file_path(dir, s->grid[g].name, suffix[k]);
+            int rc;
+            if (!p) {
+                snprintf(err, errlen, "--plot %s: out of memory", dir);
+                return -1;
+            }
+            if (k == 0) rc = draw_e(p, label, s, r, g, err, errlen);
+            else if (k == 1) rc = draw_delta(p, label, s, r, g, err, errlen);
+            else {
+                char *text = matrix_csv(s, r, &s->grid[g], k == 2 ? MAT_E : k == 3 ? MAT_DELTA : MAT_SE);
+                rc = text ? polmc_write_file_atomic(p, text, err, errlen) : -1;
+                if (!text) snprintf(err, errlen, "%s: out of memory", p);
+                free(text);
+            }
+            free(p);
+            if (rc) return -1;
+        }
+    }
+    /* cairo's and fontconfig's caches, released so that a leak check sees
+     * only ours (fontconfig starts again if it is needed again) */
+    cairo_debug_reset_static_data();
+    FcFini();
+    return 0;
+}

@@ -1,0 +1,92 @@
+/* Grid summaries; see grid.h and METHOD §8.2. */
+#include <math.h>
+#include "stats/batch.h"
+#include "stats/grid.h"
+
+typedef struct {
+    int first, npts, chan;    /* the grid's detectors, POLMC_D_TOT_POL or _SCA */
+    int min_at, max_at;
+} stat_ctx;
+
+static double grid_sum(const double *sum, const stat_ctx *c, int chan)
+{
+    double a = 0;
+    for (int k = 0; k < c->npts; k++) a += sum[polmc_chan_det(c->first + k, chan)];
+    return a;
+}
+
+static double avg_stat(const double *sum, double n, void *ctx)
+{
+    const stat_ctx *c = ctx;
+    return grid_sum(sum, c, c->chan) / (n * c->npts);
+}
+
+static double u0_stat(const double *sum, double n, void *ctx)
+{
+    (void)n;
+    const stat_ctx *c = ctx;
+    return sum[polmc_chan_det(c->min_at, c->chan)] * c->npts / grid_sum(sum, c, c->chan);
+}
+
+static double u1_stat(const double *sum, double n, void *ctx)
+{
+    (void)n;
+    const stat_ctx *c = ctx;
+    return sum[polmc_chan_det(c->min_at, c->chan)] / sum[polmc_chan_det(c->max_at, c->chan)];
+}
+
+static double delta_stat(const double *sum, double n, void *ctx)
+{
+    (void)n;
+    const stat_ctx *c = ctx;
+    return grid_sum(sum, c, POLMC_D_TOT_POL) / grid_sum(sum, c, POLMC_D_TOT_SCA) - 1;
+}
+
+/* θ's batch-means SE; NaN without batches.  After polmc_batches_finish the
+ * batches' `last` sums are the run's totals (batch.c), so no tally is needed. */
+static double batch_se(const polmc_results *r, polmc_batch_stat f, stat_ctx *c)
+{
+    const polmc_batches *b = r->batches;
+    if (!b || b->last_histories == 0) return NAN;
+    return polmc_batches_estimate(b, b->last, b->last_histories, f, c).se;
+}
+
+static void stats(const polmc_results *r, const polmc_grid *gr, int pol, polmc_grid_stats *o)
+{
+    stat_ctx c = { gr->first, gr->nx * gr->ny, pol ? POLMC_D_TOT_POL : POLMC_D_TOT_SCA, 0, 0 };
+    double acc = 0;
+    c.min_at = c.max_at = c.first;
+    for (int d = c.first; d < c.first + c.npts; d++) {
+        double E = pol ? r->det[d].E_pol.mean : r->det[d].E_sca.mean;
+        double Emin = pol ? r->det[c.min_at].E_pol.mean : r->det[c.min_at].E_sca.mean;
+        double Emax = pol ? r->det[c.max_at].E_pol.mean : r->det[c.max_at].E_sca.mean;
+        acc += E;
+        if (E < Emin) c.min_at = d;
+        if (E > Emax) c.max_at = d;
+    }
+    o->min_at = c.min_at;
+    o->max_at = c.max_at;
+    o->min = pol ? r->det[c.min_at].E_pol : r->det[c.min_at].E_sca;
+    o->max = pol ? r->det[c.max_at].E_pol : r->det[c.max_at].E_sca;
+    o->avg.mean = acc / c.npts;
+    o->avg.se = batch_se(r, avg_stat, &c);
+    o->u0.mean = o->avg.mean != 0 ? o->min.mean / o->avg.mean : NAN;
+    o->u0.se = o->avg.mean != 0 ? batch_se(r, u0_stat, &c) : NAN;
+    o->u1.mean = o->max.mean != 0 ? o->min.mean / o->max.mean : NAN;
+    o->u1.se = o->max.mean != 0 ? batch_se(r, u1_stat, &c) : NAN;
+}
+
+void polmc_grid_summarize(const polmc_scene *s, const polmc_results *r, int g,
+                          polmc_grid_summary *out)
+{
+    const polmc_grid *gr = &s->grid[g];
+    stats(r, gr, 1, &out->pol);
+    stats(r, gr, 0, &out->sca);
+    stat_ctx c = { gr->first, gr->nx * gr->ny, POLMC_D_TOT_POL, 0, 0 };
+    if (out->sca.avg.mean != 0) {
+        out->delta.mean = out->pol.avg.mean / out->sca.avg.mean - 1;
+        out->delta.se = batch_se(r, delta_stat, &c);
+    } else {
+        out->delta.mean = out->delta.se = NAN;
+    }
+}
