@@ -26,13 +26,13 @@ double polmc_near_kernel(const polmc_detector *d, int f, const double p[3], doub
     return polmc_geometry_kernel(d, f, p);
 }
 
-/* 32-point Gauss–Legendre on [-1, 1] (nodes x_i, weights w_i), built once by
- * Newton's iteration on P_32. */
+/* 32-point Gauss–Legendre on [-1, 1] (nodes x_i, weights w_i) by Newton's
+ * iteration on P_32.  Built by each caller into its own arrays (a few
+ * microseconds, once per face and detector at setup): a table shared
+ * between threads would need a lock, and two runs may set up at once. */
 #define GN 32
-static double gx[GN], gw[GN];
-static void gauss_init(void)
+static void gauss_init(double gx[GN], double gw[GN])
 {
-    if (gw[0] != 0) return;
     for (int i = 0; i < GN; i++) {
         double x = cos(PI * (i + 0.75) / (GN + 0.5)), dp = 1;
         for (int it = 0; it < 100; it++) {
@@ -109,7 +109,8 @@ polmc_near_region polmc_near_region_of(const polmc_scene *s, const polmc_detecto
     v3_face_normal(f, N);
     out.h = fabs(d->pos[k] - plane);
     if (!(eps > out.h) || out.h == 0) return out;   /* empty, or the detector's own plane: G = 0 */
-    gauss_init();
+    double gx[GN], gw[GN];
+    gauss_init(gx, gw);
     region_geo g;
     g.h = out.h;
     g.rho_eps = sqrt(eps * eps - out.h * out.h);
