@@ -35,6 +35,7 @@ find_package(OpenCL REQUIRED)
 # include/polmc/polmc.h is exported).  host/ is grouped by concept; see
 # docs/ARCHITECTURE.md.
 set(POLMC_LIB_SOURCES
+  host/api/polmc.c
   host/util/clock.c
   host/util/files.c
   host/scene/scene.c
@@ -127,7 +128,8 @@ endif()
 # ---- the command line: a client of libpolmc ------------------------------------
 add_executable(polmc host/cli/main.c host/cli/cmd_check.c host/cli/cmd_analog.c)
 target_link_libraries(polmc PRIVATE libpolmc)
-target_compile_definitions(polmc PRIVATE CL_TARGET_OPENCL_VERSION=120)
+
+include(cmake/install.cmake)
 
 
 # ---- tests ---------------------------------------------------------------------

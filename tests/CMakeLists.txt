@@ -33,6 +33,8 @@ include(robustness_tests.cmake)
 include(validation_tests.cmake)
 # Validation: do the reported standard errors cover the truth as often as they should
 include(coverage_tests.cmake)
+# The public API, installed and used by a program of its own
+include(api_tests.cmake)
 # Scale-out: checkpoints, several devices, MPI ranks (bitwise)
 include(scale_tests.cmake)
 # The repository explains itself: docs/METHOD.md exists with §1–§10, and no

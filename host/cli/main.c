@@ -1,6 +1,6 @@
-/* polmc: the command line.  It only wires the pieces together: scene
- * (scene_json), engines (engine_reference, engine_opencl), the batch loop
- * (runner) and the reports (report).
+/* polmc: the command line, a client of libpolmc's public API
+ * (include/polmc/polmc.h): argument parsing, the table, the files, the
+ * signals.  `check` and `analog` are in cmd_check.c and cmd_analog.c.
  *
  * Exit codes: 0 success; 1 the run or check failed (engine error, engines
  * disagree); 2 bad input (command line, scene, output path); 3 no usable
@@ -14,21 +14,13 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include "polmc/polmc.h"
 #include "cli/cmd_analog.h"
 #include "cli/cmd_check.h"
-#include "engines/opencl/engine_opencl.h"
-#include "scale/engine_setup.h"
-#include "physics/image_tail.h"
-#include "output/plot.h"
-#include "scale/mpi_run.h"
-#include "output/report.h"
-#include "scale/runner.h"
-#include "scene/scene_json.h"
-#include "util/files.h"
 
 enum { EXIT_RUN = 1, EXIT_INPUT = 2, EXIT_DEVICE = 3, EXIT_INTERRUPTED = 130 };
 
-#define MAX_PHOTONS POLMC_MAX_PHOTONS   /* 1e14: beyond that a run takes years */
+#define MAX_PHOTONS POLMC_MAX_PHOTONS
 
 static const char *usage =
     "usage: polmc run [SCENE.json] [options]   trace photons, print illuminance\n"
@@ -118,34 +110,52 @@ static void install_signal_handlers(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
-/* Limits (issue 6): enormous image orders or detector counts are allowed,
- * but the cost is said up front.  The image chains of METHOD §5 visit every
- * image of order 1..K of every detector at every collision (the reference
- * engine does so even when every face has a = 0 and they add nothing). */
-static void warn_cost(const polmc_scene *s, int reference)
-{
-    if (s->image_order == 0) return;
-    double K = s->image_order;
-    double images = (2 * K + 1) * (2 * K * K + 2 * K + 3) / 3 - 1;
-    double paths = images * s->ndet;
-    double builtin = 62.0 * 9;   /* 9 detectors, order 3 */
-    if (paths <= 50000) return;
-    int useless = !polmc_scene_has_specular(s);
-    if (useless && !reference) return;
-    fprintf(stderr,
-            "polmc: warning: estimator.image_order %d with %d detector%s: %.3g image paths at "
-            "every collision, ~%.0fx the work per history of the built-in scene; %s\n",
-            s->image_order, s->ndet, s->ndet == 1 ? "" : "s", paths, paths / builtin,
-            useless ? "every face has a = 0, so set estimator.image_order=0"
-                    : "expect a slow run");
-}
-
 static int fail(int code, const char *msg)
 {
     /* under mpirun, before the run: agreed with the other ranks, said once by rank 0 */
-    if (polmc_mpi_startup_pending()) return polmc_mpi_startup(code, msg, 0);
-    fprintf(stderr, "polmc: %s\n", msg);
+    int agreed = polmc_mpi_agree(code, msg);
+    if (agreed >= 0) return agreed;
+    if (msg[0]) fprintf(stderr, "polmc: %s\n", msg);
     return code;
+}
+
+static int fail_with(const polmc_error *e) { return fail(e->code, e->message); }
+
+/* Warnings and notes from the library: one line each on stderr. */
+static void print_line(void *ctx, const char *line)
+{
+    fprintf((FILE *)ctx, "%s\n", line);
+}
+
+/* The progress line, redrawn: elapsed time (against --time-limit), histories
+ * (against the count when one was asked for), the rate, the worst RSE
+ * (against --target-rse), the worst SE of Δ (with --target-delta-se) and the
+ * time left to whichever rule stops first. */
+static void print_progress(void *ctx, const polmc_progress *p)
+{
+    FILE *f = ctx;
+    if (p->final) {
+        fprintf(f, "\n");
+        return;
+    }
+    fprintf(f, "\r");
+    if (p->time_limit > 0) fprintf(f, "%.1f/%.4g s, ", p->seconds, p->time_limit);
+    else fprintf(f, "%.1f s, ", p->seconds);
+    if (p->photons)
+        fprintf(f, "%llu/%llu histories", (unsigned long long)p->histories,
+                (unsigned long long)p->photons);
+    else
+        fprintf(f, "%llu histories", (unsigned long long)p->histories);
+    fprintf(f, ", %.3g /s, worst RSE %.3g", p->rate, p->worst_rse);
+    if (p->target_rse > 0) fprintf(f, " (target %.3g)", p->target_rse);
+    if (p->target_delta_se > 0)
+        fprintf(f, ", worst SE(delta) %.3g (target %.3g)", p->worst_delta_se, p->target_delta_se);
+    if (p->checks_failing > 0)
+        fprintf(f, ", SE target met, waiting for the checks (%d detector%s fail)",
+                p->checks_failing, p->checks_failing == 1 ? "" : "s");
+    else if (isfinite(p->eta))
+        fprintf(f, ", ETA ~%.0f s", p->eta);
+    fprintf(f, "   ");
 }
 
 /* Parses an unsigned integer option value; 0 on success. */
@@ -190,7 +200,8 @@ typedef struct {
     int nsets;
     uint64_t photons, seed;
     double time_limit, target_rse, target_delta_se;
-    polmc_cl_options cl;
+    const char *device;
+    int generic;
     const char *precision;
     int quiet, components;
     const char *checkpoint, *resume;   /* host/scale/checkpoint.h */
@@ -230,12 +241,12 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
             if (parse_pos_double(o, v, &a->target_delta_se, err, n)) return -1;
         }
         else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
-        else if (!strcmp(o, "--device")) a->cl.device = v;
+        else if (!strcmp(o, "--device")) a->device = v;
         else if (!strcmp(o, "--precision")) a->precision = v;
         else if (!strcmp(o, "--checkpoint")) a->checkpoint = v;
         else if (!strcmp(o, "--resume")) a->resume = v;
         else if (!strcmp(o, "--checkpoint-every")) { if (parse_pos_double(o, v, &a->checkpoint_every, err, n)) return -1; }
-        else if (!strcmp(o, "--generic")) { a->cl.generic = 1; takes = 0; }
+        else if (!strcmp(o, "--generic")) { a->generic = 1; takes = 0; }
         else if (!strcmp(o, "--quiet")) { a->quiet = 1; takes = 0; }
         else if (!strcmp(o, "--components")) { a->components = 1; takes = 0; }
         else if (o[0] == '-' && o[1] == '-') { snprintf(err, n, "%s: unknown option (see polmc --help)", o); return -1; }
@@ -272,68 +283,56 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         snprintf(err, n, "--engine: '%s' is not one of reference, opencl", a->engine);
         return -1;
     }
-    if (a->precision) {
-        if (!strcmp(a->precision, "double")) a->cl.double_precision = 1;
-        else if (strcmp(a->precision, "float")) {
-            snprintf(err, n, "--precision: '%s' is not one of float, double", a->precision);
-            return -1;
-        }
+    if (a->precision && strcmp(a->precision, "double") && strcmp(a->precision, "float")) {
+        snprintf(err, n, "--precision: '%s' is not one of float, double", a->precision);
+        return -1;
     }
     return 0;
 }
 
-/* The scene tree: a file or the built-in one, with the --set edits applied. */
-static cJSON *load_scene_tree(const char *file, const char *const *sets, int nsets, char *err,
-                              size_t n)
+/* The scene: a file or the built-in one, with the --set edits applied. */
+static polmc_scene_doc *load_scene(const char *file, const char *const *sets, int nsets,
+                                   polmc_error *e)
 {
-    cJSON *root = file ? polmc_scene_read_file(file, err, n) : polmc_scene_builtin();
-    if (!root) return NULL;
-    polmc_scene_fill_defaults(root);   /* so that --set reaches a key left to its default */
+    polmc_scene_doc *doc = file ? polmc_scene_doc_read(file, e) : polmc_scene_doc_builtin(e);
+    if (!doc) return NULL;
     for (int i = 0; i < nsets; i++)
-        if (polmc_scene_set(root, sets[i], err, n) != 0) {
-            cJSON_Delete(root);
+        if (polmc_scene_doc_set(doc, sets[i], e) != 0) {
+            polmc_scene_doc_free(doc);
             return NULL;
         }
-    return root;
+    return doc;
 }
 
-static int write_outputs(const run_args *a, const polmc_scene *s, const polmc_results *r,
-                         const cJSON *tree)
+static int write_text(const char *path, char *text)
 {
-    char err[512];
-    if (a->json) {
-        cJSON *j = polmc_report_json(s, r, tree);
-        char *text = cJSON_Print(j);
-        int bad = !text || polmc_write_file_atomic(a->json, text, err, sizeof err) != 0;
-        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->json);
-        free(text);
-        cJSON_Delete(j);
-        if (bad) return fail(EXIT_INPUT, err);
+    polmc_error e;
+    if (!text) {
+        e.code = EXIT_INPUT;
+        snprintf(e.message, sizeof e.message, "%s: out of memory", path);
     }
-    if (a->csv) {
-        char *text = polmc_report_csv(s, r);
-        int bad = !text || polmc_write_file_atomic(a->csv, text, err, sizeof err) != 0;
-        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->csv);
-        free(text);
-        if (bad) return fail(EXIT_INPUT, err);
-    }
-    if (a->faces_csv) {
-        char *text = polmc_report_faces_csv(s, r);
-        int bad = !text || polmc_write_file_atomic(a->faces_csv, text, err, sizeof err) != 0;
-        if (!text) snprintf(err, sizeof err, "%s: out of memory", a->faces_csv);
-        free(text);
-        if (bad) return fail(EXIT_INPUT, err);
-    }
+    int bad = !text || polmc_write_text(path, text, &e) != 0;
+    polmc_free(text);
+    return bad ? fail_with(&e) : 0;
+}
+
+static int write_outputs(const run_args *a, const polmc_result *r)
+{
+    int rc;
+    if (a->json && (rc = write_text(a->json, polmc_result_json(r)))) return rc;
+    if (a->csv && (rc = write_text(a->csv, polmc_result_csv(r)))) return rc;
+    if (a->faces_csv && (rc = write_text(a->faces_csv, polmc_result_faces_csv(r)))) return rc;
     if (a->plot) {
-        char label[POLMC_NAME_MAX + 16] = "built-in scene";
+        char label[80] = "built-in scene";
         if (a->scene_file) {   /* the file's name without its folder and ".json" */
             const char *b = strrchr(a->scene_file, '/');
             b = b ? b + 1 : a->scene_file;
             size_t n = strlen(b);
             if (n > 5 && !strcmp(b + n - 5, ".json")) n -= 5;
-            snprintf(label, sizeof label, "%.*s", (int)(n < POLMC_NAME_MAX ? n : POLMC_NAME_MAX), b);
+            snprintf(label, sizeof label, "%.*s", (int)(n < 64 ? n : 64), b);
         }
-        if (polmc_plot_write(a->plot, label, s, r, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
+        polmc_error e;
+        if (polmc_result_plot(r, a->plot, label, &e) != 0) return fail_with(&e);
     }
     return 0;
 }
@@ -348,35 +347,26 @@ static int cmd_run(int argc, char **argv)
 {
     char err[1024];
     run_args a;
-    /* under mpirun every rank gets here; rank 0 alone speaks and writes (host/scale/mpi_run.h) */
-    polmc_mpi_begin(NULL, NULL);
-    int root = polmc_mpi_rank() == 0;
+    /* under mpirun every rank gets here; rank 0 alone speaks and writes */
+    int root = polmc_mpi_start() == 0;
     if (parse_run_args(argc, argv, &a, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
-    cJSON *tree = load_scene_tree(a.scene_file, a.sets, a.nsets, err, sizeof err);
-    if (!tree) return fail(EXIT_INPUT, err);
-    polmc_scene s;
-    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
-        cJSON_Delete(tree);
-        return fail(EXIT_INPUT, err);
-    }
-    polmc_scene_resolve_tail_ratio(&s);   /* "auto": chosen once, read by both engines */
-    polmc_scene_fill_defaults(tree);      /* the JSON's "scene": every default written out */
-    polmc_scene_effective_ior(tree);
-    polmc_scene_fill_references(tree, &s);
+    polmc_error e;
+    polmc_scene_doc *doc = load_scene(a.scene_file, a.sets, a.nsets, &e);
+    if (!doc) return fail_with(&e);
     int rc = 0;
     FILE *conv = NULL;
-    polmc_setup *setup = NULL;
-    char *canon = NULL;
-    if (root) {
-        warn_cost(&s, a.engine && !strcmp(a.engine, "reference"));
-        polmc_scene_warn(stderr, &s);
+    polmc_result *r = NULL;
+    /* the scene is validated before anything is opened */
+    if (polmc_scene_doc_check(doc, &e) != 0) {
+        rc = fail_with(&e);
+        goto done;
     }
     /* Output paths are checked before the run, so an hour of work is not lost to a typo. */
-    if (root && (polmc_check_output_path(a.json, err, sizeof err) ||
-                 polmc_check_output_path(a.csv, err, sizeof err) ||
-                 polmc_check_output_path(a.faces_csv, err, sizeof err) ||
-                 (a.plot && polmc_plot_prepare(a.plot, &s, err, sizeof err)))) {
-        rc = fail(EXIT_INPUT, err);
+    if (root && ((a.json && polmc_check_output(a.json, &e)) ||
+                 (a.csv && polmc_check_output(a.csv, &e)) ||
+                 (a.faces_csv && polmc_check_output(a.faces_csv, &e)) ||
+                 (a.plot && polmc_scene_doc_check_plot(doc, a.plot, &e)))) {
+        rc = fail_with(&e);
         goto done;
     }
     if (!root) {
@@ -391,52 +381,58 @@ static int cmd_run(int argc, char **argv)
     /* From here on a signal is remembered, also during a long kernel build
      * (a background job of a shell would otherwise ignore SIGINT until then);
      * the run then stops before its first batch and reports 0 histories. */
-    if (root) install_signal_handlers();   /* the other ranks ignore signals (mpi_run.h) */
-    /* The engine (reference, one or several OpenCL devices, under mpirun
-     * the ranks) and the checkpoint: host/scale/engine_setup.h */
-    canon = cJSON_PrintUnformatted(tree);
-    {
-        polmc_setup_args sa = { a.engine, a.cl, a.checkpoint, a.resume, a.checkpoint_every,
-                                a.seed, a.photons, canon ? canon : "" };
-        int code = polmc_setup_create(&s, &sa, &setup, err, sizeof err);
-        if (code) { rc = fail(code, err); goto done; }
+    if (root) install_signal_handlers();   /* the other ranks ignore signals */
+    polmc_run_options o;
+    polmc_run_options_init(&o);
+    o.engine = a.engine;
+    o.device = a.device;
+    o.generic = a.generic;
+    o.precision = a.precision;
+    o.photons = a.photons;
+    o.seed = a.seed;
+    o.target_rse = a.target_rse;
+    o.target_delta_se = a.target_delta_se;
+    o.time_limit = a.time_limit;
+    o.checkpoint = a.checkpoint;
+    o.resume = a.resume;
+    o.checkpoint_every = a.checkpoint_every;
+    o.convergence = conv;
+    o.cancel = &stop_requested;
+    if (isatty(STDERR_FILENO)) o.progress = print_progress, o.progress_ctx = stderr;
+    o.message = print_line;
+    o.message_ctx = stderr;
+    o.mpi = 1;
+    r = polmc_run_scene(doc, &o, &e);
+    if (!r) {   /* an MPI worker ends here too, with code 0 when all went well */
+        rc = fail_with(&e);
+        goto done;
     }
-    if ((rc = polmc_mpi_startup(0, NULL, polmc_setup_fingerprint(setup))) != 0) goto done;
-    if (!root) { rc = polmc_mpi_serve(polmc_setup_local(setup)); goto done; }
-    polmc_engine e = *polmc_setup_engine(setup);
-    polmc_run_config c = { a.photons, a.seed, a.time_limit, a.target_rse, conv, &stop_requested,
-                           isatty(STDERR_FILENO), a.target_delta_se };
-    /* once the engine is up (a failure before is its one line alone) */
+    /* after the run (a failure before it is its one line alone) */
     if (a.quiet && !a.json && !a.csv && !a.faces_csv && !a.convergence && !a.plot)
         fprintf(stderr, "polmc: warning: --quiet without --json, --csv, --faces-csv, "
                         "--convergence or --plot: the results are not printed or written "
                         "anywhere\n");
-    polmc_results r;
-    int run_rc = polmc_run_checkpointed(&s, &e, &c, polmc_setup_checkpoint(setup), &r, err, sizeof err);
-    polmc_mpi_end();
-    if (run_rc != 0) {
-        rc = fail(EXIT_RUN, err);
-        goto done;
-    }
     /* With an output on standard output ("-"), the table goes to stderr. */
-    if (!a.quiet) polmc_report_table(uses_stdout(&a) ? stderr : stdout, &s, &r, a.components);
-    polmc_report_warnings(stderr, &s, &r);
-    rc = write_outputs(&a, &s, &r, tree);
-    if (rc == 0 && r.partial) {
+    if (!a.quiet) {
+        char *table = polmc_result_table(r, a.components);
+        if (table) fputs(table, uses_stdout(&a) ? stderr : stdout);
+        polmc_free(table);
+    }
+    polmc_result_warnings(r, print_line, stderr);
+    rc = write_outputs(&a, r);
+    const polmc_run_summary *sum = polmc_result_summary(r);
+    if (rc == 0 && sum->partial) {
         fprintf(stderr, "polmc: interrupted after %llu histories; results are partial\n",
-                (unsigned long long)r.photons);
+                (unsigned long long)sum->photons);
         rc = EXIT_INTERRUPTED;
     }
-    if (rc == 0 && r.truncated_histories > 0)
+    if (rc == 0 && sum->truncated_histories > 0)
         fprintf(stderr, "polmc: warning: %llu histories hit estimator.max_events\n",
-                (unsigned long long)r.truncated_histories);
-    polmc_results_free(&r);
+                (unsigned long long)sum->truncated_histories);
 done:
+    polmc_result_free(r);
     if (conv && conv != stdout) fclose(conv);
-    polmc_setup_free(setup);
-    free(canon);
-    polmc_scene_free(&s);
-    cJSON_Delete(tree);
+    polmc_scene_doc_free(doc);
     return rc;
 }
 
@@ -454,23 +450,19 @@ static int cmd_scene(int argc, char **argv)
             return fail(EXIT_INPUT, err);
         }
     }
-    cJSON *tree = load_scene_tree(file, sets, nsets, err, sizeof err);
-    if (!tree) return fail(EXIT_INPUT, err);
-    polmc_scene s;
+    polmc_error e;
+    polmc_scene_doc *doc = load_scene(file, sets, nsets, &e);
+    if (!doc) return fail_with(&e);
     int rc = 0;
-    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
-        rc = fail(EXIT_INPUT, err);
+    char *text = polmc_scene_doc_json(doc, 1, &e);
+    if (!text) {
+        rc = fail_with(&e);
     } else {
-        polmc_scene_warn(stderr, &s);
-        polmc_scene_fill_defaults(tree);   /* again: a --set may have replaced a whole object */
-        polmc_scene_effective_ior(tree);
-        polmc_scene_fill_references(tree, &s);
-        char *text = cJSON_Print(tree);
-        if (text) puts(text);
-        free(text);
-        polmc_scene_free(&s);
+        polmc_scene_doc_warnings(doc, print_line, stderr);
+        puts(text);
     }
-    cJSON_Delete(tree);
+    polmc_free(text);
+    polmc_scene_doc_free(doc);
     return rc;
 }
 
@@ -486,8 +478,7 @@ static int cmd_kernel_source(int argc, char **argv)
     const char *file = NULL;
     const char *sets[256];
     int nsets = 0;
-    polmc_cl_options o;
-    memset(&o, 0, sizeof o);
+    int generic = 0, double_precision = 0;
     uint64_t climit = 0;
     int gpu = 1;
     for (int i = 1; i < argc; i++) {
@@ -503,7 +494,7 @@ static int cmd_kernel_source(int argc, char **argv)
                 if (nsets == 256) return fail(EXIT_INPUT, "--set: at most 256");
                 sets[nsets++] = v;
             } else if (!strcmp(a, "--precision")) {
-                if (!strcmp(v, "double")) o.double_precision = 1;
+                if (!strcmp(v, "double")) double_precision = 1;
                 else if (strcmp(v, "float")) {
                     snprintf(err, sizeof err, "--precision: '%s' is not one of float, double", v);
                     return fail(EXIT_INPUT, err);
@@ -518,7 +509,7 @@ static int cmd_kernel_source(int argc, char **argv)
                 return fail(EXIT_INPUT, err);
             }
         } else if (!strcmp(a, "--generic")) {
-            o.generic = 1;
+            generic = 1;
         } else if (a[0] != '-' && !file) {
             file = a;
         } else {
@@ -526,20 +517,15 @@ static int cmd_kernel_source(int argc, char **argv)
             return fail(EXIT_INPUT, err);
         }
     }
-    cJSON *tree = load_scene_tree(file, sets, nsets, err, sizeof err);
-    if (!tree) return fail(EXIT_INPUT, err);
-    polmc_scene s;
-    if (polmc_scene_build(tree, &s, err, sizeof err) != 0) {
-        cJSON_Delete(tree);
-        return fail(EXIT_INPUT, err);
-    }
+    polmc_error e;
+    polmc_scene_doc *doc = load_scene(file, sets, nsets, &e);
+    if (!doc) return fail_with(&e);
     int rc = 0;
-    char *src = polmc_cl_generate_source(&s, &o, climit ? (size_t)climit : 65536, gpu, err, sizeof err);
-    if (!src) rc = fail(EXIT_RUN, err);
+    char *src = polmc_scene_doc_kernel_source(doc, generic, double_precision, (size_t)climit, gpu, &e);
+    if (!src) rc = fail(e.code == EXIT_INPUT ? EXIT_INPUT : EXIT_RUN, e.message);
     else if (fputs(src, stdout) == EOF || fflush(stdout) != 0) rc = fail(EXIT_INPUT, "stdout: write failed");
-    free(src);
-    polmc_scene_free(&s);
-    cJSON_Delete(tree);
+    polmc_free(src);
+    polmc_scene_doc_free(doc);
     return rc;
 }
 
@@ -555,7 +541,7 @@ int main(int argc, char **argv)
         return 0;
     }
     if (!strcmp(cmd, "--version")) {
-        printf("polmc %s (commit %s)\n", POLMC_VERSION, POLMC_COMMIT);
+        printf("polmc %s (commit %s)\n", polmc_version(), polmc_commit());
         return 0;
     }
     /* polmc COMMAND --help (or -h) anywhere after the command: its usage */
@@ -571,13 +557,19 @@ int main(int argc, char **argv)
         return polmc_cmd_analog(argc - 1, argv + 1);
     if (!strcmp(cmd, "run")) {
         int rc = cmd_run(argc - 1, argv + 1);
-        polmc_mpi_finish();
+        polmc_mpi_stop();
         return rc;
     }
     if (!strcmp(cmd, "scene")) return cmd_scene(argc - 1, argv + 1);
     if (!strcmp(cmd, "check")) return polmc_cmd_check(argc - 1, argv + 1);
     if (!strcmp(cmd, "kernel-source")) return cmd_kernel_source(argc - 1, argv + 1);
-    if (!strcmp(cmd, "devices")) return polmc_cl_list_devices(stdout) > 0 ? 0 : EXIT_DEVICE;
+    if (!strcmp(cmd, "devices")) {
+        int n = 0;
+        char *text = polmc_devices_text(&n);
+        if (text) fputs(text, stdout);
+        polmc_free(text);
+        return n > 0 ? 0 : EXIT_DEVICE;
+    }
     fprintf(stderr, "polmc: '%s' is not a command (run, scene, check, devices, --help)\n", cmd);
     return EXIT_INPUT;
 }

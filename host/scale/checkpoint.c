@@ -40,6 +40,8 @@ struct polmc_checkpoint {
     /* the test hook (POLMC_TEST_STOP_AT) */
     uint64_t stop_at;
     int stop_raised;
+    polmc_message_fn message;     /* polmc_checkpoint_run's */
+    void *message_ctx;
 };
 
 /* ---- the byte buffer ------------------------------------------------------------- */
@@ -339,9 +341,12 @@ static int load(polmc_checkpoint *c, char *err, size_t errlen)
         snprintf(err, errlen, "--resume %s: refused: %s", path, what);
         goto out;
     }
-    if (strcmp(commit, POLMC_COMMIT))
-        fprintf(stderr, "polmc: warning: --resume %s: written by commit %s, this is %s\n", path,
-                commit, POLMC_COMMIT);
+    if (strcmp(commit, POLMC_COMMIT) && c->message) {
+        char line[POLMC_ERROR_MAX];
+        snprintf(line, sizeof line, "polmc: warning: --resume %s: written by commit %s, this is %s",
+                 path, commit, POLMC_COMMIT);
+        c->message(c->message_ctx, line);
+    }
     snprintf(c->ck_kind, sizeof c->ck_kind, "%s", kind);
     snprintf(c->ck_device, sizeof c->ck_device, "%s", device);
     c->signature = signature;   /* compared with the engine's in polmc_checkpoint_bind */
@@ -375,6 +380,8 @@ polmc_checkpoint *polmc_checkpoint_open(const char *write_path, const char *resu
     c->photons = run->photons;
     c->generic = run->generic;
     c->every = every;
+    c->message = run->message;
+    c->message_ctx = run->message_ctx;
     c->last_write = polmc_now();
     const char *sa = getenv("POLMC_TEST_STOP_AT");
     c->stop_at = sa && *sa ? strtoull(sa, NULL, 10) : 0;
@@ -420,14 +427,16 @@ int polmc_checkpoint_bind(polmc_checkpoint *c, const char *device_kind, const ch
                               "layout or units than the checkpoint's", c->resume_path);
         return -1;
     }
-    if (strcmp(c->ck_device, c->device))
-        fprintf(stderr, "polmc: warning: --resume %s: written on %s, continued on %s: the tallies "
-                        "are those of one run only if both compute alike\n",
-                c->resume_path, c->ck_device, c->device);
+    if (strcmp(c->ck_device, c->device) && c->message) {
+        char line[POLMC_ERROR_MAX];
+        snprintf(line, sizeof line,
+                 "polmc: warning: --resume %s: written on %s, continued on %s: the tallies "
+                 "are those of one run only if both compute alike",
+                 c->resume_path, c->ck_device, c->device);
+        c->message(c->message_ctx, line);
+    }
     return 0;
 }
-
-uint64_t polmc_checkpoint_next(const polmc_checkpoint *c) { return c->resumed ? c->next : 0; }
 
 int polmc_checkpoint_restore(polmc_checkpoint *c, const polmc_xengine *x, polmc_tally *t,
                              polmc_batches *b, double *seconds, char *err, size_t errlen)

@@ -22,6 +22,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "stats/batch.h"
+#include "polmc/polmc.h"
 #include "polmc/tally.h"
 #include "engines/xengine.h"
 
@@ -32,6 +33,9 @@ typedef struct {
     const char *engine;       /* "opencl" or "reference" */
     const char *precision;    /* "float" or "double" */
     int generic;              /* the unspecialised kernel */
+    polmc_message_fn message; /* the warnings of a resumed run (another commit or device);
+                                 NULL: none */
+    void *message_ctx;
 } polmc_checkpoint_run;
 
 typedef struct polmc_checkpoint polmc_checkpoint;
@@ -51,9 +55,6 @@ void polmc_checkpoint_free(polmc_checkpoint *c);
  * resumed checkpoint must match.  0, or −1 with the message in err. */
 int polmc_checkpoint_bind(polmc_checkpoint *c, const char *device_kind, const char *device,
                           const polmc_xengine *x, char *err, size_t errlen);
-
-/* The next history index of the resumed checkpoint (0 for a fresh run). */
-uint64_t polmc_checkpoint_next(const polmc_checkpoint *c);
 
 /* For the runner (runner.c).  restore: a fresh run leaves everything as it
  * is; a resumed one loads the exact state into x, fills t from it, and

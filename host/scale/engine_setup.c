@@ -80,7 +80,8 @@ int polmc_setup_create(const polmc_scene *s, const polmc_setup_args *a, polmc_se
         if (polmc_check_output_path(wp, err, errlen) != 0) return 2;
         polmc_checkpoint_run run = { a->scene_json, a->seed, a->photons,
                                      reference ? "reference" : "opencl", precision,
-                                     reference ? 0 : a->cl.generic };
+                                     reference ? 0 : a->cl.generic, a->message,
+                                     a->message_ctx };
         if (!(u->ck = polmc_checkpoint_open(a->checkpoint, a->resume, a->checkpoint_every, &run,
                                             err, errlen)))
             return 2;

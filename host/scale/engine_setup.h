@@ -19,6 +19,8 @@ typedef struct {
     double checkpoint_every;      /* seconds between checkpoints */
     uint64_t seed, photons;
     const char *scene_json;       /* the effective scene, unformatted */
+    polmc_message_fn message;     /* warnings (a resumed checkpoint's); NULL: none */
+    void *message_ctx;
 } polmc_setup_args;
 
 typedef struct polmc_setup polmc_setup;

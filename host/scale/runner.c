@@ -89,56 +89,45 @@ static double time_to_target(double elapsed, double se, double target)
     return fmax(elapsed * ((se / target) * (se / target) - 1), 0);
 }
 
-/* One line, redrawn: elapsed time (against --time-limit), histories
- * (against the count when one was asked for), the rate, the worst RSE
- * (against --target-rse), the worst SE of Δ (with --target-delta-se) and the
- * time left to whichever rule stops first (both targets, when both are set). */
-static void show_progress(const polmc_scene *s, const polmc_tally *t, const polmc_run_config *c,
-                          double elapsed, int failing)
+/* Where the run stands (polmc_progress): the rate, the worst RSE, the worst
+ * SE of Δ (with a target for it) and the time left to whichever rule stops
+ * first (both targets, when both are set). */
+static void report_progress(const polmc_scene *s, const polmc_tally *t, const polmc_run_config *c,
+                            double elapsed, int failing, int final)
 {
-    double rate = elapsed > 0 ? (double)t->histories / elapsed : 0;
-    double rse = polmc_worst_rse(s, t);
+    polmc_progress p;
+    memset(&p, 0, sizeof p);
+    p.histories = t->histories;
+    p.photons = c->photons < POLMC_MAX_PHOTONS ? c->photons : 0;
+    p.seconds = elapsed;
+    p.time_limit = c->time_limit;
+    p.rate = elapsed > 0 ? (double)t->histories / elapsed : 0;
+    p.worst_rse = polmc_worst_rse(s, t);
+    p.target_rse = c->target_rse;
+    p.worst_delta_se = NAN;
+    p.target_delta_se = c->target_delta_se;
+    p.checks_failing = failing > 0 ? failing : 0;
+    p.final = final;
     double eta = INFINITY;
-    fprintf(stderr, "\r");
-    if (c->time_limit > 0) {
-        fprintf(stderr, "%.1f/%.4g s, ", elapsed, c->time_limit);
-        eta = fmax(c->time_limit - elapsed, 0);
-    } else {
-        fprintf(stderr, "%.1f s, ", elapsed);
-    }
-    if (c->photons < POLMC_MAX_PHOTONS) {
-        fprintf(stderr, "%llu/%llu histories", (unsigned long long)t->histories,
-                (unsigned long long)c->photons);
-        if (rate > 0) eta = fmin(eta, (double)(c->photons - t->histories) / rate);
-    } else {
-        fprintf(stderr, "%llu histories", (unsigned long long)t->histories);
-    }
-    fprintf(stderr, ", %.3g /s, worst RSE %.3g", rate, rse);
+    if (c->time_limit > 0) eta = fmax(c->time_limit - elapsed, 0);
+    if (p.photons && p.rate > 0) eta = fmin(eta, (double)(c->photons - t->histories) / p.rate);
     double to_targets = 0;
-    if (c->target_rse > 0) {
-        fprintf(stderr, " (target %.3g)", c->target_rse);
-        to_targets = time_to_target(elapsed, rse, c->target_rse);
-    }
+    if (c->target_rse > 0) to_targets = time_to_target(elapsed, p.worst_rse, c->target_rse);
     if (c->target_delta_se > 0) {
-        double dse = polmc_worst_delta_se(s, t);
-        fprintf(stderr, ", worst SE(delta) %.3g (target %.3g)", dse, c->target_delta_se);
-        to_targets = fmax(to_targets, time_to_target(elapsed, dse, c->target_delta_se));
+        p.worst_delta_se = polmc_worst_delta_se(s, t);
+        to_targets = fmax(to_targets, time_to_target(elapsed, p.worst_delta_se, c->target_delta_se));
     }
     if (c->target_rse > 0 || c->target_delta_se > 0) eta = fmin(eta, to_targets);
-    if (failing > 0)
-        fprintf(stderr, ", SE target met, waiting for the checks (%d detector%s fail)", failing,
-                failing == 1 ? "" : "s");
-    else if (isfinite(eta))
-        fprintf(stderr, ", ETA ~%.0f s", eta);
-    fprintf(stderr, "   ");
+    p.eta = eta;
+    c->progress(c->progress_ctx, &p);
 }
 
-/* Limits (issue 6): a run of an enormous number of histories says, once,
- * after its first batch, what it will cost at the rate measured so far. */
+/* A run of an enormous number of histories says, once, after its first
+ * batch, what it will cost at the rate measured so far. */
 static void warn_duration(const polmc_run_config *c, const polmc_tally *t, double elapsed)
 {
-    if (c->time_limit > 0 || c->target_rse > 0 || c->target_delta_se > 0 || elapsed <= 0 ||
-        t->histories == 0)
+    if (!c->message || c->time_limit > 0 || c->target_rse > 0 || c->target_delta_se > 0 ||
+        elapsed <= 0 || t->histories == 0)
         return;
     double rate = (double)t->histories / elapsed;
     double total = (double)c->photons / rate;
@@ -148,10 +137,12 @@ static void warn_duration(const polmc_run_config *c, const polmc_tally *t, doubl
     };
     int u = 0;
     while (u < 2 && total < units[u].s) u++;
-    fprintf(stderr,
-            "polmc: note: at %.3g histories/s, %llu histories take ~%.3g %s; SIGINT (Ctrl-C) "
-            "stops with the results so far\n",
-            rate, (unsigned long long)c->photons, total / units[u].s, units[u].unit);
+    char line[256];
+    snprintf(line, sizeof line,
+             "polmc: note: at %.3g histories/s, %llu histories take ~%.3g %s; SIGINT (Ctrl-C) "
+             "stops with the results so far",
+             rate, (unsigned long long)c->photons, total / units[u].s, units[u].unit);
+    c->message(c->message_ctx, line);
 }
 
 int polmc_run(const polmc_scene *s, const polmc_engine *e, const polmc_run_config *c,
@@ -272,12 +263,12 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
             }
             if (failing == 0) {
                 reason = c->target_delta_se > 0 ? "target_delta_se" : "target_rse";
-                if (c->progress) show_progress(s, &t, c, elapsed, 0);
+                if (c->progress) report_progress(s, &t, c, elapsed, 0, 0);
                 break;
             }
             targets_met_failing = 1;
         }
-        if (c->progress) show_progress(s, &t, c, elapsed, failing);
+        if (c->progress) report_progress(s, &t, c, elapsed, failing, 0);
         if (c->time_limit > 0 && elapsed >= c->time_limit) {
             reason = "time_limit";
             break;
@@ -300,7 +291,7 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
     }
     if (c->convergence && rc == 0 && t.histories > 0 && logged != t.histories)
         log_checkpoint(c->convergence, s, &t, elapsed);
-    if (c->progress) fprintf(stderr, "\n");
+    if (c->progress) report_progress(s, &t, c, polmc_now() - t0, 0, 1);
     double seconds = prior + (polmc_now() - t0);
     /* the state before the open batch is closed: what a resumed run continues */
     if (rc == 0 && ck &&

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include "polmc/polmc.h"
 #include "polmc/scene.h"
 #include "polmc/tally.h"
 #include "engines/xengine.h"
@@ -40,10 +41,13 @@ typedef struct {
                                  (after at least POLMC_TARGET_MIN_HISTORIES); 0: none */
     FILE *convergence;        /* CSV log, or NULL */
     volatile sig_atomic_t *stop_flag;  /* set asynchronously to stop after the batch in flight */
-    int progress;             /* print a progress line on stderr */
+    polmc_progress_fn progress;  /* after every batch and at the end (polmc/polmc.h); NULL: none */
     double target_delta_se;   /* stop when every detector's SE of Δ ≤ this (detectors where
                                  Δ is undefined, E_sca = 0, do not count); with target_rse,
                                  both must hold; 0: none */
+    void *progress_ctx;
+    polmc_message_fn message;  /* notes (the cost of a very long run), one line each; NULL: none */
+    void *message_ctx;
 } polmc_run_config;
 
 /* The reference engine as a polmc_engine (ctx unused). */

@@ -16,6 +16,7 @@
 #define POLMC_TALLY_H
 
 #include <stdint.h>
+#include "polmc/polmc.h"
 #include "polmc/scene.h"
 #include "polmc/tail_bins.h"
 
@@ -153,11 +154,6 @@ typedef struct {
      * on, and stopped by another rule if stop_reason is not a target) */
     int target_met_checks_failed;
 } polmc_results;
-
-/* The most histories a run may ask for (1e14: beyond that a run takes
- * years); a run with a stopping rule and no count runs up to it, and its
- * progress line shows no count. */
-#define POLMC_MAX_PHOTONS 100000000000000ULL
 
 /* Above this |order K's part of Δ| / SE(Δ) a run with the deterministic
  * series warns that Δ is truncated; above this share of E, that E is. */

@@ -1,0 +1,673 @@
+/* The public API (include/polmc/polmc.h) over the library's modules: the
+ * scene document is the cJSON tree that scene/scene_json.h edits and
+ * validates; a run is what `polmc run` did before the command line became a
+ * client of this file: build the scene, set up the engine (scale/
+ * engine_setup.h), run the batch loop (scale/runner.h), keep the results and
+ * turn them into plain structs and the output formats (output/report.h). */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cjson/cJSON.h>
+#include "polmc/polmc.h"
+#include "engines/opencl/engine_opencl.h"
+#include "output/plot.h"
+#include "output/report.h"
+#include "physics/image_tail.h"
+#include "scale/engine_setup.h"
+#include "scale/mpi_run.h"
+#include "scale/runner.h"
+#include "scene/scene_json.h"
+#include "stats/checks.h"
+#include "stats/grid.h"
+#include "util/files.h"
+
+struct polmc_scene_doc {
+    cJSON *tree;   /* every default filled in, so that an edit can reach a key the file omits */
+};
+
+struct polmc_result {
+    polmc_scene s;
+    cJSON *tree;                 /* the effective scene, for the JSON's "scene" */
+    polmc_results r;
+    polmc_run_summary summary;
+    polmc_detector_values *det;  /* [s.ndet] */
+    polmc_face_values face[POLMC_NFACES];
+    polmc_grid_values *grid;     /* [s.ngrid] */
+    double *coords;              /* the grids' u and v coordinates */
+};
+
+const char *polmc_version(void) { return POLMC_VERSION; }
+const char *polmc_commit(void) { return POLMC_COMMIT; }
+int polmc_api_version(void) { return POLMC_API_VERSION; }
+void polmc_free(void *p) { free(p); }
+
+static void *set_error(polmc_error *e, int code, const char *fmt, ...)
+{
+    if (!e) return NULL;
+    e->code = code;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(e->message, sizeof e->message, fmt, ap);
+    va_end(ap);
+    return NULL;
+}
+
+static void clear_error(polmc_error *e)
+{
+    if (e) e->code = POLMC_OK, e->message[0] = '\0';
+}
+
+/* The library speaks through polmc_message_fn; the modules that write
+ * their lines to a FILE (scene and result warnings, the table) write into
+ * memory, and the lines are handed on one by one. */
+static int forward_lines(char *text, polmc_message_fn fn, void *ctx)
+{
+    int n = 0;
+    for (char *line = text; line && *line;) {
+        char *nl = strchr(line, '\n');
+        if (nl) *nl = '\0';
+        if (fn) fn(ctx, line);
+        n++;
+        line = nl ? nl + 1 : NULL;
+    }
+    return n;
+}
+
+/* ---- scene documents ------------------------------------------------------------ */
+
+static polmc_scene_doc *doc_of(cJSON *tree, polmc_error *err)
+{
+    if (!tree) return NULL;
+    polmc_scene_doc *d = malloc(sizeof *d);
+    if (!d) {
+        cJSON_Delete(tree);
+        return set_error(err, POLMC_ERR_RUN, "out of memory");
+    }
+    polmc_scene_fill_defaults(tree);
+    d->tree = tree;
+    return d;
+}
+
+polmc_scene_doc *polmc_scene_doc_builtin(polmc_error *err)
+{
+    clear_error(err);
+    cJSON *t = polmc_scene_builtin();
+    if (!t) return set_error(err, POLMC_ERR_RUN, "out of memory");
+    return doc_of(t, err);
+}
+
+polmc_scene_doc *polmc_scene_doc_parse(const char *text, size_t len, const char *name,
+                                       polmc_error *err)
+{
+    clear_error(err);
+    char msg[POLMC_ERROR_MAX];
+    if (!text) return set_error(err, POLMC_ERR_INPUT, "%s: no text", name ? name : "scene");
+    cJSON *t = polmc_scene_parse(text, len, name ? name : "scene", msg, sizeof msg);
+    if (!t) return set_error(err, POLMC_ERR_INPUT, "%s", msg);
+    return doc_of(t, err);
+}
+
+polmc_scene_doc *polmc_scene_doc_read(const char *path, polmc_error *err)
+{
+    clear_error(err);
+    char msg[POLMC_ERROR_MAX];
+    if (!path) return set_error(err, POLMC_ERR_INPUT, "scene file: no path");
+    cJSON *t = polmc_scene_read_file(path, msg, sizeof msg);
+    if (!t) return set_error(err, POLMC_ERR_INPUT, "%s", msg);
+    return doc_of(t, err);
+}
+
+polmc_scene_doc *polmc_scene_doc_copy(const polmc_scene_doc *doc, polmc_error *err)
+{
+    clear_error(err);
+    if (!doc) return set_error(err, POLMC_ERR_INPUT, "scene: none given");
+    cJSON *t = cJSON_Duplicate(doc->tree, 1);
+    if (!t) return set_error(err, POLMC_ERR_RUN, "out of memory");
+    return doc_of(t, err);
+}
+
+void polmc_scene_doc_free(polmc_scene_doc *doc)
+{
+    if (!doc) return;
+    cJSON_Delete(doc->tree);
+    free(doc);
+}
+
+int polmc_scene_doc_set(polmc_scene_doc *doc, const char *assignment, polmc_error *err)
+{
+    clear_error(err);
+    char msg[POLMC_ERROR_MAX];
+    if (!doc || !assignment) {
+        set_error(err, POLMC_ERR_INPUT, "--set: expects PATH=VALUE");
+        return POLMC_ERR_INPUT;
+    }
+    if (polmc_scene_set(doc->tree, assignment, msg, sizeof msg) != 0) {
+        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        return POLMC_ERR_INPUT;
+    }
+    return 0;
+}
+
+/* The validated scene of a document and its effective tree (every default
+ * written out, again: an edit may have replaced a whole object). */
+static int build(const polmc_scene_doc *doc, polmc_scene *s, cJSON **tree, polmc_error *err)
+{
+    char msg[POLMC_ERROR_MAX];
+    if (!doc) {
+        set_error(err, POLMC_ERR_INPUT, "scene: none given");
+        return POLMC_ERR_INPUT;
+    }
+    if (polmc_scene_build(doc->tree, s, msg, sizeof msg) != 0) {
+        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        return POLMC_ERR_INPUT;
+    }
+    if (!tree) return 0;
+    *tree = cJSON_Duplicate(doc->tree, 1);
+    if (!*tree) {
+        polmc_scene_free(s);
+        set_error(err, POLMC_ERR_RUN, "out of memory");
+        return POLMC_ERR_RUN;
+    }
+    polmc_scene_fill_defaults(*tree);
+    polmc_scene_effective_ior(*tree);
+    polmc_scene_fill_references(*tree, s);
+    return 0;
+}
+
+int polmc_scene_doc_check(const polmc_scene_doc *doc, polmc_error *err)
+{
+    clear_error(err);
+    polmc_scene s;
+    if (build(doc, &s, NULL, err) != 0) return err ? err->code : POLMC_ERR_INPUT;
+    polmc_scene_free(&s);
+    return 0;
+}
+
+char *polmc_scene_doc_json(const polmc_scene_doc *doc, int pretty, polmc_error *err)
+{
+    clear_error(err);
+    polmc_scene s;
+    cJSON *tree;
+    if (build(doc, &s, &tree, err) != 0) return NULL;
+    char *text = pretty ? cJSON_Print(tree) : cJSON_PrintUnformatted(tree);
+    cJSON_Delete(tree);
+    polmc_scene_free(&s);
+    if (!text) return set_error(err, POLMC_ERR_RUN, "out of memory");
+    return text;
+}
+
+/* Lines a module writes to a FILE, captured. */
+typedef struct {
+    char *text;
+    size_t len;
+    FILE *f;
+} capture;
+
+static FILE *capture_open(capture *c)
+{
+    c->text = NULL, c->len = 0;
+    c->f = open_memstream(&c->text, &c->len);
+    return c->f;
+}
+
+/* Closes the stream; the text (malloc'd, possibly empty) or NULL. */
+static char *capture_close(capture *c)
+{
+    if (!c->f) return NULL;
+    if (fclose(c->f) != 0) {
+        free(c->text);
+        return NULL;
+    }
+    return c->text;
+}
+
+int polmc_scene_doc_warnings(const polmc_scene_doc *doc, polmc_message_fn fn, void *ctx)
+{
+    polmc_scene s;
+    if (build(doc, &s, NULL, NULL) != 0) return 0;
+    capture c;
+    int n = 0;
+    if (capture_open(&c)) {
+        polmc_scene_warn(c.f, &s);
+        char *text = capture_close(&c);
+        n = forward_lines(text, fn, ctx);
+        free(text);
+    }
+    polmc_scene_free(&s);
+    return n;
+}
+
+static int count_of(const polmc_scene_doc *doc, int grids)
+{
+    polmc_scene s;
+    if (build(doc, &s, NULL, NULL) != 0) return -1;
+    int n = grids ? s.ngrid : s.ndet;
+    polmc_scene_free(&s);
+    return n;
+}
+
+int polmc_scene_doc_detector_count(const polmc_scene_doc *doc) { return count_of(doc, 0); }
+int polmc_scene_doc_grid_count(const polmc_scene_doc *doc) { return count_of(doc, 1); }
+
+int polmc_scene_doc_check_plot(const polmc_scene_doc *doc, const char *dir, polmc_error *err)
+{
+    clear_error(err);
+    polmc_scene s;
+    char msg[POLMC_ERROR_MAX];
+    if (build(doc, &s, NULL, err) != 0) return err ? err->code : POLMC_ERR_INPUT;
+    int rc = polmc_plot_prepare(dir, &s, msg, sizeof msg);
+    polmc_scene_free(&s);
+    if (rc != 0) {
+        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        return POLMC_ERR_INPUT;
+    }
+    return 0;
+}
+
+char *polmc_scene_doc_kernel_source(const polmc_scene_doc *doc, int generic, int double_precision,
+                                    size_t constant_limit, int gpu, polmc_error *err)
+{
+    clear_error(err);
+    polmc_scene s;
+    char msg[POLMC_ERROR_MAX];
+    if (build(doc, &s, NULL, err) != 0) return NULL;
+    polmc_cl_options o;
+    memset(&o, 0, sizeof o);
+    o.generic = generic;
+    o.double_precision = double_precision;
+    char *src = polmc_cl_generate_source(&s, &o, constant_limit ? constant_limit : 65536, gpu, msg,
+                                         sizeof msg);
+    polmc_scene_free(&s);
+    if (!src) return set_error(err, POLMC_ERR_RUN, "%s", msg);
+    return src;
+}
+
+/* ---- runs ------------------------------------------------------------------------- */
+
+void polmc_run_options_init(polmc_run_options *o)
+{
+    memset(o, 0, sizeof *o);
+    o->seed = 1;
+    o->checkpoint_every = 5;
+}
+
+static void say(const polmc_run_options *o, const char *line)
+{
+    if (o->message) o->message(o->message_ctx, line);
+}
+
+/* Enormous image orders or detector counts are allowed, but their cost is
+ * said up front: the image chains (METHOD §5) visit every image of order
+ * 1..K of every detector at every collision (the reference engine does so
+ * even when every face has a = 0 and they add nothing). */
+static void warn_cost(const polmc_scene *s, int reference, const polmc_run_options *o)
+{
+    if (s->image_order == 0) return;
+    double K = s->image_order;
+    double images = (2 * K + 1) * (2 * K * K + 2 * K + 3) / 3 - 1;
+    double paths = images * s->ndet;
+    double builtin = 62.0 * 9;   /* 9 detectors, order 3 */
+    if (paths <= 50000) return;
+    int useless = !polmc_scene_has_specular(s);
+    if (useless && !reference) return;
+    char line[POLMC_ERROR_MAX];
+    snprintf(line, sizeof line,
+             "polmc: warning: estimator.image_order %d with %d detector%s: %.3g image paths at "
+             "every collision, ~%.0fx the work per history of the built-in scene; %s",
+             s->image_order, s->ndet, s->ndet == 1 ? "" : "s", paths, paths / builtin,
+             useless ? "every face has a = 0, so set estimator.image_order=0"
+                     : "expect a slow run");
+    say(o, line);
+}
+
+static int check_options(const polmc_run_options *o, polmc_cl_options *cl, polmc_error *err)
+{
+    memset(cl, 0, sizeof *cl);
+    if (o->engine && strcmp(o->engine, "reference") && strcmp(o->engine, "opencl")) {
+        set_error(err, POLMC_ERR_INPUT, "engine: '%s' is not one of reference, opencl", o->engine);
+        return POLMC_ERR_INPUT;
+    }
+    if (o->precision && strcmp(o->precision, "float") && strcmp(o->precision, "double")) {
+        set_error(err, POLMC_ERR_INPUT, "precision: '%s' is not one of float, double",
+                  o->precision);
+        return POLMC_ERR_INPUT;
+    }
+    if (o->photons > POLMC_MAX_PHOTONS) {
+        set_error(err, POLMC_ERR_INPUT,
+                  "photons: %llu is absurd (at most 1e14); use target_rse or time_limit",
+                  (unsigned long long)o->photons);
+        return POLMC_ERR_INPUT;
+    }
+    const double rules[3] = { o->target_rse, o->target_delta_se, o->time_limit };
+    const char *names[3] = { "target_rse", "target_delta_se", "time_limit" };
+    for (int i = 0; i < 3; i++)
+        if (!(rules[i] >= 0) || !isfinite(rules[i])) {
+            set_error(err, POLMC_ERR_INPUT, "%s: must be a positive number or 0 (off)", names[i]);
+            return POLMC_ERR_INPUT;
+        }
+    if ((o->checkpoint || o->resume) && !(o->checkpoint_every > 0 && isfinite(o->checkpoint_every))) {
+        set_error(err, POLMC_ERR_INPUT, "checkpoint_every: must be a positive number of seconds");
+        return POLMC_ERR_INPUT;
+    }
+    cl->device = o->device;
+    cl->generic = o->generic;
+    cl->double_precision = o->precision && !strcmp(o->precision, "double");
+    return 0;
+}
+
+static void result_free(polmc_result *res)
+{
+    if (!res) return;
+    polmc_results_free(&res->r);
+    polmc_scene_free(&res->s);
+    cJSON_Delete(res->tree);
+    free(res->det);
+    free(res->grid);
+    free(res->coords);
+    free(res);
+}
+
+void polmc_result_free(polmc_result *r) { result_free(r); }
+
+static polmc_value value_of(polmc_estimate e)
+{
+    polmc_value v = { e.mean, e.se };
+    return v;
+}
+
+/* The plain structs of the public header from the internal results. */
+static int fill_public(polmc_result *res)
+{
+    const polmc_scene *s = &res->s;
+    const polmc_results *r = &res->r;
+    polmc_run_summary *u = &res->summary;
+    u->engine = r->engine;
+    u->device = r->device;
+    u->photons = r->photons;
+    u->seed = r->seed;
+    u->seconds = r->seconds;
+    u->partial = r->partial;
+    u->stop_reason = r->stop_reason;
+    u->truncated_histories = r->truncated_histories;
+    u->events_per_history = value_of(r->events_per_history);
+    u->flux = s->source.flux;
+    u->absorbed_total = value_of(r->absorbed_total);
+    u->absorbed_total_sca = value_of(r->absorbed_total_sca);
+    u->detectors = s->ndet;
+    u->grids = s->ngrid;
+    u->faces = POLMC_NFACES;
+    u->checks_failed = r->checks ? polmc_checks_failed(r->checks, s->ndet) : 0;
+    u->batches = r->nbatch;
+    res->det = calloc((size_t)(s->ndet > 0 ? s->ndet : 1), sizeof *res->det);
+    res->grid = calloc((size_t)(s->ngrid > 0 ? s->ngrid : 1), sizeof *res->grid);
+    size_t ncoord = 1;
+    for (int g = 0; g < s->ngrid; g++) ncoord += (size_t)s->grid[g].nx + (size_t)s->grid[g].ny;
+    res->coords = malloc(ncoord * sizeof *res->coords);
+    if (!res->det || !res->grid || !res->coords) return -1;
+    for (int d = 0; d < s->ndet; d++) {
+        const polmc_det_result *o = &r->det[d];
+        polmc_detector_values *v = &res->det[d];
+        v->name = s->det[d].name;
+        memcpy(v->position, s->det[d].pos, sizeof v->position);
+        memcpy(v->normal, s->det[d].normal, sizeof v->normal);
+        polmc_detector_reference(&s->det[d], v->reference);
+        v->E_pol = value_of(o->E_pol);
+        v->E_sca = value_of(o->E_sca);
+        v->delta = value_of(o->rel_diff);
+        if (o->E_sca.mean == 0) v->delta.value = v->delta.se = NAN;
+        v->E_direct = value_of(o->direct);
+        v->E_images = value_of(o->images_pol);
+        v->E_images_sca = value_of(o->images_sca);
+        v->E_diffuse = value_of(o->diffuse_pol);
+        v->E_diffuse_sca = value_of(o->diffuse_sca);
+        v->S_Q = value_of(o->S_Q);
+        v->S_U = value_of(o->S_U);
+        v->S_V = value_of(o->S_V);
+        v->dop = value_of(o->dop);
+        v->aop_deg = value_of(o->aop_deg);
+        v->E_pol_batch_se = o->E_pol_batch_se;
+        v->E_sca_batch_se = o->E_sca_batch_se;
+        v->delta_batch_se = o->rel_diff_batch_se;
+        v->checks_passed = r->checks && polmc_checks_applicable(r->batches) ? r->checks[d].passed : -1;
+        v->grid = polmc_scene_grid_of(s, d);
+    }
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        polmc_face_values *v = &res->face[f];
+        v->name = polmc_face_names[f];
+        v->E_avg_pol = value_of(r->face[f].E_avg_pol);
+        v->E_avg_sca = value_of(r->face[f].E_avg_sca);
+        v->absorbed_pol = value_of(r->face[f].absorbed_pol);
+        v->absorbed_sca = value_of(r->face[f].absorbed_sca);
+    }
+    double *c = res->coords;
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *G = &s->grid[g];
+        polmc_grid_values *v = &res->grid[g];
+        v->name = G->name;
+        v->axis = G->axis;
+        v->u_axis = G->u;
+        v->v_axis = G->v;
+        v->offset = G->offset;
+        v->nu = G->nx;
+        v->nv = G->ny;
+        v->first_detector = G->first;
+        for (int i = 0; i < G->nx; i++) c[i] = s->det[G->first + i].pos[G->u];
+        v->u = c, c += G->nx;
+        for (int j = 0; j < G->ny; j++) c[j] = s->det[G->first + j * G->nx].pos[G->v];
+        v->v = c, c += G->ny;
+        polmc_grid_summary sm;
+        polmc_grid_summarize(s, r, g, &sm);
+        v->E_avg_pol = value_of(sm.pol.avg);
+        v->E_avg_sca = value_of(sm.sca.avg);
+        v->delta_avg = value_of(sm.delta);
+        v->u0_pol = value_of(sm.pol.u0);
+        v->u1_pol = value_of(sm.pol.u1);
+        v->E_min_pol = value_of(sm.pol.min);
+        v->E_max_pol = value_of(sm.pol.max);
+    }
+    return 0;
+}
+
+polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_options *o,
+                              polmc_error *err)
+{
+    clear_error(err);
+    polmc_run_options defaults;
+    if (!o) polmc_run_options_init(&defaults), o = &defaults;
+    polmc_cl_options cl;
+    if (check_options(o, &cl, err) != 0) return NULL;
+    polmc_result *res = calloc(1, sizeof *res);
+    if (!res) return set_error(err, POLMC_ERR_RUN, "out of memory");
+    if (build(doc, &res->s, &res->tree, err) != 0) {
+        free(res);
+        return NULL;
+    }
+    polmc_scene *s = &res->s;
+    polmc_scene_resolve_tail_ratio(s);   /* "auto": chosen once, read by both engines */
+    int ruled = o->target_rse > 0 || o->target_delta_se > 0 || o->time_limit > 0;
+    uint64_t photons = o->photons ? o->photons : (ruled ? POLMC_MAX_PHOTONS : 100000);
+    int root = !o->mpi || polmc_mpi_rank() == 0;
+    int reference = o->engine && !strcmp(o->engine, "reference");
+    if (root) {
+        warn_cost(s, reference, o);
+        capture c;
+        if (o->message && capture_open(&c)) {
+            polmc_scene_warn(c.f, s);
+            char *text = capture_close(&c);
+            forward_lines(text, o->message, o->message_ctx);
+            free(text);
+        }
+    }
+    char msg[POLMC_ERROR_MAX];
+    char *canon = cJSON_PrintUnformatted(res->tree);
+    polmc_setup *setup = NULL;
+    polmc_setup_args sa = { o->engine, cl, o->checkpoint, o->resume, o->checkpoint_every,
+                            o->seed, photons, canon ? canon : "", o->message, o->message_ctx };
+    int code = polmc_setup_create(s, &sa, &setup, msg, sizeof msg);
+    free(canon);
+    /* Under MPI every rank agrees on the outcome of the setup; rank 0 has
+     * then said the failure once (the error's message is left empty). */
+    int agreed = o->mpi && polmc_mpi_active();
+    if (code) {
+        if (agreed) code = polmc_mpi_startup(code, msg, 0), msg[0] = '\0';
+        set_error(err, code, "%s", msg);
+        goto fail;
+    }
+    if (agreed) {
+        code = polmc_mpi_startup(0, NULL, polmc_setup_fingerprint(setup));
+        if (code) {
+            set_error(err, code, "%s", "");
+            goto fail;
+        }
+        if (!root) {   /* a worker serves rank 0's batches; rank 0 holds the result */
+            code = polmc_mpi_serve(polmc_setup_local(setup));
+            set_error(err, code, "%s", "");
+            goto fail;
+        }
+    }
+    polmc_engine e = *polmc_setup_engine(setup);
+    polmc_run_config c = { photons, o->seed, o->time_limit, o->target_rse, o->convergence,
+                           o->cancel, o->progress, o->target_delta_se, o->progress_ctx,
+                           o->message, o->message_ctx };
+    int rc = polmc_run_checkpointed(s, &e, &c, polmc_setup_checkpoint(setup), &res->r, msg,
+                                    sizeof msg);
+    if (agreed) polmc_mpi_end();
+    if (rc != 0) {
+        set_error(err, POLMC_ERR_RUN, "%s", msg);
+        goto fail;
+    }
+    polmc_setup_free(setup);
+    setup = NULL;
+    if (fill_public(res) != 0) {
+        set_error(err, POLMC_ERR_RUN, "out of memory");
+        goto fail;
+    }
+    return res;
+fail:
+    polmc_setup_free(setup);
+    result_free(res);
+    return NULL;
+}
+
+/* ---- results ---------------------------------------------------------------------- */
+
+const polmc_run_summary *polmc_result_summary(const polmc_result *r) { return r ? &r->summary : NULL; }
+
+const polmc_detector_values *polmc_result_detector(const polmc_result *r, int i)
+{
+    return r && i >= 0 && i < r->s.ndet ? &r->det[i] : NULL;
+}
+
+const polmc_face_values *polmc_result_face(const polmc_result *r, int i)
+{
+    return r && i >= 0 && i < POLMC_NFACES ? &r->face[i] : NULL;
+}
+
+const polmc_grid_values *polmc_result_grid(const polmc_result *r, int i)
+{
+    return r && i >= 0 && i < r->s.ngrid ? &r->grid[i] : NULL;
+}
+
+char *polmc_result_json(const polmc_result *r)
+{
+    if (!r) return NULL;
+    cJSON *j = polmc_report_json(&r->s, &r->r, r->tree);
+    char *text = j ? cJSON_Print(j) : NULL;
+    cJSON_Delete(j);
+    return text;
+}
+
+char *polmc_result_csv(const polmc_result *r) { return r ? polmc_report_csv(&r->s, &r->r) : NULL; }
+
+char *polmc_result_faces_csv(const polmc_result *r)
+{
+    return r ? polmc_report_faces_csv(&r->s, &r->r) : NULL;
+}
+
+char *polmc_result_table(const polmc_result *r, int components)
+{
+    capture c;
+    if (!r || !capture_open(&c)) return NULL;
+    polmc_report_table(c.f, &r->s, &r->r, components);
+    return capture_close(&c);
+}
+
+int polmc_result_warnings(const polmc_result *r, polmc_message_fn fn, void *ctx)
+{
+    capture c;
+    if (!r || !capture_open(&c)) return 0;
+    polmc_report_warnings(c.f, &r->s, &r->r);
+    char *text = capture_close(&c);
+    int n = forward_lines(text, fn, ctx);
+    free(text);
+    return n;
+}
+
+int polmc_result_plot(const polmc_result *r, const char *dir, const char *label, polmc_error *err)
+{
+    clear_error(err);
+    char msg[POLMC_ERROR_MAX];
+    if (!r || !dir) {
+        set_error(err, POLMC_ERR_INPUT, "--plot: no result or folder");
+        return POLMC_ERR_INPUT;
+    }
+    if (polmc_plot_write(dir, label ? label : "", &r->s, &r->r, msg, sizeof msg) != 0) {
+        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        return POLMC_ERR_INPUT;
+    }
+    return 0;
+}
+
+/* ---- files, devices, MPI ------------------------------------------------------------ */
+
+int polmc_write_text(const char *path, const char *text, polmc_error *err)
+{
+    clear_error(err);
+    char msg[POLMC_ERROR_MAX];
+    if (!path || !text) {
+        set_error(err, POLMC_ERR_INPUT, "%s: nothing to write", path ? path : "output");
+        return POLMC_ERR_INPUT;
+    }
+    if (polmc_write_file_atomic(path, text, msg, sizeof msg) != 0) {
+        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        return POLMC_ERR_INPUT;
+    }
+    return 0;
+}
+
+int polmc_check_output(const char *path, polmc_error *err)
+{
+    clear_error(err);
+    char msg[POLMC_ERROR_MAX];
+    if (polmc_check_output_path(path, msg, sizeof msg) != 0) {
+        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        return POLMC_ERR_INPUT;
+    }
+    return 0;
+}
+
+char *polmc_devices_text(int *count)
+{
+    capture c;
+    if (!capture_open(&c)) return NULL;
+    int n = polmc_cl_list_devices(c.f);
+    if (count) *count = n;
+    return capture_close(&c);
+}
+
+int polmc_mpi_start(void)
+{
+    polmc_mpi_begin(NULL, NULL);
+    return polmc_mpi_rank();
+}
+
+int polmc_mpi_agree(int code, const char *message)
+{
+    if (polmc_mpi_startup_pending()) return polmc_mpi_startup(code, message, 0);
+    return -1;
+}
+
+void polmc_mpi_stop(void) { polmc_mpi_finish(); }
