@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# docs_check: the project explains itself from a clone (issue 11 item 13).
+# docs_check: the project explains itself from a clone.
 #
 #   docs_check.sh SOURCE_DIR
 #
@@ -9,7 +9,13 @@
 #    "METHOD §n");
 #  * any file of the repository (git ls-files; without git, every file under
 #    SOURCE_DIR except .git/ and build*/) still points to documents outside
-#    the repository: the parent directory's shared/ folder or its SPEC file.
+#    the repository: the parent directory's shared/ folder or its SPEC file;
+#  * README.md is larger than 15 KB (15360 bytes): the README is the front
+#    page, the rest lives under docs/;
+#  * a relative Markdown link in README.md, docs/*.md or bench/results/README.md
+#    — `[text](path)` or `[text](path#anchor)` — names a file or folder that
+#    does not exist (relative to the document; the anchor is not checked;
+#    http(s):, mailto: and pure `#anchor` links are skipped).
 # The patterns are assembled from pieces so that this script does not match
 # itself.
 set -u
@@ -48,5 +54,48 @@ if [ -n "$hits" ]; then
     fail=1
 fi
 
-[ "$fail" = 0 ] && echo "docs_check: ok ($doc has §1–§10; no file points to $p1 or $p2)"
+readme_max=15360
+if [ -f README.md ]; then
+    size=$(wc -c < README.md | tr -d ' ')
+    if [ "$size" -gt "$readme_max" ]; then
+        echo "docs_check: README.md is $size bytes, more than $readme_max (move text to docs/)" >&2
+        fail=1
+    fi
+else
+    echo "docs_check: README.md is missing" >&2
+    fail=1
+fi
+
+# Relative links: every `](target)` of the documents, outside code spans and
+# fenced blocks; the target up to a space (a title) or the closing ')'.
+docs=$(ls README.md docs/*.md bench/results/README.md 2>/dev/null)
+broken=$(for f in $docs; do
+    awk '
+        /^[[:space:]]*```/ { fence = !fence; next }
+        fence { next }
+        {
+            line = $0
+            gsub(/`[^`]*`/, "", line)          # code spans are not links
+            while (match(line, /\]\([^) ]+/)) {
+                t = substr(line, RSTART + 2, RLENGTH - 2)
+                line = substr(line, RSTART + RLENGTH)
+                print NR "\t" t
+            }
+        }' "$f" | while IFS="$(printf '\t')" read -r n t; do
+        case $t in
+        http://* | https://* | mailto:* | \#*) continue ;;
+        esac
+        path=${t%%#*}
+        [ -n "$path" ] || continue
+        dir=$(dirname "$f")
+        [ -e "$dir/$path" ] || echo "$f:$n: $t"
+    done
+done)
+if [ -n "$broken" ]; then
+    echo "docs_check: relative links to files that do not exist:" >&2
+    printf '%s\n' "$broken" >&2
+    fail=1
+fi
+
+[ "$fail" = 0 ] && echo "docs_check: ok ($doc has §1–§10; no file points to $p1 or $p2; README.md ≤ $readme_max bytes; every relative link in README.md, docs/*.md and bench/results/README.md resolves)"
 exit "$fail"
