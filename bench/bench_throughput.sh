@@ -4,7 +4,7 @@
 # one run on this machine.  Rows (each the median of REPS runs, current and
 # baseline interleaved):
 #   OpenCL (specialised kernel): the paper's room (9 detectors) at a = 0 and
-#   a = 0.6, and a 32 x 32 floor grid (1024 detectors, bench/grid_scene.sh)
+#   a = 0.6, and a 32 x 32 floor grid (1024 detectors, tests/lib/grid_scene.sh)
 #   at a = 0 and a = 0.6; the reference engine on the paper's room at a = 0.
 # Writes OUT_DIR/throughput.csv (machine, load average, date in every row)
 # and prints a table.
@@ -114,7 +114,7 @@ if [ -n "$(git -C "$here/.." status --porcelain --untracked-files=no 2>/dev/null
 fi
 [ -n "$base_commit" ] && base_commit=$(printf '%.12s' "$base_commit")
 
-"$here/grid_scene.sh" 1024 > "$tmp/grid1024.json"
+"$here/../tests/lib/grid_scene.sh" 1024 > "$tmp/grid1024.json"
 
 # measure VERSION BINARY TAG ENGINE SCENE A: REPS timed runs -> $tmp/TAG.VERSION (one rate per line)
 measure() {

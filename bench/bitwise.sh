@@ -13,7 +13,7 @@ polmc=$build/polmc
 [ -x "$polmc" ] || { echo "bitwise: no polmc in $build" >&2; exit 2; }
 mkdir -p "$out"
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-"$here/grid_scene.sh" 256 > "$tmp/grid256_scene.json"
+"$here/../tests/lib/grid_scene.sh" 256 > "$tmp/grid256_scene.json"
 strip='del(.seconds, .histories_per_second, .commit, .version, .device)
        | walk(if type == "object" then del(.figure_of_merit) else . end)'
 run() {  # NAME ENGINE PHOTONS [polmc args...]

@@ -34,7 +34,7 @@
 # it is folded in all the same, z = (x − truth)/sqrt(se² + se_truth²).
 # Seeds: 100000 + i (small runs), 200000 + i (large), 7 (truth).  CASES
 # (default all five) picks cases; OUT (default bench/results).
-# Writes $OUT/coverage.csv (bench/coverage_stats.awk's columns, then
+# Writes $OUT/coverage.csv (tests/lib/coverage_stats.awk's columns, then
 # cpu,cores,load_average,date) and keeps the runs' values in
 # $OUT/coverage_runs/ (runs.csv, truth.csv, truth_ordinary.csv).  Needs jq
 # and awk.  474 s on this project's 2-core machine at load 0.6–3 (README,
@@ -121,7 +121,7 @@ for c in $CASES; do
     echo "coverage.sh: $c: $(( $(date +%s) - t0 )) s" >&2
 done
 for f in runs truth truth_ordinary; do mv "$RUNS/$f.csv.tmp" "$RUNS/$f.csv"; done
-awk -F, -f bench/coverage_stats.awk "$RUNS/truth.csv" "$RUNS/runs.csv" |
+awk -F, -f tests/lib/coverage_stats.awk "$RUNS/truth.csv" "$RUNS/runs.csv" |
     awk -v cpu="$bench_cpu" -v cores="$bench_cores" -v load="$bench_load" -v date="$bench_date" \
         'NR == 1 { print $0 ",cpu,cores,load_average,date"; next } { print $0 "," cpu "," cores "," load "," date }' \
         > "$OUT/coverage.csv.tmp"

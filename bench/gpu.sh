@@ -3,7 +3,7 @@
 # maybe no PoCL): build polmc (Release), list the devices, cross-check the
 # GPU against the reference (`polmc check`), probe kernel builds (9 and 4096
 # detectors, specialised and generic, float and double), the offline clang
-# portability check (tests/portability.sh) when clang is there, then the throughput
+# portability check (tests/engine/portability.sh) when clang is there, then the throughput
 # benchmark (current build only unless BASELINE is set) and the scaling
 # benchmark with short runs, all within a wall-clock budget.  Every step's
 # output goes to OUT_DIR/<step>.log and its status, exit code and duration
@@ -123,7 +123,7 @@ check_gpu() {
 # (float) / 192 KB (double) of detector table in __constant in today's kernel
 probe() {
     local rc=0 scene=$OUT_DIR/grid4096.json
-    bench/grid_scene.sh 4096 > "$scene"
+    tests/lib/grid_scene.sh 4096 > "$scene"
     for args in "" "--generic" "--precision double" "$scene" "$scene --generic" "$scene --precision double"; do
         local n=2048
         case $args in "$scene"*) n=256 ;; esac
@@ -171,7 +171,7 @@ note "device: --device $DEV ($("$POLMC" devices 2>/dev/null | grep -A1 "device $
 step check 90 check_gpu
 step probe 90 probe
 if command -v clang > /dev/null 2>&1 || command -v clang-14 > /dev/null 2>&1; then
-    step portability 60 sh tests/portability.sh "$POLMC"
+    step portability 60 sh tests/engine/portability.sh "$POLMC"
 fi
 step throughput 120 throughput
 step scaling 600 scaling

@@ -57,8 +57,8 @@ trap 'rm -rf "$tmp"' EXIT
 export POCL_MAX_PTHREAD_COUNT=1
 bench_machine
 echo "mpi_scaling: $bench_cpu, $bench_cores cores, load $bench_load at the start, $bench_date"
-"$here/grid_scene.sh" 256 > "$tmp/grid256.json"
-"$here/grid_scene.sh" 4096 > "$tmp/grid4096.json"
+"$here/../tests/lib/grid_scene.sh" 256 > "$tmp/grid256.json"
+"$here/../tests/lib/grid_scene.sh" 4096 > "$tmp/grid4096.json"
 
 csv=$out_dir/mpi_scaling.csv
 echo "case,ndet,state_words,mode,ranks,histories,seconds,hist_per_s,speedup,efficiency,batches,compute_per_batch,wait_per_batch,reduce_per_batch,add_per_batch,bitwise,load" > "$csv"

@@ -13,7 +13,7 @@
 # Sweeps, each row one `polmc run --time-limit S --quiet --json F`:
 #   rho      paper's room (9 detectors), a = 0, rho_d in RHOS
 #   K        paper's room, a = 0.6, image order in KS
-#   ndet     NDETS floor detectors on a grid (bench/grid_scene.sh), a = 0
+#   ndet     NDETS floor detectors on a grid (tests/lib/grid_scene.sh), a = 0
 #   ndet_a0.6  NDETS_SPEC floor detectors, a = 0.6, K = 3
 # Environment: NDETS (default "1 9 64 256 1024 4096"), NDETS_SPEC (default
 # $NDETS; empty skips that sweep), KS (default 0..10), RHOS (default
@@ -88,7 +88,7 @@ limit_rate() {
 
 # ---- scenes ----
 for n in $(printf '%s\n' $ndets $ndets_spec | sort -n -u); do
-    "$here/grid_scene.sh" "$n" > "$tmp/grid$n.json"
+    "$here/../tests/lib/grid_scene.sh" "$n" > "$tmp/grid$n.json"
 done
 
 echo "sweep,engine,device,cores,ndet,K,a,rho_d,images,photons,seconds,histories_per_second,events_per_history,us_core_per_history,evals_per_s_core,limit_evals_per_s,scoring_efficiency,efficiency_images,status,cpu,load_average,date" > "$csv"

@@ -479,7 +479,7 @@ static int cmd_scene(int argc, char **argv)
  * [--device-type gpu|cpu]` prints the complete OpenCL C source the engine
  * would build for the scene (generated prelude + embedded kernel) on a device
  * of that kind (default gpu: what the portability check compiles for)
- * without a device, for offline compile checks (tests/portability.sh). */
+ * without a device, for offline compile checks (tests/engine/portability.sh). */
 static int cmd_kernel_source(int argc, char **argv)
 {
     char err[1024];

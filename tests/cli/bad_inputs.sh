@@ -11,7 +11,7 @@ polmc=$(realpath "$1")
 json_check=$(realpath "$2")
 bad=$(realpath "$3")
 [ -x "$polmc" ] && [ -x "$json_check" ] && [ -d "$bad" ] || { echo "usage: $0 POLMC JSON_CHECK BAD_DIR"; exit 2; }
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 
 # ---- the command line ------------------------------------------------------
 ref=(run --engine reference --quiet)

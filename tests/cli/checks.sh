@@ -13,11 +13,11 @@
 # Deterministic (fixed seeds and counts: the checks are functions of the exact
 # tallies, bitwise reproducible); it fails only when polmc does something
 # else.  How often the underlying criteria fail by chance on well-behaved
-# scores: tests/test_checks.c (none in 5000 replicates).
+# scores: tests/unit/test_checks.c (none in 5000 replicates).
 set -u
 polmc=$(realpath "$1")
 [ -x "$polmc" ] || { echo "usage: $0 POLMC"; exit 2; }
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 command -v jq >/dev/null || { echo "checks.sh: needs jq"; exit 2; }
 
 n=1

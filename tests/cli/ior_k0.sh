@@ -12,7 +12,7 @@
 set -u
 polmc=$(realpath "$1")
 [ -x "$polmc" ] || { echo "usage: $0 POLMC"; exit 2; }
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 
 k0=('materials.paper.ior=[1.5, 0]' 'materials.paper.ior={"n": 1.5, "k": 0}')
 # same CMD... : the output of polmc CMD... with each k = 0 form equals the plain one's

@@ -14,7 +14,7 @@ if ! "$polmc" devices >/dev/null 2>&1; then
   echo "SKIP: no OpenCL device ('polmc devices' fails); install pocl-opencl-icd"
   exit 77
 fi
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 
 expect 3 "99" -- run --engine opencl --device 99 --photons 10 --quiet --json out/r.json
 expect 3 "polmc-no-such-device" -- run --device polmc-no-such-device --photons 10 --quiet

@@ -8,7 +8,7 @@ set -u
 polmc=$(realpath "$1")
 json_check=$(realpath "$2")
 [ -x "$polmc" ] && [ -x "$json_check" ] || { echo "usage: $0 POLMC JSON_CHECK"; exit 2; }
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 ref=(run --engine reference --photons 200)
 
 # ---- item 1: "-" is standard output; FIFOs and symlinks -----------------------

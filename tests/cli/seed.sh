@@ -10,7 +10,7 @@
 set -u
 polmc=$(realpath "$1")
 [ -x "$polmc" ] || { echo "usage: $0 POLMC"; exit 2; }
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 
 ref=(run --engine reference --photons 200)
 for s in 9007199254740992 9007199254740993 18446744073709551615; do

@@ -14,7 +14,7 @@ set -u
 polmc=$(realpath "$1")
 json_check=$(realpath "$2")
 [ -x "$polmc" ] && [ -x "$json_check" ] || { echo "usage: $0 POLMC JSON_CHECK"; exit 2; }
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 
 ref=(run --engine reference --photons 3000 --seed 11 --set materials.paper.specular_fraction=1)
 det=(--set estimator.image_series=deterministic)

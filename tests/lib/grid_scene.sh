@@ -5,7 +5,7 @@
 # cells of a ceil(sqrt(N)) x ceil(sqrt(N)) grid, row by row (N = 9: 3 x 3,
 # N = 4096: 64 x 64).  Anything else is changed with polmc's --set.
 #
-#   bench/grid_scene.sh N > scene.json
+#   tests/lib/grid_scene.sh N > scene.json
 set -eu
 n=${1:?usage: grid_scene.sh N}
 case $n in

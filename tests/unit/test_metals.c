@@ -35,6 +35,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
+#include "splitmix.h"
 #include "engines/reference/engine_reference.h"
 #include "fixture.h"
 #include "physics/mueller.h"
@@ -187,14 +188,7 @@ static void test_angles(void)
 }
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
-static double uniform(void)
-{
-    uint64_t z = (rng_state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return (double)(z >> 11) * 0x1p-53;
-}
+static double uniform(void) { return splitmix_uniform(&rng_state); }
 
 /* A² = B² + C² + S², and the image of every unit Stokes vector is physical. */
 static void test_physical(void)

@@ -14,10 +14,10 @@
 #   coverage_calibration.sh all POLMC DIR      the runs (into DIR), then check
 #   coverage_calibration.sh check DIR [SCALE]  check DIR's runs, the short runs'
 #                                              SEs multiplied by SCALE (default 1)
-#   coverage_calibration.sh selftest           bench/coverage_stats.awk on a
+#   coverage_calibration.sh selftest           tests/lib/coverage_stats.awk on a
 #                                              made-up input with a known answer
 #
-# z = (x − truth)/sqrt(se² + se_truth²) for each run (bench/coverage_stats.awk).
+# z = (x − truth)/sqrt(se² + se_truth²) for each run (tests/lib/coverage_stats.awk).
 # For each of the 6 pairs (detector, quantity) two criteria, 12 checks, each
 # with a two-sided chance failure rate α = 10⁻⁵ for a correct SE:
 #
@@ -61,7 +61,7 @@
 # Exit 0 pass, 1 fail, 2 usage or missing tool, 77 no OpenCL device (check: no runs).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-stats=$here/../bench/coverage_stats.awk
+stats=$here/../lib/coverage_stats.awk
 M=100
 N=1000
 TRUTH_N=$((100 * N))

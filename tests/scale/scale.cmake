@@ -1,10 +1,8 @@
-# Scale-out (issue 14): exact states, checkpoints, several devices, MPI ranks.
-# Every comparison is bitwise: json_tallies prints every number of a run's
-# JSON but the clock's, and the scripts cmp them.
-add_executable(json_tallies cli/json_tallies.c)
-target_link_libraries(json_tallies PRIVATE libpolmc)
-add_executable(ckpt_tool cli/ckpt_tool.c)
-target_link_libraries(ckpt_tool PRIVATE libpolmc)
+# Scale-out tests (label scale, issue 14), included from tests/CMakeLists.txt:
+# exact states, checkpoints, several devices, MPI ranks.  Every comparison is
+# bitwise: json_tallies (tests/lib/) prints every number of a run's JSON but
+# the clock's, and the scripts cmp them.
+set(POLMC_SCALE ${CMAKE_CURRENT_LIST_DIR})
 
 # exact digit sums, the reference engine's exact accumulation
 polmc_test(test_exact_sum)
@@ -14,14 +12,14 @@ polmc_cl_test(test_opencl_state)
 # stopped (at chosen points, and by real signals) and resumed: bitwise the
 # uninterrupted run; damaged and mismatched checkpoints refused
 add_test(NAME cli_checkpoint
-  COMMAND bash ${POLMC_CLI}/checkpoint.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_tallies>
+  COMMAND bash ${POLMC_SCALE}/checkpoint.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_tallies>
           $<TARGET_FILE:ckpt_tool>)
 set_tests_properties(cli_checkpoint PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # two PoCL devices in one process: bitwise one device
 add_test(NAME cli_multi_device
-  COMMAND bash ${POLMC_CLI}/multi_device.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_tallies>
-          ${PROJECT_SOURCE_DIR}/bench/grid_scene.sh)
+  COMMAND bash ${POLMC_SCALE}/multi_device.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_tallies>
+          ${POLMC_TEST_LIB}/grid_scene.sh)
 set_tests_properties(cli_multi_device PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # MPI ranks: only when CMake found MPI (CI has Open MPI; as root it needs
@@ -39,8 +37,8 @@ if(POLMC_HAVE_MPI)
   endif()
   foreach(mode bitwise failures)
     add_test(NAME mpi_${mode}
-      COMMAND bash ${POLMC_CLI}/mpi.sh ${mode} $<TARGET_FILE:polmc> $<TARGET_FILE:json_tallies>
-              ${PROJECT_SOURCE_DIR}/bench/grid_scene.sh ${polmc_mpiexec})
+      COMMAND bash ${POLMC_SCALE}/mpi.sh ${mode} $<TARGET_FILE:polmc> $<TARGET_FILE:json_tallies>
+              ${POLMC_TEST_LIB}/grid_scene.sh ${polmc_mpiexec})
     set_tests_properties(mpi_${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
   endforeach()
 endif()

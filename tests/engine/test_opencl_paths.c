@@ -19,17 +19,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
+#include "compare.h"
 #include "engines/opencl/engine_opencl.h"
 #include "engines/reference/engine_reference.h"
 #include "fixture.h"
-
-static int same_tally(const polmc_tally *a, const polmc_tally *b)
-{
-    size_t bytes = (size_t)a->nchan * sizeof(double);
-    return a->histories == b->histories && a->truncated == b->truncated &&
-           !memcmp(a->sum, b->sum, bytes) && !memcmp(a->sumsq, b->sumsq, bytes) &&
-           !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof(double)) && fixture_same_tail(a, b);
-}
 
 /* Runs n histories with the environment settings env ("NAME=VALUE" pairs,
  * NULL-terminated) in force while the engine is created. */
@@ -137,12 +130,6 @@ static void paths_agree(const char *label, const polmc_scene *s, uint64_t n)
            "computed, work-group reduction: compared bitwise (image sum %.6g)\n",
            label, s->ndet, (unsigned long long)n, img);
     for (int i = 0; i < NV; i++) polmc_tally_free(&t[i]);
-}
-
-static double rel_floor(double a, double b, double fl)
-{
-    double m = fmax(fmax(fabs(a), fabs(b)), fl);
-    return m == 0 ? 0 : fabs(a - b) / m;
 }
 
 static double rel(double a, double b) { return rel_floor(a, b, 0); }

@@ -1,22 +1,10 @@
-# OpenCL engine tests (see cmake/opencl_engine.cmake).  Without an OpenCL
-# device every one of them exits 77, which CTest reports as skipped (with the
-# reason on stdout), never as passed.  The kernels they build are few (PoCL
+# OpenCL engine tests (label engine; see cmake/opencl_engine.cmake),
+# included from tests/CMakeLists.txt, which defines polmc_cl_test.  Without
+# an OpenCL device every one of them exits 77, which CTest reports as skipped
+# (with the reason on stdout), never as passed.  The kernels they build are few (PoCL
 # caches them in ~/.cache/pocl): specialised for the paper's room at a = 0,
 # 0.6, 1, fresnel-normalized, the varied scene, the black room, the generic
 # kernel, and double precision for two scenes.
-function(polmc_cl_test name)
-  if(NOT TARGET ${name})
-    add_executable(${name} ${name}.c)
-    target_link_libraries(${name} PRIVATE libpolmc)
-  endif()
-  set(testname ${name})
-  if(ARGN)
-    string(REPLACE ";" "_" suffix "${ARGN}")
-    set(testname ${name}_${suffix})
-  endif()
-  add_test(NAME ${testname} COMMAND ${name} ${ARGN})
-  set_tests_properties(${testname} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
-endfunction()
 
 # history by history against the reference
 polmc_cl_test(test_opencl_history a0)
@@ -87,7 +75,7 @@ cmp $d/a.txt $d/b.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
 # of 333, 777 and the default give the same JSON, because the runner and the
 # engine cut them at multiples of 16
 add_test(NAME opencl_run_json_deterministic_groups
-  COMMAND sh -c "${_nodev}; d=$(mktemp -d) || exit 1; ${CMAKE_SOURCE_DIR}/bench/grid_scene.sh 40 > $d/s.json || exit 1; $0 run $d/s.json --photons 20000 --quiet --json $d/a.json || exit 1; POLMC_TEST_STEP=777 POLMC_CL_LAUNCH_SIZE=333 $0 run $d/s.json --photons 20000 --quiet --json $d/b.json || exit 1; POLMC_TEST_STEP=50 POLMC_CL_LAUNCH_SIZE=777 $0 run $d/s.json --photons 20000 --quiet --json $d/c.json || exit 1; for f in a b c; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; cmp $d/a.txt $d/b.txt && cmp $d/a.txt $d/c.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
+  COMMAND sh -c "${_nodev}; d=$(mktemp -d) || exit 1; ${POLMC_TEST_LIB}/grid_scene.sh 40 > $d/s.json || exit 1; $0 run $d/s.json --photons 20000 --quiet --json $d/a.json || exit 1; POLMC_TEST_STEP=777 POLMC_CL_LAUNCH_SIZE=333 $0 run $d/s.json --photons 20000 --quiet --json $d/b.json || exit 1; POLMC_TEST_STEP=50 POLMC_CL_LAUNCH_SIZE=777 $0 run $d/s.json --photons 20000 --quiet --json $d/c.json || exit 1; for f in a b c; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; cmp $d/a.txt $d/b.txt && cmp $d/a.txt $d/c.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
 set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement opencl_check_gates_delta
   opencl_check_no_such_device opencl_devices_lists opencl_run_json_deterministic
   opencl_run_json_deterministic_groups
@@ -104,23 +92,23 @@ set_tests_properties(opencl_range_overflow_detected PROPERTIES SKIP_RETURN_CODE 
 # The kernel source the engine would build, compiled offline by clang for
 # NVIDIA (PTX) and AMD (gfx900), built-in scene and a 4096-detector grid,
 # specialised and generic, float and double, and its program-scope
-# __constant data against NVIDIA's 64 KB (tests/portability.sh).  Needs no
+# __constant data against NVIDIA's 64 KB (tests/engine/portability.sh).  Needs no
 # device; skips (77) without clang or its GPU targets.
 add_test(NAME kernel_portability
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/portability.sh $<TARGET_FILE:polmc> ${PROJECT_SOURCE_DIR})
+  COMMAND sh ${CMAKE_CURRENT_LIST_DIR}/portability.sh $<TARGET_FILE:polmc> ${PROJECT_SOURCE_DIR})
 set_tests_properties(kernel_portability PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # The GPU shape of the kernels run on PoCL (POLMC_CL_SHAPE=gpu) gives
-# bitwise the CPU shape's tallies (tests/cli/shape.sh).
+# bitwise the CPU shape's tallies (tests/engine/shape.sh).
 add_test(NAME opencl_shapes_bitwise
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/shape.sh $<TARGET_FILE:polmc>)
+  COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/shape.sh $<TARGET_FILE:polmc>)
 set_tests_properties(opencl_shapes_bitwise PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # The kernels under oclgrind: no out-of-bounds access, data race or
-# uninitialised value on any path (tests/oclgrind.sh).  Not in the sanitizer
+# uninitialised value on any path (tests/engine/oclgrind.sh).  Not in the sanitizer
 # build: oclgrind preloads its runtime, which ASan's must precede.
 if(NOT POLMC_SANITIZE)
   add_test(NAME kernel_oclgrind
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/oclgrind.sh $<TARGET_FILE:polmc>)
+    COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/oclgrind.sh $<TARGET_FILE:polmc>)
   set_tests_properties(kernel_oclgrind PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()

@@ -2,12 +2,12 @@
 # Portability compile check of the OpenCL kernel (CTest kernel_portability),
 # without a GPU: the complete source the engine would build (`polmc
 # kernel-source`) for the built-in scene (9 detectors) and for a 4096-detector
-# 64 x 64 floor grid (bench/grid_scene.sh), specialised and generic, float
+# 64 x 64 floor grid (tests/lib/grid_scene.sh), specialised and generic, float
 # and double, compiled by clang (Debian's clang 14) for NVIDIA
 # (nvptx64-nvidia-nvcl, through the NVPTX back end to PTX) and AMD
 # (amdgcn-amd-amdhsa, gfx900, front end and IR optimiser: -emit-llvm).
 #
-#   tests/portability.sh POLMC [SOURCE_DIR]
+#   tests/engine/portability.sh POLMC [SOURCE_DIR]
 #
 # POLMC: the polmc binary; SOURCE_DIR: the repository (default: this
 # script's parent).  Environment: CLANG (default clang-14, else clang);
@@ -151,7 +151,7 @@ ptx_const_bytes() {
 }
 
 grid=$work/grid4096.json
-"$src/bench/grid_scene.sh" 4096 > "$grid"
+"$src/tests/lib/grid_scene.sh" 4096 > "$grid"
 
 seen=
 # builtin and grid4096 in every kind and precision; then the feature

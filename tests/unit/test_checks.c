@@ -34,16 +34,10 @@
 #include "stats/batch.h"
 #include "check.h"
 #include "stats/checks.h"
+#include "splitmix.h"
 
 static uint64_t rng_state = 0x2545F4914F6CDD1Dull;
-static double uniform(void)
-{
-    uint64_t z = (rng_state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return ((double)(z >> 11) + 0.5) * 0x1p-53;
-}
+static double uniform(void) { return splitmix_uniform_open(&rng_state); }
 
 enum { EXPONENTIAL, UNIFORM, PARETO15, PARETO35 };
 

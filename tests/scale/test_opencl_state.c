@@ -16,17 +16,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
+#include "compare.h"
 #include "engines/opencl/engine_opencl.h"
 #include "polmc/groups.h"
 #include "fixture.h"
-
-static int same_tally(const polmc_tally *a, const polmc_tally *b)
-{
-    size_t bytes = (size_t)a->nchan * sizeof(double);
-    return a->histories == b->histories && a->truncated == b->truncated &&
-           !memcmp(a->sum, b->sum, bytes) && !memcmp(a->sumsq, b->sumsq, bytes) &&
-           !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof(double)) && fixture_same_tail(a, b);
-}
 
 static polmc_cl *make(const polmc_scene *s, const char *vw)
 {

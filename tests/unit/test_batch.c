@@ -22,16 +22,10 @@
 #include <string.h>
 #include "stats/batch.h"
 #include "check.h"
+#include "splitmix.h"
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
-static double uniform(void)
-{
-    uint64_t z = (rng_state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return (double)(z >> 11) * 0x1p-53;
-}
+static double uniform(void) { return splitmix_uniform(&rng_state); }
 
 /* Runs histories 0..n-1 with score x_h = h (channel 0) and 1 (channel 1)
  * in launches of random length (≤ maxlaunch, cut at the batch boundary),

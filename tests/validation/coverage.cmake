@@ -5,9 +5,9 @@
 # derives them: chance failure rate ≤ 1.2·10⁻⁴ for a normal z, ≤ 2·10⁻³ at
 # the excess kurtosis measured).  Without an OpenCL device the runs are
 # skipped (exit 77).
-set(_cov ${CMAKE_CURRENT_SOURCE_DIR}/coverage_calibration.sh)
+set(_cov ${CMAKE_CURRENT_LIST_DIR}/coverage_calibration.sh)
 set(_cov_dir ${CMAKE_CURRENT_BINARY_DIR}/coverage_calibration)
-# the aggregator (bench/coverage_stats.awk) on a made-up input with a known answer
+# the aggregator (tests/lib/coverage_stats.awk) on a made-up input with a known answer
 add_test(NAME coverage_stats_known COMMAND bash ${_cov} selftest)
 # the runs and the check; it leaves the runs in ${_cov_dir} for the test below
 add_test(NAME coverage_calibration COMMAND bash ${_cov} all $<TARGET_FILE:polmc> ${_cov_dir})

@@ -9,17 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
+#include "compare.h"
 #include "engines/opencl/engine_opencl.h"
 #include "engines/reference/engine_reference.h"
 #include "fixture.h"
-
-static int same_tally(const polmc_tally *a, const polmc_tally *b)
-{
-    size_t bytes = (size_t)a->nchan * sizeof(double);
-    return a->histories == b->histories && a->truncated == b->truncated &&
-           !memcmp(a->sum, b->sum, bytes) && !memcmp(a->sumsq, b->sumsq, bytes) &&
-           !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof(double)) && fixture_same_tail(a, b);
-}
 
 /* Runs [0, n) in the calls given by cuts (ascending, ending with n). */
 static int run_split(const polmc_scene *s, size_t local, uint64_t launch, const char *hpw,

@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "check.h"
+#include "compare.h"
 #include "engines/opencl/engine_opencl.h"
 #include "engines/reference/engine_reference.h"
 #include "fixture.h"
@@ -32,13 +33,6 @@
 static double rel(double a, double b)
 {
     double m = fmax(fabs(a), fabs(b));
-    return m == 0 ? 0 : fabs(a - b) / m;
-}
-
-/* |a − b| / max(|a|, |b|, fl) */
-static double rel_floor(double a, double b, double fl)
-{
-    double m = fmax(fmax(fabs(a), fabs(b)), fl);
     return m == 0 ? 0 : fabs(a - b) / m;
 }
 
@@ -209,7 +203,7 @@ static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t
 }
 
 /* The polarization at the detectors in the kernel (METHOD §5.1; the
- * reference's side is tests/test_stokes.c): the Brewster reflection's
+ * reference's side is tests/unit/test_stokes.c): the Brewster reflection's
  * closed form in float to 1e-5 (a source of radius 1e-6, the other faces
  * black, so that only the order-1 floor chain from the source centre
  * polarizes: ΣQ/ΣI_images is its Q/I); Δ = 0 exactly with one specular face

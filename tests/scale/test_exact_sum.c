@@ -23,6 +23,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
+#include "splitmix.h"
+#include "compare.h"
 #include "engines/reference/engine_reference.h"
 #include "engines/reference/engine_reference_exact.h"
 #include "stats/exact_sum.h"
@@ -34,13 +36,7 @@
 #define D POLMC_XSUM_DIGITS
 
 static uint64_t rng = 0x2545F4914F6CDD1DULL;
-static uint64_t next_u64(void)
-{
-    uint64_t z = (rng += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-}
+static uint64_t next_u64(void) { return splitmix_next(&rng); }
 
 static void test_digits(void)
 {
@@ -153,14 +149,6 @@ static void test_xsum(void)
           "values %.17g %.17g %.17g", v, polmc_xsum_value(other), polmc_xsum_value(parts[0]));
     free(x);
     free(y);
-}
-
-static int same_tally(const polmc_tally *a, const polmc_tally *b)
-{
-    return a->histories == b->histories && a->truncated == b->truncated &&
-           !memcmp(a->sum, b->sum, (size_t)a->nchan * sizeof *a->sum) &&
-           !memcmp(a->sumsq, b->sumsq, (size_t)a->nchan * sizeof *a->sumsq) &&
-           !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof *a->cross) && fixture_same_tail(a, b);
 }
 
 static void test_xref(void)

@@ -8,10 +8,10 @@
 # except the timings and the device's name must be identical.  Likewise the
 # CPU shape with and without the piecewise sums (POLMC_CL_PIECES).
 #
-#   tests/cli/shape.sh POLMC
+#   tests/engine/shape.sh POLMC
 set -u
 polmc=${1:?usage: shape.sh POLMC}
-source "$(dirname "$0")/lib.sh"
+source "$(dirname "$0")/../lib/cli.sh"
 command -v jq > /dev/null || { echo "jq not installed: skipped"; exit 77; }
 "$polmc" devices > /dev/null 2>&1 || { echo "no OpenCL device: skipped"; exit 77; }
 awk 'BEGIN { printf "["; for (i = 0; i < 40; i++) printf "%s{\"position\": [%.4f, %.4f, 0], \"normal\": [0, 0, 1]}",

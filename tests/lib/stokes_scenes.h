@@ -1,6 +1,6 @@
 /* Scenes and closed forms for the tests of the polarization at the
- * detectors (METHOD §5.1): tests/test_stokes.c (reference engine) and
- * tests/test_opencl_history.c (stokes: the kernel). */
+ * detectors (METHOD §5.1): tests/unit/test_stokes.c (reference engine) and
+ * tests/engine/test_opencl_history.c (stokes: the kernel). */
 #ifndef POLMC_TEST_STOKES_SCENES_H
 #define POLMC_TEST_STOKES_SCENES_H
 

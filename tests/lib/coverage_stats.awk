@@ -1,9 +1,9 @@
 # The coverage of polmc's standard errors (issue 13): how often independent
 # short runs land within 1, 2 and 3 of their reported SEs of the truth, and
 # the standard deviation of their z-scores.  Used by bench/coverage.sh and by
-# the CTest coverage_calibration (tests/coverage_tests.cmake).
+# the CTest coverage_calibration (tests/validation/coverage.cmake).
 #
-#   awk -F, -f bench/coverage_stats.awk [-v se_scale=S] TRUTH.csv RUNS.csv
+#   awk -F, -f tests/lib/coverage_stats.awk [-v se_scale=S] TRUTH.csv RUNS.csv
 #
 # TRUTH.csv, no header:  case,detector,quantity,truth,truth_se
 # RUNS.csv,  no header:  case,histories,seed,detector,quantity,x,se,se_batch

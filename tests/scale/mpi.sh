@@ -3,7 +3,7 @@
 #   mpi.sh bitwise|failures POLMC JSON_TALLIES GRID_SCENE_SH MPIEXEC [MPIEXEC_FLAGS...]
 #
 # bitwise: `mpiexec -np 1, 2, 3 polmc run` on the built-in paper room and on
-#   256 floor detectors (bench/grid_scene.sh 256: two or more chunks, the
+#   256 floor detectors (tests/lib/grid_scene.sh 256: two or more chunks, the
 #   records path), the reference engine on 2 ranks, two devices per rank,
 #   and a run stopped on 2 ranks and resumed on 3: every tally
 #   (json_tallies: every number but the clock's) bitwise equal to the
@@ -29,7 +29,7 @@ if ! "$polmc" devices >/dev/null 2>&1; then
   echo "SKIP: no OpenCL device ('polmc devices' fails); install pocl-opencl-icd"
   exit 77
 fi
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 # the ranks of a run on a loaded 2-core machine: a generous bound, still
 # far from a hang
 limit=240

@@ -16,7 +16,7 @@ if ! "$polmc" devices >/dev/null 2>&1; then
   echo "SKIP: no OpenCL device ('polmc devices' fails); install pocl-opencl-icd"
   exit 77
 fi
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 
 tails=0   # non-zero tail counts compared
 same() {  # same A.json B.json WHAT

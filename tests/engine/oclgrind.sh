@@ -5,7 +5,7 @@
 # take, and the simulator's results equal PoCL's to float rounding (so the
 # run really went through the kernels checked).
 #
-#   tests/oclgrind.sh POLMC
+#   tests/engine/oclgrind.sh POLMC
 #
 # Skips (77) without oclgrind.  Oclgrind 21.10's LLVM does not know the
 # noalias intrinsics that inlining Random123's always-inline functions
@@ -18,7 +18,7 @@
 set -u
 polmc=${1:?usage: oclgrind.sh POLMC}
 command -v oclgrind > /dev/null || { echo "oclgrind not installed: skipped"; exit 77; }
-source "$(dirname "$0")/cli/lib.sh"
+source "$(dirname "$0")/../lib/cli.sh"
 export POLMC_CL_BUILD_OPTIONS='-cl-opt-disable -DR123_FORCE_INLINE(decl)=decl'
 
 # one NAME ENV... -- ARGS...: the run under oclgrind and under PoCL

@@ -28,7 +28,7 @@ if ! "$polmc" devices >/dev/null 2>&1; then
   echo "SKIP: no OpenCL device ('polmc devices' fails); install pocl-opencl-icd"
   exit 77
 fi
-. "$(dirname "$(realpath "$0")")/lib.sh"
+. "$(dirname "$(realpath "$0")")/../lib/cli.sh"
 RANDOM=14   # the points are drawn reproducibly
 
 tails=0   # non-zero tail counts compared

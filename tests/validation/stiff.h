@@ -36,6 +36,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "check.h"
+#include "compare.h"
 #include "engines/opencl/engine_opencl.h"
 #include "engines/reference/engine_reference.h"
 #include "fixture.h"
@@ -301,12 +302,6 @@ static double compare_stats(const char *label, const polmc_scene *s, const polmc
     snprintf(w, sizeof w, "%s: events per history", label);
     worst = fmax(worst, within(w, cl->events_per_history, ref->events_per_history, 1e-5));
     return worst;
-}
-
-static double rel_floor(double a, double b, double fl)
-{
-    double m = fmax(fmax(fabs(a), fabs(b)), fl);
-    return m == 0 ? 0 : fabs(a - b) / m;
 }
 
 /* History by history: every sum of the two tallies within tol (but the Q,

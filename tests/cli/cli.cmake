@@ -1,11 +1,10 @@
+# Command line tests (label cli), included from tests/CMakeLists.txt.
 # Robustness (issue 6): bad input to the command line, interrupted runs, and
 # the replay of the fuzzer's corpus and regression inputs.  The fuzzer itself
 # (libFuzzer, clang only) is built and run by tests/fuzz/run.sh, from .ci/run.
-set(POLMC_CLI ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-
-# json_check FILE [CHECK]...: validates JSON output (the tests do not depend on python)
-add_executable(json_check cli/json_check.c)
-target_link_libraries(json_check PRIVATE libpolmc)
+# The scripts share tests/lib/cli.sh; json_check (tests/lib/json_check.c,
+# built in tests/CMakeLists.txt) validates their JSON output.
+set(POLMC_CLI ${CMAKE_CURRENT_LIST_DIR})
 
 # ≥ 40 bad inputs to `polmc` (scene files and command line), each with its
 # exit code and message, and valid JSON from the good runs
@@ -47,19 +46,18 @@ add_test(NAME cli_ior_k0 COMMAND bash ${POLMC_CLI}/ior_k0.sh $<TARGET_FILE:polmc
 set_tests_properties(cli_ior_k0 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # SIGINT / SIGTERM: partial results, exit 130; a second signal aborts at once
-add_executable(test_sigint cli/test_sigint.c)
+add_executable(test_sigint ${POLMC_CLI}/test_sigint.c)
 target_link_libraries(test_sigint PRIVATE libpolmc)
-target_include_directories(test_sigint PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(test_sigint PRIVATE ${POLMC_TEST_LIB})
 add_test(NAME cli_sigint
   COMMAND test_sigint $<TARGET_FILE:polmc> ${CMAKE_CURRENT_BINARY_DIR}/sigint)
 set_tests_properties(cli_sigint PROPERTIES TIMEOUT 180)
 
 # Every fuzzer input kept in the repository, through the fuzz target without libFuzzer
-add_executable(fuzz_scene_replay fuzz/fuzz_scene.c fuzz/replay_main.c)
+add_executable(fuzz_scene_replay ${POLMC_TESTS}/fuzz/fuzz_scene.c ${POLMC_TESTS}/fuzz/replay_main.c)
 target_link_libraries(fuzz_scene_replay PRIVATE libpolmc)
 add_test(NAME fuzz_scene_replay
-  COMMAND fuzz_scene_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus
-          ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions)
+  COMMAND fuzz_scene_replay ${POLMC_TESTS}/fuzz/corpus ${POLMC_TESTS}/fuzz/regressions)
 
 # The README's commands (issue 11): the quick start (the test command is
 # .ci/run's, the run command runs), every command of the summary, the
