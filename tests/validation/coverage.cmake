@@ -17,8 +17,11 @@ set_tests_properties(coverage_calibration PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT
 if(POLMC_SANITIZE)
   set_tests_properties(coverage_calibration PROPERTIES TIMEOUT 900)
 endif()
-# the same runs with their SEs multiplied by 0.7 (understated by 30 %): must fail
-add_test(NAME coverage_calibration_se_x0.7 COMMAND bash ${_cov} check ${_cov_dir} 0.7)
-# (skipped, not passed, when there are no runs: SKIP_RETURN_CODE wins over WILL_FAIL)
-set_tests_properties(coverage_calibration_se_x0.7 PROPERTIES WILL_FAIL TRUE SKIP_RETURN_CODE 77 TIMEOUT 60
+# the same runs with their SEs multiplied by 0.7 (understated by 30 %): the
+# check must fail, and by the statistics: expect-fail passes only when the
+# check ran to its end with pairs outside the bands (its exit 10); an error
+# (a missing tool, a bad argument, missing or malformed runs) fails the
+# test, and no runs skip it (77)
+add_test(NAME coverage_calibration_se_x0.7 COMMAND bash ${_cov} expect-fail ${_cov_dir} 0.7)
+set_tests_properties(coverage_calibration_se_x0.7 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60
   FIXTURES_REQUIRED coverage_runs)

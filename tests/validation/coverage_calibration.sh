@@ -14,6 +14,9 @@
 #   coverage_calibration.sh all POLMC DIR      the runs (into DIR), then check
 #   coverage_calibration.sh check DIR [SCALE]  check DIR's runs, the short runs'
 #                                              SEs multiplied by SCALE (default 1)
+#   coverage_calibration.sh expect-fail DIR SCALE
+#                                              the same check, which must fail by
+#                                              the statistics (exit 10): then 0
 #   coverage_calibration.sh selftest           tests/lib/coverage_stats.awk on a
 #                                              made-up input with a known answer
 #
@@ -53,12 +56,19 @@
 #
 # It can fail: `check DIR 0.7` (the short runs' SEs understated by 30 %) must
 # fail (SD of z ≈ 1.43 > 1.326; k ≈ 84, at the band's edge): the CTest
-# coverage_calibration_se_x0.7 (WILL_FAIL).  Measured with the seeds above:
+# coverage_calibration_se_x0.7 runs `expect-fail DIR 0.7`, which passes only
+# when the check ran to its end and found pairs outside the bands (exit 10),
+# not on an error (a missing tool, a bad argument, malformed or missing runs,
+# an awk failure: any other exit status).  Measured with the seeds above:
 # SEs × 1: SD of z 1.005–1.084, 92–97 runs within 2 SE, pass; × 0.7: SD
 # 1.43–1.54, 80–86 within 2 SE, all 6 pairs fail; × 0.8: Δ at x0.3 fails
 # (SD 1.351); × 1.25 and × 1.4 pass (SD ≥ 0.72): an SE overstated by 40 %
 # is at the edge of what 100 runs can see (the band's lower end is 0.700).
-# Exit 0 pass, 1 fail, 2 usage or missing tool, 77 no OpenCL device (check: no runs).
+# Exit status: 0 pass; 10 the statistical check failed (some pair outside
+# its bands: the only way to 10); 1 an error (a run failed, runs missing or
+# malformed, an awk failure); 2 usage (a bad SCALE) or a missing tool; 77 no
+# OpenCL device (check: no runs).  expect-fail: 0 when check gives 10, 1 when
+# it passes, check's status otherwise (an error stays an error, 77 a skip).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 stats=$here/../lib/coverage_stats.awk
@@ -96,6 +106,11 @@ runs() {  # POLMC DIR
 
 check() {  # DIR SCALE
     local dir=$1 scale=$2
+    # a positive number (awk would read anything else as 0 or its prefix)
+    if ! [[ $scale =~ ^([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?$ ]] ||
+       ! awk -v s="$scale" 'BEGIN { exit !(s + 0 > 0) }'; then
+        echo "coverage_calibration.sh: SCALE '$scale' is not a positive number" >&2; exit 2
+    fi
     # no runs: `all` was skipped (no OpenCL device) or failed; skip (77), do not pass
     if [ ! -f "$dir/runs.csv" ] || [ ! -f "$dir/truth.csv" ]; then
         echo "coverage_calibration.sh: no runs in $dir: skipped" >&2; exit 77
@@ -119,16 +134,30 @@ check() {  # DIR SCALE
         NR == 1 { next }
         {
             checks++
+            # fewer runs than M, or no SD: missing data, an error, not a statistical failure
+            if ($6 != M || $13 == "") { print "coverage_calibration: " $3 " " $4 ": " $6 " runs with a z-score, want " M; err = 1; next }
             k = int($11 * $6 + 0.5)
-            ok = $6 == M && k >= lo && k <= hi && $13 >= s_lo && $13 <= s_hi
+            ok = k >= lo && k <= hi && $13 >= s_lo && $13 <= s_hi
             printf "%-6s %-9s %5d %8.3f %8.3f %8.3f %7.3f %7.3f %6s %s\n", $3, $4, $6, $10, $11, $12, $13, $14, $16, ok ? "ok" : "FAIL"
             if (!ok) failed++
         }
         END {
             if (checks != 6) { print "coverage_calibration: want 6 (detector, quantity) pairs, got " checks; exit 1 }
-            if (failed) { print "coverage_calibration: " failed " of 6 pairs outside the bands"; exit 1 }
+            if (err) exit 1
+            if (failed) { print "coverage_calibration: " failed " of 6 pairs outside the bands (statistical failure)"; exit 10 }
             print "coverage_calibration: all 6 pairs within the bands"
         }' "$dir/coverage_$scale.csv"
+}
+
+expect_fail() {  # DIR SCALE: check, in a process of its own (set -e holds there)
+    local rc=0
+    bash "$0" check "$1" "$2" || rc=$?
+    case $rc in
+        10) echo "coverage_calibration.sh: SEs x $2 fail the check by the statistics, as they must" ;;
+        0) echo "coverage_calibration.sh: SEs x $2 pass the check: it cannot see them" >&2; exit 1 ;;
+        77) exit 77 ;;
+        *) echo "coverage_calibration.sh: the check stopped with an error (exit $rc), not by the statistics" >&2; exit "$rc" ;;
+    esac
 }
 
 selftest() {
@@ -166,7 +195,8 @@ EOF
 
 case ${1:-} in
     all) [ $# -eq 3 ] || { echo "usage: $0 all POLMC DIR" >&2; exit 2; }; runs "$2" "$3"; check "$3" 1 ;;
-    check) [ $# -ge 2 ] || { echo "usage: $0 check DIR [SCALE]" >&2; exit 2; }; check "$2" "${3:-1}" ;;
+    check) [ $# -eq 2 ] || [ $# -eq 3 ] || { echo "usage: $0 check DIR [SCALE]" >&2; exit 2; }; check "$2" "${3:-1}" ;;
+    expect-fail) [ $# -eq 3 ] || { echo "usage: $0 expect-fail DIR SCALE" >&2; exit 2; }; expect_fail "$2" "$3" ;;
     selftest) selftest ;;
-    *) echo "usage: $0 all POLMC DIR | check DIR [SCALE] | selftest" >&2; exit 2 ;;
+    *) echo "usage: $0 all POLMC DIR | check DIR [SCALE] | expect-fail DIR SCALE | selftest" >&2; exit 2 ;;
 esac
