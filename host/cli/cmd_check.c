@@ -145,6 +145,22 @@ static int stokes_check(const polmc_scene *s, const polmc_results *rr, const pol
     return nbad;
 }
 
+/* Test only (tests/engine/engine.cmake, opencl_check_detects_disagreement):
+ * POLMC_TEST_CHECK_PLANT_SQ=B adds B·max(|S_Q|, E_images) of the reference
+ * to the OpenCL engine's S_Q at the first detector, a disagreement of B on
+ * the polarization gate's own scale that a correct build does not have.
+ * Unset (as for every user), nothing changes. */
+static void test_plant(const polmc_scene *s, const polmc_results *rr, polmc_results *rcl)
+{
+    const char *v = getenv("POLMC_TEST_CHECK_PLANT_SQ");
+    if (!v || !*v || s->ndet == 0) return;
+    double b = strtod(v, NULL);
+    const polmc_det_result *a = &rr->det[0];
+    rcl->det[0].S_Q.mean += b * fmax(fabs(a->S_Q.mean), fabs(a->images_pol.mean));
+    fprintf(stderr, "polmc check: POLMC_TEST_CHECK_PLANT_SQ=%g: the OpenCL engine's S_Q at %s shifted "
+                    "(a test's planted disagreement)\n", b, s->det[0].name);
+}
+
 int polmc_cmd_check(int argc, char **argv)
 {
     char err[1024];
@@ -262,6 +278,7 @@ int polmc_cmd_check(int argc, char **argv)
         rc = CHECK_DISAGREE;
         goto done;
     }
+    test_plant(&s, &rr, &rcl);
 
     printf("polmc check: %llu histories of stream %llu, the same in both engines (METHOD §7)\n",
            (unsigned long long)photons, (unsigned long long)seed);

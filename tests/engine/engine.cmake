@@ -49,9 +49,18 @@ set(_stokes_line "^polarization (S_Q, S_U, S_V in the detector frames): worst")
 add_test(NAME opencl_check_agrees
   COMMAND sh -c "${_nodev}; out=$($0 check --photons 3000) || { echo \"$out\"; exit 1; }; echo \"$out\"; \
 echo \"$out\" | grep -q '${_delta_line}.* ok$' && echo \"$out\" | grep -q '${_stokes_line}.* ok$'" ${_polmc})
+# (detects_disagreement: a disagreement planted in the OpenCL engine's S_Q at
+# the first detector, 1e-3 on the polarization gate's scale, 10x the default
+# tolerance and ~10^4 x the rounding (POLMC_TEST_CHECK_PLANT_SQ, test only,
+# cmd_check.c) must make that gate, and only it, report it (exit 1); the
+# same run without it must agree, so it is the planted change that is seen)
 add_test(NAME opencl_check_detects_disagreement
-  COMMAND sh -c "${_nodev}; out=$($0 check --photons 500 --tolerance 1e-12); rc=$?; echo \"$out\"; \
-[ $rc -eq 1 ] && echo \"$out\" | grep -q '${_stokes_line}.* DISAGREE$'" ${_polmc})
+  COMMAND sh -c "${_nodev}; out=$($0 check --photons 500) && echo \"$out\" | grep -q '${_stokes_line}.* ok$' || \
+{ echo \"$out\"; echo 'FAIL: the engines must agree without the planted disagreement'; exit 1; }; \
+out=$(POLMC_TEST_CHECK_PLANT_SQ=1e-3 $0 check --photons 500); rc=$?; echo \"$out\"; \
+[ $rc -eq 1 ] && echo \"$out\" | grep -q '${_stokes_line}.* DISAGREE$' && \
+echo \"$out\" | grep -q '${_delta_line}.* ok$' && echo \"$out\" | grep -q '^DISAGREE: the polarization at 1 detector beyond' && \
+! echo \"$out\" | grep -q '^DISAGREE: [0-9]'" ${_polmc})
 add_test(NAME opencl_check_gates_delta
   COMMAND sh -c "${_nodev}; out=$($0 check --photons 500 --tolerance 1e-12 \
 --set materials.paper.specular_model='\"fresnel-normalized\"' --set materials.paper.specular_reflectance=0.5); \
