@@ -876,7 +876,7 @@ static cl_mem make_real_buffer(polmc_cl *e, const double *v, size_t n, cl_int *r
 
 /* The device's tail counters set to 0 by writing zeros (e->ht_words, read
  * back already), not by clEnqueueFillBuffer, whose contents oclgrind takes
- * for uninitialised (tests/oclgrind.sh). */
+ * for uninitialised (tests/engine/oclgrind.sh). */
 static int zero_tail_counters(polmc_cl *e, char *err, size_t errlen)
 {
     memset(e->ht_words, 0, e->tc_words * sizeof *e->ht_words);
@@ -1211,7 +1211,7 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     /* POLMC_CL_SHAPE=cpu|gpu: the kernels shaped for the other kind of
      * device (vector widths, record layout, reductions, local size), so
      * that PoCL runs the GPU shape and oclgrind (a "GPU") the CPU one
-     * (tests/oclgrind.sh); the results are the same to rounding. */
+     * (tests/engine/oclgrind.sh); the results are the same to rounding. */
     const char *shape = getenv("POLMC_CL_SHAPE");
     if (shape && *shape) {
         if (strcmp(shape, "cpu") && strcmp(shape, "gpu")) {
@@ -1249,7 +1249,7 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
                      "-cl-fp32-correctly-rounded-divide-sqrt");
         /* POLMC_CL_BUILD_OPTIONS: appended, for tools (oclgrind needs
          * -cl-opt-disable: its LLVM does not know the noalias intrinsics
-         * that the optimiser inserts; tests/oclgrind.sh). */
+         * that the optimiser inserts; tests/engine/oclgrind.sh). */
         const char *extra = getenv("POLMC_CL_BUILD_OPTIONS");
         if (extra && *extra) {
             size_t used = strlen(e->build_options);
@@ -1387,7 +1387,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
     cl_ulong zero = 0;
     CL_CHECK(clEnqueueFillBuffer(e->q, e->acc, &zero, sizeof zero, 0, 2 * e->nslot * sizeof(cl_ulong),
                                  0, NULL, NULL), "clEnqueueFillBuffer (tallies)");
-    /* written, not filled: oclgrind (tests/oclgrind.sh) takes a filled
+    /* written, not filled: oclgrind (tests/engine/oclgrind.sh) takes a filled
      * buffer's contents for uninitialised, and these are 16 bytes */
     static const cl_uint cnt0[4] = { 0, 0, 0, 0 };
     CL_CHECK(clEnqueueWriteBuffer(e->q, e->cnt, CL_FALSE, 0, sizeof cnt0, cnt0, 0, NULL, NULL),

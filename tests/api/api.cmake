@@ -6,6 +6,6 @@ if(POLMC_SANITIZE)
 endif()
 add_test(NAME api_install
          COMMAND ${CMAKE_COMMAND} -E env "CLIENT_CFLAGS=${polmc_client_cflags}"
-                 bash ${CMAKE_CURRENT_SOURCE_DIR}/api/install.sh ${PROJECT_BINARY_DIR}
+                 bash ${CMAKE_CURRENT_LIST_DIR}/install.sh ${PROJECT_BINARY_DIR}
                       ${PROJECT_SOURCE_DIR})
 set_tests_properties(api_install PROPERTIES TIMEOUT 300)
