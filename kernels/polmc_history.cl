@@ -79,6 +79,7 @@
 #include "polmc/image_tail.h"
 #include "polmc/tail_bins.h"
 #include "polmc/groups.h"
+#include "polmc/cl_layout.h"
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
@@ -146,7 +147,7 @@ typedef CAT(ulong, VW) ulongv;
 #define ILO(a) (-(1 << 30))   /* no bound: every chain is computed */
 #define IHI(a) (1 << 30)
 #define TAIL (IP[IP_TAIL])
-#define NEARK(f, c) DETP(6 + (f), c)
+#define NEARK(f, c) DETP(POLMC_DET_NEAR + (f), c)
 #else
 #define HAS_SPEC S_HAS_SPEC
 #define IMAGES S_IMAGES
@@ -198,7 +199,7 @@ typedef CAT(ulong, VW) ulongv;
 #define IHI(a) ((a) == 0 ? S_IHI0 : (a) == 1 ? S_IHI1 : S_IHI2)
 #if S_NEAR
 #define NEAR_EPS2 S_NEAR_EPS2
-#define NEARK(f, c) DETP(6 + (f), c)
+#define NEARK(f, c) DETP(POLMC_DET_NEAR + (f), c)
 #endif
 #endif
 /* Where the detector table lives: __constant when it fits the device's
@@ -218,20 +219,12 @@ typedef CAT(ulong, VW) ulongv;
 #define SC_PASS
 #endif
 
-/* Channels per detector (tally.h), and the slots of a detector chunk:
- * D_NCHAN sums, D_NCHAN squares, 1 squared difference (x_tot_pol − x_tot_sca)²
- * (the squared slots' fine ranges), then the coarse ranges of those
- * D_NCHAN + 1 squared slots (slot s + SQ_COARSE; see acc_sq). */
-enum { D_DIRECT, D_IMG_POL, D_IMG_SCA, D_DIF_POL, D_DIF_SCA, D_IMGK_POL, D_IMGK_SCA,
-       D_TOT_POL, D_TOT_SCA, D_Q, D_U, D_V, D_NCHAN };
-/* the host's layout is this one (the prelude says how many channels it has) */
-typedef char d_nchan_matches_host[D_NCHAN == POLMC_HOST_D_NCHAN ? 1 : -1];
-#define SQ_COARSE (D_NCHAN + 1)
-#define DSLOTS (3 * D_NCHAN + 2)
-/* Face/global slots after the detector slots: 24 face sums, 3 global sums,
- * then their 27 squares. */
-enum { F_INC_POL, F_INC_SCA, F_ABS_POL, F_ABS_SCA, F_NCHAN };
-enum { G_ABS_POL = 24, G_ABS_SCA, G_EVENTS, FG_NCHAN };
+/* The channels, the face/global block and the buffer layouts are the
+ * host's by definition: include/polmc/channels.h, include/polmc/cl_layout.h.
+ * The block's global channels by their index in it: */
+#define FG_ABS_POL POLMC_FG_GLOBAL(POLMC_G_ABS_POL)
+#define FG_ABS_SCA POLMC_FG_GLOBAL(POLMC_G_ABS_SCA)
+#define FG_EVENTS POLMC_FG_GLOBAL(POLMC_G_EVENTS)
 
 /* Channels the kernel computes; the host fills in the others (SCA = POL
  * when no face is specular, images and Q, U, V 0 without image code).
@@ -360,7 +353,7 @@ static inline fblock specular_block(int f, real cos_i SC_DECL)
         M.S = 0;
 #endif
     }
-    if (MAT_MODEL(f) == 1) {
+    if (MAT_MODEL(f) == POLMC_FRESNEL_NORMALIZED) {
         real k = MAT_RHO_S(f) / M.A;
         M.A = MAT_RHO_S(f);
         M.B *= k;
@@ -714,18 +707,18 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     const realv nn = RV(MAT_N(0)), in2 = RV(MAT_INVN2(0));
 #define CONST_BLOCK(c) fresnel_v(c, nn, in2)
 #endif
-    const maskv normm = MV(MAT_MODEL(0) == 1 ? -1 : 0);
+    const maskv normm = MV(MAT_MODEL(0) == POLMC_FRESNEL_NORMALIZED ? -1 : 0);
     if (ai) {
         F0 = CONST_BLOCK(fmin(fabs(u0), RV(1)));
-        if (MAT_MODEL(0) == 1) F0 = normalize_block(F0, RV(MAT_RHO_S(0)), normm);
+        if (MAT_MODEL(0) == POLMC_FRESNEL_NORMALIZED) F0 = normalize_block(F0, RV(MAT_RHO_S(0)), normm);
     }
     if (aj) {
         F1 = CONST_BLOCK(fmin(fabs(u1), RV(1)));
-        if (MAT_MODEL(0) == 1) F1 = normalize_block(F1, RV(MAT_RHO_S(0)), normm);
+        if (MAT_MODEL(0) == POLMC_FRESNEL_NORMALIZED) F1 = normalize_block(F1, RV(MAT_RHO_S(0)), normm);
     }
     if (ak) {
         F2 = CONST_BLOCK(fmin(fabs(u2), RV(1)));
-        if (MAT_MODEL(0) == 1) F2 = normalize_block(F2, RV(MAT_RHO_S(0)), normm);
+        if (MAT_MODEL(0) == POLMC_FRESNEL_NORMALIZED) F2 = normalize_block(F2, RV(MAT_RHO_S(0)), normm);
     }
 #undef CONST_BLOCK
     const real af = MAT_A(0);
@@ -813,7 +806,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             F.S = select(F.S, G.S, met);
         }
 #endif
-        maskv norm = FACE_SEL(MODEL_R, fv) == 1;
+        maskv norm = FACE_SEL(MODEL_R, fv) == POLMC_FRESNEL_NORMALIZED;
         if (any(norm)) F = normalize_block(F, FACE_SEL(MAT_RHO_S, fv), norm);
         realv A = F.A, B = F.B, C = F.C;
 #if METAL
@@ -1083,7 +1076,7 @@ POLMC_FIXED_POINT_ADDS(acc_v, acc_pos, acc_sq, VW, realv, maskv, longv, ulongv)
  * against POLMC_PIECES 0 and the GPU shape, which keeps acc_v and acc_pos). */
 #define NPIECE 5
 #define PIECE_FOLD 64
-#define PSLOTS (2 * D_NCHAN + 1)   /* sums and fine squares; coarse ones stay on acc_pos */
+#define PSLOTS (POLMC_SLOT_CROSS + 1)   /* sums and fine squares; coarse ones stay on acc_pos */
 typedef CAT(int, VW) intv;
 
 /* Instantiated, like POLMC_FIXED_POINT_ADDS, for the detector lanes (VW:
@@ -1249,11 +1242,11 @@ static inline void atomic_add128(__global ulong *p, ulong lo, long hi)
  * give (tested with a capacity of 1 record). */
 
 typedef struct {
-    realv det[D_NCHAN];   /* per-lane detector scores of one history */
+    realv det[POLMC_D_NCHAN];   /* per-lane detector scores of one history */
 } dscores;
 
 typedef struct {
-    real fg[FG_NCHAN];    /* face channels f*4+c, then global ABS_POL, ABS_SCA (EVENTS unused) */
+    real fg[POLMC_FG_NCHAN];    /* face channels f*4+c, then global ABS_POL, ABS_SCA (EVENTS unused) */
     long events;
     int capped;
 } fscores;
@@ -1286,16 +1279,16 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
     if (f_pol == 0 && f_sca == 0) return;
     if (KORD > 0) {
         image_sums is = image_chains(p, pa, pside, sgn, d SC_PASS);
-        x->det[D_IMG_POL] += f_pol * is.pol;
-        x->det[D_IMG_SCA] += f_sca * is.sca;
-        x->det[D_Q] += f_pol * is.q;
-        x->det[D_U] += f_pol * is.u;
+        x->det[POLMC_D_IMG_POL] += f_pol * is.pol;
+        x->det[POLMC_D_IMG_SCA] += f_sca * is.sca;
+        x->det[POLMC_D_Q] += f_pol * is.q;
+        x->det[POLMC_D_U] += f_pol * is.u;
 #if METAL
-        x->det[D_V] += f_pol * is.v;
+        x->det[POLMC_D_V] += f_pol * is.v;
 #endif
         if (!TAIL) {
-            x->det[D_IMGK_POL] += f_pol * is.polK;
-            x->det[D_IMGK_SCA] += f_sca * is.scaK;
+            x->det[POLMC_D_IMGK_POL] += f_pol * is.polK;
+            x->det[POLMC_D_IMGK_SCA] += f_sca * is.scaK;
         }
     }
     if (TAIL) {
@@ -1314,14 +1307,14 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
             real W = ((real)16777216 / (real)(TT[M] - TT[M + 1])) * ((real)16777216 / (real)kt);
             image_term it = image_one(p, pa, pside, sgn, idx[0], idx[1], idx[2], d SC_PASS);
             realv sp = f_pol * (W * it.pol), ss = f_sca * (W * it.sca);
-            x->det[D_IMG_POL] += sp;
-            x->det[D_IMG_SCA] += ss;
-            x->det[D_IMGK_POL] += sp;
-            x->det[D_IMGK_SCA] += ss;
-            x->det[D_Q] += f_pol * (W * it.q);
-            x->det[D_U] += f_pol * (W * it.u);
+            x->det[POLMC_D_IMG_POL] += sp;
+            x->det[POLMC_D_IMG_SCA] += ss;
+            x->det[POLMC_D_IMGK_POL] += sp;
+            x->det[POLMC_D_IMGK_SCA] += ss;
+            x->det[POLMC_D_Q] += f_pol * (W * it.q);
+            x->det[POLMC_D_U] += f_pol * (W * it.u);
 #if METAL
-            x->det[D_V] += f_pol * (W * it.v);
+            x->det[POLMC_D_V] += f_pol * (W * it.v);
 #endif
         }
     }
@@ -1341,13 +1334,13 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
     real sgn = side ? -1 : 1;
     realv g = geometry_v(p, face, d);
     if (emission) {
-        x->det[D_DIRECT] += fp * g;
+        x->det[POLMC_D_DIRECT] += fp * g;
     } else {
 #if NEAR
         g = near_v(g, p, face, d SC_PASS);
 #endif
-        x->det[D_DIF_POL] += fp * g;
-        x->det[D_DIF_SCA] += fs * g;
+        x->det[POLMC_D_DIF_POL] += fp * g;
+        x->det[POLMC_D_DIF_SCA] += fs * g;
     }
     add_images(p, k, side, sgn, fp, fs, d, x, id TT_PASS SC_PASS);
 }
@@ -1381,17 +1374,17 @@ static inline int fly(photon *ph SC_DECL)
 /* Collision records of a launch.  On a GPU (POLMC_REC_SOA 1) a structure
  * of arrays with the history fastest, so that neighbouring work-items
  * (histories) touch neighbouring words: field q of record r of launch
- * history h at REC[(r·REC_FIELDS + q)·nh + h], its event number at
+ * history h at REC[(r·POLMC_REC_FIELDS + q)·nh + h], its event number at
  * TAG[r·nh + h].  On a CPU each history's records are contiguous (one
  * work-item reads and writes them in sequence, and strides of nh words would
  * cost a cache line, and a TLB entry, per word):
- * REC[(h·cap + r)·REC_FIELDS + q], TAG[h·cap + r]. */
-#define REC_FIELDS 6
+ * REC[(h·cap + r)·POLMC_REC_FIELDS + q], TAG[h·cap + r]. */
+#define POLMC_REC_FIELDS 6
 #if POLMC_REC_SOA
-#define REC_AT(r, q) (((size_t)(r) * REC_FIELDS + (q)) * nh + hl)
+#define REC_AT(r, q) (((size_t)(r) * POLMC_REC_FIELDS + (q)) * nh + hl)
 #define TAG_AT(r) ((size_t)(r) * nh + hl)
 #else
-#define REC_AT(r, q) (((size_t)hl * cap + (r)) * REC_FIELDS + (q))
+#define REC_AT(r, q) (((size_t)hl * cap + (r)) * POLMC_REC_FIELDS + (q))
 #define TAG_AT(r) ((size_t)hl * cap + (r))
 #endif
 
@@ -1406,8 +1399,8 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
                     ulong hl, uint *nrec TT_DECL SC_DECL)
 {
     if (mode == MODE_FUSED)
-        for (int c = 0; c < D_NCHAN; c++) xd->det[c] = RV(0);
-    for (int c = 0; c < FG_NCHAN; c++) xf->fg[c] = 0;
+        for (int c = 0; c < POLMC_D_NCHAN; c++) xd->det[c] = RV(0);
+    for (int c = 0; c < POLMC_FG_NCHAN; c++) xf->fg[c] = 0;
     xf->capped = 0;
     uint nr = 0;
 #define SCORING_EVENT(P_, FACE_, FP_, FS_, EV_)                                            \
@@ -1417,9 +1410,9 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
             score_event(P_, FACE_, id_, FP_, FS_, d, xd TT_PASS SC_PASS);                  \
         } else {                                                                           \
             if (nr < cap) {                                                                \
-                REC[REC_AT(nr, 0)] = (P_)[0], REC[REC_AT(nr, 1)] = (P_)[1];                \
-                REC[REC_AT(nr, 2)] = (P_)[2], REC[REC_AT(nr, 3)] = FP_;                    \
-                REC[REC_AT(nr, 4)] = FS_, REC[REC_AT(nr, 5)] = (real)(FACE_);              \
+                REC[REC_AT(nr, POLMC_REC_P + 0)] = (P_)[0], REC[REC_AT(nr, POLMC_REC_P + 1)] = (P_)[1];                \
+                REC[REC_AT(nr, POLMC_REC_P + 2)] = (P_)[2], REC[REC_AT(nr, POLMC_REC_FP)] = FP_;                    \
+                REC[REC_AT(nr, POLMC_REC_FS)] = FS_, REC[REC_AT(nr, POLMC_REC_FACE)] = (real)(FACE_);              \
                 TAG[TAG_AT(nr)] = (uint)(EV_);                                   \
             }                                                                              \
             nr++;                                                                          \
@@ -1440,7 +1433,7 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         any_perpendicular(ph.l, ph.e);
         ph.S = (real4)(1, 0, 0, 0);
         ph.w = 1;
-        SCORING_EVENT(ph.x, 5, (real)1 / R_PI, (real)1 / R_PI, 0);
+        SCORING_EVENT(ph.x, POLMC_CEILING, (real)1 / R_PI, (real)1 / R_PI, 0);
     }
 
     const real w_min = W_MIN;
@@ -1459,16 +1452,16 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         real w = I;   /* no specular face: the scalar weight is I */
 #endif
 #if POLMC_GENERIC || S_ABSORBING
-        if (ABSORBING && face == 5) {
+        if (ABSORBING && face == POLMC_CEILING) {
             real dx = ph.x[0] - SRC_X, dy = ph.x[1] - SRC_Y;
             if (dx * dx + dy * dy <= SRC_R * SRC_R) {
                 /* the black disk: all absorbed; the ceiling counts the irradiance */
-                xf->fg[5 * F_NCHAN + F_INC_POL] += I / A;
-                xf->fg[5 * F_NCHAN + F_INC_SCA] += w / A;
-                xf->fg[5 * F_NCHAN + F_ABS_POL] += I;
-                xf->fg[5 * F_NCHAN + F_ABS_SCA] += w;
-                xf->fg[G_ABS_POL] += I;
-                xf->fg[G_ABS_SCA] += w;
+                xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_INC_POL)] += I / A;
+                xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_INC_SCA)] += w / A;
+                xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_ABS_POL)] += I;
+                xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_ABS_SCA)] += w;
+                xf->fg[FG_ABS_POL] += I;
+                xf->fg[FG_ABS_SCA] += w;
                 break;
             }
         }
@@ -1487,14 +1480,14 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         }
 #endif
         /* Scoring with the incoming S (score_collision). */
-        xf->fg[face * F_NCHAN + F_INC_POL] += I / A;
-        xf->fg[face * F_NCHAN + F_INC_SCA] += w / A;
+        xf->fg[POLMC_FG_FACE(face, POLMC_F_INC_POL)] += I / A;
+        xf->fg[POLMC_FG_FACE(face, POLMC_F_INC_SCA)] += w / A;
         real abs_pol = I - (a * spec_I + MAT_DR(face) * I);
         real abs_sca = w - (a * spec_w + MAT_DR(face) * w);
-        xf->fg[face * F_NCHAN + F_ABS_POL] += abs_pol;
-        xf->fg[face * F_NCHAN + F_ABS_SCA] += abs_sca;
-        xf->fg[G_ABS_POL] += abs_pol;
-        xf->fg[G_ABS_SCA] += abs_sca;
+        xf->fg[POLMC_FG_FACE(face, POLMC_F_ABS_POL)] += abs_pol;
+        xf->fg[POLMC_FG_FACE(face, POLMC_F_ABS_SCA)] += abs_sca;
+        xf->fg[FG_ABS_POL] += abs_pol;
+        xf->fg[FG_ABS_SCA] += abs_sca;
         real kd = MAT_KD(face);
         real fp = kd * I, fs = kd * w;
         if (fp != 0 || fs != 0) SCORING_EVENT(ph.x, face, fp, fs, events);
@@ -1535,8 +1528,8 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
 /* The per-history totals, in the reference's order: (direct + images) + diffuse. */
 static inline void totals(dscores *x)
 {
-    x->det[D_TOT_POL] = x->det[D_DIRECT] + x->det[D_IMG_POL] + x->det[D_DIF_POL];
-    x->det[D_TOT_SCA] = x->det[D_DIRECT] + x->det[D_IMG_SCA] + x->det[D_DIF_SCA];
+    x->det[POLMC_D_TOT_POL] = x->det[POLMC_D_DIRECT] + x->det[POLMC_D_IMG_POL] + x->det[POLMC_D_DIF_POL];
+    x->det[POLMC_D_TOT_SCA] = x->det[POLMC_D_DIRECT] + x->det[POLMC_D_IMG_SCA] + x->det[POLMC_D_DIF_SCA];
 }
 
 /* ---- the high-score tail (include/polmc/tail_bins.h, METHOD §8.4) ----------
@@ -1581,7 +1574,7 @@ static inline void tail_inc(__global uint *TC, int det, int row, real x, real ta
 static inline void tail_count(__global uint *TC, const dscores *x, realv tau, int chunk SC_DECL)
 {
     for (int row = 0; row < TAIL_RA; row++) {
-        const realv v = row ? x->det[D_TOT_SCA] : x->det[D_TOT_POL];
+        const realv v = row ? x->det[POLMC_D_TOT_SCA] : x->det[POLMC_D_TOT_POL];
         if (!any(v >= tau)) continue;
         real xs[VW], ts[VW];
         VSTORE(v, 0, xs);
@@ -1592,12 +1585,12 @@ static inline void tail_count(__global uint *TC, const dscores *x, realv tau, in
 }
 
 /* Which per-detector sums the kernel tallies (the host derives the rest). */
-#define DACT(c) ((c) == D_DIRECT || (c) == D_DIF_POL || (c) == D_TOT_POL || \
-                 (ACT_IMG && ((c) == D_IMG_POL || (c) == D_IMGK_POL)) || \
-                 (ACT_IMG && ((c) == D_Q || (c) == D_U || (ACT_V && (c) == D_V))) || \
-                 (ACT_SCA && ((c) == D_DIF_SCA || (c) == D_TOT_SCA)) || \
-                 (ACT_IMG && ACT_SCA && ((c) == D_IMG_SCA || (c) == D_IMGK_SCA)))
-#define FACT(c) ((c) < 24 ? (ACT_SCA || ((c) % 2) == 0) : (c) == G_ABS_POL || ACT_SCA)
+#define DACT(c) ((c) == POLMC_D_DIRECT || (c) == POLMC_D_DIF_POL || (c) == POLMC_D_TOT_POL || \
+                 (ACT_IMG && ((c) == POLMC_D_IMG_POL || (c) == POLMC_D_IMGK_POL)) || \
+                 (ACT_IMG && ((c) == POLMC_D_Q || (c) == POLMC_D_U || (ACT_V && (c) == POLMC_D_V))) || \
+                 (ACT_SCA && ((c) == POLMC_D_DIF_SCA || (c) == POLMC_D_TOT_SCA)) || \
+                 (ACT_IMG && ACT_SCA && ((c) == POLMC_D_IMG_SCA || (c) == POLMC_D_IMGK_SCA)))
+#define FACT(c) ((c) < POLMC_FG_GLOBAL(0) ? (ACT_SCA || ((c) % 2) == 0) : (c) == FG_ABS_POL || ACT_SCA)
 
 static inline void add_u128(ulong *lo, long *hi, ulong v)
 {
@@ -1609,14 +1602,17 @@ static inline void add_u128(ulong *lo, long *hi, ulong v)
 static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
 {
     detv d;
-    d.px = DETP(0, chunk), d.py = DETP(1, chunk), d.pz = DETP(2, chunk);
-    d.nx = DETP(3, chunk), d.ny = DETP(4, chunk), d.nz = DETP(5, chunk);
+    d.px = DETP(POLMC_DET_POS + 0, chunk), d.py = DETP(POLMC_DET_POS + 1, chunk);
+    d.pz = DETP(POLMC_DET_POS + 2, chunk);
+    d.nx = DETP(POLMC_DET_NORMAL + 0, chunk), d.ny = DETP(POLMC_DET_NORMAL + 1, chunk);
+    d.nz = DETP(POLMC_DET_NORMAL + 2, chunk);
     face_heights(&d SC_PASS);
 #if NEAR
     for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
 #endif
 #if IMAGES
-    d.rx = DETP(12, chunk), d.ry = DETP(13, chunk), d.rz = DETP(14, chunk);
+    d.rx = DETP(POLMC_DET_REF + 0, chunk), d.ry = DETP(POLMC_DET_REF + 1, chunk);
+    d.rz = DETP(POLMC_DET_REF + 2, chunk);
 #endif
     return d;
 }
@@ -1624,15 +1620,15 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
 /* The private 128-bit accumulators of one detector chunk, and their flush
  * into the global tallies (layout: see polmc_score). */
 typedef struct {
-    ulongv lo[DSLOTS];
-    longv hi[DSLOTS];
+    ulongv lo[POLMC_DSLOTS];
+    longv hi[POLMC_DSLOTS];
 #if POLMC_PIECES
     intv p[PSLOTS][NPIECE];   /* piece sums not yet folded into (lo, hi) */
     int unfolded;             /* histories added to them */
 #endif
 #if POLMC_GROUPED
-    realv gs[D_NCHAN], gsl[D_NCHAN];       /* the open group's Σx as gs + gsl (grp_add) */
-    realv gq[D_NCHAN + 1], gl[D_NCHAN + 1]; /* and its Σx² as gq + gl */
+    realv gs[POLMC_D_NCHAN], gsl[POLMC_D_NCHAN];       /* the open group's Σx as gs + gsl (grp_add) */
+    realv gq[POLMC_D_NCHAN + 1], gl[POLMC_D_NCHAN + 1]; /* and its Σx² as gq + gl */
 #endif
 } dacc;
 
@@ -1647,13 +1643,13 @@ static inline void dacc_fold(dacc *A)
 }
 #endif
 
-/* The sums s[c] (x) and squares q[c] (x², and q[D_NCHAN] = (x_pol − x_sca)²)
+/* The sums s[c] (x) and squares q[c] (x², and q[POLMC_D_NCHAN] = (x_pol − x_sca)²)
  * of one history, or of one group of them, into the exact sums. */
 static inline void dacc_add_sq(dacc *A, const realv *s, const realv *q2, const realv *sc, uint *bad)
 {
-    for (int c = 0; c < D_NCHAN; c++) {
+    for (int c = 0; c < POLMC_D_NCHAN; c++) {
         if (!DACT(c)) continue;
-        const int q = D_NCHAN + c, qc = SQ_COARSE + q;
+        const int q = POLMC_SLOT_SQ(c), qc = POLMC_SQ_COARSE + q;
 #if POLMC_PIECES
         pacc_v(A->p[c], s[c] * sc[c], bad);
         pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], q2[c], sc[q], sc[qc], bad);
@@ -1663,11 +1659,11 @@ static inline void dacc_add_sq(dacc *A, const realv *s, const realv *q2, const r
 #endif
     }
     if (ACT_SCA) {
-        const int q = 2 * D_NCHAN, qc = SQ_COARSE + q;
+        const int q = POLMC_SLOT_CROSS, qc = POLMC_SQ_COARSE + q;
 #if POLMC_PIECES
-        pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], q2[D_NCHAN], sc[q], sc[qc], bad);
+        pacc_sq(A->p[q], &A->lo[qc], &A->hi[qc], q2[POLMC_D_NCHAN], sc[q], sc[qc], bad);
 #else
-        acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], q2[D_NCHAN], sc[q], sc[qc], bad);
+        acc_sq(&A->lo[q], &A->hi[q], &A->lo[qc], &A->hi[qc], q2[POLMC_D_NCHAN], sc[q], sc[qc], bad);
 #endif
     }
 #if POLMC_PIECES
@@ -1678,18 +1674,18 @@ static inline void dacc_add_sq(dacc *A, const realv *s, const realv *q2, const r
 /* A history's squares, in the one way every path forms them. */
 static inline void det_squares(const dscores *x, realv *q2)
 {
-    for (int c = 0; c < D_NCHAN; c++)
+    for (int c = 0; c < POLMC_D_NCHAN; c++)
         if (DACT(c)) q2[c] = x->det[c] * x->det[c];
     if (ACT_SCA) {
-        realv dx = x->det[D_TOT_POL] - x->det[D_TOT_SCA];
-        q2[D_NCHAN] = dx * dx;
+        realv dx = x->det[POLMC_D_TOT_POL] - x->det[POLMC_D_TOT_SCA];
+        q2[POLMC_D_NCHAN] = dx * dx;
     }
 }
 
 /* One history's scores, converted on their own. */
 static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *bad)
 {
-    realv q2[D_NCHAN + 1];
+    realv q2[POLMC_D_NCHAN + 1];
     det_squares(x, q2);
     dacc_add_sq(A, x->det, q2, sc, bad);
 }
@@ -1766,12 +1762,12 @@ static inline void grp_sq(realv *gq, realv *gl, realv x, int member)
 
 static inline void grp_add(dacc *A, const dscores *x, int member)
 {
-    for (int c = 0; c < D_NCHAN; c++) {
+    for (int c = 0; c < POLMC_D_NCHAN; c++) {
         if (!DACT(c)) continue;
         two_add(&A->gs[c], &A->gsl[c], x->det[c], RV(0), member);
         grp_sq(&A->gq[c], &A->gl[c], x->det[c], member);
     }
-    if (ACT_SCA) grp_sq(&A->gq[D_NCHAN], &A->gl[D_NCHAN], x->det[D_TOT_POL] - x->det[D_TOT_SCA], member);
+    if (ACT_SCA) grp_sq(&A->gq[POLMC_D_NCHAN], &A->gl[POLMC_D_NCHAN], x->det[POLMC_D_TOT_POL] - x->det[POLMC_D_TOT_SCA], member);
 }
 
 static inline void grp_close(dacc *A, const realv *sc, uint *bad)
@@ -1779,7 +1775,7 @@ static inline void grp_close(dacc *A, const realv *sc, uint *bad)
     dacc_add_sq(A, A->gs, A->gq, sc, bad);
     /* the low parts: the sums' in their unit, the squares' signed in the
      * fine unit (sc = 2^(E_f − 64)) */
-    for (int c = 0; c < D_NCHAN; c++) {
+    for (int c = 0; c < POLMC_D_NCHAN; c++) {
         if (!DACT(c)) continue;
 #if POLMC_PIECES
         pacc_v(A->p[c], A->gsl[c] * sc[c], bad);
@@ -1787,9 +1783,9 @@ static inline void grp_close(dacc *A, const realv *sc, uint *bad)
         acc_v(&A->lo[c], &A->hi[c], A->gsl[c] * sc[c], bad);
 #endif
     }
-    for (int c = 0; c <= D_NCHAN; c++) {
-        if (c < D_NCHAN ? !DACT(c) : !ACT_SCA) continue;
-        const int q = D_NCHAN + c;
+    for (int c = 0; c <= POLMC_D_NCHAN; c++) {
+        if (c < POLMC_D_NCHAN ? !DACT(c) : !ACT_SCA) continue;
+        const int q = POLMC_SLOT_SQ(c);   /* c = POLMC_D_NCHAN: the cross slot */
         realv X = A->gl[c] * sc[q] * (real)0x1p64;
 #if POLMC_PIECES
         pacc_v(A->p[q], X, bad);
@@ -1867,10 +1863,10 @@ static inline void wg_flush(__global ulong *const *dst, const ulong *lo, const l
 static inline int slot_active(int s)
 {
     int c;   /* the channel of slot s (-1: the squared difference) */
-    if (s < D_NCHAN) c = s;
-    else if (s < 2 * D_NCHAN) c = s - D_NCHAN;
-    else if (s == 2 * D_NCHAN || s == SQ_COARSE + 2 * D_NCHAN) c = -1;
-    else c = s - SQ_COARSE - D_NCHAN;
+    if (s < POLMC_D_NCHAN) c = s;
+    else if (s < POLMC_SLOT_CROSS) c = s - POLMC_SLOT_SQ(0);
+    else if (s == POLMC_SLOT_CROSS || s == POLMC_SQ_COARSE + POLMC_SLOT_CROSS) c = -1;
+    else c = s - POLMC_SQ_COARSE - POLMC_SLOT_SQ(0);
     return c >= 0 ? DACT(c) : ACT_SCA;
 }
 
@@ -1879,7 +1875,7 @@ static inline void dacc_flush(__global ulong *acc, dacc *A, int chunk, __local u
 #if POLMC_PIECES
     dacc_fold(A);
 #endif
-    for (int s = 0; s < DSLOTS; s++) {
+    for (int s = 0; s < POLMC_DSLOTS; s++) {
         if (!slot_active(s)) continue;
         ulong lo[VW];
         long hi[VW];
@@ -1888,13 +1884,13 @@ static inline void dacc_flush(__global ulong *acc, dacc *A, int chunk, __local u
 #if POLMC_WG_REDUCE
         __global ulong *dst[VW];
         for (int l = 0; l < VW; l++)
-            dst[l] = chunk * VW + l < NDET ? acc + 2 * ((chunk * DSLOTS + s) * VW + l) : (__global ulong *)0;
+            dst[l] = chunk * VW + l < NDET ? acc + 2 * ((chunk * POLMC_DSLOTS + s) * VW + l) : (__global ulong *)0;
         wg_flush(dst, lo, hi, VW, L);
 #else
         (void)L;
         for (int l = 0; l < VW; l++)
             if (chunk * VW + l < NDET)
-                atomic_add128(acc + 2 * ((chunk * DSLOTS + s) * VW + l), lo[l], hi[l]);
+                atomic_add128(acc + 2 * ((chunk * POLMC_DSLOTS + s) * VW + l), lo[l], hi[l]);
 #endif
     }
 }
@@ -1905,23 +1901,23 @@ static inline void fg_flush(__global ulong *acc, int fgbase, const ulong *flo, c
 {
 #if POLMC_WG_REDUCE
     /* in groups of at most WG_SLOTS slots (the size of L) */
-    for (int c0 = 0; c0 < 2 * FG_NCHAN; c0 += WG_SLOTS) {
-        int nv = min(WG_SLOTS, 2 * FG_NCHAN - c0);
+    for (int c0 = 0; c0 < 2 * POLMC_FG_NCHAN; c0 += WG_SLOTS) {
+        int nv = min(WG_SLOTS, 2 * POLMC_FG_NCHAN - c0);
         __global ulong *dst[WG_SLOTS];
         for (int k = 0; k < nv; k++) dst[k] = acc + 2 * (fgbase + c0 + k);
         wg_flush(dst, flo + c0, fhi + c0, nv, L);
     }
 #else
     (void)L;
-    for (int c = 0; c < 2 * FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
 #endif
 }
 
 static inline void dacc_init(dacc *A, realv *sc, __global const real *SC, int chunk)
 {
-    for (int s = 0; s < DSLOTS; s++) {
+    for (int s = 0; s < POLMC_DSLOTS; s++) {
         if (!slot_active(s)) continue;
-        sc[s] = VLOAD(0, SC + (chunk * DSLOTS + s) * VW);
+        sc[s] = VLOAD(0, SC + (chunk * POLMC_DSLOTS + s) * VW);
         A->lo[s] = (ulongv)(0);
         A->hi[s] = (longv)(0);
 #if POLMC_PIECES
@@ -1938,24 +1934,24 @@ static inline void dacc_init(dacc *A, realv *sc, __global const real *SC, int ch
 static inline void fg_add(ulong *flo, long *fhi, const fscores *x, __global const real *SC, int fgbase,
                           uint *bad)
 {
-    for (int c = 0; c < G_EVENTS; c++) {
+    for (int c = 0; c < FG_EVENTS; c++) {
         if (!FACT(c) || x->fg[c] == 0) continue;
         acc_s(&flo[c], &fhi[c], x->fg[c] * SC[fgbase + c], bad);
-        acc_s(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], (x->fg[c] * x->fg[c]) * SC[fgbase + FG_NCHAN + c],
+        acc_s(&flo[POLMC_FG_NCHAN + c], &fhi[POLMC_FG_NCHAN + c], (x->fg[c] * x->fg[c]) * SC[fgbase + POLMC_FG_NCHAN + c],
               bad);
     }
     ulong ev = (ulong)x->events;   /* <= 1e9: the square fits in 64 bits */
-    add_u128(&flo[G_EVENTS], &fhi[G_EVENTS], ev);
-    add_u128(&flo[FG_NCHAN + G_EVENTS], &fhi[FG_NCHAN + G_EVENTS], ev * ev);
+    add_u128(&flo[FG_EVENTS], &fhi[FG_EVENTS], ev);
+    add_u128(&flo[POLMC_FG_NCHAN + FG_EVENTS], &fhi[POLMC_FG_NCHAN + FG_EVENTS], ev * ev);
 }
 
 /* Pass 1: histories [first + g·hpw, first + min((g+1)·hpw, count)), one
  * work-item each g; the face and global channels (exact, into acc after the
  * detector slots), the records of the scoring events, NREC[h] their number
  * (> cap: not all fit; the history is listed in OVF for polmc_histories).
- *   acc: 128-bit slots (lo, hi): detector chunk c, slot s < DSLOTS, lane l at
- *        (c·DSLOTS + s)·VW + l; then the FG_NCHAN face/global sums and their
- *        FG_NCHAN squares (EVENTS as plain integers);
+ *   acc: 128-bit slots (lo, hi): detector chunk c, slot s < POLMC_DSLOTS, lane l at
+ *        (c·POLMC_DSLOTS + s)·VW + l; then the POLMC_FG_NCHAN face/global sums and their
+ *        POLMC_FG_NCHAN squares (EVENTS as plain integers);
  *   cnt: [0] scores out of range (dropped: the host fails the run),
  *        [1] histories stopped by max_events, [2] entries of OVF;
  *   SC:  the scale 2^E of every slot except EVENTS, same layout (for the
@@ -1973,10 +1969,10 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
 #if !POLMC_GENERIC
     (void)P, (void)IP;
 #endif
-    const int fgbase = (int)nchunk * DSLOTS * VW;
-    ulong flo[2 * FG_NCHAN];
-    long fhi[2 * FG_NCHAN];
-    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
+    const int fgbase = (int)nchunk * POLMC_DSLOTS * VW;
+    ulong flo[2 * POLMC_FG_NCHAN];
+    long fhi[2 * POLMC_FG_NCHAN];
+    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
     uint bad = 0, capped = 0;
     for (ulong h = begin; h < end; h++) {
         dscores xd;
@@ -2004,12 +2000,12 @@ static inline void score_records(dscores *x, ulong hl, uint n, __global const re
 #else
     (void)cap;
 #endif
-    for (int c = 0; c < D_NCHAN; c++) x->det[c] = RV(0);
+    for (int c = 0; c < POLMC_D_NCHAN; c++) x->det[c] = RV(0);
     for (uint r = 0; r < n; r++) {
-        real p[3] = { REC[REC_AT(r, 0)], REC[REC_AT(r, 1)], REC[REC_AT(r, 2)] };
-        int face = (int)REC[REC_AT(r, 5)];
+        real p[3] = { REC[REC_AT(r, POLMC_REC_P + 0)], REC[REC_AT(r, POLMC_REC_P + 1)], REC[REC_AT(r, POLMC_REC_P + 2)] };
+        int face = (int)REC[REC_AT(r, POLMC_REC_FACE)];
         event_id id = { seed, first + hl, TAG[TAG_AT(r)] };
-        score_event(p, face, id, REC[REC_AT(r, 3)], REC[REC_AT(r, 4)], d, x TT_PASS SC_PASS);
+        score_event(p, face, id, REC[REC_AT(r, POLMC_REC_FP)], REC[REC_AT(r, POLMC_REC_FS)], d, x TT_PASS SC_PASS);
     }
     totals(x);
 }
@@ -2031,8 +2027,8 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global uint
     (void)P, (void)IP;
 #endif
     detv d = load_lanes(DET, chunk SC_PASS);
-    const realv tau = DETP(15, chunk);
-    realv sc[DSLOTS];
+    const realv tau = DETP(POLMC_DET_TAU, chunk);
+    realv sc[POLMC_DSLOTS];
     dacc A;
     dacc_init(&A, sc, SC, chunk);
     uint bad = 0;
@@ -2101,15 +2097,15 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __global 
     (void)P, (void)IP;
 #endif
     detv d = load_lanes(DET, chunk SC_PASS);
-    const realv tau = DETP(15, chunk);
-    realv sc[DSLOTS];
+    const realv tau = DETP(POLMC_DET_TAU, chunk);
+    realv sc[POLMC_DSLOTS];
     dacc A;
     dacc_init(&A, sc, SC, chunk);
-    const int fgbase = NCHUNK * DSLOTS * VW;
+    const int fgbase = NCHUNK * POLMC_DSLOTS * VW;
     const int do_fg = !from_list && chunk == 0;
-    ulong flo[2 * FG_NCHAN];
-    long fhi[2 * FG_NCHAN];
-    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
+    ulong flo[2 * POLMC_FG_NCHAN];
+    long fhi[2 * POLMC_FG_NCHAN];
+    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) flo[c] = 0, fhi[c] = 0;
     uint bad = 0, capped = 0;
     for (ulong i = begin; i < end; i++) {
         ulong h = from_list ? (ulong)OVF[i] : i;
@@ -2318,8 +2314,8 @@ static inline void put_records_h(__global real *REC, __global uint *TAG, uint ca
         uint r = (uint)nv[i];
         if (r < cap) {
             const ulong hl = h0 + (ulong)i;
-            REC[REC_AT(r, 0)] = px[i], REC[REC_AT(r, 1)] = py[i], REC[REC_AT(r, 2)] = pz[i];
-            REC[REC_AT(r, 3)] = f[i], REC[REC_AT(r, 4)] = f[i], REC[REC_AT(r, 5)] = (real)fv[i];
+            REC[REC_AT(r, POLMC_REC_P + 0)] = px[i], REC[REC_AT(r, POLMC_REC_P + 1)] = py[i], REC[REC_AT(r, POLMC_REC_P + 2)] = pz[i];
+            REC[REC_AT(r, POLMC_REC_FP)] = f[i], REC[REC_AT(r, POLMC_REC_FS)] = f[i], REC[REC_AT(r, POLMC_REC_FACE)] = (real)fv[i];
             TAG[TAG_AT(r)] = (uint)ev_[i];
         }
     }
@@ -2354,7 +2350,7 @@ static inline void lanes_walk(ulong seed, ulong first, ulong h0, ulong end, cons
     const inth valid_i = live;
     const maskh valid = MASK_H(live);
     uinth c0 = CONVERT_UINTH(hidx & 0xffffffffu), c1 = CONVERT_UINTH(hidx >> 32);
-    for (int c = 0; c < FG_NCHAN; c++) fg[c] = RH(0);
+    for (int c = 0; c < POLMC_FG_NCHAN; c++) fg[c] = RH(0);
     inth capd = (inth)(0), nr = (inth)(0);
     const real w_min = W_MIN;
 
@@ -2372,11 +2368,11 @@ static inline void lanes_walk(ulong seed, ulong first, ulong h0, ulong end, cons
         cosine_direction_h((inth)(2), RH(-1), u01_h(r[POLMC_EMIT_COS]), u01_h(r[POLMC_EMIT_AZIMUTH]), l);
         I = RH(1);
         if (trace) {
-            put_records_h(REC, TAG, cap, nh, h0, valid_i, &nr, x, RH((real)1 / R_PI), (inth)(5), (inth)(0));
+            put_records_h(REC, TAG, cap, nh, h0, valid_i, &nr, x, RH((real)1 / R_PI), (inth)(POLMC_CEILING), (inth)(0));
         } else {
             for (int d = 0; d < S_NDET; d++) {
-                realh g = geometry_h(x, (inth)(2), RH(-1), DET[0 * VW + d], DET[1 * VW + d],
-                                     DET[2 * VW + d], DET[3 * VW + d], DET[4 * VW + d], DET[5 * VW + d]);
+                realh g = geometry_h(x, (inth)(2), RH(-1), DET[(POLMC_DET_POS + 0) * VW + d], DET[(POLMC_DET_POS + 1) * VW + d],
+                                     DET[(POLMC_DET_POS + 2) * VW + d], DET[(POLMC_DET_NORMAL + 0) * VW + d], DET[(POLMC_DET_NORMAL + 1) * VW + d], DET[(POLMC_DET_NORMAL + 2) * VW + d]);
                 dir[d] = select(RH(0), ((real)1 / R_PI) * g, valid);
                 dif[d] = RH(0);
             }
@@ -2421,10 +2417,10 @@ static inline void lanes_walk(ulong seed, ulong first, ulong h0, ulong end, cons
         realh absd = Il - (a * RH(0) + dr * Il);
         for (int f = 0; f < 6; f++) {
             maskh on = MASK_H(face == f) & MASK_H(live);
-            fg[f * F_NCHAN + F_INC_POL] += select(RH(0), inc, on);
-            fg[f * F_NCHAN + F_ABS_POL] += select(RH(0), absd, on);
+            fg[POLMC_FG_FACE(f, POLMC_F_INC_POL)] += select(RH(0), inc, on);
+            fg[POLMC_FG_FACE(f, POLMC_F_ABS_POL)] += select(RH(0), absd, on);
         }
-        fg[G_ABS_POL] += select(RH(0), absd, MASK_H(live));
+        fg[FG_ABS_POL] += select(RH(0), absd, MASK_H(live));
         realh sgn = select(RH(1), RH(-1), MASK_H(sd == 1));
         realh fp = FACE_H(MAT_KD, face) * Il;
         if (trace) {
@@ -2432,8 +2428,8 @@ static inline void lanes_walk(ulong seed, ulong first, ulong h0, ulong end, cons
             if (any(want)) put_records_h(REC, TAG, cap, nh, h0, want, &nr, x, fp, face, events);
         } else if (any(fp != 0)) {
             for (int d = 0; d < S_NDET; d++) {
-                realh g = geometry_h(x, k, sgn, DET[0 * VW + d], DET[1 * VW + d], DET[2 * VW + d],
-                                     DET[3 * VW + d], DET[4 * VW + d], DET[5 * VW + d]);
+                realh g = geometry_h(x, k, sgn, DET[(POLMC_DET_POS + 0) * VW + d], DET[(POLMC_DET_POS + 1) * VW + d], DET[(POLMC_DET_POS + 2) * VW + d],
+                                     DET[(POLMC_DET_NORMAL + 0) * VW + d], DET[(POLMC_DET_NORMAL + 1) * VW + d], DET[(POLMC_DET_NORMAL + 2) * VW + d]);
                 dif[d] += fp * g;
             }
         }
@@ -2468,23 +2464,23 @@ static inline void lanes_walk(ulong seed, ulong first, ulong h0, ulong end, cons
 static inline void lanes_fg_add(ulongh *flo, longh *fhi FGP_DECL, const realh *fg, inth events, inth capd,
                                 __global const real *SC, int fgbase, uint *bad, uint *capped)
 {
-    for (int c = 0; c < G_EVENTS; c++) {
+    for (int c = 0; c < FG_EVENTS; c++) {
         if (!FACT(c)) continue;
 #if POLMC_PIECES
         pacc_h(fp[c], fg[c] * SC[fgbase + c], bad);
-        pacc_h(fp[FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + FG_NCHAN + c], bad);
+        pacc_h(fp[POLMC_FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + POLMC_FG_NCHAN + c], bad);
 #else
         acc_h(&flo[c], &fhi[c], fg[c] * SC[fgbase + c], bad);
-        acc_h(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + FG_NCHAN + c], bad);
+        acc_h(&flo[POLMC_FG_NCHAN + c], &fhi[POLMC_FG_NCHAN + c], (fg[c] * fg[c]) * SC[fgbase + POLMC_FG_NCHAN + c], bad);
 #endif
     }
     ulongh ev = CONVERT_ULONGH(CONVERT_LONGH(events));
-    ulongh nl = flo[G_EVENTS] + ev;
-    fhi[G_EVENTS] -= AS_LONGH(nl < flo[G_EVENTS]);
-    flo[G_EVENTS] = nl;
-    nl = flo[FG_NCHAN + G_EVENTS] + ev * ev;
-    fhi[FG_NCHAN + G_EVENTS] -= AS_LONGH(nl < flo[FG_NCHAN + G_EVENTS]);
-    flo[FG_NCHAN + G_EVENTS] = nl;
+    ulongh nl = flo[FG_EVENTS] + ev;
+    fhi[FG_EVENTS] -= AS_LONGH(nl < flo[FG_EVENTS]);
+    flo[FG_EVENTS] = nl;
+    nl = flo[POLMC_FG_NCHAN + FG_EVENTS] + ev * ev;
+    fhi[POLMC_FG_NCHAN + FG_EVENTS] -= AS_LONGH(nl < flo[POLMC_FG_NCHAN + FG_EVENTS]);
+    flo[POLMC_FG_NCHAN + FG_EVENTS] = nl;
     int cv[HW];
     CAT(vstore, HW)(capd, 0, cv);
     for (int j = 0; j < HW; j++) *capped += cv[j] ? 1u : 0u;
@@ -2493,16 +2489,16 @@ static inline void lanes_fg_add(ulongh *flo, longh *fhi FGP_DECL, const realh *f
 #if POLMC_PIECES
 static inline void fgp_init(inth (*fp)[NPIECE])
 {
-    for (int c = 0; c < 2 * FG_NCHAN; c++)
+    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++)
         for (int k = 0; k < NPIECE; k++) fp[c][k] = (inth)(0);
 }
 
 static inline void fgp_fold(ulongh *flo, longh *fhi, inth (*fp)[NPIECE])
 {
-    for (int c = 0; c < G_EVENTS; c++) {
+    for (int c = 0; c < FG_EVENTS; c++) {
         if (!FACT(c)) continue;
         piece_fold_h(&flo[c], &fhi[c], fp[c]);
-        piece_fold_h(&flo[FG_NCHAN + c], &fhi[FG_NCHAN + c], fp[FG_NCHAN + c]);
+        piece_fold_h(&flo[POLMC_FG_NCHAN + c], &fhi[POLMC_FG_NCHAN + c], fp[POLMC_FG_NCHAN + c]);
     }
 }
 #endif
@@ -2517,20 +2513,20 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global uint
     const ulong begin = (ulong)get_global_id(0) * hpw * HW;
     if (begin >= n) return;
     const ulong end = min(begin + (ulong)hpw * HW, n);
-    const int chn[LANE_CH] = { D_DIRECT, D_DIF_POL, D_TOT_POL };
-    const int fgbase = NCHUNK * DSLOTS * VW;
+    const int chn[LANE_CH] = { POLMC_D_DIRECT, POLMC_D_DIF_POL, POLMC_D_TOT_POL };
+    const int fgbase = NCHUNK * POLMC_DSLOTS * VW;
     /* per detector and channel: the sum, the square's fine and coarse ranges */
     ulongh dlo[S_NDET][LANE_CH][3];
     longh dhi[S_NDET][LANE_CH][3];
     for (int d = 0; d < S_NDET; d++)
         for (int c = 0; c < LANE_CH; c++)
             for (int r = 0; r < 3; r++) dlo[d][c][r] = (ulongh)(0), dhi[d][c][r] = (longh)(0);
-    ulongh flo[2 * FG_NCHAN];
-    longh fhi[2 * FG_NCHAN];
-    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
+    ulongh flo[2 * POLMC_FG_NCHAN];
+    longh fhi[2 * POLMC_FG_NCHAN];
+    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
 #if POLMC_PIECES
     /* the pieces of the sums and the fine squares, folded every PIECE_FOLD steps */
-    inth dp[S_NDET][LANE_CH][2][NPIECE], fp[2 * FG_NCHAN][NPIECE];
+    inth dp[S_NDET][LANE_CH][2][NPIECE], fp[2 * POLMC_FG_NCHAN][NPIECE];
     for (int d = 0; d < S_NDET; d++)
         for (int c = 0; c < LANE_CH; c++)
             for (int r = 0; r < 2; r++)
@@ -2540,7 +2536,7 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global uint
 #endif
     uint bad = 0, capped = 0;
     for (ulong h0 = begin; h0 < end; h0 += HW) {
-        realh dir[S_NDET], dif[S_NDET], fg[FG_NCHAN];
+        realh dir[S_NDET], dif[S_NDET], fg[POLMC_FG_NCHAN];
         inth events, capd;
         lanes_walk(seed, first, h0, end, 0, DET, dir, dif, fg, &events, &capd, (__global real *)0,
                    (__global uint *)0, (__global uint *)0, (__global uint *)0, cnt, 0, 0);
@@ -2549,7 +2545,7 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global uint
             realh tot = (dir[d] + RH(0)) + dif[d];
             realh v[LANE_CH] = { dir[d], dif[d], tot };
             /* the tail (tail_count() for history lanes; lanes past the end score 0) */
-            const real tau = DET[15 * VW + d];
+            const real tau = DET[POLMC_DET_TAU * VW + d];
             if (any(tot >= tau)) {
                 real ts[HW];
                 VSTOREH(tot, 0, ts);
@@ -2558,7 +2554,7 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global uint
             }
             for (int c = 0; c < LANE_CH; c++) {
                 const int s = d;   /* chunk 0, lane d */
-                const int q = D_NCHAN + chn[c], qc = SQ_COARSE + q;
+                const int q = POLMC_SLOT_SQ(chn[c]), qc = POLMC_SQ_COARSE + q;
 #if POLMC_PIECES
                 pacc_h(dp[d][c][0], v[c] * SC[s + chn[c] * VW], &bad);
                 pacc_sq_h(dp[d][c][1], &dlo[d][c][2], &dhi[d][c][2], v[c] * v[c], RH(SC[s + q * VW]),
@@ -2583,12 +2579,12 @@ __kernel void polmc_lanes(__global ulong *acc, __global uint *cnt, __global uint
     }
     for (int d = 0; d < S_NDET; d++)
         for (int c = 0; c < LANE_CH; c++) {
-            const int q = D_NCHAN + chn[c], qc = SQ_COARSE + q;
+            const int q = POLMC_SLOT_SQ(chn[c]), qc = POLMC_SQ_COARSE + q;
             flush_h(acc + 2 * (chn[c] * VW + d), dlo[d][c][0], dhi[d][c][0]);
             flush_h(acc + 2 * (q * VW + d), dlo[d][c][1], dhi[d][c][1]);
             flush_h(acc + 2 * (qc * VW + d), dlo[d][c][2], dhi[d][c][2]);
         }
-    for (int c = 0; c < 2 * FG_NCHAN; c++) flush_h(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) flush_h(acc + 2 * (fgbase + c), flo[c], fhi[c]);
     if (bad) atomic_add(&cnt[0], bad);
     if (capped) atomic_add(&cnt[1], capped);
 }
@@ -2604,18 +2600,18 @@ __kernel void polmc_lanes_trace(__global ulong *acc, __global uint *cnt, __globa
     const ulong begin = (ulong)get_global_id(0) * hpw * HW;
     if (begin >= n) return;
     const ulong end = min(begin + (ulong)hpw * HW, n);
-    const int fgbase = NCHUNK * DSLOTS * VW;
-    ulongh flo[2 * FG_NCHAN];
-    longh fhi[2 * FG_NCHAN];
-    for (int c = 0; c < 2 * FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
+    const int fgbase = NCHUNK * POLMC_DSLOTS * VW;
+    ulongh flo[2 * POLMC_FG_NCHAN];
+    longh fhi[2 * POLMC_FG_NCHAN];
+    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) flo[c] = (ulongh)(0), fhi[c] = (longh)(0);
 #if POLMC_PIECES
-    inth fp[2 * FG_NCHAN][NPIECE];
+    inth fp[2 * POLMC_FG_NCHAN][NPIECE];
     fgp_init(fp);
     int unfolded = 0;
 #endif
     uint bad = 0, capped = 0;
     for (ulong h0 = begin; h0 < end; h0 += HW) {
-        realh fg[FG_NCHAN];
+        realh fg[POLMC_FG_NCHAN];
         inth events, capd;
         lanes_walk(seed, first, h0, end, 1, (DET_SPACE const real *)0, (realh *)0, (realh *)0, fg, &events,
                    &capd, REC, TAG, NREC, OVF, cnt, cap, nh);
@@ -2627,7 +2623,7 @@ __kernel void polmc_lanes_trace(__global ulong *acc, __global uint *cnt, __globa
         }
 #endif
     }
-    for (int c = 0; c < 2 * FG_NCHAN; c++) flush_h(acc + 2 * (fgbase + c), flo[c], fhi[c]);
+    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) flush_h(acc + 2 * (fgbase + c), flo[c], fhi[c]);
     if (bad) atomic_add(&cnt[0], bad);
     if (capped) atomic_add(&cnt[1], capped);
 }

@@ -1,23 +1,15 @@
 /* The scene: room, materials, source, detectors, estimator settings.
  *
  * Shared by both engines by definition (METHOD §1).  Units: metres, the flux in
- * whatever unit the user likes (lm gives lx).  Faces are numbered so that
- * face f lies on the plane x_k = side·L_k with k = f/2, side = f%2, and its
- * inward normal is +e_k (side 0) or −e_k (side 1).
+ * whatever unit the user likes (lm gives lx).  The faces' numbering and the
+ * specular models are in polmc/faces.h (shared with the kernel).
  */
 #ifndef POLMC_SCENE_H
 #define POLMC_SCENE_H
 
 #include <stddef.h>
 #include <stdint.h>
-
-enum polmc_face {
-    POLMC_WALL_X0 = 0, POLMC_WALL_X1, POLMC_WALL_Y0, POLMC_WALL_Y1,
-    POLMC_FLOOR, POLMC_CEILING, POLMC_NFACES
-};
-
-/* METHOD §3.2 / §3.3 */
-enum polmc_specular_model { POLMC_FRESNEL = 0, POLMC_FRESNEL_NORMALIZED = 1 };
+#include "polmc/faces.h"
 
 /* How the image series of METHOD §5 beyond order K is handled (README "The
  * image series").  0 is deterministic, so that a scene built by memset and
@@ -100,9 +92,6 @@ typedef struct {
 
 extern const char *const polmc_face_names[POLMC_NFACES];
 
-/* Face geometry helpers (pure). */
-static inline int polmc_face_axis(int f) { return f / 2; }
-static inline int polmc_face_side(int f) { return f % 2; }
 double polmc_face_area(const polmc_scene *s, int f);
 /* The grid whose points include detector d, or -1. */
 int polmc_scene_grid_of(const polmc_scene *s, int d);

@@ -17,48 +17,8 @@
 
 #include <stdint.h>
 #include "polmc/scene.h"
+#include "polmc/channels.h"
 #include "polmc/tail_bins.h"
-
-/* Channels per detector.  TOT_* are the per-history totals, tallied as
- * channels of their own because their squares are not the sum of the parts'. */
-enum polmc_det_channel {
-    POLMC_D_DIRECT = 0,   /* n = 0, from the emission point (polarized = scalar) */
-    POLMC_D_IMG_POL,      /* specular image chains, polarized weight */
-    POLMC_D_IMG_SCA,      /* ... scalar weight */
-    POLMC_D_DIF_POL,      /* local estimate at collisions, polarized */
-    POLMC_D_DIF_SCA,      /* ... scalar */
-    POLMC_D_IMGK_POL,     /* deterministic series: the part of IMG_POL from the chains of
-                             the highest order K; stochastic series: the part from the
-                             sampled tail, orders > K (README "The image series") */
-    POLMC_D_IMGK_SCA,
-    POLMC_D_TOT_POL,      /* DIRECT + IMG_POL + DIF_POL */
-    POLMC_D_TOT_SCA,      /* DIRECT + IMG_SCA + DIF_SCA */
-    /* Q, U, V of the irradiance in the detector's frame (METHOD §5.1), the
-     * per-history totals.  Only the image chains carry them (the direct
-     * light and every local estimate at a collision are unpolarized), so
-     * each is a total and a part at once; the scalar weight has none. */
-    POLMC_D_Q,
-    POLMC_D_U,
-    POLMC_D_V,
-    POLMC_D_NCHAN
-};
-
-/* Channels per face. */
-enum polmc_face_channel {
-    POLMC_F_INC_POL = 0,  /* Σ I_in / A_face over the hits: the face-average irradiance */
-    POLMC_F_INC_SCA,
-    POLMC_F_ABS_POL,      /* expected absorbed weight at the hits */
-    POLMC_F_ABS_SCA,
-    POLMC_F_NCHAN
-};
-
-/* Channels of the whole history. */
-enum polmc_global_channel {
-    POLMC_G_ABS_POL = 0,  /* total absorbed, polarized: = Φ in expectation */
-    POLMC_G_ABS_SCA,
-    POLMC_G_EVENTS,       /* collisions in the history */
-    POLMC_G_NCHAN
-};
 
 static inline int polmc_chan_det(int d, int c) { return d * POLMC_D_NCHAN + c; }
 static inline int polmc_chan_face(int ndet, int f, int c)
