@@ -1,0 +1,94 @@
+/* The detectors as vector lanes: a scoring work-item scores one chunk of VW
+ * detectors (global id 1) for its histories.  The lanes' table, the
+ * geometry factor G(p→d) of the local estimate, and the per-lane scores of
+ * one history. */
+
+typedef struct {
+    realv px, py, pz, nx, ny, nz;
+    realv hf[6];   /* Np·(r_d − p) for p on face f: the lane's height over the plane of f */
+#if NEAR
+    realv nk[6];   /* Ω_f/A_f of the lane's near region on face f, −1: none */
+#endif
+#if IMAGES
+    realv rx, ry, rz;   /* the polarization frame's reference axis (METHOD §5.1) */
+#endif
+} detv;
+
+/* (np·nd)/(r2·r2) where np > 0 and nd > 0, else 0, with one mask: the
+ * clamps fmax(·, 0) give the same product where both are positive and 0
+ * (or −0, which adds as 0) elsewhere; only r2 = 0 (then np = nd = 0, and
+ * 0/0) needs the select.  ((np > 0) & (nd > 0) & (r2 != 0) as a mask of 16
+ * lanes compiled, on AVX2, to packs and unpacks of three compares through
+ * bytes.) */
+static inline realv g_clamped(realv np, realv nd, realv r2)
+{
+    return select(RV(0), (fmax(np, RV(0)) * fmax(nd, RV(0))) / (r2 * r2), r2 != 0);
+}
+
+/* Np·(r_d − p) for a point p on face f = 2a + side, Np = sgn·e_a: p_a is
+ * the plane's coordinate exactly (fly() and the emission put it there), so
+ * sgn·(r_d,a − p_a) is a per-lane constant of the face, computed once per
+ * chunk with the same two roundings as from the record's p. */
+static inline void face_heights(detv *d SC_DECL)
+{
+    for (int f = 0; f < 6; f++) {
+        const int a = f / 2, side = f % 2;
+        const real plane = side ? LSIZE(a) : (real)0, sgn = side ? (real)-1 : (real)1;
+        const realv ra = a == 0 ? d->px : (a == 1 ? d->py : d->pz);
+        d->hf[f] = sgn * (ra - plane);
+    }
+}
+
+/* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes, p on face f with normal Np.
+ * With u = r_d − p unnormalised, cos_p·cos_d = (Np·u)(−n_d·u)/r², so
+ * G = (Np·u)(−n_d·u)/(r²)²: one division and no square root (the hot loop
+ * of the scoring; r² down to 1e-19 m², i.e. r ≥ 3e-10 m, keeps (r²)² a
+ * normal float).  Np·u is the face's height table (face_heights), indexed
+ * by f: the face changes from record to record at random, and choosing u's
+ * component by the axis, or Np's components, compiled to branches that were
+ * mispredicted about half the time.  Rounding differs from the reference's
+ * normalised form by an ulp or two. */
+static inline realv geometry_v(const real *p, int f, const detv *d)
+{
+    realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
+    realv r2 = ux * ux + uy * uy + uz * uz;
+    realv nd = -(d->nx * ux + d->ny * uy + d->nz * uz);
+    return g_clamped(d->hf[f], nd, r2);
+}
+
+#if NEAR
+/* The bounded local estimate near faces (host/physics/near_wall.h; the reference's
+ * local_kernel()): a collision at p on face f within ε of the detector, on a
+ * face where its near region is not empty, scores the region's mean kernel
+ * Ω_f/A_f instead of G.  The image chains keep their kernel (near_wall.h
+ * says why).  In the generic kernel ε = 0 gives r² < 0: G itself. */
+static inline realv near_v(realv g, const real *p, int f, const detv *d SC_DECL)
+{
+    realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
+    realv r2 = ux * ux + uy * uy + uz * uz;
+    realv nk = d->nk[f];
+    return select(g, nk, (r2 < NEAR_EPS2) & (nk >= 0));
+}
+#endif
+
+typedef struct {
+    realv det[POLMC_D_NCHAN];   /* per-lane detector scores of one history */
+} dscores;
+
+static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
+{
+    detv d;
+    d.px = DETP(POLMC_DET_POS + 0, chunk), d.py = DETP(POLMC_DET_POS + 1, chunk);
+    d.pz = DETP(POLMC_DET_POS + 2, chunk);
+    d.nx = DETP(POLMC_DET_NORMAL + 0, chunk), d.ny = DETP(POLMC_DET_NORMAL + 1, chunk);
+    d.nz = DETP(POLMC_DET_NORMAL + 2, chunk);
+    face_heights(&d SC_PASS);
+#if NEAR
+    for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
+#endif
+#if IMAGES
+    d.rx = DETP(POLMC_DET_REF + 0, chunk), d.ry = DETP(POLMC_DET_REF + 1, chunk);
+    d.rz = DETP(POLMC_DET_REF + 2, chunk);
+#endif
+    return d;
+}

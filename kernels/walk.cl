@@ -1,0 +1,237 @@
+/* One history (polmc_reference_history): the photon's life from its
+ * emission to its end, with its scoring events, which the record path
+ * writes down and the fused path scores at once. */
+
+typedef struct {
+    real x[3], l[3], e[3];
+    real4 S;     /* Stokes vector (I, Q, U, V) relative to e (METHOD §2) */
+    real w;      /* the scalar companion weight (METHOD §6) */
+} photon;
+
+typedef struct {
+    real fg[POLMC_FG_NCHAN];    /* the face/global block (polmc/channels.h; EVENTS unused) */
+    long events;
+    int capped;
+} fscores;
+
+#if POLMC_GENERIC
+#define MAX_EVENTS maxev
+#else
+#define MAX_EVENTS ((long)S_MAX_EVENTS)
+#endif
+
+/* One scoring event for all lanes: the emission point (event 0: the direct
+ * estimate, emitter factor 1/π) or a collision on `face` (the local
+ * estimate through the diffuse part, factors kd·I and kd·w), then the image
+ * chains from it.  The one function both the record path and the fused path
+ * call, so that they give bitwise the same scores. */
+static inline void score_event(const real *p, int face, event_id id, real fp, real fs,
+                               const detv *d, dscores *x TT_DECL SC_DECL)
+{
+    const int emission = id.event == 0;
+    int k = face / 2, side = face % 2;
+    real sgn = side ? -1 : 1;
+    realv g = geometry_v(p, face, d);
+    if (emission) {
+        x->det[POLMC_D_DIRECT] += fp * g;
+    } else {
+#if NEAR
+        g = near_v(g, p, face, d SC_PASS);
+#endif
+        x->det[POLMC_D_DIF_POL] += fp * g;
+        x->det[POLMC_D_DIF_SCA] += fs * g;
+    }
+    add_images(p, k, side, sgn, fp, fs, d, x, id TT_PASS SC_PASS);
+}
+
+/* Flight to the first face hit; the hit point is put exactly on the plane. */
+static inline int fly(photon *ph SC_DECL)
+{
+    real tmin = R_HUGE;
+    int face = -1;
+    for (int k = 0; k < 3; k++) {
+        if (ph->l[k] == 0) continue;
+        int side = ph->l[k] > 0;
+        real t = ((side ? LSIZE(k) : (real)0) - ph->x[k]) / ph->l[k];
+        if (t < tmin) tmin = t, face = 2 * k + side;
+    }
+    if (tmin < 0) tmin = 0;
+    for (int k = 0; k < 3; k++) {
+        ph->x[k] += tmin * ph->l[k];
+        if (ph->x[k] < 0) ph->x[k] = 0;
+        if (ph->x[k] > LSIZE(k)) ph->x[k] = LSIZE(k);
+    }
+    /* the hit coordinate exactly on its plane (selection, not a computed
+     * index: ph stays in registers) */
+    real hit = (face % 2) ? LSIZE(face / 2) : (real)0;
+    ph->x[0] = face / 2 == 0 ? hit : ph->x[0];
+    ph->x[1] = face / 2 == 1 ? hit : ph->x[1];
+    ph->x[2] = face / 2 == 2 ? hit : ph->x[2];
+    return face;
+}
+
+/* A history with more scoring events than the record capacity is marked by
+ * polmc_trace and scored by polmc_histories, which traces it again and
+ * scores on the way: the same events, in the same order, through the same
+ * score_event(), so its scores are bitwise those the records would give
+ * (tested with a capacity of 1 record).
+ *
+ * The records of a launch: on a GPU (POLMC_REC_SOA 1) a structure
+ * of arrays with the history fastest, so that neighbouring work-items
+ * (histories) touch neighbouring words: field q of record r of launch
+ * history h at REC[(r·POLMC_REC_FIELDS + q)·nh + h], its event number at
+ * TAG[r·nh + h].  On a CPU each history's records are contiguous (one
+ * work-item reads and writes them in sequence, and strides of nh words would
+ * cost a cache line, and a TLB entry, per word):
+ * REC[(h·cap + r)·POLMC_REC_FIELDS + q], TAG[h·cap + r]. */
+#if POLMC_REC_SOA
+#define REC_AT(r, q) (((size_t)(r) * POLMC_REC_FIELDS + (q)) * nh + hl)
+#define TAG_AT(r) ((size_t)(r) * nh + hl)
+#else
+#define REC_AT(r, q) (((size_t)hl * cap + (r)) * POLMC_REC_FIELDS + (q))
+#define TAG_AT(r) ((size_t)hl * cap + (r))
+#endif
+
+enum { MODE_TRACE = 0, MODE_FUSED = 1 };
+
+/* History `index` of stream `seed` (polmc_reference_history).  MODE_TRACE
+ * tallies the face and global channels in xf and writes the scoring events
+ * as records (at most cap; *nrec gets their number, > cap when they did not
+ * fit); MODE_FUSED scores them at once for the lanes d into xd. */
+static void history(ulong seed, ulong index, int mode, const detv *d, long maxev, dscores *xd,
+                    fscores *xf, __global real *REC, __global uint *TAG, uint cap, ulong nh,
+                    ulong hl, uint *nrec TT_DECL SC_DECL)
+{
+    if (mode == MODE_FUSED)
+        for (int c = 0; c < POLMC_D_NCHAN; c++) xd->det[c] = RV(0);
+    for (int c = 0; c < POLMC_FG_NCHAN; c++) xf->fg[c] = 0;
+    xf->capped = 0;
+    uint nr = 0;
+#define SCORING_EVENT(P_, FACE_, FP_, FS_, EV_)                                            \
+    do {                                                                                   \
+        if (mode == MODE_FUSED) {                                                          \
+            event_id id_ = { seed, index, (uint)(EV_) };                                   \
+            score_event(P_, FACE_, id_, FP_, FS_, d, xd TT_PASS SC_PASS);                  \
+        } else {                                                                           \
+            if (nr < cap) {                                                                \
+                REC[REC_AT(nr, POLMC_REC_P + 0)] = (P_)[0], REC[REC_AT(nr, POLMC_REC_P + 1)] = (P_)[1];                \
+                REC[REC_AT(nr, POLMC_REC_P + 2)] = (P_)[2], REC[REC_AT(nr, POLMC_REC_FP)] = FP_;                    \
+                REC[REC_AT(nr, POLMC_REC_FS)] = FS_, REC[REC_AT(nr, POLMC_REC_FACE)] = (real)(FACE_);              \
+                TAG[TAG_AT(nr)] = (uint)(EV_);                                   \
+            }                                                                              \
+            nr++;                                                                          \
+        }                                                                                  \
+    } while (0)
+
+    /* Emission (block 0): the direct score and the images from the emission point. */
+    photon ph;
+    {
+        philox4x32_ctr_t r = polmc_rng_block(seed, index, 0);
+        real rr = SRC_R * sqrt(u01(r.v[POLMC_EMIT_RADIUS]));
+        real ua = u01(r.v[POLMC_EMIT_ANGLE]);
+        real ca = cospi(2 * ua), sa = sinpi(2 * ua);
+        ph.x[0] = SRC_X + rr * ca;
+        ph.x[1] = SRC_Y + rr * sa;
+        ph.x[2] = LSIZE(2);
+        cosine_direction(2, -1, u01(r.v[POLMC_EMIT_COS]), u01(r.v[POLMC_EMIT_AZIMUTH]), ph.l);
+        any_perpendicular(ph.l, ph.e);
+        ph.S = (real4)(1, 0, 0, 0);
+        ph.w = 1;
+        SCORING_EVENT(ph.x, POLMC_CEILING, (real)1 / R_PI, (real)1 / R_PI, 0);
+    }
+
+    const real w_min = W_MIN;
+    long events = 0;
+    for (;;) {
+        if (events >= MAX_EVENTS) { xf->capped = 1; break; }
+        int face = fly(&ph SC_PASS);
+        events++;
+        philox4x32_ctr_t r = polmc_rng_block(seed, index, (uint)events);
+        int k = face / 2, side = face % 2;
+        real A = AREA(face);
+        real I = ph.S.x;
+#if HAS_SPEC
+        real w = ph.w;
+#else
+        real w = I;   /* no specular face: the scalar weight is I */
+#endif
+#if POLMC_GENERIC || S_ABSORBING
+        if (ABSORBING && face == POLMC_CEILING) {
+            real dx = ph.x[0] - SRC_X, dy = ph.x[1] - SRC_Y;
+            if (dx * dx + dy * dy <= SRC_R * SRC_R) {
+                /* the black disk: all absorbed; the ceiling counts the irradiance */
+                xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_INC_POL)] += I / A;
+                xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_INC_SCA)] += w / A;
+                xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_ABS_POL)] += I;
+                xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_ABS_SCA)] += w;
+                xf->fg[FG_ABS_POL] += I;
+                xf->fg[FG_ABS_SCA] += w;
+                break;
+            }
+        }
+#endif
+        real a = MAT_A(face);
+        /* The specular outcome, needed by the absorbed flux even when the
+         * diffuse branch is taken; with a = 0 its terms a·x vanish and it is
+         * not computed. */
+        photon spec = ph;
+        real spec_I = 0, spec_w = 0;
+#if HAS_SPEC
+        if (a > 0) {
+            spec.w *= reflect_specular(face, spec.l, spec.e, &spec.S SC_PASS);
+            spec_I = spec.S.x;
+            spec_w = spec.w;
+        }
+#endif
+        /* Scoring with the incoming S (score_collision). */
+        xf->fg[POLMC_FG_FACE(face, POLMC_F_INC_POL)] += I / A;
+        xf->fg[POLMC_FG_FACE(face, POLMC_F_INC_SCA)] += w / A;
+        real abs_pol = I - (a * spec_I + MAT_DR(face) * I);
+        real abs_sca = w - (a * spec_w + MAT_DR(face) * w);
+        xf->fg[POLMC_FG_FACE(face, POLMC_F_ABS_POL)] += abs_pol;
+        xf->fg[POLMC_FG_FACE(face, POLMC_F_ABS_SCA)] += abs_sca;
+        xf->fg[FG_ABS_POL] += abs_pol;
+        xf->fg[FG_ABS_SCA] += abs_sca;
+        real kd = MAT_KD(face);
+        real fp = kd * I, fs = kd * w;
+        if (fp != 0 || fs != 0) SCORING_EVENT(ph.x, face, fp, fs, events);
+
+        /* Reflection: specular iff u0 < a, decided on the integer m = x >> 8
+         * so that it is exactly the reference's double comparison
+         * ((m + 0.5)·2^-24 < a  <=>  m < T, T from the host). */
+        real sgn = side ? -1 : 1;
+#if HAS_SPEC
+        if ((r.v[POLMC_HIT_SPECULAR] >> 8) < MAT_T(face)) {
+            ph = spec;
+        } else
+#endif
+        {
+            cosine_direction(k, sgn, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), ph.l);
+            any_perpendicular(ph.l, ph.e);
+            ph.S = (real4)(ph.S.x * MAT_RHO_D(face), 0, 0, 0);
+            ph.w *= MAT_RHO_D(face);
+        }
+        /* Russian roulette on max(I, w); both weights share the decision. */
+#if HAS_SPEC
+        real wr = fmax(ph.S.x, ph.w);
+#else
+        real wr = ph.S.x;
+#endif
+        if (!(wr >= w_min)) {
+            real pr = wr / w_min;
+            if (!(u01(r.v[POLMC_HIT_ROULETTE]) < pr)) break;
+            ph.S /= pr;
+            ph.w /= pr;
+        }
+    }
+#undef SCORING_EVENT
+    xf->events = events;
+    *nrec = nr;
+}
+
+/* The per-history totals, in the reference's order: (direct + images) + diffuse. */
+static inline void totals(dscores *x)
+{
+    x->det[POLMC_D_TOT_POL] = x->det[POLMC_D_DIRECT] + x->det[POLMC_D_IMG_POL] + x->det[POLMC_D_DIF_POL];
+    x->det[POLMC_D_TOT_SCA] = x->det[POLMC_D_DIRECT] + x->det[POLMC_D_IMG_SCA] + x->det[POLMC_D_DIF_SCA];
+}
