@@ -14,7 +14,7 @@
 # Oclgrind is a "GPU", so the engine shapes its kernels for one (4 detector
 # lanes, records in structure-of-arrays layout, work-group reduction);
 # POLMC_CL_SHAPE=cpu gives the CPU shape (the lanes kernels).  A few
-# histories per path: the simulator runs ~10^5 times slower than PoCL.
+# histories per path: the simulator is far slower than PoCL.
 set -u
 polmc=${1:?usage: oclgrind.sh POLMC}
 command -v oclgrind > /dev/null || { echo "oclgrind not installed: skipped"; exit 77; }
@@ -59,14 +59,14 @@ awk 'BEGIN { printf "["; for (i = 0; i < 32; i++) printf "%s{\"position\": [%.4f
 
 # GPU shape, records: polmc_trace, polmc_score, and (capacity 2)
 # polmc_histories over the overflow list; the work-group reduction
-one records POLMC_CL_RECORD_CAP=2 -- \
+one records -- --engine-option record_cap=2 \
     --photons 4 --set estimator.image_order=1
 # the same with 32 detectors, whose sums are converted per group of 16
 # histories: two whole groups, re-walked whole by the overflow fallback
-one records_groups POLMC_CL_RECORD_CAP=2 -- \
+one records_groups -- --engine-option record_cap=2 \
     --photons 32 --set estimator.image_order=1 --set "detectors=$(cat dets.json)"
 # Lambertian room, one chunk: polmc_lanes (histories as lanes)
-one lanes POLMC_CL_SHAPE=cpu POLMC_CL_WG_REDUCE=1 -- --photons 16 --set materials.paper.specular_fraction=0
+one lanes POLMC_CL_SHAPE=cpu -- --engine-option wg_reduce=on --photons 16 --set materials.paper.specular_fraction=0
 # Lambertian room, 2 chunks: polmc_lanes_trace, then polmc_score
 one lanes_trace POLMC_CL_SHAPE=cpu -- --photons 16 --set materials.paper.specular_fraction=0 \
     --set "detectors=$(cat dets.json)"

@@ -34,9 +34,9 @@ polmc_cl_test(test_opencl_stats)
 polmc_cl_test(test_opencl_generic)
 # the two scoring paths (records, fused) bitwise identical; records vs reference at 1..4096 detectors
 polmc_cl_test(test_opencl_paths)
-# ~20 kernel variants (paths, capacities, reductions, lanes): 29 s on an idle
-# machine, past 300 s twice with the machine shared at load 4-8 and PoCL's
-# cache cold, so a longer limit (a hang still ends it)
+# some twenty kernel variants (paths, capacities, reductions, lanes), each
+# compiled anew when PoCL's cache is cold, on a machine others may share: a
+# longer limit (a hang still ends it)
 set_tests_properties(test_opencl_paths PROPERTIES TIMEOUT 900)
 # bitwise identical tallies for any local size / launch split / call split
 polmc_cl_test(test_opencl_determinism)
@@ -76,8 +76,8 @@ add_test(NAME opencl_devices_lists
   COMMAND sh -c "${_nodev}; $0 devices | grep -q 'device 0:'" ${_polmc})
 add_test(NAME opencl_run_json_deterministic
   COMMAND sh -c "${_nodev}; d=$(mktemp -d) || exit 1; \
-POLMC_CL_LOCAL_SIZE=3 POLMC_CL_LAUNCH_SIZE=777 $0 run --photons 20000 --quiet --json $d/a.json || exit 1; \
-POLMC_CL_LOCAL_SIZE=32 POLMC_CL_HPW=5 $0 run --photons 20000 --quiet --json $d/b.json || exit 1; \
+$0 run --engine-option local_size=3 --engine-option launch_size=777 --photons 20000 --quiet --json $d/a.json || exit 1; \
+$0 run --engine-option local_size=32 --engine-option histories_per_item=5 --photons 20000 --quiet --json $d/b.json || exit 1; \
 grep -q '\"engine\":.*\"opencl\"' $d/a.json || exit 1; \
 for f in a b; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; \
 cmp $d/a.txt $d/b.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
@@ -87,7 +87,7 @@ cmp $d/a.txt $d/b.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
 # of 333, 777 and the default give the same JSON, because the runner and the
 # engine cut them at multiples of 16
 add_test(NAME opencl_run_json_deterministic_groups
-  COMMAND sh -c "${_nodev}; d=$(mktemp -d) || exit 1; ${CMAKE_SOURCE_DIR}/bench/grid_scene.sh 40 > $d/s.json || exit 1; $0 run $d/s.json --photons 20000 --quiet --json $d/a.json || exit 1; POLMC_TEST_STEP=777 POLMC_CL_LAUNCH_SIZE=333 $0 run $d/s.json --photons 20000 --quiet --json $d/b.json || exit 1; POLMC_TEST_STEP=50 POLMC_CL_LAUNCH_SIZE=777 $0 run $d/s.json --photons 20000 --quiet --json $d/c.json || exit 1; for f in a b c; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; cmp $d/a.txt $d/b.txt && cmp $d/a.txt $d/c.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
+  COMMAND sh -c "${_nodev}; d=$(mktemp -d) || exit 1; ${CMAKE_SOURCE_DIR}/bench/grid_scene.sh 40 > $d/s.json || exit 1; $0 run $d/s.json --photons 20000 --quiet --json $d/a.json || exit 1; POLMC_TEST_STEP=777 $0 run $d/s.json --engine-option launch_size=333 --photons 20000 --quiet --json $d/b.json || exit 1; POLMC_TEST_STEP=50 $0 run $d/s.json --engine-option launch_size=777 --photons 20000 --quiet --json $d/c.json || exit 1; for f in a b c; do grep -v -e second -e figure_of_merit $d/$f.json > $d/$f.txt; done; cmp $d/a.txt $d/b.txt && cmp $d/a.txt $d/c.txt; r=$?; rm -rf $d; exit $r" ${_polmc})
 set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement opencl_check_gates_delta
   opencl_check_no_such_device opencl_devices_lists opencl_run_json_deterministic
   opencl_run_json_deterministic_groups
@@ -97,7 +97,7 @@ set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement openc
 # lowers the kernel's range check to 2^40 units; real scores never reach the
 # real limit, see engine_opencl.c)
 add_test(NAME opencl_range_overflow_detected
-  COMMAND sh -c "${_nodev}; out=$(POLMC_CL_TEST_XLIM=40 $0 run --photons 2000 --quiet 2>&1); rc=$?; \
+  COMMAND sh -c "${_nodev}; out=$($0 run --engine-option test_xlim=40 --photons 2000 --quiet 2>&1); rc=$?; \
 echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'out of the fixed-point range'" ${_polmc})
 set_tests_properties(opencl_range_overflow_detected PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 

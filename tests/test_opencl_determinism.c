@@ -21,17 +21,14 @@ static int same_tally(const polmc_tally *a, const polmc_tally *b)
            !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof(double)) && fixture_same_tail(a, b);
 }
 
-/* Runs [0, n) in the calls given by cuts (ascending, ending with n). */
-static int run_split(const polmc_scene *s, size_t local, uint64_t launch, const char *hpw,
+/* Runs [0, n) in the calls given by cuts (ascending, ending with n);
+ * sq_fine: the options' test_sq_fine. */
+static int run_split(const polmc_scene *s, size_t local, uint64_t launch, uint32_t hpw, int sq_fine,
                      const uint64_t *cuts, int ncuts, polmc_tally *t)
 {
     char err[1024];
-    if (hpw) setenv("POLMC_CL_HPW", hpw, 1);
-    else unsetenv("POLMC_CL_HPW");
-    polmc_cl_options o;
-    memset(&o, 0, sizeof o);
-    o.local_size = local;
-    o.launch_size = launch;
+    polmc_cl_options o = { .local_size = local, .launch_size = launch, .histories_per_item = hpw,
+                           .test_sq_fine = sq_fine };
     polmc_cl *e = polmc_cl_create(s, &o, err, sizeof err);
     CHECK(e != NULL, "%s", err);
     if (!e) return -1;
@@ -42,7 +39,6 @@ static int run_split(const polmc_scene *s, size_t local, uint64_t launch, const 
         at = cuts[i];
     }
     polmc_cl_free(e);
-    unsetenv("POLMC_CL_HPW");
     return 0;
 }
 
@@ -59,10 +55,10 @@ int main(void)
     uint64_t one[] = { N };
     uint64_t three[] = { 7777, 20000, N };
     uint64_t many[] = { 1, 2, 1000, 1001, 12345, 29999, N };
-    run_split(&s, 0, 0, NULL, one, 1, &t[0]);          /* the engine's choices */
-    run_split(&s, 1, 4096, "1", one, 1, &t[1]);        /* 1 history per work-item, groups of 1 */
-    run_split(&s, 7, 1000, "3", three, 3, &t[2]);      /* odd sizes, three calls */
-    run_split(&s, 64, 0, "64", many, 7, &t[3]);        /* big groups, seven calls */
+    run_split(&s, 0, 0, 0, 0, one, 1, &t[0]);          /* the engine's choices */
+    run_split(&s, 1, 4096, 1, 0, one, 1, &t[1]);       /* 1 history per work-item, groups of 1 */
+    run_split(&s, 7, 1000, 3, 0, three, 3, &t[2]);     /* odd sizes, three calls */
+    run_split(&s, 64, 0, 64, 0, many, 7, &t[3]);       /* big groups, seven calls */
     for (int i = 1; i < 4; i++)
         CHECK(same_tally(&t[0], &t[i]), "variant %d differs from the default run (E_pol det 0: %.17g vs %.17g)",
               i, t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)], t[i].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
@@ -81,10 +77,8 @@ int main(void)
     {
         polmc_tally c[2];
         for (int i = 0; i < 2; i++) polmc_tally_init(&c[i], s.ndet);
-        setenv("POLMC_CL_TEST_SQ_FINE", "48", 1);
-        run_split(&s, 0, 0, NULL, one, 1, &c[0]);
-        run_split(&s, 7, 1000, "3", three, 3, &c[1]);
-        unsetenv("POLMC_CL_TEST_SQ_FINE");
+        run_split(&s, 0, 0, 0, 48, one, 1, &c[0]);
+        run_split(&s, 7, 1000, 3, 48, three, 3, &c[1]);
         CHECK(same_tally(&c[0], &c[1]), "coarse squares: the split changes the tally");
         double worst = 0;
         for (int i = 0; i < c[0].nchan; i++) {

@@ -31,18 +31,11 @@ static int same_tally(const polmc_tally *a, const polmc_tally *b)
            !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof(double)) && fixture_same_tail(a, b);
 }
 
-/* Runs n histories with the environment settings env ("NAME=VALUE" pairs,
- * NULL-terminated) in force while the engine is created. */
-static int run_with(const polmc_scene *s, const char *const *env, uint64_t n, polmc_tally *t,
-                    const polmc_cl_options *o)
+/* Runs n histories of an engine with the options o. */
+static int run_with(const polmc_scene *s, const polmc_cl_options *o, uint64_t n, polmc_tally *t)
 {
-    static const char *knobs[] = { "POLMC_CL_PATH", "POLMC_CL_RECORD_CAP", "POLMC_CL_NO_CHAIN_SKIP",
-                                   "POLMC_CL_DET_GLOBAL", "POLMC_CL_LANES", "POLMC_CL_WG_REDUCE", NULL };
-    for (int i = 0; knobs[i]; i++) unsetenv(knobs[i]);
-    for (int i = 0; env && env[i]; i += 2) setenv(env[i], env[i + 1], 1);
     char err[1024];
     polmc_cl *e = polmc_cl_create(s, o, err, sizeof err);
-    for (int i = 0; knobs[i]; i++) unsetenv(knobs[i]);
     CHECK(e != NULL, "%s", err);
     if (!e) return -1;
     int rc = polmc_cl_run(e, 17, 0, n, t, err, sizeof err);
@@ -77,22 +70,19 @@ static polmc_scene grid_scene(int n, double a, int K)
  * against the scalar walk, float and double, an odd history count. */
 static void lanes_agree(const char *label, const polmc_scene *s, uint64_t n)
 {
-    const char *v_lanes[] = { NULL };
-    const char *v_scalar[] = { "POLMC_CL_LANES", "0", NULL };
-    /* one chunk: the lanes walk against the records with the lanes trace;
-     * more chunks: the lanes trace (some histories overflowing 3 records
-     * into the scalar fused fallback) against the scalar trace */
-    const char *v_records[] = { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", s->ndet > 16 ? "3" : "32",
-                                NULL };
     for (int dbl = 0; dbl < 2; dbl++) {
-        polmc_cl_options o;
-        memset(&o, 0, sizeof o);
-        o.double_precision = dbl;
+        /* one chunk: the lanes walk against the records with the lanes trace;
+         * more chunks: the lanes trace (some histories overflowing 3 records
+         * into the scalar fused fallback) against the scalar trace */
+        const polmc_cl_options vs[3] = {
+            { .double_precision = dbl },
+            { .double_precision = dbl, .no_lanes = 1 },
+            { .double_precision = dbl, .path = POLMC_CL_PATH_RECORDS, .record_cap = s->ndet > 16 ? 3 : 32 },
+        };
         polmc_tally t[3];
-        const char *const *vs[] = { v_lanes, v_scalar, v_records };
         for (int i = 0; i < 3; i++) {
             polmc_tally_init(&t[i], s->ndet);
-            run_with(s, vs[i], n, &t[i], &o);
+            run_with(s, &vs[i], n, &t[i]);
         }
         CHECK(same_tally(&t[0], &t[1]), "%s (%s): lanes and scalar walk differ (E_pol det 0: %.17g vs %.17g)",
               label, dbl ? "double" : "float", t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)],
@@ -107,16 +97,16 @@ static void lanes_agree(const char *label, const polmc_scene *s, uint64_t n)
 
 static void paths_agree(const char *label, const polmc_scene *s, uint64_t n)
 {
-    const char *v_default[] = { NULL };
-    const char *v_fused[] = { "POLMC_CL_PATH", "fused", NULL };
-    const char *v_records[] = { "POLMC_CL_PATH", "records", NULL };
-    const char *v_cap1[] = { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", "1", NULL };
-    const char *v_cap3[] = { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", "3", NULL };
-    const char *v_noskip[] = { "POLMC_CL_NO_CHAIN_SKIP", "1", "POLMC_CL_DET_GLOBAL", "1", NULL };
-    const char *v_wg_rec[] = { "POLMC_CL_WG_REDUCE", "1", "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP",
-                               "3", NULL };
-    const char *v_wg_fused[] = { "POLMC_CL_WG_REDUCE", "1", "POLMC_CL_PATH", "fused", NULL };
-    const char *const *vs[] = { v_default, v_fused, v_records, v_cap1, v_cap3, v_noskip, v_wg_rec, v_wg_fused };
+    const polmc_cl_options vs[] = {
+        { 0 },
+        { .path = POLMC_CL_PATH_FUSED },
+        { .path = POLMC_CL_PATH_RECORDS },
+        { .path = POLMC_CL_PATH_RECORDS, .record_cap = 1 },
+        { .path = POLMC_CL_PATH_RECORDS, .record_cap = 3 },
+        { .no_chain_skip = 1, .det_global = 1 },
+        { .wg_reduce = POLMC_CL_ON, .path = POLMC_CL_PATH_RECORDS, .record_cap = 3 },
+        { .wg_reduce = POLMC_CL_ON, .path = POLMC_CL_PATH_FUSED },
+    };
     const char *names[] = { "default", "fused", "records", "records, capacity 1", "records, capacity 3",
                             "zero chains computed, detectors in global memory",
                             "records, capacity 3, work-group reduction", "fused, work-group reduction" };
@@ -124,7 +114,7 @@ static void paths_agree(const char *label, const polmc_scene *s, uint64_t n)
     polmc_tally t[NV];
     for (int i = 0; i < NV; i++) {
         polmc_tally_init(&t[i], s->ndet);
-        run_with(s, vs[i], n, &t[i], NULL);
+        run_with(s, &vs[i], n, &t[i]);
     }
     for (int i = 1; i < NV; i++) {
         int eq = same_tally(&t[0], &t[i]);
@@ -169,15 +159,12 @@ static double stokes_floor(const polmc_tally *t, int c, int sq)
 static void against_reference(const char *label, const polmc_scene *s, uint64_t n, int dbl,
                               int aggregate)
 {
-    const char *v_records[] = { "POLMC_CL_PATH", "records", NULL };
     polmc_tally tr, tc;
     polmc_tally_init(&tr, s->ndet);
     polmc_tally_init(&tc, s->ndet);
     polmc_reference_run(s, 17, 0, n, &tr);
-    polmc_cl_options o;
-    memset(&o, 0, sizeof o);
-    o.double_precision = dbl;
-    run_with(s, v_records, n, &tc, &o);
+    polmc_cl_options o = { .double_precision = dbl, .path = POLMC_CL_PATH_RECORDS };
+    run_with(s, &o, n, &tc);
     double tol = dbl ? 1e-9 : 1e-4, tolq = dbl ? 1e-7 : 1e-4;
     if (aggregate) {
         /* per kind of detector channel, summed over the detectors */

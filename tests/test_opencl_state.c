@@ -7,7 +7,7 @@
  * 2. Histories split unevenly over three engines, their states saved and
  *    added into one, give bitwise the tally of one engine running all.
  * 3. The state is per detector, not per lane slot: an engine with 4-wide
- *    detector lanes (POLMC_CL_VW=4: more chunks, other padding) that adds
+ *    detector lanes (vector_width 4: more chunks, other padding) that adds
  *    the state of the default-width engine fills the same tally, and the
  *    two have the same signature and size.
  * 4. A cleared state is zero, and clear + add restores a state.
@@ -28,13 +28,12 @@ static int same_tally(const polmc_tally *a, const polmc_tally *b)
            !memcmp(a->cross, b->cross, (size_t)a->ndet * sizeof(double)) && fixture_same_tail(a, b);
 }
 
-static polmc_cl *make(const polmc_scene *s, const char *vw)
+/* vw: the options' vector_width (0: the engine's choice) */
+static polmc_cl *make(const polmc_scene *s, int vw)
 {
     char err[1024];
-    if (vw) setenv("POLMC_CL_VW", vw, 1);
-    else unsetenv("POLMC_CL_VW");
-    polmc_cl *e = polmc_cl_create(s, NULL, err, sizeof err);
-    unsetenv("POLMC_CL_VW");
+    polmc_cl_options o = { .vector_width = vw };
+    polmc_cl *e = polmc_cl_create(s, &o, err, sizeof err);
     CHECK(e != NULL, "%s", err);
     return e;
 }
@@ -46,8 +45,8 @@ static void run_case(const char *name, const polmc_scene *s, uint64_t N)
     polmc_tally tr, ta, ts, tw;
     polmc_tally_init(&tr, s->ndet), polmc_tally_init(&ta, s->ndet);
     polmc_tally_init(&ts, s->ndet), polmc_tally_init(&tw, s->ndet);
-    polmc_cl *a = make(s, NULL), *p[3] = { make(s, NULL), make(s, NULL), make(s, NULL) };
-    polmc_cl *w4 = make(s, "4");
+    polmc_cl *a = make(s, 0), *p[3] = { make(s, 0), make(s, 0), make(s, 0) };
+    polmc_cl *w4 = make(s, 4);
     if (!a || !p[0] || !p[1] || !p[2] || !w4) goto out;
     size_t words = polmc_cl_state_words(a);
     int64_t *w = malloc(words * sizeof *w), *w2 = malloc(words * sizeof *w2);

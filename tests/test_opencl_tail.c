@@ -185,22 +185,11 @@ static int ref_history(void *ctx, uint64_t index, const double *x, int capped)
     return 0;
 }
 
-/* n histories of the OpenCL engine with the environment env (NAME, VALUE
- * pairs, NULL-terminated) in force while it is created. */
-static int cl_counts(const polmc_scene *s, const char *const *env, int dbl, int generic, uint64_t n,
-                     polmc_tally *t)
+/* n histories of the OpenCL engine with the options o. */
+static int cl_counts(const polmc_scene *s, const polmc_cl_options *o, uint64_t n, polmc_tally *t)
 {
-    static const char *knobs[] = { "POLMC_CL_PATH", "POLMC_CL_RECORD_CAP", "POLMC_CL_LANES",
-                                   "POLMC_CL_SHAPE", "POLMC_CL_WG_REDUCE", NULL };
-    for (int i = 0; knobs[i]; i++) unsetenv(knobs[i]);
-    for (int i = 0; env && env[i]; i += 2) setenv(env[i], env[i + 1], 1);
-    polmc_cl_options o;
-    memset(&o, 0, sizeof o);
-    o.double_precision = dbl;
-    o.generic = generic;
     char err[1024];
-    polmc_cl *e = polmc_cl_create(s, &o, err, sizeof err);
-    for (int i = 0; knobs[i]; i++) unsetenv(knobs[i]);
+    polmc_cl *e = polmc_cl_create(s, o, err, sizeof err);
     CHECK(e != NULL, "%s", err);
     if (!e) return -1;
     int rc = polmc_cl_run(e, 23, 0, n, t, err, sizeof err);
@@ -225,23 +214,23 @@ static void test_against_reference(double a, uint64_t n)
     for (int i = 0; i < s.ndet * POLMC_TAIL_ROWS; i++) namb += amb[i];
     CHECK(total >= 200, "a = %g: only %llu counts in the reference's tails", a, (unsigned long long)total);
 
-    struct { const char *name; const char *env[7]; int dbl, generic; } v[] = {
-        { "default", { NULL }, 0, 0 },
-        { "fused scalar walk", { "POLMC_CL_LANES", "0", "POLMC_CL_PATH", "fused", NULL }, 0, 0 },
-        { "records, capacity 3", { "POLMC_CL_PATH", "records", "POLMC_CL_RECORD_CAP", "3", NULL }, 0, 0 },
-        { "GPU shape", { "POLMC_CL_SHAPE", "gpu", NULL }, 0, 0 },
-        { "GPU shape, records", { "POLMC_CL_SHAPE", "gpu", "POLMC_CL_PATH", "records", NULL }, 0, 0 },
-        { "generic", { NULL }, 0, 1 },
-        { "double", { NULL }, 1, 0 },
+    struct { const char *name; polmc_cl_options o; } v[] = {
+        { "default", { 0 } },
+        { "fused scalar walk", { .no_lanes = 1, .path = POLMC_CL_PATH_FUSED } },
+        { "records, capacity 3", { .path = POLMC_CL_PATH_RECORDS, .record_cap = 3 } },
+        { "GPU shape", { .shape = POLMC_CL_SHAPE_GPU } },
+        { "GPU shape, records", { .shape = POLMC_CL_SHAPE_GPU, .path = POLMC_CL_PATH_RECORDS } },
+        { "generic", { .generic = 1 } },
+        { "double", { .double_precision = 1 } },
     };
     int nv = (int)(sizeof v / sizeof *v);
     polmc_tally first;
     polmc_tally_init(&first, s.ndet);
     for (int k = 0; k < nv; k++) {
-        if (v[k].dbl && !have_fp64()) continue;
+        if (v[k].o.double_precision && !have_fp64()) continue;
         polmc_tally tc;
         polmc_tally_init(&tc, s.ndet);
-        if (cl_counts(&s, v[k].env, v[k].dbl, v[k].generic, n, &tc) != 0) {
+        if (cl_counts(&s, &v[k].o, n, &tc) != 0) {
             polmc_tally_free(&tc);
             continue;
         }
@@ -262,7 +251,7 @@ static void test_against_reference(double a, uint64_t n)
             }
         /* the float variants count the same float scores: bitwise */
         if (k == 0) memcpy(first.tail, tc.tail, NT(s.ndet) * sizeof *tc.tail);
-        else if (!v[k].dbl)
+        else if (!v[k].o.double_precision)
             CHECK(!memcmp(first.tail, tc.tail, NT(s.ndet) * sizeof *tc.tail),
                   "a = %g, %s: counts differ from the default run's", a, v[k].name);
         printf("a = %g, %llu histories, %s: %llu counts in the reference, |cl - ref| summed over bins "
@@ -288,7 +277,7 @@ static void test_near_floor(void)
     polmc_tally t;
     polmc_tally_init(&t, s.ndet);
     const uint64_t n = 2000000;
-    if (cl_counts(&s, NULL, 0, 0, n, &t) == 0) {
+    if (cl_counts(&s, NULL, n, &t) == 0) {
         uint64_t hi[2] = { 0, 0 };
         const int d[2] = { 0, 1 };    /* near the floor, mid-room */
         const int from = 8;           /* scores >= 16 τ */

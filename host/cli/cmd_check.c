@@ -167,6 +167,8 @@ int polmc_cmd_check(int argc, char **argv)
             sets[nsets++] = v;
         } else if (!strcmp(a, "--device")) {
             o.device = v;
+        } else if (!strcmp(a, "--engine-option")) {   /* for developers: docs/ENVIRONMENT.md */
+            if (v && polmc_cl_options_set(&o, v, err, sizeof err)) return input_error(err);
         } else if (!strcmp(a, "--tolerance")) {
             char *end;
             tol = v ? strtod(v, &end) : 0;

@@ -231,6 +231,9 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         }
         else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
         else if (!strcmp(o, "--device")) a->cl.device = v;
+        else if (!strcmp(o, "--engine-option")) {   /* for developers: docs/ENVIRONMENT.md */
+            if (v && polmc_cl_options_set(&a->cl, v, err, n)) return -1;
+        }
         else if (!strcmp(o, "--precision")) a->precision = v;
         else if (!strcmp(o, "--checkpoint")) a->checkpoint = v;
         else if (!strcmp(o, "--resume")) a->resume = v;

@@ -6,7 +6,7 @@
 # POLMC_CL_SHAPE=gpu runs the GPU shape on PoCL, so a GPU-only path is
 # tested here, not first on a user's GPU.  Every number of the run JSON
 # except the timings and the device's name must be identical.  Likewise the
-# CPU shape with and without the piecewise sums (POLMC_CL_PIECES).
+# CPU shape with and without the piecewise sums (the engine option pieces).
 #
 #   tests/cli/shape.sh POLMC
 set -u
@@ -41,20 +41,20 @@ both lambertian --photons 20000 --set materials.paper.specular_fraction=0 --set 
 both double --photons 5000 --precision double --set estimator.image_series='"deterministic"' \
     --set source.absorbing=true --set estimator.near_wall_radius=0.01
 # pieces NAME ARGS...: the CPU shape with the detector lanes' sums added as
-# 24-bit pieces (POLMC_CL_PIECES=1, the default there) and by the 64-bit
-# conversions (=0, the GPU shape's way): the same integers, so the same JSON
+# 24-bit pieces (pieces=on, the default there) and by the 64-bit
+# conversions (off, the GPU shape's way): the same integers, so the same JSON
 pieces() {
   local name=$1
   shift
   n=$((n + 1))
-  for pc in 0 1; do
-    POLMC_CL_PIECES=$pc "$polmc" run "$@" --quiet --json "$name.p$pc.json" 2> "$name.p$pc.err" ||
-      { fail "$name: POLMC_CL_PIECES=$pc failed: $(head -1 "$name.p$pc.err")"; return; }
+  for pc in off on; do
+    "$polmc" run --engine-option pieces=$pc "$@" --quiet --json "$name.$pc.json" 2> "$name.$pc.err" ||
+      { fail "$name: pieces=$pc failed: $(head -1 "$name.$pc.err")"; return; }
   done
   local f='del(.seconds, .histories_per_second) | del(.detectors[].figure_of_merit)'
-  if ! cmp -s <(jq -S "$f" "$name.p0.json") <(jq -S "$f" "$name.p1.json"); then
+  if ! cmp -s <(jq -S "$f" "$name.off.json") <(jq -S "$f" "$name.on.json"); then
     fail "$name: pieces and 64-bit conversions differ:"
-    diff <(jq -S "$f" "$name.p0.json") <(jq -S "$f" "$name.p1.json") | head -10
+    diff <(jq -S "$f" "$name.off.json") <(jq -S "$f" "$name.on.json") | head -10
   fi
 }
 # 40 detectors at a = 0.6: records, Stokes channels of both signs
@@ -77,19 +77,19 @@ pieces lanes9 --photons 50000 --set materials.paper.specular_fraction=0
 pieces lanes40 --photons 20000 --set materials.paper.specular_fraction=0 --set "detectors=$(cat dets.json)"
 pieces lanes9_double --photons 20000 --precision double --set materials.paper.specular_fraction=0
 # most squares through the coarse range; double precision
-POLMC_CL_TEST_SQ_FINE=70 pieces coarse40 --photons 5000 --set "detectors=$(cat dets.json)"
+pieces coarse40 --engine-option test_sq_fine=70 --photons 5000 --set "detectors=$(cat dets.json)"
 pieces double40 --photons 3000 --precision double --set "detectors=$(cat dets.json)"
 
 # blocks NAME ARGS...: the CPU shape's scoring work-items with blocks of 1,
-# 7 and the default 256 histories (POLMC_CL_SCORE_BLOCK; work groups of a
+# 7 and the default 256 histories (score_block; work groups of a
 # block's chunks): integer sums, so the same JSON
 blocks() {
   local name=$1
   shift
   n=$((n + 1))
   for b in 1 7 256; do
-    POLMC_CL_SCORE_BLOCK=$b "$polmc" run "$@" --quiet --json "$name.b$b.json" 2> "$name.b$b.err" ||
-      { fail "$name: POLMC_CL_SCORE_BLOCK=$b failed: $(head -1 "$name.b$b.err")"; return; }
+    "$polmc" run --engine-option score_block=$b "$@" --quiet --json "$name.b$b.json" 2> "$name.b$b.err" ||
+      { fail "$name: score_block=$b failed: $(head -1 "$name.b$b.err")"; return; }
   done
   local f='del(.seconds, .histories_per_second) | del(.detectors[].figure_of_merit)'
   for b in 1 7; do

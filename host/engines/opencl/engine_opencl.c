@@ -57,6 +57,7 @@
  * include/polmc/groups.h; the engine cuts its launches and work-items so).
  */
 #include <ctype.h>
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -151,14 +152,135 @@ static int cl_fail(char *err, size_t n, const char *what, cl_int rc)
         if (rc_ != CL_SUCCESS) return cl_fail(err, errlen, what, rc_); \
     } while (0)
 
-/* A positive integer from the environment, else def. */
-static uint64_t env_count(const char *name, uint64_t def)
+/* ---- options ------------------------------------------------------------------ */
+
+static int in_range(int v, int hi) { return v >= 0 && v <= hi; }
+
+/* The fields a zero-initialised struct cannot get wrong, checked for
+ * options set directly as well as by name; 0, or -1 with err set. */
+static int check_options(const polmc_cl_options *o, char *err, size_t errlen)
 {
-    const char *v = getenv(name);
-    if (!v || !*v) return def;
+    int vw = o->vector_width;
+    const struct { int ok; const char *name, *must; } c[] = {
+        { in_range(o->shape, POLMC_CL_SHAPE_GPU), "shape", "auto, cpu or gpu" },
+        { vw == 0 || vw == 4 || vw == 8 || vw == 16, "vector_width", "4, 8 or 16" },
+        { in_range(o->path, POLMC_CL_PATH_RECORDS), "path", "auto, fused or records" },
+        { in_range(o->wg_reduce, POLMC_CL_OFF), "wg_reduce", "auto, on or off" },
+        { in_range(o->pieces, POLMC_CL_OFF), "pieces", "auto, on or off" },
+        { in_range(o->test_xlim, XLIM), "test_xlim", "at most 108" },
+        { in_range(o->test_sq_fine, XLIM), "test_sq_fine", "at most 108" },
+    };
+    for (size_t i = 0; i < sizeof c / sizeof *c; i++)
+        if (!c[i].ok) {
+            set_err(err, errlen, "engine option %s: must be %s", c[i].name, c[i].must);
+            return -1;
+        }
+    return 0;
+}
+
+typedef enum {
+    F_SHAPE, F_VECTOR_WIDTH, F_PATH, F_NO_LANES, F_WG_REDUCE, F_PIECES, F_DET_GLOBAL, F_NO_CHAIN_SKIP,
+    F_RECORD_CAP, F_LOCAL_SIZE, F_LAUNCH_SIZE, F_HISTORIES_PER_ITEM, F_SCORE_BLOCK, F_TEST_XLIM,
+    F_TEST_SQ_FINE
+} option_field;
+
+static const char *const shape_words[] = { "auto", "cpu", "gpu", NULL };
+static const char *const path_words[] = { "auto", "fused", "records", NULL };
+static const char *const switch_words[] = { "auto", "on", "off", NULL };
+
+/* The options by name (docs/ENVIRONMENT.md lists them for people). */
+static const struct {
+    const char *name;
+    option_field field;
+    const char *const *words;   /* the values 0, 1, ... by name; NULL: a number up to max */
+    uint64_t max;
+} option_names[] = {
+    { "shape", F_SHAPE, shape_words, 0 },
+    { "vector_width", F_VECTOR_WIDTH, NULL, VW_MAX },
+    { "path", F_PATH, path_words, 0 },
+    { "no_lanes", F_NO_LANES, NULL, 1 },
+    { "wg_reduce", F_WG_REDUCE, switch_words, 0 },
+    { "pieces", F_PIECES, switch_words, 0 },
+    { "det_global", F_DET_GLOBAL, NULL, 1 },
+    { "no_chain_skip", F_NO_CHAIN_SKIP, NULL, 1 },
+    { "record_cap", F_RECORD_CAP, NULL, UINT32_MAX },
+    { "local_size", F_LOCAL_SIZE, NULL, UINT32_MAX },
+    { "launch_size", F_LAUNCH_SIZE, NULL, MAX_LAUNCH },
+    { "histories_per_item", F_HISTORIES_PER_ITEM, NULL, UINT32_MAX },
+    { "score_block", F_SCORE_BLOCK, NULL, UINT32_MAX },
+    { "test_xlim", F_TEST_XLIM, NULL, XLIM },
+    { "test_sq_fine", F_TEST_SQ_FINE, NULL, XLIM },
+};
+
+static void assign_option(polmc_cl_options *o, option_field f, uint64_t v)
+{
+    switch (f) {
+    case F_SHAPE: o->shape = (polmc_cl_shape)v; break;
+    case F_VECTOR_WIDTH: o->vector_width = (int)v; break;
+    case F_PATH: o->path = (polmc_cl_path)v; break;
+    case F_NO_LANES: o->no_lanes = (int)v; break;
+    case F_WG_REDUCE: o->wg_reduce = (polmc_cl_switch)v; break;
+    case F_PIECES: o->pieces = (polmc_cl_switch)v; break;
+    case F_DET_GLOBAL: o->det_global = (int)v; break;
+    case F_NO_CHAIN_SKIP: o->no_chain_skip = (int)v; break;
+    case F_RECORD_CAP: o->record_cap = (uint32_t)v; break;
+    case F_LOCAL_SIZE: o->local_size = (size_t)v; break;
+    case F_LAUNCH_SIZE: o->launch_size = v; break;
+    case F_HISTORIES_PER_ITEM: o->histories_per_item = (uint32_t)v; break;
+    case F_SCORE_BLOCK: o->score_block = (uint32_t)v; break;
+    case F_TEST_XLIM: o->test_xlim = (int)v; break;
+    case F_TEST_SQ_FINE: o->test_sq_fine = (int)v; break;
+    }
+}
+
+/* The value of a word, or of a decimal number up to max; -1 if neither. */
+static int parse_option_value(const char *v, const char *const *words, uint64_t max, uint64_t *out)
+{
+    if (words) {
+        for (uint64_t i = 0; words[i]; i++)
+            if (!strcmp(v, words[i])) return *out = i, 0;
+        return -1;
+    }
+    if (!isdigit((unsigned char)*v)) return -1;
     char *end;
+    errno = 0;
     unsigned long long x = strtoull(v, &end, 10);
-    return (*end || x == 0 || x > (1ULL << 32)) ? def : (uint64_t)x;
+    if (errno || *end || x > max) return -1;
+    *out = x;
+    return 0;
+}
+
+int polmc_cl_options_set(polmc_cl_options *o, const char *assignment, char *err, size_t errlen)
+{
+    const char *eq = strchr(assignment, '=');
+    size_t len = eq ? (size_t)(eq - assignment) : strlen(assignment);
+    size_t i = 0, n = sizeof option_names / sizeof *option_names;
+    while (i < n && !(strlen(option_names[i].name) == len && !strncmp(option_names[i].name, assignment, len)))
+        i++;
+    if (i == n) {
+        set_err(err, errlen, "engine option '%.*s': no such option (see docs/ENVIRONMENT.md)", (int)len,
+                assignment);
+        return -1;
+    }
+    if (!eq) {
+        set_err(err, errlen, "engine option %s: expects %s=VALUE", option_names[i].name, option_names[i].name);
+        return -1;
+    }
+    uint64_t v;
+    if (parse_option_value(eq + 1, option_names[i].words, option_names[i].max, &v) != 0) {
+        if (option_names[i].words)
+            set_err(err, errlen, "engine option %s: '%s' is not one of %s, %s, %s", option_names[i].name,
+                    eq + 1, option_names[i].words[0], option_names[i].words[1], option_names[i].words[2]);
+        else
+            set_err(err, errlen, "engine option %s: '%s' is not a whole number from 0 to %llu",
+                    option_names[i].name, eq + 1, (unsigned long long)option_names[i].max);
+        return -1;
+    }
+    polmc_cl_options t = *o;
+    assign_option(&t, option_names[i].field, v);
+    if (check_options(&t, err, errlen) != 0) return -1;
+    *o = t;
+    return 0;
 }
 
 /* ---- devices ------------------------------------------------------------------ */
@@ -518,6 +640,7 @@ struct polmc_cl {
     uint64_t *ht_base, *ht_snap;  /* [TAIL_COUNTS] the tally's counts, like base and snap */
     polmc_tail *tail;             /* the image tail (host/physics/image_tail.h): on, q, table */
     uint32_t cap;                 /* records per history */
+    int cap_fixed;                /* by the options: cap never grows */
     uint32_t overflowed;          /* histories of the last launch whose records did not fit */
     int warming;                  /* the empty launch of polmc_cl_create (warm_kernels) */
     uint64_t nh;                  /* histories per launch the record buffers hold */
@@ -529,7 +652,7 @@ struct polmc_cl {
     int wg_reduce;                /* exact sums reduced per work group (local memory) */
     int pieces;                   /* exact sums added as 24-bit pieces (POLMC_PIECES) */
     cl_kernel klanes, klanes_trace;
-    int no_chain_skip;            /* POLMC_CL_NO_CHAIN_SKIP: keep the zero image chains */
+    int no_chain_skip;            /* keep the zero image chains (options.no_chain_skip) */
     size_t rec_budget;            /* bytes for the record buffers */
     char name[256];
     int dbl, generic, vw, nchunk, ndet, nchan;
@@ -747,8 +870,7 @@ static char *build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene
 {
     strbuf b = { NULL, 0, 0, 0 };
     int d = e->dbl;
-    /* POLMC_CL_TEST_XLIM lowers the kernel's range check, for the test that
-     * an out-of-range score fails the run (it does not change the scales) */
+    /* options.test_xlim lowers the kernel's range check, not the scales */
     int xlim = e->xlim;
     sb_printf(&b, "/* generated by engine_opencl.c */\n#define POLMC_DOUBLE %d\n#define POLMC_GENERIC %d\n"
                   "#define VW %d\n#define POLMC_XLIM_VALUE 0x1p%d\n"
@@ -1054,6 +1176,7 @@ static int build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errl
 static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *o, int gpu,
                      uint64_t constant_bytes, char *err, size_t errlen)
 {
+    if (check_options(o, err, errlen) != 0) return -1;
     e->dbl = o->double_precision ? 1 : 0;
     e->generic = o->generic ? 1 : 0;
     e->gpu = gpu;
@@ -1079,9 +1202,8 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     /* Detector lanes: wide vectors on a CPU device (PoCL maps them onto its
      * SIMD registers), 4 on a GPU, where a work-item is one SIMT lane and
      * wide vectors only cost registers; more chunks then run as more
-     * work-items.  POLMC_CL_VW overrides (4, 8 or 16). */
-    uint64_t vw = env_count("POLMC_CL_VW", 0);
-    if (vw == 4 || vw == 8 || vw == 16) e->vw = (int)vw;
+     * work-items. */
+    if (o->vector_width) e->vw = o->vector_width;
     else if (gpu) e->vw = 4;
     else e->vw = s->ndet <= 4 ? 4 : (s->ndet <= 8 ? 8 : 16);
     e->nchunk = (s->ndet + e->vw - 1) / e->vw;
@@ -1091,23 +1213,19 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     size_t es = e->dbl ? sizeof(double) : sizeof(float);
     size_t det_bytes = DET_ROWS * (size_t)e->nchunk * (size_t)e->vw * es;
     size_t other = P_COUNT * es + IP_COUNT * sizeof(cl_int) + POLMC_TAIL_TABLE_MAX * sizeof(cl_uint);
-    e->det_constant = det_bytes + other <= constant_bytes && !getenv("POLMC_CL_DET_GLOBAL");
-    e->no_chain_skip = getenv("POLMC_CL_NO_CHAIN_SKIP") != NULL;
+    e->det_constant = det_bytes + other <= constant_bytes && !o->det_global;
+    e->no_chain_skip = o->no_chain_skip != 0;
     /* One chunk of detectors: trace and score in one pass (records would
      * only add memory traffic); more: trace once, score the records per
-     * chunk.  POLMC_CL_PATH=fused|records overrides (the tests compare the
-     * two: the tallies are bitwise the same). */
-    const char *path = getenv("POLMC_CL_PATH");
-    e->fused = path && !strcmp(path, "fused")     ? 1
-               : path && !strcmp(path, "records") ? 0
+     * chunk. */
+    e->fused = o->path == POLMC_CL_PATH_FUSED     ? 1
+               : o->path == POLMC_CL_PATH_RECORDS ? 0
                                                   : e->nchunk == 1;
     /* The fused walk with histories as vector lanes (polmc_lanes), for the
      * specialised kernel of a scene without specular faces, black disk or
-     * near-wall remedy, on a CPU device; POLMC_CL_LANES=0 turns it off (the
-     * tests compare). */
-    const char *lv = getenv("POLMC_CL_LANES");
+     * near-wall remedy, on a CPU device. */
     int lanes_ok = !e->generic && !gpu && !polmc_scene_has_specular(s) && !s->source.absorbing &&
-                   s->near_wall_radius == 0 && !(lv && !strcmp(lv, "0"));
+                   s->near_wall_radius == 0 && !o->no_lanes;
     e->lanes = lanes_ok && e->fused && e->nchunk == 1;
     /* more chunks: the trace pass walks the lanes too (polmc_lanes_trace) */
     e->lanes_trace = lanes_ok && !e->fused;
@@ -1118,23 +1236,16 @@ static int configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *
     e->grouped = s->ndet > VW_MAX;
     /* Exact sums reduced per work group in local memory on a GPU (many
      * work-items, few histories each); per work-item on a CPU, where a
-     * work-item takes many histories.  POLMC_CL_WG_REDUCE=0|1 overrides. */
-    const char *wr = getenv("POLMC_CL_WG_REDUCE");
-    e->wg_reduce = wr ? strcmp(wr, "0") != 0 : gpu;
+     * work-item takes many histories. */
+    e->wg_reduce = o->wg_reduce ? o->wg_reduce == POLMC_CL_ON : gpu;
     /* The per-history exact sums of the detector and history lanes as 24-bit
      * pieces in 32-bit lanes (the kernel's POLMC_PIECE_ADDS): on CPU devices,
      * whose vector units lack (AVX2) or split (AVX-512) float-to-64-bit
      * conversions; a GPU work-item converts its own scalars anyway.  The
-     * same integers either way (tests/cli/shape.sh); POLMC_CL_PIECES=0/1
-     * overrides. */
-    const char *pv = getenv("POLMC_CL_PIECES");
-    e->pieces = pv ? strcmp(pv, "0") != 0 : !gpu;
-    e->xlim = (int)env_count("POLMC_CL_TEST_XLIM", XLIM);
-    if (e->xlim > XLIM) e->xlim = XLIM;
-    /* POLMC_CL_TEST_SQ_FINE lowers the squares' fine range, so that a test
-     * can send most squares through the coarse one */
-    e->sq_fine = (int)env_count("POLMC_CL_TEST_SQ_FINE", XLIM);
-    if (e->sq_fine > XLIM) e->sq_fine = XLIM;
+     * same integers either way (tests/cli/shape.sh). */
+    e->pieces = o->pieces ? o->pieces == POLMC_CL_ON : !gpu;
+    e->xlim = o->test_xlim ? o->test_xlim : XLIM;
+    e->sq_fine = o->test_sq_fine ? o->test_sq_fine : XLIM;
     return 0;
 }
 
@@ -1143,11 +1254,10 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
 
 /* One launch of no histories through every kernel the engine may use here,
  * the overflow fallback included: PoCL compiles a kernel's work-group
- * function at its first launch (~0.5 s each), and that belongs to the
- * engine's creation, not to the first batch that happens to need it (a
- * time-limited run lost up to a second of its budget to it, and benchmark
- * rates at a few hundred detectors were off by up to 3x).  The launch adds
- * zeros to the tallies. */
+ * function at its first launch, and that belongs to the engine's
+ * creation, not to the first batch that happens to need it (a time-limited
+ * run would spend its budget on it, and measured rates would include it).
+ * The launch adds zeros to the tallies. */
 static int warm_kernels(polmc_cl *e, char *err, size_t errlen)
 {
     double t0 = polmc_now();
@@ -1157,6 +1267,26 @@ static int warm_kernels(polmc_cl *e, char *err, size_t errlen)
     e->overflowed = 0;
     e->compile_seconds += polmc_now() - t0;
     return rc;
+}
+
+/* The kind of device the kernels are shaped for: the options' shape, else
+ * POLMC_CL_SHAPE from the environment (for people: e.g. the CPU shape under
+ * oclgrind, a "GPU", tests/oclgrind.sh), else the device's own kind (*gpu
+ * on entry).  The results are the same to rounding. */
+static int shape_for(const polmc_cl_options *o, int *gpu, char *err, size_t errlen)
+{
+    if (o->shape) {
+        *gpu = o->shape == POLMC_CL_SHAPE_GPU;
+        return 0;
+    }
+    const char *shape = getenv("POLMC_CL_SHAPE");
+    if (!shape || !*shape) return 0;
+    if (strcmp(shape, "cpu") && strcmp(shape, "gpu")) {
+        set_err(err, errlen, "POLMC_CL_SHAPE: must be cpu or gpu (got '%s')", shape);
+        return -1;
+    }
+    *gpu = !strcmp(shape, "gpu");
+    return 0;
 }
 
 polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char *err, size_t errlen)
@@ -1208,18 +1338,7 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
     snprintf(e->kind, sizeof e->kind, "%s", gpu ? "gpu" : (type & CL_DEVICE_TYPE_CPU) ? "cpu"
                                             : (type & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator"
                                                                                   : "other");
-    /* POLMC_CL_SHAPE=cpu|gpu: the kernels shaped for the other kind of
-     * device (vector widths, record layout, reductions, local size), so
-     * that PoCL runs the GPU shape and oclgrind (a "GPU") the CPU one
-     * (tests/oclgrind.sh); the results are the same to rounding. */
-    const char *shape = getenv("POLMC_CL_SHAPE");
-    if (shape && *shape) {
-        if (strcmp(shape, "cpu") && strcmp(shape, "gpu")) {
-            set_err(err, errlen, "POLMC_CL_SHAPE: must be cpu or gpu (got '%s')", shape);
-            goto fail;
-        }
-        gpu = !strcmp(shape, "gpu");
-    }
+    if (shape_for(o, &gpu, err, errlen) != 0) goto fail;
     if (configure(e, s, o, gpu, cmax, err, errlen) != 0) goto fail;
     e->cu = cu > 0 ? cu : 1;
     e->E = calloc(e->nslot, sizeof *e->E);
@@ -1262,21 +1381,19 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
                      used ? " " : "", extra);
         }
     }
-    /* Records per history: POLMC_CL_RECORD_CAP (the tests force the fused
+    /* Records per history: fixed by the options (the tests force the fused
      * fallback with 1), else 32, doubled while more than 1 % of the
      * histories of a launch overflow (polmc_cl_run). */
-    e->cap = (uint32_t)env_count("POLMC_CL_RECORD_CAP", 32);
+    e->cap = o->record_cap ? o->record_cap : 32;
+    e->cap_fixed = o->record_cap != 0;
     if (amax == 0) amax = 1u << 27;
     e->rec_budget = amax / 2 < (64u << 20) ? (size_t)(amax / 2) : (size_t)(64u << 20);
     if (e->fused) e->rec_budget = 0;   /* no records: the smallest buffers */
-    /* Tuning knobs (and the determinism tests' handles): POLMC_CL_LOCAL_SIZE,
-     * POLMC_CL_LAUNCH_SIZE, POLMC_CL_HPW (histories per work-item) apply
-     * where the options leave the choice to the engine. */
-    e->local = o->local_size ? o->local_size : env_count("POLMC_CL_LOCAL_SIZE", gpu ? 64 : 8);
-    e->local_from_user = o->local_size != 0 || getenv("POLMC_CL_LOCAL_SIZE") != NULL;
-    e->score_block = env_count("POLMC_CL_SCORE_BLOCK", 256);
-    e->hpw = (uint32_t)env_count("POLMC_CL_HPW", gpu ? 2 : 16);
-    e->launch_fixed = o->launch_size ? o->launch_size : env_count("POLMC_CL_LAUNCH_SIZE", 0);
+    e->local = o->local_size ? o->local_size : (gpu ? 64 : 8);
+    e->local_from_user = o->local_size != 0;
+    e->score_block = o->score_block ? o->score_block : 256;
+    e->hpw = o->histories_per_item ? o->histories_per_item : (gpu ? 2 : 16);
+    e->launch_fixed = o->launch_size;
     if (e->launch_fixed > MAX_LAUNCH) e->launch_fixed = MAX_LAUNCH;
     if (maxwg && e->local > maxwg) {
         set_err(err, errlen, "local size %zu exceeds the device's maximum work-group size %zu",
@@ -1453,7 +1570,7 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
          * Otherwise a CPU device runs the work-items of a group one
          * after another on one thread, so there a group is one block of
          * score_block histories and up to 16 of its chunks: the block's
-         * records (~0.3 kB per history at a = 0) are then read from the
+         * records are then read from the
          * cache by every chunk instead of from memory by each (README
          * "Performance"); the flush, ~2·7·VW atomics per work-item, is
          * spread over the block.  Which work-item adds which history does
@@ -1616,8 +1733,8 @@ static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t cou
  * 32-bit (a history adds at most 1 to a counter), so this is due before
  * 2^32 histories have run since the last fold, and is done at the end of
  * every call that runs histories: once per batch, not per launch (reading
- * and zeroing ndet·128 counters per launch cost 10 % at 1024 detectors in
- * launches of 1000 histories).  Without a specular face the kernel counts
+ * and zeroing ndet·128 counters per launch weighs on many detectors in
+ * small launches).  Without a specular face the kernel counts
  * TOT_POL only, and TOT_SCA is the same score. */
 static int fold_tail(polmc_cl *e, char *err, size_t errlen)
 {
@@ -1718,7 +1835,7 @@ static int run_launches(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t cou
         if (launch(e, seed, first + done, n, hpw, err, errlen) != 0) return -1;
         /* long histories: more records per history, so that few take the
          * fused path (the tallies do not depend on it) */
-        if (!e->fused && e->overflowed > n / 100 && e->cap < 1024 && !getenv("POLMC_CL_RECORD_CAP")) {
+        if (!e->fused && e->overflowed > n / 100 && e->cap < 1024 && !e->cap_fixed) {
             e->cap *= 2;
             if (alloc_records(e, err, errlen) != 0) return -1;
         }
