@@ -201,6 +201,8 @@ typedef struct {
     uint64_t photons, seed;
     double time_limit, target_rse, target_delta_se;
     const char *device;
+    const char *engine_options[64];   /* --engine-option NAME=VALUE, in order */
+    int nengine_options;
     int generic;
     const char *precision;
     int quiet, components;
@@ -242,6 +244,10 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         }
         else if (!strcmp(o, "--time-limit")) { if (parse_pos_double(o, v, &a->time_limit, err, n)) return -1; }
         else if (!strcmp(o, "--device")) a->device = v;
+        else if (!strcmp(o, "--engine-option")) {   /* for developers: docs/ENVIRONMENT.md */
+            if (a->nengine_options == 64) { snprintf(err, n, "--engine-option: at most 64"); return -1; }
+            if (v) a->engine_options[a->nengine_options++] = v;
+        }
         else if (!strcmp(o, "--precision")) a->precision = v;
         else if (!strcmp(o, "--checkpoint")) a->checkpoint = v;
         else if (!strcmp(o, "--resume")) a->resume = v;
@@ -386,6 +392,8 @@ static int cmd_run(int argc, char **argv)
     polmc_run_options_init(&o);
     o.engine = a.engine;
     o.device = a.device;
+    o.engine_options = a.engine_options;
+    o.n_engine_options = (size_t)a.nengine_options;
     o.generic = a.generic;
     o.precision = a.precision;
     o.photons = a.photons;

@@ -205,6 +205,12 @@ typedef struct {
     void *message_ctx;
     int mpi;                   /* under mpirun: the ranks share the histories; rank 0 gets the
                                   result, the others NULL with code POLMC_OK (a build with MPI) */
+    /* The OpenCL engine's developer options, "NAME=VALUE" each (tuning knobs
+     * and test handles; none changes a result: docs/ENVIRONMENT.md), applied
+     * in order; an unknown name or a bad value fails the run before it
+     * starts with POLMC_ERR_INPUT.  NULL / 0: none. */
+    const char *const *engine_options;
+    size_t n_engine_options;
 } polmc_run_options;
 
 /* The defaults: opencl, the first device, float, 100000 histories, seed 1,
