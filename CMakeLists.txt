@@ -36,6 +36,9 @@ find_package(OpenCL REQUIRED)
 # docs/ARCHITECTURE.md.
 set(POLMC_LIB_SOURCES
   host/api/polmc.c
+  host/api/internal.c
+  host/api/check.c
+  host/api/analog.c
   host/util/clock.c
   host/util/files.c
   host/scene/scene.c
@@ -126,7 +129,7 @@ if(POLMC_HAVE_MPI)
 endif()
 
 # ---- the command line: a client of libpolmc ------------------------------------
-add_executable(polmc host/cli/main.c host/cli/cmd_check.c host/cli/cmd_analog.c)
+add_executable(polmc host/cli/main.c host/cli/args.c host/cli/cmd_check.c host/cli/cmd_analog.c)
 target_link_libraries(polmc PRIVATE libpolmc)
 
 include(cmake/install.cmake)

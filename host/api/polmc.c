@@ -12,6 +12,7 @@
 #include <string.h>
 #include <cjson/cJSON.h>
 #include "polmc/polmc.h"
+#include "api/api_internal.h"
 #include "engines/opencl/engine_opencl.h"
 #include "output/plot.h"
 #include "output/report.h"
@@ -23,10 +24,6 @@
 #include "stats/checks.h"
 #include "stats/grid.h"
 #include "util/files.h"
-
-struct polmc_scene_doc {
-    cJSON *tree;   /* every default filled in, so that an edit can reach a key the file omits */
-};
 
 struct polmc_result {
     polmc_scene s;
@@ -44,38 +41,6 @@ const char *polmc_commit(void) { return POLMC_COMMIT; }
 int polmc_api_version(void) { return POLMC_API_VERSION; }
 void polmc_free(void *p) { free(p); }
 
-static void *set_error(polmc_error *e, int code, const char *fmt, ...)
-{
-    if (!e) return NULL;
-    e->code = code;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(e->message, sizeof e->message, fmt, ap);
-    va_end(ap);
-    return NULL;
-}
-
-static void clear_error(polmc_error *e)
-{
-    if (e) e->code = POLMC_OK, e->message[0] = '\0';
-}
-
-/* The library speaks through polmc_message_fn; the modules that write
- * their lines to a FILE (scene and result warnings, the table) write into
- * memory, and the lines are handed on one by one. */
-static int forward_lines(char *text, polmc_message_fn fn, void *ctx)
-{
-    int n = 0;
-    for (char *line = text; line && *line;) {
-        char *nl = strchr(line, '\n');
-        if (nl) *nl = '\0';
-        if (fn) fn(ctx, line);
-        n++;
-        line = nl ? nl + 1 : NULL;
-    }
-    return n;
-}
-
 /* ---- scene documents ------------------------------------------------------------ */
 
 static polmc_scene_doc *doc_of(cJSON *tree, polmc_error *err)
@@ -84,7 +49,7 @@ static polmc_scene_doc *doc_of(cJSON *tree, polmc_error *err)
     polmc_scene_doc *d = malloc(sizeof *d);
     if (!d) {
         cJSON_Delete(tree);
-        return set_error(err, POLMC_ERR_RUN, "out of memory");
+        return polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
     }
     polmc_scene_fill_defaults(tree);
     d->tree = tree;
@@ -93,39 +58,39 @@ static polmc_scene_doc *doc_of(cJSON *tree, polmc_error *err)
 
 polmc_scene_doc *polmc_scene_doc_builtin(polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     cJSON *t = polmc_scene_builtin();
-    if (!t) return set_error(err, POLMC_ERR_RUN, "out of memory");
+    if (!t) return polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
     return doc_of(t, err);
 }
 
 polmc_scene_doc *polmc_scene_doc_parse(const char *text, size_t len, const char *name,
                                        polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     char msg[POLMC_ERROR_MAX];
-    if (!text) return set_error(err, POLMC_ERR_INPUT, "%s: no text", name ? name : "scene");
+    if (!text) return polmc_api_error(err, POLMC_ERR_INPUT, "%s: no text", name ? name : "scene");
     cJSON *t = polmc_scene_parse(text, len, name ? name : "scene", msg, sizeof msg);
-    if (!t) return set_error(err, POLMC_ERR_INPUT, "%s", msg);
+    if (!t) return polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
     return doc_of(t, err);
 }
 
 polmc_scene_doc *polmc_scene_doc_read(const char *path, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     char msg[POLMC_ERROR_MAX];
-    if (!path) return set_error(err, POLMC_ERR_INPUT, "scene file: no path");
+    if (!path) return polmc_api_error(err, POLMC_ERR_INPUT, "scene file: no path");
     cJSON *t = polmc_scene_read_file(path, msg, sizeof msg);
-    if (!t) return set_error(err, POLMC_ERR_INPUT, "%s", msg);
+    if (!t) return polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
     return doc_of(t, err);
 }
 
 polmc_scene_doc *polmc_scene_doc_copy(const polmc_scene_doc *doc, polmc_error *err)
 {
-    clear_error(err);
-    if (!doc) return set_error(err, POLMC_ERR_INPUT, "scene: none given");
+    polmc_api_clear(err);
+    if (!doc) return polmc_api_error(err, POLMC_ERR_INPUT, "scene: none given");
     cJSON *t = cJSON_Duplicate(doc->tree, 1);
-    if (!t) return set_error(err, POLMC_ERR_RUN, "out of memory");
+    if (!t) return polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
     return doc_of(t, err);
 }
 
@@ -138,102 +103,51 @@ void polmc_scene_doc_free(polmc_scene_doc *doc)
 
 int polmc_scene_doc_set(polmc_scene_doc *doc, const char *assignment, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     char msg[POLMC_ERROR_MAX];
     if (!doc || !assignment) {
-        set_error(err, POLMC_ERR_INPUT, "--set: expects PATH=VALUE");
+        polmc_api_error(err, POLMC_ERR_INPUT, "--set: expects PATH=VALUE");
         return POLMC_ERR_INPUT;
     }
     if (polmc_scene_set(doc->tree, assignment, msg, sizeof msg) != 0) {
-        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
         return POLMC_ERR_INPUT;
     }
-    return 0;
-}
-
-/* The validated scene of a document and its effective tree (every default
- * written out, again: an edit may have replaced a whole object). */
-static int build(const polmc_scene_doc *doc, polmc_scene *s, cJSON **tree, polmc_error *err)
-{
-    char msg[POLMC_ERROR_MAX];
-    if (!doc) {
-        set_error(err, POLMC_ERR_INPUT, "scene: none given");
-        return POLMC_ERR_INPUT;
-    }
-    if (polmc_scene_build(doc->tree, s, msg, sizeof msg) != 0) {
-        set_error(err, POLMC_ERR_INPUT, "%s", msg);
-        return POLMC_ERR_INPUT;
-    }
-    if (!tree) return 0;
-    *tree = cJSON_Duplicate(doc->tree, 1);
-    if (!*tree) {
-        polmc_scene_free(s);
-        set_error(err, POLMC_ERR_RUN, "out of memory");
-        return POLMC_ERR_RUN;
-    }
-    polmc_scene_fill_defaults(*tree);
-    polmc_scene_effective_ior(*tree);
-    polmc_scene_fill_references(*tree, s);
     return 0;
 }
 
 int polmc_scene_doc_check(const polmc_scene_doc *doc, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     polmc_scene s;
-    if (build(doc, &s, NULL, err) != 0) return err ? err->code : POLMC_ERR_INPUT;
+    if (polmc_api_build(doc, &s, NULL, err) != 0) return err ? err->code : POLMC_ERR_INPUT;
     polmc_scene_free(&s);
     return 0;
 }
 
 char *polmc_scene_doc_json(const polmc_scene_doc *doc, int pretty, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     polmc_scene s;
     cJSON *tree;
-    if (build(doc, &s, &tree, err) != 0) return NULL;
+    if (polmc_api_build(doc, &s, &tree, err) != 0) return NULL;
     char *text = pretty ? cJSON_Print(tree) : cJSON_PrintUnformatted(tree);
     cJSON_Delete(tree);
     polmc_scene_free(&s);
-    if (!text) return set_error(err, POLMC_ERR_RUN, "out of memory");
+    if (!text) return polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
     return text;
-}
-
-/* Lines a module writes to a FILE, captured. */
-typedef struct {
-    char *text;
-    size_t len;
-    FILE *f;
-} capture;
-
-static FILE *capture_open(capture *c)
-{
-    c->text = NULL, c->len = 0;
-    c->f = open_memstream(&c->text, &c->len);
-    return c->f;
-}
-
-/* Closes the stream; the text (malloc'd, possibly empty) or NULL. */
-static char *capture_close(capture *c)
-{
-    if (!c->f) return NULL;
-    if (fclose(c->f) != 0) {
-        free(c->text);
-        return NULL;
-    }
-    return c->text;
 }
 
 int polmc_scene_doc_warnings(const polmc_scene_doc *doc, polmc_message_fn fn, void *ctx)
 {
     polmc_scene s;
-    if (build(doc, &s, NULL, NULL) != 0) return 0;
-    capture c;
+    if (polmc_api_build(doc, &s, NULL, NULL) != 0) return 0;
+    polmc_api_capture c;
     int n = 0;
-    if (capture_open(&c)) {
+    if (polmc_api_capture_open(&c)) {
         polmc_scene_warn(c.f, &s);
-        char *text = capture_close(&c);
-        n = forward_lines(text, fn, ctx);
+        char *text = polmc_api_capture_close(&c);
+        n = polmc_api_forward(text, fn, ctx);
         free(text);
     }
     polmc_scene_free(&s);
@@ -243,7 +157,7 @@ int polmc_scene_doc_warnings(const polmc_scene_doc *doc, polmc_message_fn fn, vo
 static int count_of(const polmc_scene_doc *doc, int grids)
 {
     polmc_scene s;
-    if (build(doc, &s, NULL, NULL) != 0) return -1;
+    if (polmc_api_build(doc, &s, NULL, NULL) != 0) return -1;
     int n = grids ? s.ngrid : s.ndet;
     polmc_scene_free(&s);
     return n;
@@ -254,14 +168,14 @@ int polmc_scene_doc_grid_count(const polmc_scene_doc *doc) { return count_of(doc
 
 int polmc_scene_doc_check_plot(const polmc_scene_doc *doc, const char *dir, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     polmc_scene s;
     char msg[POLMC_ERROR_MAX];
-    if (build(doc, &s, NULL, err) != 0) return err ? err->code : POLMC_ERR_INPUT;
+    if (polmc_api_build(doc, &s, NULL, err) != 0) return err ? err->code : POLMC_ERR_INPUT;
     int rc = polmc_plot_prepare(dir, &s, msg, sizeof msg);
     polmc_scene_free(&s);
     if (rc != 0) {
-        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
         return POLMC_ERR_INPUT;
     }
     return 0;
@@ -270,10 +184,10 @@ int polmc_scene_doc_check_plot(const polmc_scene_doc *doc, const char *dir, polm
 char *polmc_scene_doc_kernel_source(const polmc_scene_doc *doc, int generic, int double_precision,
                                     size_t constant_limit, int gpu, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     polmc_scene s;
     char msg[POLMC_ERROR_MAX];
-    if (build(doc, &s, NULL, err) != 0) return NULL;
+    if (polmc_api_build(doc, &s, NULL, err) != 0) return NULL;
     polmc_cl_options o;
     memset(&o, 0, sizeof o);
     o.generic = generic;
@@ -281,7 +195,7 @@ char *polmc_scene_doc_kernel_source(const polmc_scene_doc *doc, int generic, int
     char *src = polmc_cl_generate_source(&s, &o, constant_limit ? constant_limit : 65536, gpu, msg,
                                          sizeof msg);
     polmc_scene_free(&s);
-    if (!src) return set_error(err, POLMC_ERR_RUN, "%s", msg);
+    if (!src) return polmc_api_error(err, POLMC_ERR_RUN, "%s", msg);
     return src;
 }
 
@@ -327,16 +241,16 @@ static int check_options(const polmc_run_options *o, polmc_cl_options *cl, polmc
 {
     memset(cl, 0, sizeof *cl);
     if (o->engine && strcmp(o->engine, "reference") && strcmp(o->engine, "opencl")) {
-        set_error(err, POLMC_ERR_INPUT, "engine: '%s' is not one of reference, opencl", o->engine);
+        polmc_api_error(err, POLMC_ERR_INPUT, "engine: '%s' is not one of reference, opencl", o->engine);
         return POLMC_ERR_INPUT;
     }
     if (o->precision && strcmp(o->precision, "float") && strcmp(o->precision, "double")) {
-        set_error(err, POLMC_ERR_INPUT, "precision: '%s' is not one of float, double",
+        polmc_api_error(err, POLMC_ERR_INPUT, "precision: '%s' is not one of float, double",
                   o->precision);
         return POLMC_ERR_INPUT;
     }
     if (o->photons > POLMC_MAX_PHOTONS) {
-        set_error(err, POLMC_ERR_INPUT,
+        polmc_api_error(err, POLMC_ERR_INPUT,
                   "photons: %llu is absurd (at most 1e14); use target_rse or time_limit",
                   (unsigned long long)o->photons);
         return POLMC_ERR_INPUT;
@@ -345,21 +259,21 @@ static int check_options(const polmc_run_options *o, polmc_cl_options *cl, polmc
     const char *names[3] = { "target_rse", "target_delta_se", "time_limit" };
     for (int i = 0; i < 3; i++)
         if (!(rules[i] >= 0) || !isfinite(rules[i])) {
-            set_error(err, POLMC_ERR_INPUT, "%s: must be a positive number or 0 (off)", names[i]);
+            polmc_api_error(err, POLMC_ERR_INPUT, "%s: must be a positive number or 0 (off)", names[i]);
             return POLMC_ERR_INPUT;
         }
     if ((o->checkpoint || o->resume) && !(o->checkpoint_every > 0 && isfinite(o->checkpoint_every))) {
-        set_error(err, POLMC_ERR_INPUT, "checkpoint_every: must be a positive number of seconds");
+        polmc_api_error(err, POLMC_ERR_INPUT, "checkpoint_every: must be a positive number of seconds");
         return POLMC_ERR_INPUT;
     }
     for (size_t i = 0; i < o->n_engine_options; i++) {
         char msg[POLMC_ERROR_MAX];
         if (!o->engine_options || !o->engine_options[i]) {
-            set_error(err, POLMC_ERR_INPUT, "engine_options[%zu]: missing", i);
+            polmc_api_error(err, POLMC_ERR_INPUT, "engine_options[%zu]: missing", i);
             return POLMC_ERR_INPUT;
         }
         if (polmc_cl_options_set(cl, o->engine_options[i], msg, sizeof msg) != 0) {
-            set_error(err, POLMC_ERR_INPUT, "%s", msg);
+            polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
             return POLMC_ERR_INPUT;
         }
     }
@@ -485,14 +399,14 @@ static int fill_public(polmc_result *res)
 polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_options *o,
                               polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     polmc_run_options defaults;
     if (!o) polmc_run_options_init(&defaults), o = &defaults;
     polmc_cl_options cl;
     if (check_options(o, &cl, err) != 0) return NULL;
     polmc_result *res = calloc(1, sizeof *res);
-    if (!res) return set_error(err, POLMC_ERR_RUN, "out of memory");
-    if (build(doc, &res->s, &res->tree, err) != 0) {
+    if (!res) return polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
+    if (polmc_api_build(doc, &res->s, &res->tree, err) != 0) {
         free(res);
         return NULL;
     }
@@ -504,11 +418,11 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
     int reference = o->engine && !strcmp(o->engine, "reference");
     if (root) {
         warn_cost(s, reference, o);
-        capture c;
-        if (o->message && capture_open(&c)) {
+        polmc_api_capture c;
+        if (o->message && polmc_api_capture_open(&c)) {
             polmc_scene_warn(c.f, s);
-            char *text = capture_close(&c);
-            forward_lines(text, o->message, o->message_ctx);
+            char *text = polmc_api_capture_close(&c);
+            polmc_api_forward(text, o->message, o->message_ctx);
             free(text);
         }
     }
@@ -524,18 +438,18 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
     int agreed = o->mpi && polmc_mpi_active();
     if (code) {
         if (agreed) code = polmc_mpi_startup(code, msg, 0), msg[0] = '\0';
-        set_error(err, code, "%s", msg);
+        polmc_api_error(err, code, "%s", msg);
         goto fail;
     }
     if (agreed) {
         code = polmc_mpi_startup(0, NULL, polmc_setup_fingerprint(setup));
         if (code) {
-            set_error(err, code, "%s", "");
+            polmc_api_error(err, code, "%s", "");
             goto fail;
         }
         if (!root) {   /* a worker serves rank 0's batches; rank 0 holds the result */
             code = polmc_mpi_serve(polmc_setup_local(setup));
-            set_error(err, code, "%s", "");
+            polmc_api_error(err, code, "%s", "");
             goto fail;
         }
     }
@@ -547,13 +461,13 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
                                     sizeof msg);
     if (agreed) polmc_mpi_end();
     if (rc != 0) {
-        set_error(err, POLMC_ERR_RUN, "%s", msg);
+        polmc_api_error(err, POLMC_ERR_RUN, "%s", msg);
         goto fail;
     }
     polmc_setup_free(setup);
     setup = NULL;
     if (fill_public(res) != 0) {
-        set_error(err, POLMC_ERR_RUN, "out of memory");
+        polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
         goto fail;
     }
     return res;
@@ -600,33 +514,33 @@ char *polmc_result_faces_csv(const polmc_result *r)
 
 char *polmc_result_table(const polmc_result *r, int components)
 {
-    capture c;
-    if (!r || !capture_open(&c)) return NULL;
+    polmc_api_capture c;
+    if (!r || !polmc_api_capture_open(&c)) return NULL;
     polmc_report_table(c.f, &r->s, &r->r, components);
-    return capture_close(&c);
+    return polmc_api_capture_close(&c);
 }
 
 int polmc_result_warnings(const polmc_result *r, polmc_message_fn fn, void *ctx)
 {
-    capture c;
-    if (!r || !capture_open(&c)) return 0;
+    polmc_api_capture c;
+    if (!r || !polmc_api_capture_open(&c)) return 0;
     polmc_report_warnings(c.f, &r->s, &r->r);
-    char *text = capture_close(&c);
-    int n = forward_lines(text, fn, ctx);
+    char *text = polmc_api_capture_close(&c);
+    int n = polmc_api_forward(text, fn, ctx);
     free(text);
     return n;
 }
 
 int polmc_result_plot(const polmc_result *r, const char *dir, const char *label, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     char msg[POLMC_ERROR_MAX];
     if (!r || !dir) {
-        set_error(err, POLMC_ERR_INPUT, "--plot: no result or folder");
+        polmc_api_error(err, POLMC_ERR_INPUT, "--plot: no result or folder");
         return POLMC_ERR_INPUT;
     }
     if (polmc_plot_write(dir, label ? label : "", &r->s, &r->r, msg, sizeof msg) != 0) {
-        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
         return POLMC_ERR_INPUT;
     }
     return 0;
@@ -636,14 +550,14 @@ int polmc_result_plot(const polmc_result *r, const char *dir, const char *label,
 
 int polmc_write_text(const char *path, const char *text, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     char msg[POLMC_ERROR_MAX];
     if (!path || !text) {
-        set_error(err, POLMC_ERR_INPUT, "%s: nothing to write", path ? path : "output");
+        polmc_api_error(err, POLMC_ERR_INPUT, "%s: nothing to write", path ? path : "output");
         return POLMC_ERR_INPUT;
     }
     if (polmc_write_file_atomic(path, text, msg, sizeof msg) != 0) {
-        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
         return POLMC_ERR_INPUT;
     }
     return 0;
@@ -651,10 +565,10 @@ int polmc_write_text(const char *path, const char *text, polmc_error *err)
 
 int polmc_check_output(const char *path, polmc_error *err)
 {
-    clear_error(err);
+    polmc_api_clear(err);
     char msg[POLMC_ERROR_MAX];
     if (polmc_check_output_path(path, msg, sizeof msg) != 0) {
-        set_error(err, POLMC_ERR_INPUT, "%s", msg);
+        polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
         return POLMC_ERR_INPUT;
     }
     return 0;
@@ -662,11 +576,11 @@ int polmc_check_output(const char *path, polmc_error *err)
 
 char *polmc_devices_text(int *count)
 {
-    capture c;
-    if (!capture_open(&c)) return NULL;
+    polmc_api_capture c;
+    if (!polmc_api_capture_open(&c)) return NULL;
     int n = polmc_cl_list_devices(c.f);
     if (count) *count = n;
-    return capture_close(&c);
+    return polmc_api_capture_close(&c);
 }
 
 int polmc_mpi_start(void)

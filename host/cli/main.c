@@ -1,6 +1,6 @@
 /* polmc: the command line, a client of libpolmc's public API
  * (include/polmc/polmc.h): argument parsing, the table, the files, the
- * signals.  `check` and `analog` are in cmd_check.c and cmd_analog.c.
+ * signals.  `check` and `analog` are in cmd_check.c and cmd_analog.c, clients of the same API.
  *
  * Exit codes: 0 success; 1 the run or check failed (engine error, engines
  * disagree); 2 bad input (command line, scene, output path); 3 no usable
@@ -16,6 +16,7 @@
 #include <unistd.h>
 #include "polmc/polmc.h"
 #include "cli/cmd_analog.h"
+#include "cli/args.h"
 #include "cli/cmd_check.h"
 
 enum { EXIT_RUN = 1, EXIT_INPUT = 2, EXIT_DEVICE = 3, EXIT_INTERRUPTED = 130 };

@@ -303,6 +303,90 @@ POLMC_API int polmc_result_plot(const polmc_result *r, const char *dir, const ch
                                 polmc_error *err);
 POLMC_API void polmc_result_free(polmc_result *r);
 
+/* ---- the engines' cross-check (polmc check) ----------------------------------------- */
+
+/* The reference engine and the OpenCL engine trace the same histories of the
+ * same stream, and every detector's E_pol, E_sca and components, its Stokes
+ * Q, U, V, Δ and its SE, the face and global tallies are compared (the
+ * bounds: docs/USER_GUIDE.md, "Checking a device").  The report's text is
+ * what `polmc check` prints. */
+typedef struct {
+    uint64_t photons;          /* histories (polmc_check_options_init: 10000; at most 1e8) */
+    uint64_t seed;             /* (init: 1) */
+    double tolerance;          /* the relative bound (init: 1e-4) */
+    const char *device;        /* as polmc_run_options.device (one device) */
+    int generic;
+    const char *precision;     /* NULL or "float", "double" */
+    const char *const *engine_options;   /* as polmc_run_options.engine_options */
+    size_t n_engine_options;
+    /* Tests only: adds B·max(|S_Q|, E_images) of the reference to the OpenCL
+     * engine's S_Q at the first detector, a disagreement the check must
+     * report (docs/ENVIRONMENT.md, POLMC_TEST_CHECK_PLANT_SQ); 0: none. */
+    double test_plant_sq;
+    polmc_message_fn message;  /* notes (the planted disagreement); NULL: dropped */
+    void *message_ctx;
+} polmc_check_options;
+
+POLMC_API void polmc_check_options_init(polmc_check_options *o);
+
+/* One detector's comparison: each field the relative difference |cl − ref| /
+ * max(|ref|, |cl|), Δ and its SE on their own scale, S on the image chains'
+ * scale (the largest of Q, U, V). */
+typedef struct {
+    const char *name;
+    double E_pol_reference, E_pol_opencl;
+    double E_pol, E_sca, direct, images_pol, images_sca, diffuse_pol, diffuse_sca, image_order_K;
+    double delta, delta_se, stokes;
+    int agree;                 /* 1: every difference within the tolerance */
+} polmc_check_detector;
+
+typedef struct polmc_check_report polmc_check_report;
+
+/* Runs the check.  The report (whether or not the engines agree), or NULL
+ * with err filled: POLMC_ERR_INPUT (scene, options), POLMC_ERR_DEVICE (no
+ * OpenCL device, the kernel does not build), POLMC_ERR_RUN (a run failed). */
+POLMC_API polmc_check_report *polmc_check_scene(const polmc_scene_doc *doc,
+                                                const polmc_check_options *o, polmc_error *err);
+/* 1 when every comparison is within the tolerance, else 0. */
+POLMC_API int polmc_check_agree(const polmc_check_report *r);
+POLMC_API int polmc_check_detector_count(const polmc_check_report *r);
+/* i in [0, count); NULL outside. */
+POLMC_API const polmc_check_detector *polmc_check_detector_at(const polmc_check_report *r, int i);
+/* The report as `polmc check` prints it (valid as long as the report). */
+POLMC_API const char *polmc_check_text(const polmc_check_report *r);
+POLMC_API void polmc_check_report_free(polmc_check_report *r);
+
+/* ---- the analog validation (polmc run --validate-analog R) --------------------------- */
+
+/* The reference engine scores the floor detectors twice, on disjoint
+ * history ranges of one stream: the local estimate at points jittered over
+ * disks of radius R around them, and the analog estimate (floor hits inside
+ * the disks); both are unbiased for the disk average, so they must agree
+ * within their errors (docs/VALIDATION.md). */
+typedef struct {
+    double radius;             /* R, the disks' radius in the scene's unit (> 0) */
+    uint64_t photons;          /* local pass (polmc_analog_options_init: 20000) */
+    uint64_t analog_photons;   /* analog pass; 0: as many as take the local pass's time */
+    uint64_t seed;             /* (init: 1) */
+} polmc_analog_options;
+
+POLMC_API void polmc_analog_options_init(polmc_analog_options *o);
+
+typedef struct polmc_analog_report polmc_analog_report;
+
+POLMC_API polmc_analog_report *polmc_analog_scene(const polmc_scene_doc *doc,
+                                                  const polmc_analog_options *o, polmc_error *err);
+/* The table `polmc run --validate-analog` prints, and the CSV of its --csv
+ * (valid as long as the report). */
+POLMC_API const char *polmc_analog_text(const polmc_analog_report *r);
+POLMC_API const char *polmc_analog_csv(const polmc_analog_report *r);
+/* The comparisons (two per floor detector: polarized, scalar), those beyond
+ * 4 combined SEs, and the histories that hit estimator.max_events. */
+POLMC_API int polmc_analog_comparisons(const polmc_analog_report *r);
+POLMC_API int polmc_analog_beyond(const polmc_analog_report *r);
+POLMC_API uint64_t polmc_analog_truncated(const polmc_analog_report *r);
+POLMC_API void polmc_analog_report_free(polmc_analog_report *r);
+
 /* ---- files and devices -------------------------------------------------------- */
 
 /* Writes text to path atomically (FILE.tmp, flushed, renamed; "-" is

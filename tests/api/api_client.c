@@ -8,6 +8,11 @@
  *                                      one after the other: the same numbers, bit for bit
  *   api_client cancel ENGINE           cancelled from the progress callback: a partial result
  *   api_client grid                    a 3 x 2 floor grid: shape, axes, coordinates
+ *   api_client check N                 polmc check through the API: the engines agree on the
+ *                                      built-in room at a = 0.6, and a planted disagreement of
+ *                                      1e-3 in S_Q is reported at the first detector alone;
+ *                                      the report's text on stdout; exit 77 without a device
+ *   api_client analog                  the analog validation: its table, CSV and counts
  */
 #include <math.h>
 #include <pthread.h>
@@ -185,7 +190,59 @@ int main(int argc, char **argv)
         polmc_result_free(r);
         return ok ? 0 : 1;
     }
+    if (!strcmp(mode, "check") && argc == 3) {
+        polmc_scene_doc *doc = polmc_scene_doc_builtin(&e);
+        if (!doc || polmc_scene_doc_set(doc, "materials.paper.specular_fraction=0.6", &e))
+            return die("scene", &e);
+        polmc_check_options o;
+        polmc_check_options_init(&o);
+        o.photons = strtoull(argv[2], NULL, 10);
+        polmc_check_report *r = polmc_check_scene(doc, &o, &e);
+        if (!r) {
+            polmc_scene_doc_free(doc);
+            return e.code == POLMC_ERR_DEVICE ? 77 : die("check", &e);
+        }
+        int n = polmc_check_detector_count(r), ok = polmc_check_agree(r) && n == 9;
+        for (int i = 0; ok && i < n; i++) ok = polmc_check_detector_at(r, i)->agree;
+        fputs(polmc_check_text(r), stdout);
+        polmc_check_report_free(r);
+        o.test_plant_sq = 1e-3;
+        r = polmc_check_scene(doc, &o, &e);
+        polmc_scene_doc_free(doc);
+        if (!r) return die("check (planted)", &e);
+        const polmc_check_detector *d0 = polmc_check_detector_at(r, 0);
+        int planted = !polmc_check_agree(r) && d0 && !d0->agree && d0->stokes > 5e-4 &&
+                      polmc_check_detector_at(r, 1)->agree && polmc_check_detector_at(r, n) == NULL;
+        polmc_check_report_free(r);
+        fprintf(stderr, "check: %s; the planted disagreement %s\n", ok ? "agree" : "DISAGREE",
+                planted ? "reported" : "MISSED");
+        return ok && planted ? 0 : 1;
+    }
+    if (!strcmp(mode, "analog")) {
+        polmc_scene_doc *doc = polmc_scene_doc_builtin(&e);
+        if (!doc) return die("scene", &e);
+        polmc_analog_options o;
+        polmc_analog_options_init(&o);
+        o.photons = 2000;
+        o.analog_photons = 20000;
+        o.radius = 0;   /* refused */
+        polmc_analog_report *r = polmc_analog_scene(doc, &o, &e);
+        int ok = !r && e.code == POLMC_ERR_INPUT;
+        o.radius = 0.05;
+        r = polmc_analog_scene(doc, &o, &e);
+        polmc_scene_doc_free(doc);
+        if (!r) return die("analog", &e);
+        /* the built-in room's floor detectors: two comparisons each, one CSV line each */
+        int lines = 0;
+        for (const char *c = polmc_analog_csv(r); *c; c++) lines += *c == '\n';
+        ok = ok && polmc_analog_comparisons(r) > 0 && lines == 1 + polmc_analog_comparisons(r) / 2 &&
+             strstr(polmc_analog_text(r), "analog validation") != NULL;
+        printf("analog: %d comparisons, %d beyond 4 SE: %s\n", polmc_analog_comparisons(r),
+               polmc_analog_beyond(r), ok ? "ok" : "WRONG");
+        polmc_analog_report_free(r);
+        return ok ? 0 : 1;
+    }
     fprintf(stderr, "usage: api_client version|set P=V|run ENGINE N SEED OUT|threads ENGINE N|"
-                    "cancel ENGINE|grid\n");
+                    "cancel ENGINE|grid|check N|analog\n");
     return 2;
 }

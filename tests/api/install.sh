@@ -6,7 +6,8 @@
 # the same seed gives the same JSON (minus timings), bit for bit; a bad edit
 # gives the command line's one-line message; two runs in two threads give the
 # numbers of the same runs one after the other; a cancelled run returns a
-# partial result; a grid's arrays have the grid's shape and axes.
+# partial result; a grid's arrays have the grid's shape and axes; the
+# engines' cross-check and the analog validation run through the API.
 #
 #   install.sh BUILD_DIR SOURCE_DIR      (CLIENT_CFLAGS: e.g. the sanitizers')
 set -euo pipefail
@@ -88,5 +89,16 @@ set +e
 [ "$rc" = 0 ] || fail "cancel"
 "$client" grid; rc=$?
 [ "$rc" = 0 ] || fail "grid arrays"
+"$client" check 3000 > "$tmp/check_api.txt"; rc=$?
+if [ "$rc" = 0 ]; then
+    # the report is what `polmc check` prints (the timing lines aside)
+    "$build/polmc" check --photons 3000 --set materials.paper.specular_fraction=0.6 > "$tmp/check_cli.txt"
+    diff <(grep -v ' s$\| s (build' "$tmp/check_api.txt") <(grep -v ' s$\| s (build' "$tmp/check_cli.txt") >&2 ||
+        fail "polmc_check_text differs from polmc check's output"
+elif [ "$rc" != 77 ]; then
+    fail "check through the API"
+fi
+"$client" analog; rc=$?
+[ "$rc" = 0 ] || fail "analog validation through the API"
 set -e
 echo "api install: passed"
