@@ -34,6 +34,19 @@ export LD_LIBRARY_PATH=$libdir
 client=$tmp/client
 "$client" version | grep -q "^[0-9]" || fail "polmc_version"
 
+# docs/examples/api_example.c, the example docs/API.md shows, as its comment says to build it
+# shellcheck disable=SC2086,SC2046
+cc -std=c11 -Wall -Wextra -Werror ${CLIENT_CFLAGS:-} "$src/docs/examples/api_example.c" \
+    $(pkg-config --cflags --libs polmc) -o "$tmp/api_example"
+set +e
+"$tmp/api_example" 3000 > "$tmp/example.txt"; rc=$?
+set -e
+if [ "$rc" = 3 ]; then echo "api install: no OpenCL device: the example skipped"
+else
+    [ "$rc" = 0 ] || fail "docs/examples/api_example.c: exit $rc"
+    [ "$(grep -c '±.*±' "$tmp/example.txt")" = 3 ] || { cat "$tmp/example.txt" >&2; fail "the example's three rows"; }
+fi
+
 # the CMake package
 mkdir -p "$tmp/cmk"
 cat > "$tmp/cmk/CMakeLists.txt" <<CMK
