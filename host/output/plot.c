@@ -806,7 +806,7 @@ int polmc_plot_prepare(const char *dir, const polmc_scene *s, char *err, size_t 
 {
     struct stat st;
     if (s->ngrid == 0) {
-        snprintf(err, errlen, "--plot %s: the scene has no grids (see \"grids\" in README)", dir);
+        snprintf(err, errlen, "--plot %s: the scene has no grids (see docs/SCENE_FORMAT.md, \"grids\")", dir);
         return -1;
     }
     if (!dir[0]) {

@@ -1,4 +1,4 @@
-/* Pictures and matrices of the grids (--plot DIR, README "Work-plane grids").
+/* Pictures and matrices of the grids (--plot DIR, docs/USER_GUIDE.md "Work-plane grids").
  *
  * Per grid NAME, in DIR:
  *   NAME_E.png      false colour of E polarized (viridis), isolux lines with

@@ -105,7 +105,7 @@ static void checks_failures(char *b, size_t n, const polmc_scene *s, const polmc
     }
     if (c->causes & POLMC_CAUSE_NEAR_WALL)
         PUT("; likely cause: %.3g m from the %s face without estimator.near_wall_radius "
-            "(README \"Near walls\")", c->wall_distance, polmc_face_names[c->wall_face]);
+            "(docs/USER_GUIDE.md, \"Near walls\")", c->wall_distance, polmc_face_names[c->wall_face]);
     if (c->causes & POLMC_CAUSE_FEW)
         PUT("; likely cause: only ~%.0f effective histories ((sum x)^2/sum x^2): run longer",
             fmin(c->q[0].n_eff, c->q[1].n_eff));
@@ -186,7 +186,7 @@ static void cell(FILE *out, const char *t, int width)
 
 #define COL 21   /* "mean ± se" */
 
-/* ---- grids in the table (README "Work-plane grids", METHOD §8.2) ------------ */
+/* ---- grids in the table (docs/USER_GUIDE.md "Work-plane grids", METHOD §8.2) ------------ */
 
 /* The table lists a grid's points only up to this many; the CSV and the JSON
  * always have them all. */

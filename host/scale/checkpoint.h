@@ -1,4 +1,4 @@
-/* Checkpoint and resume (--checkpoint FILE, --resume FILE; README
+/* Checkpoint and resume (--checkpoint FILE, --resume FILE; docs/USER_GUIDE.md
  * "Checkpoints").
  *
  * A checkpoint holds what the rest of a run depends on: the scene (its

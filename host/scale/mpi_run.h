@@ -1,4 +1,4 @@
-/* `mpirun -np N polmc run …` (README "MPI"): rank 0 runs the ordinary batch
+/* `mpirun -np N polmc run …` (docs/USER_GUIDE.md "MPI"): rank 0 runs the ordinary batch
  * loop (runner.c) — every decision, stopping rules and signals included, is
  * its own — through an engine whose every batch is a collective step:
  *

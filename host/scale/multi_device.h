@@ -4,7 +4,7 @@
  * afterwards the other devices' exact states are added into the first
  * device's (host/engines/xengine.h), so the tallies are bitwise those of one device
  * running every history, whatever the split, provided the devices compute
- * alike (devices of one kind and driver; README "Several devices"). */
+ * alike (devices of one kind and driver; docs/USER_GUIDE.md "Several devices in one process"). */
 #ifndef POLMC_MULTI_DEVICE_H
 #define POLMC_MULTI_DEVICE_H
 

@@ -154,7 +154,7 @@ static const struct field detector_fields[] = {
 static const shape DETECTOR = { SH_OBJECT, detector_fields, NULL };
 static const shape DETECTORS = { SH_ARRAY, NULL, &DETECTOR };
 
-/* grids[] (README "Work-plane grids"): points on a plane or a face */
+/* grids[] (docs/USER_GUIDE.md "Work-plane grids"): points on a plane or a face */
 static const shape PAIR = { SH_ARRAY, NULL, &LEAF };
 static const struct field plane_fields[] = { { "axis", &LEAF }, { "offset", &LEAF }, { NULL, NULL } };
 static const shape PLANE = { SH_OBJECT, plane_fields, NULL };

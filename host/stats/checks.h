@@ -62,7 +62,7 @@ enum { POLMC_CK_NA = -1, POLMC_CK_FAIL = 0, POLMC_CK_PASS = 1 };
 #define POLMC_CK_TAIL_FIT 25        /* histories the tail fit aims at (MCNP: 201) */
 #define POLMC_CK_TAIL_FEWEST 25     /* fewer above the threshold and the slope is n/a */
 /* A failing detector this close to a face, without estimator.near_wall_radius,
- * is said to be failing because of the wall (README "Near walls"). */
+ * is said to be failing because of the wall (docs/USER_GUIDE.md "Near walls"). */
 #define POLMC_CK_NEAR_WALL 0.01
 /* Fewer effective histories (Σx)²/Σx² than this is a cause of its own. */
 #define POLMC_CK_FEW 100

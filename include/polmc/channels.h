@@ -24,7 +24,7 @@ enum polmc_det_channel {
     POLMC_D_DIF_SCA,      /* ... scalar */
     POLMC_D_IMGK_POL,     /* deterministic series: the part of IMG_POL from the chains of
                              the highest order K; stochastic series: the part from the
-                             sampled tail, orders > K (README "The image series") */
+                             sampled tail, orders > K (docs/USER_GUIDE.md "The image series") */
     POLMC_D_IMGK_SCA,
     POLMC_D_TOT_POL,      /* DIRECT + IMG_POL + DIF_POL */
     POLMC_D_TOT_SCA,      /* DIRECT + IMG_SCA + DIF_SCA */

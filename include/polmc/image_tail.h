@@ -1,4 +1,4 @@
-/* The stochastic tail of the image series (README "The image series"),
+/* The stochastic tail of the image series (docs/USER_GUIDE.md "The image series"),
  * the integer part that both engines share by definition.
  *
  * Beyond the deterministic orders 1..K, every scoring event e that calls the

@@ -11,7 +11,7 @@
 #include <stdint.h>
 #include "polmc/faces.h"
 
-/* How the image series of METHOD §5 beyond order K is handled (README "The
+/* How the image series of METHOD §5 beyond order K is handled (docs/USER_GUIDE.md "The
  * image series").  0 is deterministic, so that a scene built by memset and
  * field assignments keeps the truncated series it always had; scene files
  * and the built-in scene default to the stochastic (unbiased) one. */
@@ -43,7 +43,7 @@ typedef struct {
                              default, see polmc_detector_reference() */
 } polmc_detector;
 
-/* A calculation grid (README "Work-plane grids"): nx × ny points at the
+/* A calculation grid (docs/USER_GUIDE.md "Work-plane grids"): nx × ny points at the
  * centres of equal cells of the rectangle [lo, hi] on the plane
  * x_axis = offset.  They are detectors of the scene like the others, so both
  * engines need nothing of this; it is here so that reports know which

@@ -1,4 +1,4 @@
-/* Calculation grids (README "Work-plane grids", METHOD §8.2).
+/* Calculation grids (docs/USER_GUIDE.md "Work-plane grids", METHOD §8.2).
  *
  * 1. Generation, exactly: point counts and coordinates for the spacing and
  *    the count forms, margins, a spacing that divides the width only up to

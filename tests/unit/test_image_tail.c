@@ -1,5 +1,5 @@
 /* The stochastic tail of the image series (include/polmc/image_tail.h,
- * host/physics/image_tail.h, README "The image series").
+ * host/physics/image_tail.h, docs/USER_GUIDE.md "The image series").
  *
  * 1. The integer sampling, exactly: for n = 1…6 every one of the 2^24 draws
  *    m1 is counted and the counts are k_t; for larger n the boundaries of
