@@ -27,5 +27,13 @@ add_custom_command(
 
 set(POLMC_OPENCL_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/engine_opencl.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/errors.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/options.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/devices.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/kernel_scene.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/exact_sums.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/program.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/launch.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/engines/opencl/state.c
   ${POLMC_KERNEL_C}
 )
