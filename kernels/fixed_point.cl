@@ -2,7 +2,7 @@
  * integer, added exactly in 128 bits.
  *
  * Every per-history score x of slot s becomes the integer X = rint(x·2^E_s)
- * (E_s chosen by the host, see engine_opencl.c, choose_scales()), held as a
+ * (E_s chosen by the host, see exact_sums.c), held as a
  * 128-bit two's complement (lo, hi) pair; work-items add their histories'
  * integers privately and then atomically (atom_add on ulong, carry into the
  * high word) into the global buffer.  Integer addition is associative, so the
@@ -40,7 +40,7 @@
  * 128-bit integer to (lo, hi); counts (and drops) a lane that is not finite
  * or has |X| >= 2^POLMC_XLIM.  For |X| >= 2^63, X is an integer and
  * X = h·2^64 + l with l in [0, 2^64), both parts exact (see the header
- * comment of engine_opencl.c).
+ * comment of exact_sums.c).
  *
  * POS(lo, hi, Y): adds rint(Y·2^64) for Y >= 0 (and < 2^63) without a
  * branch: h = floor(Y), taken by truncation to an integer (one conversion
@@ -49,7 +49,7 @@
  * fractional part scaled by a power of two), so rint(l) does not wrap.
  *
  * SQ(flo, fhi, clo, chi, x2, sf, sc, bad): a squared score x2 >= 0 (x²,
- * (x_pol − x_sca)²) in two exact ranges (engine_opencl.c, choose_scales()).
+ * (x_pol − x_sca)²) in two exact ranges (see exact_sums.c).
  * sf = 2^(E_f − 64), sc = 2^(E_c − 64): the fine range takes
  * X_f = rint(x2·2^E_f) while x2·2^E_f < 2^XLIM (so a launch's fine sum stays
  * below 2^126), the coarse range takes the rare larger ones as

@@ -5,7 +5,7 @@
  * TC[(d·TAIL_RA + row)·POLMC_TAIL_BINS + j], TAIL_RA the rows the kernel
  * computes (TOT_SCA only with ACT_SCA).  32-bit counters: the host folds
  * them into its 64-bit counts and zeroes them before 2^32 histories have
- * run (engine_opencl.c, fold_tail), and 32-bit atomics are core OpenCL.
+ * run (launch.c, fold_tail), and 32-bit atomics are core OpenCL.
  * Integers again: the counts are the same whatever the order of the
  * increments, the launch split, the path or the shape. */
 #define TAIL_RA (ACT_SCA ? 2 : 1)

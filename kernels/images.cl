@@ -384,7 +384,7 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
     const int K = KORD;
     /* ILO(a)..IHI(a): the image indices on axis a whose chains reflect only
      * on faces with a > 0 (the others are exactly 0; the host computes the
-     * bounds, engine_opencl.c chain_index_bounds()). */
+     * bounds, kernel_scene.c, polmc_ocl_chain_index_bounds()). */
     for (int i = max(-K, ILO(0)); i <= min(K, IHI(0)); i++) {
         int ai = abs(i);
         for (int j = max(-K + ai, ILO(1)); j <= min(K - ai, IHI(1)); j++) {

@@ -10,7 +10,7 @@
  * scores, and the tallies, are bitwise those of the other paths (tested:
  * test_opencl_paths, test_opencl_generic).  Only for the specialised kernel
  * of a scene with no specular face, no black disk and no near-wall remedy,
- * and one detector chunk (engine_opencl.c chooses; on a GPU each lane is a
+ * and one detector chunk (program.c chooses; on a GPU each lane is a
  * work-item anyway, so HW = 1 there and this path is not built). */
 #if !POLMC_GENERIC && !S_HAS_SPEC && !S_ABSORBING && !S_NEAR && defined(HW) && HW > 1
 #if POLMC_DOUBLE

@@ -27,8 +27,8 @@
  * unit source flux; the host multiplies the tallies by Φ (sums) and Φ²
  * (squares and cross moments).
  *
- * The host prepends a generated prelude of #defines (see engine_opencl.c,
- * build_prelude()):
+ * The host prepends a generated prelude of #defines (see program.c,
+ * polmc_ocl_build_prelude()):
  *   POLMC_DOUBLE   0/1   arithmetic in float or double (needs cl_khr_fp64)
  *   POLMC_GENERIC  0/1   1: the unspecialised kernel, every scene value read
  *                        from the parameter buffers at run time

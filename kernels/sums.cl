@@ -105,7 +105,7 @@ static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *ba
  * l by a fused multiply-add, or Dekker's product where the device has no
  * fast one: the same l).  The hi and lo parts are converted separately,
  * the squares' lo parts signed into the fine range.  A group sum is at
- * most POLMC_GROUP times the bound on one score (engine_opencl.c): the
+ * most POLMC_GROUP times the bound on one score (exact_sums.c): the
  * range check still applies, and fails the run rather than saturate. */
 static inline int grp_whole(ulong first, ulong count, ulong h)
 {

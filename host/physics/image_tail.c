@@ -8,7 +8,7 @@
 /* #{v in [0, 2^24): (v + 0.5)·2^-24 < x}, the count a draw m = v >> 8 is
  * compared with: "m < T" is then exactly the double comparison u < x of
  * METHOD §7's u = (m + 0.5)·2^-24 (the same rule as the kernel's specular
- * threshold in engine_opencl.c). */
+ * threshold, engines/opencl/kernel_scene.c). */
 static uint32_t threshold(double x)
 {
     double y = x * 16777216.0 - 0.5;   /* a first guess; the loops settle it */

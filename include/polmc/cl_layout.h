@@ -1,5 +1,5 @@
 /* The OpenCL engine's buffer layouts, which the host
- * (host/engines/opencl/engine_opencl.c) and the kernel (kernels/) both
+ * (host/engines/opencl/) and the kernel (kernels/) both
  * compile: the 128-bit accumulator slots of a detector lane, the rows of
  * the detector table and the fields of a collision record.  Usable
  * unchanged from C11 and OpenCL C.

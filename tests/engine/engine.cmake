@@ -92,7 +92,7 @@ set_tests_properties(opencl_check_agrees opencl_check_detects_disagreement openc
 
 # A score beyond the fixed-point range fails the run, in words (the test
 # lowers the kernel's range check to 2^40 units; real scores never reach the
-# real limit, see engine_opencl.c)
+# real limit, see host/engines/opencl/exact_sums.c)
 add_test(NAME opencl_range_overflow_detected
   COMMAND sh -c "${_nodev}; out=$($0 run --engine-option test_xlim=40 --photons 2000 --quiet 2>&1); rc=$?; \
 echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'out of the fixed-point range'" ${_polmc})

@@ -61,7 +61,7 @@ int main(void)
                ? "bitwise identical" : "DIFFERENT",
            t[0].sum[polmc_chan_det(0, POLMC_D_TOT_POL)]);
 
-    /* The squares' coarse range (engine_opencl.c, choose_scales): with the
+    /* The squares' coarse range (exact_sums.c, polmc_ocl_choose_scales): with the
      * fine range lowered to 2^48 fine units most squares go through the
      * coarse one (still >= 2^24 coarse units here: E_f − E_c <= 23 for these
      * detectors, so a float square is exact there too); the tallies are

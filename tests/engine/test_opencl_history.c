@@ -9,7 +9,7 @@
  * the statistical error (1e-3 and more).  In double precision the bound is
  * 1e-9 for the sums; the squares then show the resolution of their fixed
  * point, 2^-61 of the detector's scale σ² (σ ≈ 1/(π h²), see
- * engine_opencl.c): the highest-order image scores of a history can be 1e-6 σ
+ * exact_sums.c): the highest-order image scores of a history can be 1e-6 σ
  * and below, their squares keep only some 20 bits, and the sum of squares of
  * that channel differs by ~1e-8 (float cannot see this: its own squares are
  * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | tail | metal | double | stokes

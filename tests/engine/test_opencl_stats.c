@@ -147,7 +147,7 @@ int main(void)
     }
     /* 3. a = 0 gives Δ = 0 exactly (METHOD §6).  The specialised kernel cannot
      *    show it: with no specular face it computes no scalar channel, and the
-     *    host copies the polarized one into it (engine_opencl.c, fill_tally,
+     *    host copies the polarized one into it (exact_sums.c, polmc_ocl_fill_tally,
      *    act_sca = 0).  The generic kernel computes both weights (act_sca = 1)
      *    by the same operations in the same order, so every polarized channel
      *    must equal its scalar twin bitwise, and Σ(x_pol − x_sca)² must be 0. */

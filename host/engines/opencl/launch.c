@@ -364,7 +364,7 @@ static int finish_launch(polmc_cl *e, uint64_t first, uint64_t n, char *err, siz
     if (cnt[0] != 0) {
         polmc_ocl_set_err(err, errlen,
                           "OpenCL engine: %u score%s of histories %llu..%llu out of the fixed-point "
-                          "range (not finite, or above 2^%d units; see engine_opencl.c); "
+                          "range (not finite, or above 2^%d units; see host/engines/opencl/exact_sums.c); "
                           "results would be wrong, run stopped",
                           (unsigned)cnt[0], cnt[0] == 1 ? "" : "s", (unsigned long long)first,
                           (unsigned long long)(first + n - 1), e->xlim);
