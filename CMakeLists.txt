@@ -42,7 +42,12 @@ set(POLMC_LIB_SOURCES
   host/util/clock.c
   host/util/files.c
   host/scene/scene.c
-  host/scene/scene_json.c
+  host/scene/schema.c
+  host/scene/build.c
+  host/scene/defaults.c
+  host/scene/warnings.c
+  host/scene/read.c
+  host/scene/set.c
   host/physics/mueller.c
   host/physics/images.c
   host/physics/image_tail.c

@@ -4,6 +4,10 @@
  * polmc_scene_build() is the only way to a polmc_scene and validates strictly.
  * Every error is one line naming the field by its dotted path, e.g.
  *   "materials.paper.ior: must be > 1 (got 0.9)".
+ *
+ * In host/scene/: read.c (text to tree), build.c (tree to scene),
+ * defaults.c (the built-in scene, the defaults written out), set.c
+ * (--set), warnings.c, and schema.c, what they share (schema.h).
  */
 #ifndef POLMC_SCENE_JSON_H
 #define POLMC_SCENE_JSON_H

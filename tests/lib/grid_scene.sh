@@ -1,6 +1,6 @@
 #!/bin/sh
 # Prints a scene JSON: the paper's room (the built-in scene's room, paper,
-# source and estimator; keep in step with host/scene/scene_json.c, builtin_json)
+# source and estimator; keep in step with host/scene/defaults.c, builtin_json)
 # with N floor detectors (z = 0, normal +z) at the centres of the first N
 # cells of a ceil(sqrt(N)) x ceil(sqrt(N)) grid, row by row (N = 9: 3 x 3,
 # N = 4096: 64 x 64).  Anything else is changed with polmc's --set.

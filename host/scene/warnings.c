@@ -1,0 +1,60 @@
+/* polmc_scene_warn(): what is valid but likely not meant, a detector or a
+ * grid that faces out of the room. */
+#include "scene/scene_json.h"
+#include "scene/schema.h"
+
+#include <stdio.h>
+
+/* ---- warnings ------------------------------------------------------------------ */
+
+/* A grid on a face whose normal points out of the room through it: one
+ * warning for the grid, not one per point. */
+static int grid_warnings(FILE *err, const polmc_scene *s)
+{
+    int n = 0;
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *gr = &s->grid[g];
+        int k = gr->axis;
+        for (int side = 0; side < 2; side++) {
+            if (gr->offset != (side ? s->size[k] : 0)) continue;
+            double inward = side ? -gr->normal[k] : gr->normal[k];
+            if (!(inward < 0)) continue;
+            fprintf(err,
+                    "polmc: warning: grids[%d].normal: grid '%s' lies on the %s (%c = %s) and "
+                    "its normal points out of the room through it: %s\n",
+                    g, gr->name, polmc_face_names[2 * k + side], "xyz"[k],
+                    fmtnum(gr->offset).s,
+                    inward <= -1 + 1e-6 ? "its points see nothing and read 0"
+                                        : "its points see only part of the room");
+            n++;
+        }
+    }
+    return n;
+}
+
+int polmc_scene_warn(FILE *err, const polmc_scene *s)
+{
+    int n = grid_warnings(err, s);
+    for (int i = 0; i < s->ndet; i++) {
+        if (polmc_scene_grid_of(s, i) >= 0) continue;   /* once per grid, above */
+        const polmc_detector *d = &s->det[i];
+        for (int k = 0; k < 3; k++)
+            for (int side = 0; side < 2; side++) {
+                double plane = side ? s->size[k] : 0;
+                if (d->pos[k] != plane) continue;
+                double inward = side ? -d->normal[k] : d->normal[k];   /* n · inward normal */
+                if (!(inward < 0)) continue;
+                static const char *const axis = "xyz";
+                /* face names: wall_x0, wall_x1, wall_y0, wall_y1, floor, ceiling */
+                const char *face = polmc_face_names[2 * k + side];
+                fprintf(err,
+                        "polmc: warning: detectors[%d].normal: detector '%s' lies on the %s "
+                        "(%c = %s) and its normal points out of the room through it: %s\n",
+                        i, d->name, face, axis[k], fmtnum(plane).s,
+                        inward <= -1 + 1e-6 ? "it sees nothing and reads 0"
+                                            : "it sees only part of the room");
+                n++;
+            }
+    }
+    return n;
+}
