@@ -63,7 +63,10 @@ set(POLMC_LIB_SOURCES
   host/stats/results.c
   host/engines/reference/engine_reference.c
   host/engines/reference/engine_reference_exact.c
-  host/output/report.c
+  host/output/table.c
+  host/output/warnings.c
+  host/output/json.c
+  host/output/csv.c
   host/output/plot.c
   host/scale/runner.c
   host/scale/checkpoint.c

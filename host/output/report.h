@@ -1,6 +1,7 @@
-/* Reports of a run: the human table, JSON and CSV.  Every number comes with
- * its standard error.  Files are written to a temporary name and renamed, so
- * no half-written file is ever left behind. */
+/* Reports of a run: the human table (table.c), its warnings (warnings.c),
+ * JSON (json.c) and CSV (csv.c).  Every number comes with its standard
+ * error.  Files are written to a temporary name and renamed, so no
+ * half-written file is ever left behind. */
 #ifndef POLMC_REPORT_H
 #define POLMC_REPORT_H
 

@@ -1,0 +1,345 @@
+/* The human table of a run's results; see report.h. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "stats/batch.h"
+#include "stats/checks.h"
+#include "stats/grid.h"
+#include "physics/image_tail.h"
+#include "output/report.h"
+#include "output/report_internal.h"
+
+double polmc_figure_of_merit(const polmc_det_result *d, double seconds)
+{
+    if (d->E_pol.mean == 0 || d->E_pol.se == 0 || seconds <= 0) return 0;
+    double rse = d->E_pol.se / fabs(d->E_pol.mean);
+    return 1.0 / (rse * rse * seconds);
+}
+
+/* "mean ± se" with the SE to two significant digits and the mean to the
+ * same decimal place, so that no error is printed as 0.00000. */
+static void fmt_est(char *b, size_t n, double mean, double se, double scale)
+{
+    mean *= scale, se *= scale;
+    int dec = 6;
+    if (se > 0 && isfinite(se)) {
+        dec = 1 - (int)floor(log10(se));
+        if (dec < 0) dec = 0;
+        if (dec > 12) dec = 12;
+    }
+    snprintf(b, n, "%.*f ± %.*f", dec, mean, dec, se);
+}
+
+/* The table's summary of the image series: what was summed, what was
+ * sampled, and what a truncation costs E and Δ. */
+static void report_series(FILE *out, const polmc_scene *s, const polmc_results *r)
+{
+    int K = s->image_order;
+    if (!polmc_scene_has_specular(s)) return;
+    if (s->image_series == POLMC_SERIES_STOCHASTIC) {
+        fprintf(out, "image chains: orders 1..%d exact, orders > %d sampled (tail ratio q = %.4g), "
+                     "unbiased series;\n  share of the sampled tail in E: %.2e ± %.1e\n",
+                K, K, polmc_scene_tail_ratio(s), r->image_truncation_share,
+                r->image_truncation_share_se);
+        return;
+    }
+    if (K == 0) {
+        fprintf(out, "image chains: none (estimator.image_order 0, deterministic series)\n"
+                     "  WARNING: every specular path to a detector is missing\n");
+        return;
+    }
+    fprintf(out, "image chains to order %d (deterministic series, truncated); share of order %d "
+                 "in E: %.2e ± %.1e%s\n",
+            K, K, r->image_truncation_share, r->image_truncation_share_se,
+            r->image_truncation_share > POLMC_E_TRUNCATION_WARN
+                ? "\n  WARNING: raise estimator.image_order" : "");
+    if (r->ndet > 0) {
+        int w = r->delta_truncation_worst;
+        fprintf(out, "order %d's part of delta: up to %.3g SE(delta) (%s: %.3e against SE %.1e)%s\n",
+                K, r->delta_truncation_over_se, s->det[w].name, r->det[w].delta_truncation,
+                r->det[w].rel_diff.se,
+                r->delta_truncation_over_se > POLMC_DELTA_TRUNCATION_WARN
+                    ? "\n  WARNING: delta is truncated: raise estimator.image_order or set "
+                      "estimator.image_series=\"stochastic\""
+                    : "");
+    }
+}
+static const char *stop_reason_text(const char *reason)
+{
+    if (!strcmp(reason, "histories")) return "histories (the requested count was reached)";
+    if (!strcmp(reason, "target_rse")) return "target_rse (every detector reached --target-rse)";
+    if (!strcmp(reason, "target_delta_se"))
+        return "target_delta_se (every detector reached --target-delta-se, and --target-rse "
+               "if given)";
+    if (!strcmp(reason, "time_limit")) return "time_limit (--time-limit reached)";
+    if (!strcmp(reason, "interrupted")) return "interrupted (a signal; results are partial)";
+    return reason;
+}
+
+/* Columns on a terminal: UTF-8 continuation bytes take none ("±" is one). */
+static int display_width(const char *t)
+{
+    int w = 0;
+    for (; *t; t++) w += ((unsigned char)*t & 0xC0) != 0x80;
+    return w;
+}
+
+/* t left-aligned in width columns, then one space. */
+static void cell(FILE *out, const char *t, int width)
+{
+    fputs(t, out);
+    for (int w = display_width(t); w < width + 1; w++) fputc(' ', out);
+}
+
+#define COL 21   /* "mean ± se" */
+
+/* ---- grids in the table (docs/USER_GUIDE.md "Work-plane grids", METHOD §8.2) ------------ */
+
+/* The table lists a grid's points only up to this many; the CSV and the JSON
+ * always have them all. */
+#define TABLE_GRID_POINTS 25
+
+static int table_lists(const polmc_scene *s, int d)
+{
+    int g = polmc_scene_grid_of(s, d);
+    return g < 0 || s->grid[g].nx * s->grid[g].ny <= TABLE_GRID_POINTS;
+}
+
+static void table_grids_omitted(FILE *out, const polmc_scene *s)
+{
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *gr = &s->grid[g];
+        if (gr->nx * gr->ny > TABLE_GRID_POINTS)
+            fprintf(out, "%s[i,j]: %d points, not listed (more than %d; summary below); every "
+                         "point with --csv or --json\n",
+                    gr->name, gr->nx * gr->ny, TABLE_GRID_POINTS);
+    }
+}
+
+/* "mean ± se"; "mean ± n/a" without an SE (too few batches); "n/a" undefined. */
+static void fmt_opt(char *b, size_t n, polmc_estimate e, double scale)
+{
+    if (!isfinite(e.mean)) snprintf(b, n, "n/a");
+    else if (!isfinite(e.se)) snprintf(b, n, "%.6g ± n/a", e.mean * scale);
+    else fmt_est(b, n, e.mean, e.se, scale);
+}
+
+static void point_at(char *b, size_t n, const polmc_scene *s, int d)
+{
+    const double *p = s->det[d].pos;
+    snprintf(b, n, "%s (%.4g, %.4g, %.4g)", s->det[d].name, p[0], p[1], p[2]);
+}
+
+static void table_grid_row(FILE *out, const char *label, polmc_estimate pol, polmc_estimate sca,
+                           double scale, const char *at)
+{
+    char b[2][80];
+    fmt_opt(b[0], sizeof b[0], pol, scale);
+    fmt_opt(b[1], sizeof b[1], sca, scale);
+    cell(out, label, 18);
+    cell(out, b[0], COL);
+    if (at) cell(out, b[1], COL);
+    else fputs(b[1], out);
+    fprintf(out, "%s\n", at ? at : "");   /* no trailing blanks without a point */
+}
+
+static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
+{
+    static const char axis[] = "xyz";
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *gr = &s->grid[g];
+        polmc_grid_summary m;
+        polmc_grid_summarize(s, r, g, &m);
+        char where[80];
+        if (gr->face >= 0)
+            snprintf(where, sizeof where, "the %s (%c = %.4g m)", polmc_face_names[gr->face],
+                     axis[gr->axis], gr->offset);
+        else
+            snprintf(where, sizeof where, "the plane %c = %.4g m", axis[gr->axis], gr->offset);
+        fprintf(out, "\ngrid %s: %d x %d points on %s, normal (%.3g, %.3g, %.3g)\n"
+                     "  %c %.4g..%.4g m, %c %.4g..%.4g m, cells %.3g x %.3g m, points at their "
+                     "centres\n",
+                gr->name, gr->nx, gr->ny, where, gr->normal[0], gr->normal[1], gr->normal[2],
+                axis[gr->u], gr->lo[0], gr->hi[0], axis[gr->v], gr->lo[1], gr->hi[1],
+                (gr->hi[0] - gr->lo[0]) / gr->nx, (gr->hi[1] - gr->lo[1]) / gr->ny);
+        cell(out, "", 18);
+        cell(out, "polarized", COL);
+        cell(out, "scalar", COL);
+        fprintf(out, "at (polarized)\n");
+        char at[2][200];
+        point_at(at[0], sizeof at[0], s, m.pol.min_at);
+        point_at(at[1], sizeof at[1], s, m.pol.max_at);
+        if (m.sca.min_at != m.pol.min_at)
+            snprintf(at[0] + strlen(at[0]), sizeof at[0] - strlen(at[0]), "; scalar: %s",
+                     s->det[m.sca.min_at].name);
+        if (m.sca.max_at != m.pol.max_at)
+            snprintf(at[1] + strlen(at[1]), sizeof at[1] - strlen(at[1]), "; scalar: %s",
+                     s->det[m.sca.max_at].name);
+        table_grid_row(out, "E_avg", m.pol.avg, m.sca.avg, 1, NULL);
+        table_grid_row(out, "E_min", m.pol.min, m.sca.min, 1, at[0]);
+        table_grid_row(out, "E_max", m.pol.max, m.sca.max, 1, at[1]);
+        table_grid_row(out, "U0 = E_min/E_avg", m.pol.u0, m.sca.u0, 1, NULL);
+        table_grid_row(out, "U1 = E_min/E_max", m.pol.u1, m.sca.u1, 1, NULL);
+        char b[80];
+        if (isfinite(m.delta.mean)) fmt_opt(b, sizeof b, m.delta, 100);
+        else snprintf(b, sizeof b, "n/a (E_avg scalar = 0)");
+        cell(out, "delta of E_avg [%]", 18);
+        fprintf(out, "%s\n", b);
+    }
+    fprintf(out, "E_min, E_max: the least and the largest of the points' noisy values, biased (E_min "
+                 "low, E_max\n  high, by up to ~1-2 SE); their SE is that point's.  E_avg, U0, U1, delta: SEs "
+                 "from %d batch means\n  (METHOD §8.2), U0 and U1 with the two points held fixed%s\n",
+            r->nbatch, r->nbatch < POLMC_BATCH_MIN ? " (n/a: fewer than 16 batches)" : "");
+}
+
+/* An estimate whose SE may be missing (batch means: NaN with too few
+ * batches) or whose mean may be undefined (NaN: `undef` is printed). */
+static void fmt_est_batch(char *b, size_t n, polmc_estimate e, double scale, const char *undef)
+{
+    if (!isfinite(e.mean)) snprintf(b, n, "%s", undef);
+    else if (!isfinite(e.se)) snprintf(b, n, "%.4g ± n/a", e.mean * scale);
+    else fmt_est(b, n, e.mean, e.se, scale);
+}
+
+/* The polarization at the detectors (METHOD §5.1), for scenes with a
+ * specular face (else the light is unpolarized everywhere): DoP and AoP in
+ * each detector's frame, their SEs from batch means. */
+static void report_polarization(FILE *out, const polmc_scene *s, const polmc_results *r, int nw)
+{
+    if (!polmc_scene_has_specular(s)) return;
+    fprintf(out, "\npolarization of E in each detector's frame (METHOD §5.1), SEs from %d batch means;\n"
+                 "AoP from the detector's reference axis r towards r x n (counter-clockwise for an\n"
+                 "observer looking out along n); DoP is biased upward where it is not many SEs above 0\n",
+            r->nbatch);
+    cell(out, "detector", nw);
+    cell(out, "DoP [%]", COL);
+    fprintf(out, "AoP [deg]\n");
+    for (int d = 0; d < s->ndet; d++) {
+        if (!table_lists(s, d)) continue;   /* a large grid's points: in the CSV and JSON */
+        const polmc_det_result *o = &r->det[d];
+        char b[2][80];
+        fmt_est_batch(b[0], sizeof b[0], o->dop, 100, "n/a (E = 0)");
+        fmt_est_batch(b[1], sizeof b[1], o->aop_deg, 1, "n/a (Q = U = 0)");
+        cell(out, s->det[d].name, nw);
+        cell(out, b[0], COL);
+        fprintf(out, "%s\n", b[1]);
+    }
+}
+
+/* The table's "checks" cell: "ok", "n/a" (nothing could be checked), or
+ * "FAIL n" with the number of checks failed (the warnings name them). */
+static void checks_cell(char *b, size_t n, const polmc_det_checks *c)
+{
+    if (!c) {
+        snprintf(b, n, "-");
+        return;
+    }
+    int applied = 0, failed = 0;
+    for (int k = 0; k < POLMC_CK_N; k++) {
+        int st0 = c->q[0].status[k], st1 = c->q[1].status[k];
+        applied += st0 != POLMC_CK_NA || st1 != POLMC_CK_NA;
+        failed += st0 == POLMC_CK_FAIL || st1 == POLMC_CK_FAIL;
+    }
+    if (failed) snprintf(b, n, "FAIL %d", failed);
+    else snprintf(b, n, applied ? "ok" : "n/a");
+}
+
+void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components)
+{
+    fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
+            (unsigned long long)r->photons, (unsigned long long)r->seed,
+            r->partial ? "  [PARTIAL: interrupted]" : "");
+    int mw = 8;
+    for (int f = 0; f < POLMC_NFACES; f++)
+        if ((int)strlen(s->face[f].name) > mw) mw = (int)strlen(s->face[f].name);
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_material *m = &s->face[f];
+        int first = 1;
+        for (int g = 0; g < f; g++)
+            if (strcmp(s->face[g].name, m->name) == 0) first = 0;
+        if (!first) continue;
+        fprintf(out, "material %-*s rho_d %.4g  a %.4g  n %.4g  ", mw, m->name, m->rho_d, m->a, m->n);
+        if (m->k > 0) fprintf(out, "k %.4g  ", m->k);
+        fprintf(out, "%s", model_name(m));
+        if (m->model == POLMC_FRESNEL_NORMALIZED) fprintf(out, " rho_s %.4g", m->rho_s);
+        fprintf(out, "\n");
+    }
+    /* The unit that applies: lx for a flux in lm; with Φ = 1, a normalisation. */
+    if (s->source.flux == 1)
+        fprintf(out, "\nE in lx per lm of source flux (source.flux = 1: a normalisation); "
+                     "absorbed flux in lm per lm; ± one standard error\n");
+    else
+        fprintf(out, "\nE in lx (source flux %.6g lm); absorbed flux in lm; ± one standard error\n",
+                s->source.flux);
+    if (polmc_scene_delta_zero(s))
+        fprintf(out, "delta = 0 exactly by construction: fewer than two faces are specular (METHOD §6)\n");
+    int nw = 8;   /* the longest detector name */
+    for (int d = 0; d < s->ndet; d++)
+        if (table_lists(s, d) && display_width(s->det[d].name) > nw)
+            nw = display_width(s->det[d].name);
+    int listed = 0;
+    for (int d = 0; d < s->ndet; d++) listed += table_lists(s, d);
+    if (listed) {   /* a scene of large grids alone has no rows */
+        cell(out, "detector", nw);
+        cell(out, "E polarized", COL);
+        cell(out, "E scalar", COL);
+        cell(out, "delta [%]", COL);
+        if (components) {
+            cell(out, "direct", COL);
+            cell(out, "image chains (pol)", COL);
+            cell(out, "diffuse coll. (pol)", COL);
+        }
+        cell(out, "FOM 1/(RSE^2 T)", 17);
+        fprintf(out, "checks\n");
+    }
+    for (int d = 0; d < s->ndet; d++) {
+        if (!table_lists(s, d)) continue;
+        const polmc_det_result *o = &r->det[d];
+        char b[6][80];
+        fmt_est(b[0], sizeof b[0], o->E_pol.mean, o->E_pol.se, 1);
+        fmt_est(b[1], sizeof b[1], o->E_sca.mean, o->E_sca.se, 1);
+        if (delta_defined(o)) fmt_est(b[2], sizeof b[2], o->rel_diff.mean, o->rel_diff.se, 100);
+        else snprintf(b[2], sizeof b[2], "n/a (E scalar = 0)");
+        fmt_est(b[3], sizeof b[3], o->direct.mean, o->direct.se, 1);
+        fmt_est(b[4], sizeof b[4], o->images_pol.mean, o->images_pol.se, 1);
+        fmt_est(b[5], sizeof b[5], o->diffuse_pol.mean, o->diffuse_pol.se, 1);
+        cell(out, s->det[d].name, nw);
+        for (int k = 0; k < (components ? 6 : 3); k++) cell(out, b[k], COL);
+        char fom[32], ck[160];
+        snprintf(fom, sizeof fom, "%.3g", polmc_figure_of_merit(o, r->seconds));
+        cell(out, fom, 17);
+        checks_cell(ck, sizeof ck, r->checks ? &r->checks[d] : NULL);
+        fprintf(out, "%s\n", ck);
+    }
+    table_grids_omitted(out, s);
+    if (s->ngrid) table_grids(out, s, r);
+    report_polarization(out, s, r, nw);
+    fprintf(out, "\n");
+    cell(out, "face", nw);
+    cell(out, "E_avg polarized", COL);
+    cell(out, "E_avg scalar", COL);
+    fprintf(out, "absorbed flux\n");
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        const polmc_face_result *o = &r->face[f];
+        char b[3][80];
+        fmt_est(b[0], sizeof b[0], o->E_avg_pol.mean, o->E_avg_pol.se, 1);
+        fmt_est(b[1], sizeof b[1], o->E_avg_sca.mean, o->E_avg_sca.se, 1);
+        fmt_est(b[2], sizeof b[2], o->absorbed_pol.mean, o->absorbed_pol.se, 1);
+        cell(out, polmc_face_names[f], nw);
+        cell(out, b[0], COL);
+        cell(out, b[1], COL);
+        fprintf(out, "%s\n", b[2]);
+    }
+    {
+        char b[80];
+        fmt_est(b, sizeof b, r->absorbed_total.mean, r->absorbed_total.se, 1);
+        fprintf(out, "\nabsorbed total %s lm (source flux %.6g lm)\n", b, s->source.flux);
+    }
+    report_series(out, s, r);
+    fprintf(out, "histories %llu, events/history %.4f ± %.4f, truncated histories %llu\n",
+            (unsigned long long)r->photons, r->events_per_history.mean, r->events_per_history.se,
+            (unsigned long long)r->truncated_histories);
+    fprintf(out, "time %.3f s, %.4g histories/s\n", r->seconds,
+            r->seconds > 0 ? (double)r->photons / r->seconds : 0.0);
+    fprintf(out, "stopped by: %s\n", stop_reason_text(r->stop_reason));
+}
