@@ -68,6 +68,8 @@ set(POLMC_LIB_SOURCES
   host/output/json.c
   host/output/csv.c
   host/output/plot.c
+  host/output/colormap.c
+  host/output/contour.c
   host/scale/runner.c
   host/scale/checkpoint.c
   host/scale/engine_setup.c

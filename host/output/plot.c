@@ -1,4 +1,5 @@
-/* Pictures and matrices of the grids; see plot.h.  Drawn with cairo. */
+/* Pictures and matrices of the grids; see plot.h.  Drawn with cairo; the
+ * colour maps are in colormap.c, the isolux lines in contour.c. */
 #include <errno.h>
 #include <math.h>
 #include <stdint.h>
@@ -10,72 +11,11 @@
 #include <fontconfig/fontconfig.h>
 #include "stats/grid.h"
 #include "output/plot.h"
+#include "output/plot_internal.h"
 #include "output/report.h"
 #include "util/files.h"
 
 #define PI 3.14159265358979323846
-
-/* ---- colour maps ------------------------------------------------------------ */
-
-typedef struct { double r, g, b; } rgb;
-
-/* viridis (matplotlib's, CC0): entries 0, 8, …, 248 and 255 of its 256,
- * interpolated linearly in between; perceptually uniform and legible in grey. */
-static const double viridis[33][3] = {
-    { 0.267004, 0.004874, 0.329415 }, { 0.277018, 0.050344, 0.375715 },
-    { 0.282327, 0.094955, 0.417331 }, { 0.282884, 0.135920, 0.453427 },
-    { 0.278826, 0.175490, 0.483397 }, { 0.270595, 0.214069, 0.507052 },
-    { 0.258965, 0.251537, 0.524736 }, { 0.244972, 0.287675, 0.537260 },
-    { 0.229739, 0.322361, 0.545706 }, { 0.214298, 0.355619, 0.551184 },
-    { 0.199430, 0.387607, 0.554642 }, { 0.185556, 0.418570, 0.556753 },
-    { 0.172719, 0.448791, 0.557885 }, { 0.160665, 0.478540, 0.558115 },
-    { 0.149039, 0.508051, 0.557250 }, { 0.137770, 0.537492, 0.554906 },
-    { 0.127568, 0.566949, 0.550556 }, { 0.120565, 0.596422, 0.543611 },
-    { 0.120638, 0.625828, 0.533488 }, { 0.132268, 0.655014, 0.519661 },
-    { 0.157851, 0.683765, 0.501686 }, { 0.196571, 0.711827, 0.479221 },
-    { 0.246070, 0.738910, 0.452024 }, { 0.304148, 0.764704, 0.419943 },
-    { 0.369214, 0.788888, 0.382914 }, { 0.440137, 0.811138, 0.340967 },
-    { 0.515992, 0.831158, 0.294279 }, { 0.595839, 0.848717, 0.243329 },
-    { 0.678489, 0.863742, 0.189503 }, { 0.762373, 0.876424, 0.137064 },
-    { 0.845561, 0.887322, 0.099702 }, { 0.926106, 0.897330, 0.104071 },
-    { 0.993248, 0.906157, 0.143936 },
-};
-
-/* ColorBrewer RdBu (Cynthia Brewer, Apache 2.0), 11 classes, blue for
- * Δ < 0 to red for Δ > 0, near-white at 0. */
-static const double rdbu[11][3] = {
-    { 5, 48, 97 },     { 33, 102, 172 }, { 67, 147, 195 }, { 146, 197, 222 },
-    { 209, 229, 240 }, { 247, 247, 247 }, { 253, 219, 199 }, { 244, 165, 130 },
-    { 214, 96, 77 },   { 178, 24, 43 },  { 103, 0, 31 },
-};
-
-typedef enum { MAP_VIRIDIS, MAP_DIVERGING } cmap;
-
-static double cmap_pos(cmap m, int k)   /* the stop's place in [0, 1] */
-{
-    if (m == MAP_DIVERGING) return k / 10.0;
-    return (k < 32 ? 8.0 * k : 255.0) / 255.0;
-}
-
-static rgb cmap_stop(cmap m, int k)
-{
-    if (m == MAP_DIVERGING) return (rgb){ rdbu[k][0] / 255, rdbu[k][1] / 255, rdbu[k][2] / 255 };
-    return (rgb){ viridis[k][0], viridis[k][1], viridis[k][2] };
-}
-
-static int cmap_nstops(cmap m) { return m == MAP_DIVERGING ? 11 : 33; }
-
-static rgb cmap_at(cmap m, double t)
-{
-    int n = cmap_nstops(m);
-    if (!(t > 0)) return cmap_stop(m, 0);
-    if (t >= 1) return cmap_stop(m, n - 1);
-    int k = 0;
-    while (k < n - 2 && cmap_pos(m, k + 1) < t) k++;
-    double a = cmap_pos(m, k), b = cmap_pos(m, k + 1), f = (t - a) / (b - a);
-    rgb x = cmap_stop(m, k), y = cmap_stop(m, k + 1);
-    return (rgb){ x.r + f * (y.r - x.r), x.g + f * (y.g - x.g), x.b + f * (y.b - x.b) };
-}
 
 /* ---- numbers ---------------------------------------------------------------- */
 
@@ -372,67 +312,6 @@ static void draw_title(cairo_t *cr, const layout *l, const char *const lines[3])
     font(cr, 12, 0);
     text_at(cr, lines[2], 14, 72, 0, 12, l->W - 28);
     cairo_set_source_rgb(cr, 0, 0, 0);
-}
-
-/* ---- isolux lines: marching squares on the point lattice ------------------- */
-
-typedef struct { double x0, y0, x1, y1; } seg;
-typedef struct {
-    seg *s;
-    int n, cap;
-} segs;
-
-static int seg_add(segs *v, double x0, double y0, double x1, double y1)
-{
-    if (v->n == v->cap) {
-        int cap = v->cap ? 2 * v->cap : 64;
-        seg *s = realloc(v->s, (size_t)cap * sizeof *s);
-        if (!s) return -1;
-        v->s = s, v->cap = cap;
-    }
-    v->s[v->n++] = (seg){ x0, y0, x1, y1 };
-    return 0;
-}
-
-/* The level's segments in lattice coordinates (i, j), z[j·nx + i] at the
- * point (i, j): inside each cell of four points the crossings of its edges
- * (linear along an edge, so the lines are those of the bilinear surface at
- * the edges); a saddle is resolved by the cell's mean. */
-static int contour(const double *z, int nx, int ny, double level, segs *out)
-{
-    for (int j = 0; j + 1 < ny; j++)
-        for (int i = 0; i + 1 < nx; i++) {
-            double c[4] = { z[j * nx + i], z[j * nx + i + 1], z[(j + 1) * nx + i + 1],
-                            z[(j + 1) * nx + i] };   /* 00, 10, 11, 01: counter-clockwise */
-            static const double cx[4] = { 0, 1, 1, 0 }, cy[4] = { 0, 0, 1, 1 };
-            double ex[4], ey[4];
-            int cross[4], nc = 0;
-            for (int e = 0; e < 4; e++) {   /* edge e joins corners e and e+1 */
-                int a = e, b = (e + 1) % 4;
-                cross[e] = (c[a] >= level) != (c[b] >= level);
-                if (!cross[e]) continue;
-                double t = (level - c[a]) / (c[b] - c[a]);
-                ex[e] = i + cx[a] + t * (cx[b] - cx[a]);
-                ey[e] = j + cy[a] + t * (cy[b] - cy[a]);
-                nc++;
-            }
-            if (nc == 2) {
-                int p[2], k = 0;
-                for (int e = 0; e < 4; e++)
-                    if (cross[e]) p[k++] = e;
-                if (seg_add(out, ex[p[0]], ey[p[0]], ex[p[1]], ey[p[1]])) return -1;
-            } else if (nc == 4) {
-                /* corners 00 and 11 on one side, 10 and 01 on the other: the
-                 * mean decides which pair the region through the middle joins */
-                int joined = ((c[0] + c[1] + c[2] + c[3]) / 4 >= level) == (c[0] >= level);
-                int r = joined ? seg_add(out, ex[0], ey[0], ex[1], ey[1]) ||
-                                     seg_add(out, ex[2], ey[2], ex[3], ey[3])
-                               : seg_add(out, ex[3], ey[3], ex[0], ey[0]) ||
-                                     seg_add(out, ex[1], ey[1], ex[2], ey[2]);
-                if (r) return -1;
-            }
-        }
-    return 0;
 }
 
 /* ---- the pictures ----------------------------------------------------------- */
