@@ -42,7 +42,12 @@ set(POLMC_LIB_SOURCES
   host/util/clock.c
   host/util/files.c
   host/scene/scene.c
-  host/scene/scene_json.c
+  host/scene/schema.c
+  host/scene/build.c
+  host/scene/defaults.c
+  host/scene/warnings.c
+  host/scene/read.c
+  host/scene/set.c
   host/physics/mueller.c
   host/physics/images.c
   host/physics/image_tail.c
@@ -58,8 +63,13 @@ set(POLMC_LIB_SOURCES
   host/stats/results.c
   host/engines/reference/engine_reference.c
   host/engines/reference/engine_reference_exact.c
-  host/output/report.c
+  host/output/table.c
+  host/output/warnings.c
+  host/output/json.c
+  host/output/csv.c
   host/output/plot.c
+  host/output/colormap.c
+  host/output/contour.c
   host/scale/runner.c
   host/scale/checkpoint.c
   host/scale/engine_setup.c
