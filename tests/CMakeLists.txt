@@ -70,8 +70,10 @@ polmc_test_folder(unit unit/unit.cmake)
 polmc_test_folder(engine engine/engine.cmake)
 # Command line robustness: bad input, output, interrupted runs, fuzzing replay
 polmc_test_folder(cli cli/cli.cmake)
-# Validation: analog estimator, near-wall remedy, stiff and extreme cases,
-# and do the reported standard errors cover the truth as often as they should
+# Validation: the reference engine against known answers, the polarization
+# at the detectors, the image tail, the stopping rules, analog estimator,
+# near-wall remedy, stiff and extreme cases, and do the reported standard
+# errors cover the truth as often as they should
 polmc_test_folder(validation validation/validation.cmake)
 polmc_test_folder(validation validation/coverage.cmake)
 # The public C API from an installed tree: a program of its own built with

@@ -203,7 +203,7 @@ static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t
 }
 
 /* The polarization at the detectors in the kernel (METHOD §5.1; the
- * reference's side is tests/unit/test_stokes.c): the Brewster reflection's
+ * reference's side is tests/validation/test_stokes.c): the Brewster reflection's
  * closed form in float to 1e-5 (a source of radius 1e-6, the other faces
  * black, so that only the order-1 floor chain from the source centre
  * polarizes: ΣQ/ΣI_images is its Q/I); Δ = 0 exactly with one specular face

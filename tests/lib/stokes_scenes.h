@@ -1,5 +1,5 @@
 /* Scenes and closed forms for the tests of the polarization at the
- * detectors (METHOD §5.1): tests/unit/test_stokes.c (reference engine) and
+ * detectors (METHOD §5.1): tests/validation/test_stokes.c (reference engine) and
  * tests/engine/test_opencl_history.c (stokes: the kernel). */
 #ifndef POLMC_TEST_STOKES_SCENES_H
 #define POLMC_TEST_STOKES_SCENES_H

@@ -1,19 +1,17 @@
 # Unit tests (label unit): host code, one test file per module, no OpenCL
-# device and no polmc process.  Included from tests/CMakeLists.txt.
+# device and no polmc process, each short (the Monte Carlo heavy
+# tests of host modules are in validation/).  Included from
+# tests/CMakeLists.txt.
 polmc_test(test_rng)
 polmc_test(test_mueller)
 polmc_test(test_scene_json)
 polmc_test(test_images)
-polmc_test(test_image_tail)
 polmc_test(test_batch)
 polmc_test(test_checks)
 # the high-score tail: bins at their edges, a-priori thresholds (METHOD §8.4)
 polmc_test(test_tail)
 polmc_test(test_jones)
 polmc_test(test_metals)
-# the polarization state at the detectors (METHOD §5.1)
-polmc_test(test_stokes)
-polmc_test(test_convergence)
 # calculation grids: generation, bad grids, summaries, --target-delta-se
 polmc_test(test_grids)
 set_tests_properties(test_grids PROPERTIES TIMEOUT 300)

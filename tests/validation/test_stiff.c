@@ -3,7 +3,7 @@
  * derived here) where they exist.  Usage: test_stiff CASE, CASE one of
  *   grazing normal brewster ior reflectance a1_K10 tiny_source long_room
  *   thin_room detectors
- * (one CTest test each, see validation_tests.cmake).
+ * (one CTest test each, see tests/validation/validation.cmake).
  */
 #include "stiff.h"
 #include "physics/analog.h"

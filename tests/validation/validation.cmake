@@ -1,11 +1,22 @@
-# Validation tests (label validation), included from tests/CMakeLists.txt.
-# Validation (issue 5): the analog estimator against the disk-averaged local
-# estimate, and the stiff and extreme scenes.  The stiff tests run both
-# engines; without an OpenCL device their OpenCL part is skipped and the test
-# exits 77 (reported as skipped) after the reference part has passed.
+# Validation tests (label validation), included from tests/CMakeLists.txt:
+# Monte Carlo runs long enough to resolve a known answer or another
+# estimator (the reference engine against METHOD §10, the polarization at
+# the detectors, the stochastic image tail, the stopping rules, the analog
+# estimator against the disk-averaged local estimate, the near-wall remedy)
+# and the stiff and extreme scenes.  The stiff tests run both engines;
+# without an OpenCL device their OpenCL part is skipped and the test exits
+# 77 (reported as skipped) after the reference part has passed.
 # the reference engine against the known answers of METHOD §10 (~70 checks
 # within 4 SE on fixed seeds)
 polmc_test(test_reference_physics)
+# the polarization state at the detectors (METHOD §5.1), reference engine
+polmc_test(test_stokes)
+# the stochastic tail of the image series: its integer sampling, unbiased
+# at fixed points and end to end, the engine's wiring
+polmc_test(test_image_tail)
+# the batch loop's stopping rules and convergence log: RSE ∝ N^-1/2,
+# --target-rse, --time-limit
+polmc_test(test_convergence)
 polmc_test(test_analog)
 set_tests_properties(test_analog PROPERTIES TIMEOUT 300)
 # the bounded local estimate near faces (host/physics/near_wall.h): geometry, bias, variance
