@@ -219,13 +219,6 @@ static layout make_layout(const polmc_scene *s, const polmc_grid *g)
     return l;
 }
 
-void polmc_plot_size(const polmc_scene *s, int g, int *width, int *height)
-{
-    layout l = make_layout(s, &s->grid[g]);
-    *width = l.W;
-    *height = l.H;
-}
-
 static double px_u(const layout *l, double u) { return ML + u / l->Lu * l->mw; }
 static double px_v(const layout *l, double v) { return MT + l->mh - v / l->Lv * l->mh; }
 

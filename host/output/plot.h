@@ -27,9 +27,6 @@
  * with a one-line message. */
 int polmc_plot_prepare(const char *dir, const polmc_scene *s, char *err, size_t errlen);
 
-/* The picture size of grid g (the rule above). */
-void polmc_plot_size(const polmc_scene *s, int g, int *width, int *height);
-
 /* Writes every grid's files; label names the scene in the titles. */
 int polmc_plot_write(const char *dir, const char *label, const polmc_scene *s,
                      const polmc_results *r, char *err, size_t errlen);

@@ -13,7 +13,6 @@
 typedef struct {
     polmc_cl *cl;
     double rate;          /* histories per second, measured (0: not yet) */
-    uint64_t histories;   /* run so far */
     /* the batch in flight */
     uint64_t seed, first, count;
     int rc;
@@ -130,11 +129,6 @@ void polmc_multi_free(polmc_multi *m)
 const char *polmc_multi_device_name(const polmc_multi *m) { return m->name; }
 const char *polmc_multi_device_kind(const polmc_multi *m) { return m->kind; }
 
-uint64_t polmc_multi_histories(const polmc_multi *m, int i)
-{
-    return i >= 0 && i < m->n ? m->dev[i].histories : 0;
-}
-
 static void *run_device(void *arg)
 {
     device *d = arg;
@@ -180,7 +174,6 @@ static int m_accumulate(void *ctx, uint64_t seed, uint64_t first, uint64_t count
             return -1;
         }
         if (d->count == 0) continue;
-        d->histories += d->count;
         /* smoothed: one batch's rate is noisy on a shared machine */
         double r = d->seconds > 0 ? (double)d->count / d->seconds : 0;
         if (r > 0) d->rate = d->rate > 0 ? 0.5 * (d->rate + r) : r;

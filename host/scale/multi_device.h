@@ -28,7 +28,5 @@ polmc_xengine polmc_multi_engine(polmc_multi *m);
 /* "NAME (K devices)", and the devices' kind ("mixed" if they differ). */
 const char *polmc_multi_device_name(const polmc_multi *m);
 const char *polmc_multi_device_kind(const polmc_multi *m);
-/* Histories each device ran in this process so far (for the benchmarks), or 0 past the end. */
-uint64_t polmc_multi_histories(const polmc_multi *m, int device);
 
 #endif
