@@ -1,30 +1,10 @@
-/* The near region of a detector on a face and the bounded kernel; see near_wall.h. */
+/* The near region of a detector on a face and its bias bound; see near_wall.h. */
 #include <math.h>
 #include <stdlib.h>
 #include "physics/near_wall.h"
 #include "physics/vec3.h"
 
 static const double PI = 3.14159265358979323846;
-
-double polmc_geometry_kernel(const polmc_detector *d, int f, const double p[3])
-{
-    double N[3], u[3] = { d->pos[0] - p[0], d->pos[1] - p[1], d->pos[2] - p[2] };
-    v3_face_normal(f, N);
-    double r2 = v3_dot(u, u);
-    if (r2 == 0) return 0;
-    double r = sqrt(r2), cp = v3_dot(N, u) / r, cd = -v3_dot(d->normal, u) / r;
-    return (cp > 0 && cd > 0) ? cp * cd / r2 : 0;
-}
-
-double polmc_near_kernel(const polmc_detector *d, int f, const double p[3], double eps,
-                         const polmc_near_region *reg)
-{
-    if (reg->area > 0) {
-        double u[3] = { d->pos[0] - p[0], d->pos[1] - p[1], d->pos[2] - p[2] };
-        if (v3_dot(u, u) < eps * eps) return reg->omega / reg->area;
-    }
-    return polmc_geometry_kernel(d, f, p);
-}
 
 /* 32-point Gauss–Legendre on [-1, 1] (nodes x_i, weights w_i) by Newton's
  * iteration on P_32.  Built by each caller into its own arrays (a few

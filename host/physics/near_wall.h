@@ -67,14 +67,6 @@ typedef struct {
 polmc_near_region polmc_near_region_of(const polmc_scene *s, const polmc_detector *d, int f,
                                        double eps);
 
-/* G(p → d) of METHOD §5 for a point p of face f (0 unless both cosines are positive). */
-double polmc_geometry_kernel(const polmc_detector *d, int f, const double p[3]);
-
-/* The bounded kernel: Ω_f/A_f when p lies in the near region reg (|p − r_d| < eps),
- * else G(p → d). */
-double polmc_near_kernel(const polmc_detector *d, int f, const double p[3], double eps,
-                         const polmc_near_region *reg);
-
 /* The bias bound of detector d at the scene's ε (estimator.near_wall_radius):
  *     |B_d| <= Σ_f (1−a_f)·rho_d,f/π · Ω_f · 2ε · grad_E,
  * grad_E a bound on |∇E_f| over the near regions (the caller's knowledge of

@@ -15,6 +15,7 @@
 #include "engines/reference/engine_reference.h"
 #include "fixture.h"
 #include "physics/near_wall.h"
+#include "physics/vec3.h"
 #include "scale/runner.h"
 #include "util/clock.h"
 
@@ -32,7 +33,8 @@ static polmc_detector det_at(double x, double y, double z, double nx, double ny,
 
 /* ∫ w(p)·G dA and ∫ w(p) dA over the points of wall_x0 (y, z) within eps of
  * d, by a product midpoint rule in (y, z) with the cells graded towards the
- * foot (independent of near_wall.c's polar quadrature).  w(p) = 1 + g·z. */
+ * foot (independent of near_wall.c's polar quadrature; G is the reference
+ * engine's).  w(p) = 1 + g·z. */
 static void cartesian_wall_x0(const polmc_scene *s, const polmc_detector *d, double eps, double g,
                               double *iG, double *iA)
 {
@@ -40,6 +42,8 @@ static void cartesian_wall_x0(const polmc_scene *s, const polmc_detector *d, dou
     double h = d->pos[0], rho = sqrt(eps * eps - h * h);
     double y0 = fmax(0, d->pos[1] - rho), y1 = fmin(s->size[1], d->pos[1] + rho);
     double z0 = fmax(0, d->pos[2] - rho), z1 = fmin(s->size[2], d->pos[2] + rho);
+    double N[3];
+    v3_face_normal(POLMC_WALL_X0, N);
     *iG = *iA = 0;
     /* graded grid: t in (0,1) -> offset from the foot ∝ t³ on each side */
     for (int a = 0; a < 2 * M; a++) {
@@ -62,7 +66,7 @@ static void cartesian_wall_x0(const polmc_scene *s, const polmc_detector *d, dou
             double r2 = h * h + (ym - d->pos[1]) * (ym - d->pos[1]) + (zm - d->pos[2]) * (zm - d->pos[2]);
             if (r2 >= eps * eps) continue;
             double w = 1 + g * zm;
-            *iG += w * polmc_geometry_kernel(d, POLMC_WALL_X0, p) * dy * dz;
+            *iG += w * polmc_reference_geometry_factor(p, N, d) * dy * dz;
             *iA += w * dy * dz;
         }
     }
@@ -146,9 +150,10 @@ static void test_bias_linear(void)
 /* 4. In the paper's room (all Lambertian, rho 0.5, K = 0), a floor detector
  *    2 mm from wall_x0: the local estimate (direct + diffuse collisions)
  *    with the ordinary kernel and with the bounded one (ε = 0.02, on
- *    wall_x0 and, where in reach, the other faces), on the same histories. */
+ *    wall_x0 and, where in reach, the other faces), on the same histories,
+ *    both the reference engine's kernels (s_eps: the scene with ε). */
 typedef struct {
-    const polmc_scene *s;
+    const polmc_scene *s, *s_eps;
     const polmc_detector *d;
     double eps;
     polmc_near_region reg[POLMC_NFACES];
@@ -159,9 +164,10 @@ static void demo_hit(void *ctx, const polmc_hit *h)
 {
     demo_ctx *c = ctx;
     const polmc_material *m = &c->s->face[h->face];
-    double kd = (1 - m->a) * m->rho_d / PI;
-    c->x_std += kd * h->S[0] * polmc_geometry_kernel(c->d, h->face, h->x);
-    c->x_bnd += kd * h->S[0] * polmc_near_kernel(c->d, h->face, h->x, c->eps, &c->reg[h->face]);
+    double kd = (1 - m->a) * m->rho_d / PI, N[3];
+    v3_face_normal(h->face, N);
+    c->x_std += kd * h->S[0] * polmc_reference_geometry_factor(h->x, N, c->d);
+    c->x_bnd += kd * h->S[0] * polmc_reference_local_kernel(c->s_eps, h->face, h->x, c->d);
 }
 
 static void test_scene(void)
@@ -170,7 +176,9 @@ static void test_scene(void)
     s.image_order = 0;
     const double pos[1][3] = { { 0.002, 0.5, 0 } }, nrm[1][3] = { { 0, 0, 1 } };
     fixture_set_detectors(&s, 1, pos, nrm);
-    demo_ctx c = { &s, &s.det[0], 0.02, { { 0, 0, 0 } }, 0, 0 };
+    polmc_scene s_eps = s;
+    s_eps.near_wall_radius = 0.02;
+    demo_ctx c = { &s, &s_eps, &s.det[0], s_eps.near_wall_radius, { { 0, 0, 0 } }, 0, 0 };
     for (int f = 0; f < POLMC_NFACES; f++) c.reg[f] = polmc_near_region_of(&s, &s.det[0], f, c.eps);
     double *x = malloc((size_t)polmc_nchan(1) * sizeof *x);
     double ss = 0, sss = 0, sb = 0, ssb = 0, sd = 0, ssd = 0, sr = 0;

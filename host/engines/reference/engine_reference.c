@@ -78,6 +78,19 @@ static double local_kernel(const polmc_scene *s, int f, const double p[3], const
     return geometry_factor(p, Np, d);
 }
 
+double polmc_reference_geometry_factor(const double p[3], const double Np[3], const polmc_detector *d)
+{
+    return geometry_factor(p, Np, d);
+}
+
+double polmc_reference_local_kernel(const polmc_scene *s, int f, const double p[3],
+                                    const polmc_detector *d)
+{
+    double N[3];
+    v3_face_normal(f, N);
+    return local_kernel(s, f, p, N, d);
+}
+
 /* What a history needs besides the scene: the stochastic tail's table (its
  * `on` is 0 for the deterministic series) and the history's stream. */
 typedef struct {

@@ -33,6 +33,16 @@ typedef void (*polmc_hit_fn)(void *ctx, const polmc_hit *h);
 int polmc_reference_history_hook(const polmc_scene *s, uint64_t seed, uint64_t index, double *x,
                                  polmc_hit_fn hook, void *ctx);
 
+/* The kernels the engine scores with, for the tests to check the engine's own
+ * code: G(p→d) of METHOD §5 for a point p with inward face normal Np (0
+ * unless both cosines are positive; the direct term and the local estimate),
+ * and the local estimate's kernel at a collision at p on face f: G, or with
+ * the scene's estimator.near_wall_radius ε > 0 and p within ε of d the near
+ * region's mean kernel Ω_f/A_f (host/physics/near_wall.h). */
+double polmc_reference_geometry_factor(const double p[3], const double Np[3], const polmc_detector *d);
+double polmc_reference_local_kernel(const polmc_scene *s, int f, const double p[3],
+                                    const polmc_detector *d);
+
 /* Adds histories [first, first+count) into t; −1 when out of memory or
  * when the scene's image_tail_ratio is out of range (an unvalidated scene).
  * The stochastic tail's table is made once per call; a single history made
