@@ -2,30 +2,15 @@
  * include/polmc/image_tail.h. */
 #include <math.h>
 #include <string.h>
+#include "physics/draw_threshold.h"
 #include "physics/image_tail.h"
 #include "physics/images.h"
-
-/* #{v in [0, 2^24): (v + 0.5)·2^-24 < x}, the count a draw m = v >> 8 is
- * compared with: "m < T" is then exactly the double comparison u < x of
- * METHOD §7's u = (m + 0.5)·2^-24 (the same rule as the kernel's specular
- * threshold in engine_opencl.c). */
-static uint32_t threshold(double x)
-{
-    double y = x * 16777216.0 - 0.5;   /* a first guess; the loops settle it */
-    if (!(y > 0)) return 0;
-    double c = ceil(y);
-    if (c > 16777216.0) c = 16777216.0;
-    uint32_t T = (uint32_t)c;
-    while (T > 0 && !(((double)(T - 1) + 0.5) * (1.0 / 16777216.0) < x)) T--;
-    while (T < POLMC_TAIL_ONE && ((double)T + 0.5) * (1.0 / 16777216.0) < x) T++;
-    return T;
-}
 
 int polmc_tail_table(double q, uint32_t *T, int cap)
 {
     if (!(q > 0 && q <= POLMC_TAIL_Q_MAX)) return -1;
     for (int m = 0; m < cap; m++) {
-        T[m] = threshold(pow(q, (double)m));
+        T[m] = polmc_draw_threshold(pow(q, (double)m));
         if (T[m] == 0) return m + 1;
     }
     return -1;
