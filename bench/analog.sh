@@ -1,7 +1,7 @@
 #!/bin/bash
-# Analog (direct-simulation) estimator against the local estimate, full size
-# (issue 5 items 1-2), on the paper's room: `polmc run --validate-analog R`
-# for disk radii R = r_v in $RADII and the cases in $CASES.  Per floor
+# Analog (direct-simulation) estimator against the local estimate, full size,
+# on the paper's room: `polmc run --validate-analog R` for disk radii
+# R = r_v in $RADII and the cases in $CASES.  Per floor
 # detector: the analog estimate of the disk-average illuminance, the local
 # estimate at a point jittered uniformly over the same disk (unbiased for the
 # same average), their difference in combined SEs, and the gain in figure of

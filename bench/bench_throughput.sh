@@ -1,5 +1,5 @@
 #!/bin/sh
-# Throughput benchmark (issues 3 and 9): histories per second of the current
+# Throughput benchmark: histories per second of the current
 # build against a baseline commit built from git history, side by side in
 # one run on this machine.  Rows (each the median of REPS runs, current and
 # baseline interleaved):

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Error against run time (issue 4): both engines on the paper's scene, side by
+# Error against run time: both engines on the paper's scene, side by
 # side in one invocation, each for the same wall-clock budget, with the
 # convergence log; then RSE against seconds, log-log, with the T^-1/2 guide.
 #

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Are polmc's error bars right? (issue 13)  Many independent short runs
+# Are polmc's error bars right?  Many independent short runs
 # (different seeds) against one long run as the truth: the fraction of short
 # runs within 1, 2 and 3 reported SEs of the truth and the standard deviation
 # of their z-scores, for E_pol, E_sca and Δ, with the per-history SE (*_se)

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The image series at equal error (issue 10): the stochastic tail (orders
+# The image series at equal error: the stochastic tail (orders
 # 1..K exact, one sampled image of order > K per scoring event) against the
 # deterministic series truncated at K = 3, 8 and 30, on the paper's room,
 # OpenCL engine, side by side in one run.  For each model (physical fresnel

@@ -1,4 +1,4 @@
-/* The limit loop (issue 9): how fast one core can evaluate the Lambertian
+/* The limit loop: how fast one core can evaluate the Lambertian
  * local-estimate kernel of a collision at a set of detectors, with nothing
  * else in the way (no random walk, no images, no fixed point).  It is the
  * ceiling against which bench/scaling.sh measures the engines' scoring

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The paper's room with metal specular parts (issue 15, METHOD §3.2): Δ =
+# The paper's room with metal specular parts (METHOD §3.2): Δ =
 # E_pol/E_sca − 1 at the nine floor detectors for the specular part of every
 # face made of aluminium (N = 0.96 + 6.69i at 550 nm) or silver
 # (0.12 + 3.3i), beside glass (n = 1.5) for comparison, at a = 0.6 and 1,

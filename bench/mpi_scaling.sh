@@ -1,5 +1,5 @@
 #!/bin/sh
-# Scaling over MPI ranks (issue 14): strong and weak scaling with 1 and 2
+# Scaling over MPI ranks: strong and weak scaling with 1 and 2
 # ranks, the cost of one reduction against the time of one batch, and a
 # projection to 64 ranks from those measured per-batch costs.
 #

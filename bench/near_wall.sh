@@ -1,5 +1,5 @@
 #!/bin/bash
-# The near-wall singularity of the local estimate (issue 5 item 4): the
+# The near-wall singularity of the local estimate: the
 # relative standard error at a fixed number of histories of a floor detector
 # at distance δ from a wall (series "wall": (δ, 0.5, 0)) and from two walls
 # (series "corner": (δ, δ, 0)), δ = 1e-1 ... 1e-4, in the paper's room

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The paper's experiment (issue 4): the paper's room with nine floor
+# The paper's experiment: the paper's room with nine floor
 # detectors, specular_fraction a = 0, 0.1, ..., 1, for both specular models —
 # physical `fresnel` (n = 1.5) and `fresnel-normalized` with
 # specular_reflectance 0.5 — polarized and scalar in the same correlated run.

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The paper's room with the unbiased image series (issue 10): Δ = E_pol/E_sca − 1
+# The paper's room with the unbiased image series: Δ = E_pol/E_sca − 1
 # at the centre detector x0.5 and at x0.1 for both specular models (physical
 # fresnel n = 1.5; fresnel-normalized rho_s = 0.5) and a = 0.6, 0.8, 1, with
 # the default estimator (orders 1..3 exact, the rest sampled, q auto), OpenCL

@@ -1,6 +1,6 @@
 #!/bin/sh
 # Cost per history against the detector count, the image order and the
-# diffuse reflectance (issue 9), for the OpenCL engine (specialised kernel)
+# diffuse reflectance, for the OpenCL engine (specialised kernel)
 # and the reference, with a fitted cost model and the scoring efficiency
 # against the limit loop (bench/limit.c), all measured in one run.
 #

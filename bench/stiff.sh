@@ -1,5 +1,5 @@
 #!/bin/bash
-# The stiff and extreme scenes (issue 5 item 3) as a report: runs every case
+# The stiff and extreme scenes as a report: runs every case
 # of the test_stiff CTest binary (both engines; the OpenCL part is skipped
 # without a device) and keeps every figure it prints — per case: escapes and
 # the watch's extremes (furthest raw flight end outside the box, smallest

@@ -1,4 +1,4 @@
-/* A bounded local estimate near faces (issue 5 item 4): the geometry of the
+/* A bounded local estimate near faces: the geometry of the
  * remedy, as pure functions, used by both engines (the OpenCL host tabulates
  * Ω_f/A_f once per scene as kernel constants).
  *

@@ -66,7 +66,7 @@ typedef struct {
     /* Deterministic series only (0 otherwise): order K's part of Δ,
      * (P_K − (P/S)·S_K)/S, and |that|/SE(Δ) (+inf when SE(Δ) = 0 and it is not 0).
      * The orders beyond K that the series leaves out are of this size or
-     * less when the orders decay by 1/2 or faster (issue 10). */
+     * less when the orders decay by 1/2 or faster. */
     double delta_truncation, delta_truncation_over_se;
     /* The same SEs from batch means (host/stats/batch.h), NaN when the run has
      * fewer than POLMC_BATCH_MIN batches or no batches (polmc check). */

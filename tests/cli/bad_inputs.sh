@@ -1,5 +1,5 @@
 #!/bin/bash
-# Bad input to the polmc command line (issue 6, item 1), table-driven:
+# Bad input to the polmc command line, table-driven:
 #   bad_inputs.sh POLMC JSON_CHECK BAD_DIR
 # Every case states the exit code and a substring of the message on stderr;
 # every failing case must print exactly one line on stderr and leave no file

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The statistical checks on the command line (issue 13, METHOD §8.5):
+# The statistical checks on the command line (METHOD §8.5):
 #   checks.sh POLMC
 # * the paper room's nine detectors pass at 10^5 histories (table "ok", JSON
 #   detectors_failed 0, every verdict true or n/a);

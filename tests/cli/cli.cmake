@@ -1,5 +1,5 @@
 # Command line tests (label cli), included from tests/CMakeLists.txt.
-# Robustness (issue 6): bad input to the command line, interrupted runs, and
+# Robustness: bad input to the command line, interrupted runs, and
 # the replay of the fuzzer's corpus and regression inputs.  The fuzzer itself
 # (libFuzzer, clang only) is built and run by tests/fuzz/run.sh, from .ci/run.
 # The scripts share tests/lib/cli.sh; json_check (tests/lib/json_check.c,
@@ -19,13 +19,13 @@ add_test(NAME cli_image_series
   COMMAND bash ${POLMC_CLI}/series.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
 set_tests_properties(cli_image_series PROPERTIES TIMEOUT 120)
 
-# What a run writes and where (issue 11): "-" as standard output, FIFOs,
+# What a run writes and where: "-" as standard output, FIFOs,
 # symlinks, units, version, per-command help, the effective defaults
 add_test(NAME cli_output
   COMMAND bash ${POLMC_CLI}/output.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
 set_tests_properties(cli_output PROPERTIES TIMEOUT 120)
 
-# Grids (issue 12): the effective scene and --set, the table's and the JSON's
+# Grids: the effective scene and --set, the table's and the JSON's
 # summaries, --plot's pictures and matrices and its bad DIRs, --target-delta-se
 add_test(NAME cli_grids
   COMMAND bash ${POLMC_CLI}/grids.sh $<TARGET_FILE:polmc> $<TARGET_FILE:json_check>)
@@ -59,14 +59,14 @@ target_link_libraries(fuzz_scene_replay PRIVATE libpolmc)
 add_test(NAME fuzz_scene_replay
   COMMAND fuzz_scene_replay ${POLMC_TESTS}/fuzz/corpus ${POLMC_TESTS}/fuzz/regressions)
 
-# The README's commands (issue 11): the quick start (the test command is
+# The README's commands: the quick start (the test command is
 # .ci/run's, the run command runs), every command of the summary, the
 # example scene
 add_test(NAME readme_commands
   COMMAND bash ${POLMC_CLI}/readme_commands.sh $<TARGET_FILE:polmc> ${CMAKE_SOURCE_DIR})
 set_tests_properties(readme_commands PROPERTIES TIMEOUT 300)
 
-# The statistical checks (issue 13): the paper room passes, a detector 1e-4 m
+# The statistical checks: the paper room passes, a detector 1e-4 m
 # from a wall fails without the remedy and passes with it, --target-rse waits
 # for the checks
 add_test(NAME cli_checks COMMAND bash ${POLMC_CLI}/checks.sh $<TARGET_FILE:polmc>)

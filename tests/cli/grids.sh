@@ -1,5 +1,5 @@
 #!/bin/bash
-# Grids on the command line (issue 12):
+# Grids on the command line:
 #   grids.sh POLMC JSON_CHECK
 # * `polmc scene` prints the grids with their defaults; --set reaches them;
 # * the table: a block per grid, the points of a large grid not listed;

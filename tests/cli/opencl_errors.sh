@@ -1,5 +1,5 @@
 #!/bin/bash
-# OpenCL failure modes of the command line (issue 6, item 1):
+# OpenCL failure modes of the command line:
 #   opencl_errors.sh POLMC JSON_CHECK
 # A device index out of range or a name that matches nothing, and a kernel
 # that fails to build (forced through PoCL's POCL_EXTRA_BUILD_FLAGS: the

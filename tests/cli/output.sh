@@ -1,5 +1,5 @@
 #!/bin/bash
-# What a run writes, and where (issue 11):
+# What a run writes, and where:
 #   output.sh POLMC JSON_CHECK
 # "-" is standard output for --json, --csv and --convergence (and then the
 # table goes to stderr); a FIFO is written in place; a symlink to a regular

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The README's commands (issue 11): every command line it quotes is checked.
+# The README's commands: every command line it quotes is checked.
 #   readme_commands.sh POLMC SOURCE_DIR
 # * The two quick-start commands: the test command must be exactly what
 #   .ci/run runs, and the first must end in `./build/polmc run`, which is

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The image series in a run's output (issue 10):
+# The image series in a run's output:
 #   series.sh POLMC JSON_CHECK
 # With the deterministic series, order K's part of Δ is reported per detector
 # (delta_truncation, delta_truncation_over_se) and a run warns, in the table

@@ -1,4 +1,4 @@
-/* Interrupted runs (issue 6, item 4): test_sigint POLMC WORKDIR
+/* Interrupted runs: test_sigint POLMC WORKDIR
  *
  * 1. SIGINT, then 2. SIGTERM, to `polmc run --engine reference` in the
  *    middle of a long run: it must finish the batch in flight, exit 130,

@@ -5,9 +5,9 @@
  * (the hits of face f, from its absorbed tally), exactly n_f·x_f and
  * n_f·x_f², over a million histories in many launches and calls: the
  * fixed-point sums are exact.  (A float accumulator would be off by ~1e-2
- * here, a double one by ~1e-12; the 1e-6 bound at 1e9 histories of the issue
- * holds a fortiori: exact sums have no error at any N.)  Exit 77 (skip)
- * without an OpenCL device. */
+ * here, a double one by ~1e-12; exact sums have no error at any N, so a
+ * relative error below 1e-6 after 1e9 histories holds a fortiori.)
+ * Exit 77 (skip) without an OpenCL device. */
 #include <stdio.h>
 #include <string.h>
 #include "check.h"

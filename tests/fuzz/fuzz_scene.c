@@ -1,4 +1,4 @@
-/* libFuzzer target: the scene parser, the validator and --set (issue 6).
+/* libFuzzer target: the scene parser, the validator and --set.
  *
  * Input: a scene text, optionally followed by --set assignments, each
  * introduced by a line "@@" :

@@ -1,4 +1,4 @@
-# The coverage of polmc's standard errors (issue 13): how often independent
+# The coverage of polmc's standard errors: how often independent
 # short runs land within 1, 2 and 3 of their reported SEs of the truth, and
 # the standard deviation of their z-scores.  Used by bench/coverage.sh and by
 # the CTest coverage_calibration (tests/validation/coverage.cmake).

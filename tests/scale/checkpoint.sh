@@ -1,5 +1,5 @@
 #!/bin/bash
-# Checkpoint and resume (issue 14):
+# Checkpoint and resume:
 #   checkpoint.sh POLMC JSON_TALLIES CKPT_TOOL
 #
 # 1. Interrupted at points drawn at random (three per chain, seeds 1 and 2;

@@ -1,5 +1,5 @@
 #!/bin/bash
-# MPI ranks (issue 14), registered only when CMake found MPI:
+# MPI ranks, registered only when CMake found MPI:
 #   mpi.sh bitwise|failures POLMC JSON_TALLIES GRID_SCENE_SH MPIEXEC [MPIEXEC_FLAGS...]
 #
 # bitwise: `mpiexec -np 1, 2, 3 polmc run` on the built-in paper room and on

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Several OpenCL devices in one process (issue 14):
+# Several OpenCL devices in one process:
 #   multi_device.sh POLMC JSON_TALLIES GRID_SCENE_SH
 # PoCL made to show two CPU devices (POCL_DEVICES="pthread pthread", one
 # thread each): --device all, --device 0,1 and --device 1,0 on the paper's

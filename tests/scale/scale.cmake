@@ -1,4 +1,4 @@
-# Scale-out tests (label scale, issue 14), included from tests/CMakeLists.txt:
+# Scale-out tests (label scale), included from tests/CMakeLists.txt:
 # exact states, checkpoints, several devices, MPI ranks.  Every comparison is
 # bitwise: json_tallies (tests/lib/) prints every number of a run's JSON but
 # the clock's, and the scripts cmp them.

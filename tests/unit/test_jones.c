@@ -1,4 +1,4 @@
-/* The polarization algebra checked without its conventions (issue 10, item 3).
+/* The polarization algebra checked without its conventions.
  *
  * The reference's image chains (host/physics/images.c: Stokes vectors, reference
  * vectors, rotation angles, Mueller blocks with a signed r_s·r_p) depend on

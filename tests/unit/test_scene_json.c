@@ -1,4 +1,4 @@
-/* Scene files through the scene_json API (issue 2 "bad scene files", issue 6).
+/* Scene files through the scene_json API.
  *
  * Table-driven: every bad input must be rejected, with a one-line message
  * that contains a given substring (the dotted path of the field and the

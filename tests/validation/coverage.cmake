@@ -1,6 +1,6 @@
-# Coverage of the reported SEs (issue 13; bench/coverage.sh is the full
-# benchmark): 100 short runs of the paper's room (a = 0.6, detectors x0.3
-# and x0.5, E_pol, E_sca, Δ) against a longer one, the fraction within 2 SE
+# Coverage of the reported SEs (bench/coverage.sh is the full benchmark):
+# 100 short runs of the paper's room (a = 0.6, detectors x0.3 and x0.5,
+# E_pol, E_sca, Δ) against a longer one, the fraction within 2 SE
 # and the SD of the z-scores in their chance bands (coverage_calibration.sh
 # derives them: chance failure rate ≤ 1.2·10⁻⁴ for a normal z, ≤ 2·10⁻³ at
 # the excess kurtosis measured).  Without an OpenCL device the runs are

@@ -1,6 +1,6 @@
 #!/bin/bash
-# The calibration of polmc's standard errors, scaled down (issue 13;
-# bench/coverage.sh is the full version): M = 100 runs of the paper's room
+# The calibration of polmc's standard errors, scaled down
+# (bench/coverage.sh is the full version): M = 100 runs of the paper's room
 # (built-in scene, a = 0.6, the default OpenCL engine and estimator) of
 # N = 1000 histories each, seeds 300001 … 300100, against a truth from one
 # run of 100·N = 10⁵ histories (seed 11), at the detectors x0.3 and x0.5

@@ -1,4 +1,4 @@
-/* The harness of the stiff and extreme scenes (issue 5 item 3): one scene,
+/* The harness of the stiff and extreme scenes: one scene,
  * both engines, the same assertions everywhere.
  *
  *   reference, stream A, histories [0, n_ref): every collision is watched by
@@ -141,7 +141,7 @@ typedef struct {
      * δ of a face that it sees at grazing gets most of that face's light from
      * collisions within a few δ of it, which a run of N histories meets only
      * ~N·δ² times, so two independent runs differ by far more than their
-     * sample SEs say (the near-wall singularity, issue 5 item 4).  They are
+     * sample SEs say (the near-wall singularity, host/physics/near_wall.h).  They are
      * compared history by history only. */
     uint64_t heavy;
     /* history by history in double precision (the statistics stay float):

@@ -1,4 +1,4 @@
-/* The batch loop's stopping rules and its convergence log (issue 4).
+/* The batch loop's stopping rules and its convergence log.
  *
  * - The log has the documented header, ≥ 20 roughly geometric checkpoints,
  *   and its RSE falls as N^−½: the least-squares slope of log RSE against

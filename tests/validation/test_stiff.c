@@ -1,4 +1,4 @@
-/* Stiff and extreme scenes (issue 5 item 3), each on both engines with the
+/* Stiff and extreme scenes, each on both engines with the
  * assertions of stiff.h, plus the exact answers of METHOD §10 (and a few more
  * derived here) where they exist.  Usage: test_stiff CASE, CASE one of
  *   grazing normal brewster ior reflectance a1_K10 tiny_source long_room
