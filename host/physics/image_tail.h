@@ -26,15 +26,15 @@ int polmc_tail_table(double q, uint32_t *T, int cap);
 double polmc_tail_weight(const uint32_t *T, int M, uint32_t kt);
 
 /* The tail ratio chosen for a scene when estimator.image_tail_ratio is
- * "auto" (pure; ~0.5 ms).  The rule: the image sums A_n of orders n = 6 and
+ * "auto" (pure).  The rule: the image sums A_n of orders n = 6 and
  * 12 (every image of the order, polarized and scalar) from the source centre
  * (normal −z) to a generic floor point (0.37 Lx, 0.41 Ly, 0) facing +z give
  * the per-order decay r = max over pol/sca of (A_12/A_6)^(1/6), and
  * q = sqrt(r) clamped to [0.5, 0.95].  Why: with terms decaying like r^n the
  * tail's second moment is ∝ 1/((1 − q)(1 − r²/q)), finite only for q > r²
  * and least near q = r; but the measured r underestimates the decay at high
- * orders when polarization builds up (fresnel-normalized ρ_s = 0.5, a = 1:
- * 0.80 at orders 6–12, 0.905 by order 120), and q = sqrt(r) keeps q > r_∞²
+ * orders when polarization builds up (an example: docs/USER_GUIDE.md, "The
+ * image series"), and q = sqrt(r) keeps q > r_∞²
  * for any asymptotic ratio r_∞ < r^(1/4), at a modest price when r is exact
  * (second-moment factor 33 instead of 25 at r = 0.8).  The clamp: below 0.5
  * the tail would hardly ever go past order K + 2 (and the cost saved is

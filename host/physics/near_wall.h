@@ -34,7 +34,7 @@
  * (engine_reference.c local_kernel(), the kernel's near_v()); ε = 0 runs
  * are bitwise those of before.
  *
- * The image chains keep their kernel (decided, measured).  An image chain
+ * The image chains keep their kernel.  An image chain
  * from p on face f through a specular face g reaches d as if from the mirror
  * image d' of d in g, at distance h_g beyond g's plane; for p on f ≠ g,
  * |p − d'| is small only if d' lies near f's plane too, i.e. only if d is
@@ -42,9 +42,7 @@
  * re-emitters on wall_y0 near the edge, image through wall_x0).  Its kernel
  * then has the same 1/r² peak, but carries the chain factor a_g·R_g(θ)
  * (0.6·0.04 at normal incidence for n = 1.5), so its variance is ~(a R)²
- * of the remedied one.  Measured (paper's room, a = 0.6, ε = 0.02, 1e6
- * histories, OpenCL): floor detector 3 mm from the corner, SE 0.00151 with
- * K = 3 against 0.00149 with K = 0; 2 mm from a wall, 0.00130 both.  The
+ * of the remedied one.  Measured (docs/USER_GUIDE.md, "Near walls"), the
  * images add nothing visible to the variance left, so the image code (and
  * its bias budget) stays untouched: no region average where it buys nothing.
  * A ceiling detector near the source disk (the direct term) is not covered.

@@ -931,8 +931,9 @@ static int parse_series(errbuf *e, const cJSON *est, int *series)
 
 /* estimator.image_tail_ratio: q in (0, 0.99], or "auto" (the default: 0
  * here; a run chooses it once, polmc_scene_resolve_tail_ratio in
- * host/physics/image_tail.h, which is physics and costs ~0.3 ms: not the parser's
- * job, and it would cut the fuzzer's rate twentyfold).  Allowed, and
+ * host/physics/image_tail.h, which is physics and sums every image chain
+ * of two orders: not the parser's job, and it would cut the fuzzer's rate
+ * many times over).  Allowed, and
  * ignored, with the deterministic series, so that switching the series by
  * --set needs no other edit.  Why not up to 1: the threshold table grows
  * like 17/(1 − q) entries (include/polmc/image_tail.h). */

@@ -13,7 +13,8 @@ add_test(NAME coverage_stats_known COMMAND bash ${_cov} selftest)
 add_test(NAME coverage_calibration COMMAND bash ${_cov} all $<TARGET_FILE:polmc> ${_cov_dir})
 set_tests_properties(coverage_calibration PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
   FIXTURES_SETUP coverage_runs)
-# 101 polmc processes: under ASan each starts PoCL slowly (not measured yet)
+# 101 polmc processes: under ASan each starts PoCL slowly (900 s is a
+# generous allowance, not a measured time)
 if(POLMC_SANITIZE)
   set_tests_properties(coverage_calibration PROPERTIES TIMEOUT 900)
 endif()

@@ -40,8 +40,8 @@
 # holds here:
 #  * z normal: a mean of 1000 histories is close to normal, and so is its
 #    SE's ratio to the true one at these two detectors.  bench/coverage.sh
-#    measured this case with 300 runs of N = 1000 (README, "Are the error
-#    bars right?"): within 2 SE 0.950–0.977, SD of z 0.94–1.00, excess
+#    measured this case with 300 runs of N = 1000 (docs/VALIDATION.md, "Are
+#    the error bars right?"): within 2 SE 0.950–0.977, SD of z 0.94–1.00, excess
 #    kurtosis κ ≤ 0.54; this test's own 100 runs show κ ≤ 0.9 (Δ; an
 #    estimate from 100 runs is itself uncertain by ±0.5).  Excess kurtosis
 #    widens the SD's sampling distribution, Var(s²) ≈ (2 + κ)/(M − 1): at

@@ -222,7 +222,7 @@ static void test_scene(void)
  *    The remedied estimate must agree with the ordinary one within the bias
  *    bound (|∇E| <= 2 Φ/m² assumed, as above) + 4 SE of the paired
  *    difference, and have a much smaller SE; far detectors are untouched.
- *    NW_N sets the number of histories (default 4e6, ~5 s). */
+ *    NW_N sets the number of histories (default 4e6). */
 static void test_engine(void)
 {
     polmc_scene s0 = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
@@ -269,9 +269,10 @@ static void test_engine(void)
                md, ed, B);
         CHECK(fabs(md) <= 4 * ed + B, "%s: remedied − ordinary %.4g ± %.2g beyond 4 SE + bound %.3g", what[d],
               md, ed, B);
-        /* measured (seed 31, 4e6): SE 2.9x smaller at 2 mm, 2.1x in the corner; at
-         * a = 0.6 only the diffuse part (1 − a) is remedied, and what is left is
-         * the analog-like variance of the region average within ε */
+        /* 1.8: below the ratios measured in this setting at 2 mm and in the
+         * corner (docs/USER_GUIDE.md, "Near walls"); at a = 0.6 only the
+         * diffuse part (1 − a) is remedied, and what is left is the
+         * analog-like variance of the region average within ε */
         if (d < 2) CHECK(e1 < e0 / 1.8, "%s: remedied SE %.3g not well below the ordinary %.3g", what[d], e1, e0);
         else CHECK(md == 0 && B == 0, "%s: untouched (difference %g, bound %g)", what[d], md, B);
     }

@@ -16,8 +16,8 @@
 
 /* The 67 digits of an accumulator span 536 bytes, and a history adds to
  * thousands of them when there are many detectors: that walk through
- * memory, not the arithmetic, was the cost (2.4x the double sums at 256
- * detectors, a = 0).  So every accumulator has a window (polmc_xwin) that
+ * memory, not the arithmetic, is the cost without a window (docs/PERFORMANCE.md,
+ * "The cost of features").  So every accumulator has a window (polmc_xwin) that
  * takes nearly all of its additions, since the scores of one channel span
  * far fewer than the window's 2^128 binary orders. */
 struct polmc_xref {

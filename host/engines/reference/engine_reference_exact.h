@@ -10,9 +10,8 @@
  * Its cost over the double sums: 67 words and a 6-digit window per
  * accumulator (sum, square and cross moment of every channel; 0.13 MB for
  * the paper's room, 2.9 MB for 256 detectors) and a few integer operations
- * per non-zero score: measured 1.03x the CPU time at a = 0.6, 1.15–1.3x at
- * a = 0 (paper's room), 1.5x at 256 detectors and a = 0 (README, "Scaling
- * out"). */
+ * per non-zero score (the time it costs: docs/PERFORMANCE.md, "The cost of
+ * features"). */
 #ifndef POLMC_ENGINE_REFERENCE_EXACT_H
 #define POLMC_ENGINE_REFERENCE_EXACT_H
 
