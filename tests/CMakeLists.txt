@@ -82,10 +82,28 @@ polmc_test_folder(api api/api.cmake)
 # Scale-out: exact states, checkpoints, several devices, MPI ranks (bitwise)
 polmc_test_folder(scale scale/scale.cmake)
 
-# `slow`: the tests that take more than ~20 s alone (measured, see
-# tests/README.md); `ctest -L <folder> -LE slow` leaves them out
+# `slow`: the tests that took more than 20 s in a whole-suite run at -j2 on
+# the 2-core machine, PoCL's kernel cache warm (tests/README.md has the
+# times and the load); `ctest -LE slow` or `ctest -L <folder> -LE slow`
+# leaves them out.  No unit test is among them.
 set(polmc_slow_tests
+  test_analog
+  kernel_oclgrind
   test_reference_physics
+  cli_grids
+  test_opencl_history_metal
+  kernel_portability
+  test_opencl_stats
+  test_opencl_history_a0.6
+  mpi_bitwise
+  test_near_wall
+  api_install
+  cli_checkpoint
+  cli_checks
+  test_convergence
+  test_image_tail
+  test_stiff_a1_K10
+  test_stiff_ior
   )
 foreach(t ${polmc_slow_tests})
   if(TEST ${t})

@@ -12,7 +12,8 @@
 #    the repository: the parent directory's shared/ folder or its SPEC file;
 #  * README.md is larger than 15 KB (15360 bytes): the README is the front
 #    page, the rest lives under docs/;
-#  * a relative Markdown link in README.md, docs/*.md or bench/results/README.md
+#  * a relative Markdown link in README.md, docs/*.md, tests/README.md or
+#    bench/results/README.md
 #    — `[text](path)` or `[text](path#anchor)` — names a file or folder that
 #    does not exist (relative to the document; the anchor is not checked;
 #    http(s):, mailto: and pure `#anchor` links are skipped).
@@ -68,7 +69,7 @@ fi
 
 # Relative links: every `](target)` of the documents, outside code spans and
 # fenced blocks; the target up to a space (a title) or the closing ')'.
-docs=$(ls README.md docs/*.md bench/results/README.md 2>/dev/null)
+docs=$(ls README.md docs/*.md tests/README.md bench/results/README.md 2>/dev/null)
 broken=$(for f in $docs; do
     awk '
         /^[[:space:]]*```/ { fence = !fence; next }
@@ -97,5 +98,5 @@ if [ -n "$broken" ]; then
     fail=1
 fi
 
-[ "$fail" = 0 ] && echo "docs_check: ok ($doc has §1–§10; no file points to $p1 or $p2; README.md ≤ $readme_max bytes; every relative link in README.md, docs/*.md and bench/results/README.md resolves)"
+[ "$fail" = 0 ] && echo "docs_check: ok ($doc has §1–§10; no file points to $p1 or $p2; README.md ≤ $readme_max bytes; every relative link in README.md, docs/*.md, tests/README.md and bench/results/README.md resolves)"
 exit "$fail"
