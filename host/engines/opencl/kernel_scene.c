@@ -4,20 +4,7 @@
 #include <math.h>
 #include "engines/opencl/cl_internal.h"
 #include "physics/near_wall.h"
-
-/* T = #{m in [0, 2^24): (m + 0.5)·2^-24 < a}: the kernel's "m < T" is the
- * reference's double comparison u0 < a exactly. */
-static uint32_t specular_threshold(double a)
-{
-    double x = a * 16777216.0 - 0.5;   /* exact */
-    if (!(x > 0)) return 0;
-    double t = ceil(x);
-    if (t > 16777216.0) t = 16777216.0;
-    uint32_t T = (uint32_t)t;
-    while (T > 0 && !(((double)(T - 1) + 0.5) * (1.0 / 16777216.0) < a)) T--;
-    while (T < 16777216u && ((double)T + 0.5) * (1.0 / 16777216.0) < a) T++;
-    return T;
-}
+#include "physics/draw_threshold.h"
 
 void polmc_ocl_kernel_scene(const polmc_scene *s, kscene *k)
 {
@@ -39,7 +26,7 @@ void polmc_ocl_kernel_scene(const polmc_scene *s, kscene *k)
         k->metal[f] = m->k > 0;
         k->rho_s[f] = m->model == POLMC_FRESNEL_NORMALIZED ? m->rho_s : 1.0;
         k->model[f] = m->model == POLMC_FRESNEL_NORMALIZED ? POLMC_FRESNEL_NORMALIZED : POLMC_FRESNEL;
-        k->T[f] = specular_threshold(m->a);
+        k->T[f] = polmc_draw_threshold(m->a);   /* the specular choice u < a */
     }
 }
 
