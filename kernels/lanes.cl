@@ -40,34 +40,14 @@ typedef CAT(ulong, HW) ulongh;
 #define MASK_I(m) (m)
 #endif
 
-/* Random123's philox4x32-10 (polmc_rng_block's layout, METHOD §7) in every lane:
- * counter (h_lo, h_hi, block, 0), key (seed_lo, seed_hi). */
-static inline void philox_h(uinth c0, uinth c1, uinth c2, ulong seed, uinth out[4])
-{
-    uinth c3 = (uinth)(0);
-    uint k0 = (uint)(seed & 0xffffffffu), k1 = (uint)(seed >> 32);
-    for (int r = 0; r < 10; r++) {
-        if (r > 0) k0 += 0x9E3779B9u, k1 += 0xBB67AE85u;
-        uinth hi0 = mul_hi((uinth)(0xD2511F53u), c0), lo0 = (uinth)(0xD2511F53u) * c0;
-        uinth hi1 = mul_hi((uinth)(0xCD9E8D57u), c2), lo1 = (uinth)(0xCD9E8D57u) * c2;
-        c0 = hi1 ^ c1 ^ (uinth)(k0);
-        c1 = lo1;
-        c2 = hi0 ^ c3 ^ (uinth)(k1);
-        c3 = lo0;
-    }
-    out[0] = c0, out[1] = c1, out[2] = c2, out[3] = c3;
-}
+/* The kernel's Philox (rng_layout.h) in every lane: polmc_rng_block's
+ * layout, counter (h_lo, h_hi, block, 0) per lane, key (seed_lo, seed_hi). */
+#define MULHILO_H(a, b, hip) (*(hip) = mul_hi(a, b), (a) * (b))
+POLMC_PHILOX4X32_10(polmc_philox4x32_h, uinth, MULHILO_H)
+POLMC_RNG_WORDS(philox_h, uinth, polmc_philox4x32_h)
 
-/* u01 of every lane, as the scalar u01 */
-static inline realh u01_h(uinth x)
-{
-#if POLMC_DOUBLE
-    return (CONVERT_REALH(x >> 8) + 0.5) * (1.0 / 16777216.0);
-#else
-    realh u = CONVERT_REALH(x >> 8) * (1.0f / 16777216.0f) + (0.5f / 16777216.0f);
-    return fmin(u, RH(0x1.fffffep-1f));
-#endif
-}
+/* u01 of every lane, as the scalar u01 (sampling.cl) */
+POLMC_U01_REAL(u01_h, uinth, realh, CONVERT_REALH)
 
 /* a per-face constant of the lanes' faces (fl: face index per lane) */
 #define FACE_H(MAC, fl)                                                                    \

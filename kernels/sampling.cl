@@ -3,15 +3,17 @@
  * polarization reference of a new direction, and the identity of a scoring
  * event's stream. */
 
+/* u01(x): a Philox word as u in (0, 1), rng_layout.h's mapping in the
+ * kernel's precision: in double the reference's, exact; in float rounded
+ * above 1/2 (where (2m+1)·2^-25 needs 25 significant bits) and clamped to
+ * 0x1.fffffep-1f so that u is never 0 or 1 (METHOD §7).  POLMC_U01_REAL
+ * instantiates it for the history lanes (lanes.cl). */
 #if POLMC_DOUBLE
-/* The reference's u = ((x >> 8) + 0.5)·2^-24, exact in double. */
-static inline real u01(uint x) { return ((real)(x >> 8) + 0.5) * (1.0 / 16777216.0); }
+#define POLMC_U01_REAL POLMC_U01_DOUBLE
 #else
-/* rng_layout.h's float mapping: 24 bits, rounded above 1/2 (where
- * (2m+1)·2^-25 needs 25 significant bits) and clamped to 0x1.fffffep-1f so
- * that u is never 0 or 1 (METHOD §7). */
-#define u01 polmc_u01
+#define POLMC_U01_REAL POLMC_U01_FLOAT
 #endif
+POLMC_U01_REAL(u01, uint, real, (real))
 
 static inline void any_perpendicular(const real *l, real *e)
 {

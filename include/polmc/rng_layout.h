@@ -3,7 +3,7 @@
  * Philox4x32-10, key (seed_lo, seed_hi), counter (history_lo, history_hi,
  * block, 0).  Block 0 is the emission, block b >= 1 the b-th collision.
  * Every 32-bit word x becomes u = ((x >> 8) + 0.5)·2^-24: exact in double (in
- * float only below 0.5, see polmc_u01), and strictly inside (0,1) so that log(u),
+ * float only below 0.5, see POLMC_U01_FLOAT), and strictly inside (0,1) so that log(u),
  * sqrt(1-u) and friends never see 0 or 1.
  *
  * Usable unchanged from C11 and OpenCL C (the kernel build embeds Random123's
@@ -43,17 +43,83 @@ typedef uint32_t polmc_u32;
 #define POLMC_TAIL_WORD_ORDER 0
 #define POLMC_TAIL_WORD_IMAGE 1
 
+/* Philox4x32-10 as Random123 defines it (philox.h: philox4x32_R(10, ctr,
+ * key), with its multipliers PHILOX_M4x32_*, its key increments PHILOX_W32_*
+ * and its mulhilo32), written out once for a counter of any word type UT:
+ * polmc_u32 for one stream, or an OpenCL uintN for N streams that share the
+ * key (the history lanes of kernels/lanes.cl).  MULHILO(a, b, &hi) returns
+ * the low word of a·b and stores the high one (Random123's mulhilo32 for
+ * polmc_u32).  The kernel draws with this, the host with Random123's own
+ * philox4x32, so that the reference engine checks an independent
+ * implementation; tests/engine/test_opencl_philox.c runs the kernel's
+ * instances on Random123's known answers. */
+#define POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1)                      \
+    do {                                                                               \
+        UT hi0_, hi1_;                                                                 \
+        const UT lo0_ = MULHILO((UT)(PHILOX_M4x32_0), c0, &hi0_);                       \
+        const UT lo1_ = MULHILO((UT)(PHILOX_M4x32_1), c2, &hi1_);                       \
+        c0 = hi1_ ^ c1 ^ (k0);                                                         \
+        c1 = lo1_;                                                                     \
+        c2 = hi0_ ^ c3 ^ (k1);                                                         \
+        c3 = lo0_;                                                                     \
+    } while (0)
+#define POLMC_PHILOX4X32_BUMP(k0, k1) ((k0) += PHILOX_W32_0, (k1) += PHILOX_W32_1)
+#define POLMC_PHILOX4X32_10(NAME, UT, MULHILO)                                             \
+    static inline void NAME(UT c0, UT c1, UT c2, UT c3, polmc_u32 k0, polmc_u32 k1, UT out[4]) \
+    {                                                                                      \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
+        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        out[0] = c0, out[1] = c1, out[2] = c2, out[3] = c3;                                \
+    }
+
+/* The layout (METHOD §7) for any word type: NAME(h_lo, h_hi, block, seed,
+ * out) puts the four words of block `block` of history h_hi·2^32 + h_lo of
+ * stream seed in out, drawn by PHILOX (the arguments of POLMC_PHILOX4X32_10's
+ * instances). */
+#define POLMC_RNG_WORDS(NAME, UT, PHILOX)                                                  \
+    static inline void NAME(UT h_lo, UT h_hi, UT block, polmc_u64 seed, UT out[4])         \
+    {                                                                                      \
+        PHILOX(h_lo, h_hi, block, (UT)(0), (polmc_u32)(seed & 0xffffffffu),                \
+               (polmc_u32)(seed >> 32), out);                                              \
+    }
+
+#ifdef __OPENCL_VERSION__
+POLMC_PHILOX4X32_10(polmc_philox4x32_10, polmc_u32, mulhilo32)
+#else
+/* Random123's own, in POLMC_PHILOX4X32_10's arguments */
+static inline void polmc_philox4x32_10(polmc_u32 c0, polmc_u32 c1, polmc_u32 c2, polmc_u32 c3,
+                                       polmc_u32 k0, polmc_u32 k1, polmc_u32 out[4])
+{
+    philox4x32_ctr_t c = { { c0, c1, c2, c3 } };
+    philox4x32_key_t k = { { k0, k1 } };
+    philox4x32_ctr_t r = philox4x32(c, k);
+    out[0] = r.v[0], out[1] = r.v[1], out[2] = r.v[2], out[3] = r.v[3];
+}
+#endif
+POLMC_RNG_WORDS(polmc_rng_words, polmc_u32, polmc_philox4x32_10)
+
 static inline philox4x32_ctr_t polmc_rng_block(polmc_u64 seed, polmc_u64 history, polmc_u32 block)
 {
-    philox4x32_ctr_t c;
-    philox4x32_key_t k;
-    c.v[0] = (polmc_u32)(history & 0xffffffffu);
-    c.v[1] = (polmc_u32)(history >> 32);
-    c.v[2] = block;
-    c.v[3] = 0;
-    k.v[0] = (polmc_u32)(seed & 0xffffffffu);
-    k.v[1] = (polmc_u32)(seed >> 32);
-    return philox4x32(c, k);
+    philox4x32_ctr_t r;
+    polmc_rng_words((polmc_u32)(history & 0xffffffffu), (polmc_u32)(history >> 32), block, seed, r.v);
+    return r;
 }
 
 /* u = ((x >> 8) + 0.5)·2^-24 = (2m+1)·2^-25 with m = x >> 8.
@@ -62,18 +128,23 @@ static inline philox4x32_ctr_t polmc_rng_block(polmc_u64 seed, polmc_u64 history
  * the value needs 25 significant bits, float rounds it (by at most 2^-25), and
  * m = 2^24-1 would round to exactly 1.0f.  The float version therefore clamps
  * to the largest float below 1; the two engines differ by <= 2^-25 in u, far
- * inside the 1e-4 history-by-history bound. */
-#ifdef __OPENCL_VERSION__
-static inline float polmc_u01(polmc_u32 x)
-{
-    float u = (float)(x >> 8) * (1.0f / 16777216.0f) + (0.5f / 16777216.0f);
-    return fmin(u, 0x1.fffffep-1f);
-}
-#else
-static inline double polmc_u01(polmc_u32 x)
-{
-    return ((double)(x >> 8) + 0.5) * (1.0 / 16777216.0);
-}
+ * inside the 1e-4 history-by-history bound.
+ *
+ * Each mapping is defined once for a word or a vector of words: NAME maps
+ * UT (polmc_u32, or an OpenCL uintN) to RT (double or float, of as many
+ * lanes), CONV converting UT to RT (exact: m < 2^24).  The host's polmc_u01
+ * is the double one; the kernel instantiates the one of its precision
+ * (kernels/sampling.cl). */
+#define POLMC_U01_DOUBLE(NAME, UT, RT, CONV)                                               \
+    static inline RT NAME(UT x) { return (CONV(x >> 8) + 0.5) * (1.0 / 16777216.0); }
+#define POLMC_U01_FLOAT(NAME, UT, RT, CONV)                                                \
+    static inline RT NAME(UT x)                                                            \
+    {                                                                                      \
+        RT u = CONV(x >> 8) * (1.0f / 16777216.0f) + (0.5f / 16777216.0f);                 \
+        return fmin(u, (RT)(0x1.fffffep-1f));                                              \
+    }
+#ifndef __OPENCL_VERSION__
+POLMC_U01_DOUBLE(polmc_u01, polmc_u32, double, (double))
 #endif
 
 #endif
