@@ -33,6 +33,9 @@ polmc_cl_test(test_opencl_determinism)
 polmc_cl_test(test_opencl_tail)
 # exact fixed-point accumulation
 polmc_cl_test(test_opencl_accum)
+# the kernel's Philox4x32-10, scalar and history lanes, on Random123's known
+# answers and against Random123 on the host (float and double kernels)
+polmc_cl_test(test_opencl_philox)
 # histories capped by max_events counted once, whatever the detector chunks
 polmc_cl_test(test_opencl_capped)
 
