@@ -14,16 +14,26 @@ typedef struct {
 #endif
 } detv;
 
-/* (np·nd)/(r2·r2) where np > 0 and nd > 0, else 0, with one mask: the
- * clamps fmax(·, 0) give the same product where both are positive and 0
- * (or −0, which adds as 0) elsewhere; only r2 = 0 (then np = nd = 0, and
+/* The geometry factor G(p→d) = cos_p·cos_d/|r_d − p|² of the local
+ * estimate from u = r_d − p unnormalised, the detector normal n_d and
+ * np = Np·u: cos_p·cos_d = (Np·u)(−n_d·u)/r², so G = (Np·u)(−n_d·u)/(r²)²,
+ * one division and no square root (r² down to 1e-19 m², i.e. r ≥ 3e-10 m,
+ * keeps (r²)² a normal float), where np > 0 and nd > 0, else 0.  One mask:
+ * the clamps fmax(·, 0) give the same product where both are positive and
+ * 0 (or −0, which adds as 0) elsewhere; only r² = 0 (then np = nd = 0, and
  * 0/0) needs the select.  ((np > 0) & (nd > 0) & (r2 != 0) as a mask of 16
  * lanes compiled, on AVX2, to packs and unpacks of three compares through
- * bytes.) */
-static inline realv g_clamped(realv np, realv nd, realv r2)
-{
-    return select(RV(0), (fmax(np, RV(0)) * fmax(nd, RV(0))) / (r2 * r2), r2 != 0);
-}
+ * bytes.)  Defined once for the detector lanes (RT = realv, NT = realv:
+ * geometry_v) and for the history lanes (RT = realh, one detector: NT =
+ * real, lanes.cl). */
+#define POLMC_GEOMETRY(NAME, RT, NT)                                                       \
+    static inline RT NAME(RT ux, RT uy, RT uz, NT nx, NT ny, NT nz, RT np)                 \
+    {                                                                                      \
+        RT r2 = ux * ux + uy * uy + uz * uz;                                               \
+        RT nd = -(nx * ux + ny * uy + nz * uz);                                            \
+        return select((RT)(0), (fmax(np, (RT)(0)) * fmax(nd, (RT)(0))) / (r2 * r2), r2 != 0); \
+    }
+POLMC_GEOMETRY(geometry_u, realv, realv)
 
 /* Np·(r_d − p) for a point p on face f = 2a + side, Np = sgn·e_a: p_a is
  * the plane's coordinate exactly (fly() and the emission put it there), so
@@ -39,21 +49,16 @@ static inline void face_heights(detv *d SC_DECL)
     }
 }
 
-/* G(p→d) = cos_p·cos_d/|r_d − p|² for all lanes, p on face f with normal Np.
- * With u = r_d − p unnormalised, cos_p·cos_d = (Np·u)(−n_d·u)/r², so
- * G = (Np·u)(−n_d·u)/(r²)²: one division and no square root (the hot loop
- * of the scoring; r² down to 1e-19 m², i.e. r ≥ 3e-10 m, keeps (r²)² a
- * normal float).  Np·u is the face's height table (face_heights), indexed
- * by f: the face changes from record to record at random, and choosing u's
- * component by the axis, or Np's components, compiled to branches that were
- * mispredicted about half the time.  Rounding differs from the reference's
- * normalised form by an ulp or two. */
+/* G(p→d) for all lanes, p on face f (POLMC_GEOMETRY).  Np·u is the face's
+ * height table (face_heights), indexed by f: the face changes from record
+ * to record at random, and choosing u's component by the axis, or Np's
+ * components, compiled to branches that were mispredicted about half the
+ * time.  Rounding differs from the reference's normalised form by an ulp or
+ * two. */
 static inline realv geometry_v(const real *p, int f, const detv *d)
 {
     realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
-    realv r2 = ux * ux + uy * uy + uz * uz;
-    realv nd = -(d->nx * ux + d->ny * uy + d->nz * uz);
-    return g_clamped(d->hf[f], nd, r2);
+    return geometry_u(ux, uy, uz, d->nx, d->ny, d->nz, d->hf[f]);
 }
 
 #if NEAR

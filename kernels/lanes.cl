@@ -8,7 +8,11 @@
  * whose history has ended; every lane performs the scalar walk's operations
  * in the scalar walk's order (history(), score_event(), fg_add()), so its
  * scores, and the tallies, are bitwise those of the other paths (tested:
- * test_opencl_paths, test_opencl_generic).  Only for the specialised kernel
+ * test_opencl_paths, test_opencl_generic).  The draws and the physics are
+ * the scalar walk's own helpers instantiated for the lane types (Philox and
+ * u01, emission(), cosine_direction(), the geometry factor); the flight,
+ * the collision's tallies and the roulette are written here with masks in
+ * place of the scalar walk's branches.  Only for the specialised kernel
  * of a scene with no specular face, no black disk and no near-wall remedy,
  * and one detector chunk (engine_opencl.c chooses; on a GPU each lane is a
  * work-item anyway, so HW = 1 there and this path is not built). */
@@ -60,27 +64,20 @@ POLMC_U01_REAL(u01_h, uinth, realh, CONVERT_REALH)
 #define MASK_H(m) (m)
 #endif
 
-/* cosine_direction() in every lane (axis k, sign per lane) */
-static inline void cosine_direction_h(inth k, realh sign, realh u_cos, realh u_az, realh *l)
-{
-    realh ct = sqrt(u_cos), st = sqrt((real)1 - u_cos);
-    realh c = cospi(2 * u_az), s = sinpi(2 * u_az);
-    realh n = sign * ct, t1 = st * c, t2 = st * s;
-    l[0] = select(select(t2, t1, MASK_H(k == 2)), n, MASK_H(k == 0));
-    l[1] = select(select(t2, t1, MASK_H(k == 0)), n, MASK_H(k == 1));
-    l[2] = select(select(t2, t1, MASK_H(k == 1)), n, MASK_H(k == 2));
-}
+/* cosine_direction() and emission() in every lane (axis k, sign per lane) */
+#define SEL_H(a, b, c) select(a, b, MASK_H(c))
+POLMC_COSINE_DIRECTION(cosine_direction_h, realh, inth, SEL_H)
+POLMC_EMISSION(emission_h, realh, uinth, inth, u01_h, cosine_direction_h)
 
-/* geometry_v() for lane points p (axis a, sign sgn per lane) and one detector */
+/* geometry_v() for lane points p (axis a, sign sgn per lane) and one
+ * detector: Np·u = sgn·u_a, as face_heights() has it */
+POLMC_GEOMETRY(geometry_uh, realh, real)
 static inline realh geometry_h(const realh *p, inth a, realh sgn, real dx, real dy, real dz, real nx,
                                real ny, real nz)
 {
     realh ux = dx - p[0], uy = dy - p[1], uz = dz - p[2];
-    realh r2 = ux * ux + uy * uy + uz * uz;
     realh ua = select(select(uz, uy, MASK_H(a == 1)), ux, MASK_H(a == 0));
-    realh np = sgn * ua;
-    realh nd = -(nx * ux + ny * uy + nz * uz);
-    return select(RH(0), (fmax(np, RH(0)) * fmax(nd, RH(0))) / (r2 * r2), r2 != 0);   /* g_clamped() */
+    return geometry_uh(ux, uy, uz, nx, ny, nz, sgn * ua);
 }
 
 POLMC_FIXED_POINT_ADDS(acc_h, acc_pos_h, acc_sq_h, HW, realh, maskh, longh, ulongh)
@@ -180,13 +177,7 @@ static inline void lanes_walk(ulong seed, ulong first, ulong h0, ulong end, cons
     {
         uinth r[4];
         philox_h(c0, c1, (uinth)(0), seed, r);
-        realh rr = SRC_R * sqrt(u01_h(r[POLMC_EMIT_RADIUS]));
-        realh ua = u01_h(r[POLMC_EMIT_ANGLE]);
-        realh ca = cospi(2 * ua), sa = sinpi(2 * ua);
-        x[0] = SRC_X + rr * ca;
-        x[1] = SRC_Y + rr * sa;
-        x[2] = RH(LSIZE(2));
-        cosine_direction_h((inth)(2), RH(-1), u01_h(r[POLMC_EMIT_COS]), u01_h(r[POLMC_EMIT_AZIMUTH]), l);
+        emission_h(r, x, l);
         I = RH(1);
         if (trace) {
             put_records_h(REC, TAG, cap, nh, h0, valid_i, &nr, x, RH((real)1 / R_PI), (inth)(POLMC_CEILING), (inth)(0));

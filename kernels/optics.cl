@@ -14,6 +14,23 @@ typedef struct {
 #endif
 } fblock;
 
+/* The block of a dielectric face from its amplitude ratios r_s, r_p (real
+ * for a real index): A = (r_p² + r_s²)/2, B = (r_p² − r_s²)/2, C = r_s·r_p
+ * (METHOD §3.2).  Defined once for the photon (specular_block) and for the
+ * detector lanes (fresnel_v), which reach r_s and r_p by different
+ * roundings (fresnel_v's common denominator); S, where the block has one,
+ * is the caller's. */
+#define POLMC_FRESNEL_DIELECTRIC(NAME, T, BT)                                              \
+    static inline BT NAME(T rs, T rp)                                                      \
+    {                                                                                      \
+        BT M;                                                                              \
+        M.A = (real)0.5 * (rp * rp + rs * rs);                                             \
+        M.B = (real)0.5 * (rp * rp - rs * rs);                                             \
+        M.C = rs * rp;                                                                     \
+        return M;                                                                          \
+    }
+POLMC_FRESNEL_DIELECTRIC(fresnel_dielectric, real, fblock)
+
 #if METAL
 /* The block of an absorbing face, N = n + ik (METHOD §3.2, complex case),
  * in pairs of reals: u = N·cosθ_t = sqrt(N² − sin²θ) on the principal branch
@@ -65,9 +82,7 @@ static inline fblock specular_block(int f, real cos_i SC_DECL)
         real cos_t = sqrt((real)1 - sin2_i / (n * n));
         real rs = (cos_i - n * cos_t) / (cos_i + n * cos_t);
         real rp = (n * cos_i - cos_t) / (n * cos_i + cos_t);
-        M.A = (real)0.5 * (rp * rp + rs * rs);
-        M.B = (real)0.5 * (rp * rp - rs * rs);
-        M.C = rs * rp;
+        M = fresnel_dielectric(rs, rp);
 #if METAL
         M.S = 0;
 #endif
@@ -165,6 +180,7 @@ typedef struct {
     realv S;
 #endif
 } fblockv;
+POLMC_FRESNEL_DIELECTRIC(fresnel_dielectric_v, realv, fblockv)
 #if METAL
 POLMC_FRESNEL_METAL(fresnel_metal_v, realv, fblockv)
 #endif
@@ -182,11 +198,7 @@ static inline fblockv fresnel_v(realv cos_i, realv n, realv inv_n2)
     realv inv = (real)1 / (d1 * d2);
     realv rs = ((cos_i - nct) * d2) * inv;
     realv rp = ((nci - cos_t) * d1) * inv;
-    fblockv M;
-    M.A = (real)0.5 * (rp * rp + rs * rs);
-    M.B = (real)0.5 * (rp * rp - rs * rs);
-    M.C = rs * rp;
-    return M;
+    return fresnel_dielectric_v(rs, rp);
 }
 
 static inline fblockv normalize_block(fblockv M, realv rho_s, maskv norm)

@@ -127,13 +127,7 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
     photon ph;
     {
         philox4x32_ctr_t r = polmc_rng_block(seed, index, 0);
-        real rr = SRC_R * sqrt(u01(r.v[POLMC_EMIT_RADIUS]));
-        real ua = u01(r.v[POLMC_EMIT_ANGLE]);
-        real ca = cospi(2 * ua), sa = sinpi(2 * ua);
-        ph.x[0] = SRC_X + rr * ca;
-        ph.x[1] = SRC_Y + rr * sa;
-        ph.x[2] = LSIZE(2);
-        cosine_direction(2, -1, u01(r.v[POLMC_EMIT_COS]), u01(r.v[POLMC_EMIT_AZIMUTH]), ph.l);
+        emission(r.v, ph.x, ph.l SC_PASS);
         any_perpendicular(ph.l, ph.e);
         ph.S = (real4)(1, 0, 0, 0);
         ph.w = 1;
