@@ -45,47 +45,29 @@ typedef uint32_t polmc_u32;
 
 /* Philox4x32-10 as Random123 defines it (philox.h: philox4x32_R(10, ctr,
  * key), with its multipliers PHILOX_M4x32_*, its key increments PHILOX_W32_*
- * and its mulhilo32), written out once for a counter of any word type UT:
+ * and its mulhilo32), written once for a counter of any word type UT:
  * polmc_u32 for one stream, or an OpenCL uintN for N streams that share the
  * key (the history lanes of kernels/lanes.cl).  MULHILO(a, b, &hi) returns
  * the low word of a·b and stores the high one (Random123's mulhilo32 for
- * polmc_u32).  The kernel draws with this, the host with Random123's own
+ * polmc_u32).  The rounds are a loop of constant count: a compiler unrolls
+ * it for a scalar counter and may keep it for wide vectors, where ten
+ * unrolled rounds would be large.  The kernel draws with this, the host with Random123's own
  * philox4x32, so that the reference engine checks an independent
  * implementation; tests/engine/test_opencl_philox.c runs the kernel's
  * instances on Random123's known answers. */
-#define POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1)                      \
-    do {                                                                               \
-        UT hi0_, hi1_;                                                                 \
-        const UT lo0_ = MULHILO((UT)(PHILOX_M4x32_0), c0, &hi0_);                       \
-        const UT lo1_ = MULHILO((UT)(PHILOX_M4x32_1), c2, &hi1_);                       \
-        c0 = hi1_ ^ c1 ^ (k0);                                                         \
-        c1 = lo1_;                                                                     \
-        c2 = hi0_ ^ c3 ^ (k1);                                                         \
-        c3 = lo0_;                                                                     \
-    } while (0)
-#define POLMC_PHILOX4X32_BUMP(k0, k1) ((k0) += PHILOX_W32_0, (k1) += PHILOX_W32_1)
 #define POLMC_PHILOX4X32_10(NAME, UT, MULHILO)                                             \
     static inline void NAME(UT c0, UT c1, UT c2, UT c3, polmc_u32 k0, polmc_u32 k1, UT out[4]) \
     {                                                                                      \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
-        POLMC_PHILOX4X32_BUMP(k0, k1);                                                     \
-        POLMC_PHILOX4X32_ROUND(UT, MULHILO, c0, c1, c2, c3, k0, k1);                       \
+        for (int r = 0; r < 10; r++) {                                                     \
+            if (r > 0) k0 += PHILOX_W32_0, k1 += PHILOX_W32_1; /* the key schedule */      \
+            UT hi0, hi1;                                                                   \
+            const UT lo0 = MULHILO((UT)(PHILOX_M4x32_0), c0, &hi0);                        \
+            const UT lo1 = MULHILO((UT)(PHILOX_M4x32_1), c2, &hi1);                        \
+            c0 = hi1 ^ c1 ^ k0;                                                            \
+            c1 = lo1;                                                                      \
+            c2 = hi0 ^ c3 ^ k1;                                                            \
+            c3 = lo0;                                                                      \
+        }                                                                                  \
         out[0] = c0, out[1] = c1, out[2] = c2, out[3] = c3;                                \
     }
 
