@@ -15,15 +15,9 @@
  * (x/2^floor(log2 x) >= 1.5), clamped to the open top bin. */
 static inline int tail_bin(real x, real tau)
 {
-#if POLMC_DOUBLE
-    const ulong bx = as_ulong(x), bt = as_ulong(tau);
-    const int o = (int)((bx >> 52) & 0x7ff) - (int)((bt >> 52) & 0x7ff);
-    const int sb = (int)((bx >> 51) & 1);
-#else
-    const uint bx = as_uint(x), bt = as_uint(tau);
-    const int o = (int)((bx >> 23) & 0xff) - (int)((bt >> 23) & 0xff);
-    const int sb = (int)((bx >> 22) & 1);
-#endif
+    const real_bits bx = AS_REAL_BITS(x), bt = AS_REAL_BITS(tau);
+    const int o = (int)((bx >> R_MANT_BITS) & R_EXP_MASK) - (int)((bt >> R_MANT_BITS) & R_EXP_MASK);
+    const int sb = (int)((bx >> (R_MANT_BITS - 1)) & 1);
     return min(POLMC_TAIL_SUB * o + sb, POLMC_TAIL_BINS - 1);
 }
 

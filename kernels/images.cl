@@ -94,6 +94,12 @@ typedef struct {
 #endif
 } image_term;
 
+/* Where image_one() follows the chain's direction v (u with the reflected
+ * components flipped): to find the face of each reflection where the
+ * material varies from face to face, and for the black disk's test.
+ * Elsewhere v, va and side are unused (and removed by the compiler). */
+#define CHAIN_V (!CONST_MAT || ABSORBING)
+
 /* The chain of image (i, j, k), 1 <= |i|+|j|+|k| = order, from p (on face
  * axis pa, plane side pside, normal sgn·e_a) to all lanes: chain·cos_p·cos_d/D²
  * for the polarized and the scalar weight (polmc_image_chain_one); 0 in the
@@ -199,9 +205,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     realv h2 = RV(k > 0 ? LSIZE(2) - p[2] : p[2]);
     maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(ak);
     maskv pv0 = MV(0), pv1 = MV(0), pv2 = MV(0);   /* the previous reflection's axis */
-#if !CONST_MAT || POLMC_GENERIC || S_ABSORBING
-    realv v0 = u0, v1 = u1, v2 = u2;
-#endif
+    realv v0 = u0, v1 = u1, v2 = u2;   /* the direction along the chain (CHAIN_V) */
     for (int rr = 0; rr < order; rr++) {
         maskv isx, isy, isz;
         if (naxes == 1) {
@@ -218,6 +222,9 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             isy = ~isx & r1 & (~r2 | y_z);
             isz = ~isx & ~isy & r2;
         }
+        /* v's reflected component and the side of the face it meets */
+        const realv va = select(select(v2, v1, isy), v0, isx);
+        const maskv side = va > 0;
 #if CONST_MAT
         realv A, B, C;
 #if METAL
@@ -238,8 +245,6 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
 #endif
         }
 #else
-        realv va = select(select(v2, v1, isy), v0, isx);
-        maskv side = va > 0;
         maskv fv = select(select(MV(4), MV(2), isy), MV(0), isx) + (side & 1);
         realv af = FACE_SEL(MAT_A, fv);
         fblockv F = fresnel_v(fmin(fabs(va), RV(1)), FACE_SEL(MAT_N, fv),
@@ -265,12 +270,8 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         realv Sk = F.S;
 #endif
 #endif
-#if POLMC_GENERIC || S_ABSORBING
         if (ABSORBING) {
             /* a reflection inside the black source disk blocks the chain */
-#if CONST_MAT
-            maskv side = select(select(v2, v1, isy), v0, isx) > 0;
-#endif
             maskv on_ceil = isz & side;
             if (any(on_ceil & ok)) {
                 realv t2 = h2 / a2;
@@ -280,7 +281,6 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
                 ok &= ~(on_ceil & (dx * dx + dy * dy <= SRC_R * SRC_R));
             }
         }
-#endif
         if (rr > 0 && naxes > 1) {
             /* from the previous reflection's plane into this one's: the
              * pair's rotation where the axis changes, the sign of sin 2φ
@@ -319,12 +319,12 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
 #endif
         w *= af * A;
         pv0 = isx, pv1 = isy, pv2 = isz;
-#if !CONST_MAT || POLMC_GENERIC || S_ABSORBING
-        /* flip the reflected component */
-        v0 = select(v0, -v0, isx);
-        v1 = select(v1, -v1, isy);
-        v2 = select(v2, -v2, isz);
-#endif
+        if (CHAIN_V) {
+            /* flip the reflected component */
+            v0 = select(v0, -v0, isx);
+            v1 = select(v1, -v1, isy);
+            v2 = select(v2, -v2, isz);
+        }
         if (rr + 1 < order) {
             /* advance the reflected axis */
             if (naxes > 1) {

@@ -1,6 +1,7 @@
 /* The arithmetic types of the kernels: real (float, or double with
  * POLMC_DOUBLE), realv and maskv (VW lanes, one per detector, and what their
- * comparisons return), real4 (a Stokes vector), and the 3-vector helpers. */
+ * comparisons return), real4 (a Stokes vector), real_bits (a real's bits),
+ * and the 3-vector helpers. */
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
@@ -13,6 +14,10 @@ typedef CAT(long, VW) maskv;      /* what comparisons of realv return */
 #define R_PI 3.14159265358979323846
 #define R_HUGE HUGE_VAL
 #define R_INT_EDGE 0x1p52   /* reals from here up are integers */
+typedef ulong real_bits;     /* a real's bits (AS_REAL_BITS), R_MANT_BITS of them the significand's */
+#define AS_REAL_BITS as_ulong
+#define R_MANT_BITS 52
+#define R_EXP_MASK 0x7ff     /* the exponent field, after the shift by R_MANT_BITS */
 #else
 typedef float real;
 typedef CAT(float, VW) realv;
@@ -21,6 +26,10 @@ typedef CAT(int, VW) maskv;
 #define R_PI M_PI_F
 #define R_HUGE HUGE_VALF
 #define R_INT_EDGE 0x1p23f
+typedef uint real_bits;
+#define AS_REAL_BITS as_uint
+#define R_MANT_BITS 23
+#define R_EXP_MASK 0xff
 #endif
 typedef CAT(long, VW) longv;
 typedef CAT(ulong, VW) ulongv;

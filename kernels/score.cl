@@ -22,9 +22,7 @@ __kernel void polmc_trace(__global ulong *acc, __global uint *cnt, __constant re
      * group's barriers (an idle one adds zeros) */
     const ulong begin = min((ulong)get_global_id(0) * hpw, count);
     const ulong end = min(begin + hpw, count);
-#if !POLMC_GENERIC
-    (void)P, (void)IP;
-#endif
+    (void)P, (void)IP;   /* the generic kernel's scene; unused in the specialised one */
     const int fgbase = (int)nchunk * POLMC_DSLOTS * VW;
     ulong flo[2 * POLMC_FG_NCHAN];
     long fhi[2 * POLMC_FG_NCHAN];
@@ -51,11 +49,7 @@ static inline void score_records(dscores *x, ulong hl, uint n, __global const re
                                  __global const uint *TAG, uint cap, ulong nh, ulong seed, ulong first,
                                  const detv *d TT_DECL SC_DECL)
 {
-#if !POLMC_REC_SOA
-    (void)nh;
-#else
-    (void)cap;
-#endif
+    (void)nh, (void)cap;   /* REC_AT and TAG_AT use one of them */
     for (int c = 0; c < POLMC_D_NCHAN; c++) x->det[c] = RV(0);
     for (uint r = 0; r < n; r++) {
         real p[3] = { REC[REC_AT(r, POLMC_REC_P + 0)], REC[REC_AT(r, POLMC_REC_P + 1)], REC[REC_AT(r, POLMC_REC_P + 2)] };
@@ -79,9 +73,7 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global uint
     const int chunk = (int)get_global_id(1);
     const ulong gid = get_global_id(0);   /* no early return: see polmc_trace */
     const ulong begin = range_start(gid, hps, first, count), end = range_start(gid + 1, hps, first, count);
-#if !POLMC_GENERIC
-    (void)P, (void)IP;
-#endif
+    (void)P, (void)IP;   /* the generic kernel's scene; unused in the specialised one */
     detv d = load_lanes(DET, chunk SC_PASS);
     const realv tau = DETP(POLMC_DET_TAU, chunk);
     realv sc[POLMC_DSLOTS];
@@ -90,23 +82,21 @@ __kernel void polmc_score(__global ulong *acc, __global uint *cnt, __global uint
     uint bad = 0;
     for (ulong hl = begin; hl < end; hl++) {
         int whole = 0;
-#if POLMC_GROUPED
-        /* a whole group: at its first member (the ranges are cut at group
-         * boundaries); with a member whose records did not fit, the whole
-         * group is left to polmc_histories */
-        whole = grp_whole(first, count, hl);
-        if (whole) {
-            int all_fit = 1;
-            for (int k = 0; k < POLMC_GROUP; k++) all_fit &= NREC[hl + k] <= cap;
-            if (!all_fit) {
-                hl += POLMC_GROUP - 1;
-                continue;
+        if (POLMC_GROUPED) {
+            /* a whole group: at its first member (the ranges are cut at group
+             * boundaries); with a member whose records did not fit, the whole
+             * group is left to polmc_histories */
+            whole = grp_whole(first, count, hl);
+            if (whole) {
+                int all_fit = 1;
+                for (int k = 0; k < POLMC_GROUP; k++) all_fit &= NREC[hl + k] <= cap;
+                if (!all_fit) {
+                    hl += POLMC_GROUP - 1;
+                    continue;
+                }
             }
         }
         const ulong hend = whole ? hl + POLMC_GROUP : hl + 1;
-#else
-        const ulong hend = hl + 1;
-#endif
         for (ulong hm = hl; hm < hend; hm++) {
             uint n = NREC[hm];
             if (n > cap) continue;
@@ -146,12 +136,7 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __global 
     const ulong gid = get_global_id(0);   /* no early return: see polmc_trace */
     const ulong begin = from_list ? min(gid * hpw, n) : range_start(gid, hpw, first, n);
     const ulong end = from_list ? min(begin + hpw, n) : range_start(gid + 1, hpw, first, n);
-#if !POLMC_GROUPED
-    (void)NREC, (void)cap, (void)count;
-#endif
-#if !POLMC_GENERIC
-    (void)P, (void)IP;
-#endif
+    (void)P, (void)IP;   /* the generic kernel's scene; unused in the specialised one */
     detv d = load_lanes(DET, chunk SC_PASS);
     const realv tau = DETP(POLMC_DET_TAU, chunk);
     realv sc[POLMC_DSLOTS];
@@ -167,23 +152,22 @@ __kernel void polmc_histories(__global ulong *acc, __global uint *cnt, __global 
         ulong h = from_list ? (ulong)OVF[i] : i;
         ulong hend = h + 1;
         int whole = 0;
-#if POLMC_GROUPED
-        /* A whole group (of the launch's count histories): walked whole,
-         * from its first member.  From the list of histories whose records
-         * did not fit (polmc_score left their whole groups out), by the
-         * group's first such member only. */
-        const ulong lc = from_list ? count : n;
-        whole = grp_whole(first, lc, h);
-        if (whole) {
-            const ulong g0 = h - (first + h) % POLMC_GROUP;
-            if (from_list) {
-                int lead = 1;
-                for (ulong k = g0; k < h; k++) lead &= NREC[k] <= cap;
-                if (!lead) continue;
+        if (POLMC_GROUPED) {
+            /* A whole group (of the launch's count histories): walked whole,
+             * from its first member.  From the list of histories whose
+             * records did not fit (polmc_score left their whole groups out),
+             * by the group's first such member only. */
+            whole = grp_whole(first, from_list ? count : n, h);
+            if (whole) {
+                const ulong g0 = h - (first + h) % POLMC_GROUP;
+                if (from_list) {
+                    int lead = 1;
+                    for (ulong k = g0; k < h; k++) lead &= NREC[k] <= cap;
+                    if (!lead) continue;
+                }
+                h = g0, hend = g0 + POLMC_GROUP;
             }
-            h = g0, hend = g0 + POLMC_GROUP;
         }
-#endif
         for (ulong hm = h; hm < hend; hm++) {
             dscores x;
             fscores xf;

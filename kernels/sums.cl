@@ -83,6 +83,14 @@ static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *ba
     dacc_add_sq(A, x->det, q2, sc, bad);
 }
 
+/* Whether the group of launch history h (include/polmc/groups.h) lies
+ * wholly inside the call of count histories from first. */
+static inline int grp_whole(ulong first, ulong count, ulong h)
+{
+    const ulong a = first + h, g0 = a - a % POLMC_GROUP;
+    return g0 >= first && g0 + POLMC_GROUP <= first + count;
+}
+
 #if POLMC_GROUPED
 /* ---- groups of histories (include/polmc/groups.h) ----------------------------
  *
@@ -107,21 +115,20 @@ static inline void dacc_add(dacc *A, const dscores *x, const realv *sc, uint *ba
  * the squares' lo parts signed into the fine range.  A group sum is at
  * most POLMC_GROUP times the bound on one score (engine_opencl.c): the
  * range check still applies, and fails the run rather than saturate. */
-static inline int grp_whole(ulong first, ulong count, ulong h)
-{
-    const ulong a = first + h, g0 = a - a % POLMC_GROUP;
-    return g0 >= first && g0 + POLMC_GROUP <= first + count;
-}
+/* 1 where the device has a fast fused multiply-add */
+#if (POLMC_DOUBLE ? defined(FP_FAST_FMA) : defined(FP_FAST_FMAF)) || defined(__FMA__) || \
+    defined(__aarch64__) || defined(__NVPTX__) || defined(__AMDGCN__)
+#define POLMC_FAST_FMA 1
+#else
+#define POLMC_FAST_FMA 0
+#endif
 
 /* x·x − fl(x·x): exact unless x² underflows, and then far below the fine
  * unit of the squares; an x² that overflows gives NaN, which the range
  * check counts (the run fails, as a per-history square would make it) */
 static inline realv sq_err(realv x, realv h)
 {
-#if (POLMC_DOUBLE ? defined(FP_FAST_FMA) : defined(FP_FAST_FMAF)) || defined(__FMA__) || \
-    defined(__aarch64__) || defined(__NVPTX__) || defined(__AMDGCN__)
-    return fma(x, x, -h);
-#else
+    if (POLMC_FAST_FMA) return fma(x, x, -h);
     const real split = POLMC_DOUBLE ? (real)134217729.0 : (real)4097.0;   /* 2^27 + 1, 2^12 + 1 */
     realv c = split * x;
     realv t = c - x;
@@ -130,7 +137,6 @@ static inline realv sq_err(realv x, realv h)
     realv e = xh * xh - h;
     e = e + (real)2 * xh * xl;
     return e + xl * xl;
-#endif
 }
 
 /* (hi, lo) += v + vl: two-sum of hi and v, the rounding error and vl to lo */
@@ -210,13 +216,11 @@ static inline void add_scores(dacc *A, const dscores *x, int whole, int member, 
  * it (the host's), so no work-item cuts a group. */
 static inline ulong range_start(ulong g, ulong per, ulong first, ulong count)
 {
-#if POLMC_GROUPED
-    const ulong o = min((ulong)((POLMC_GROUP - first % POLMC_GROUP) % POLMC_GROUP), count);
-    return g == 0 ? 0 : min(o + (g - 1) * per, count);
-#else
-    (void)first;
+    if (POLMC_GROUPED) {
+        const ulong o = min((ulong)((POLMC_GROUP - first % POLMC_GROUP) % POLMC_GROUP), count);
+        return g == 0 ? 0 : min(o + (g - 1) * per, count);
+    }
     return min(g * per, count);
-#endif
 }
 
 #define WG_SLOTS 16   /* slots per reduction: L holds 2·WG_SLOTS words per work-item */
@@ -274,17 +278,16 @@ static inline void dacc_flush(__global ulong *acc, dacc *A, int chunk, __local u
         long hi[VW];
         VSTORE(A->lo[s], 0, lo);
         VSTORE(A->hi[s], 0, hi);
-#if POLMC_WG_REDUCE
-        __global ulong *dst[VW];
-        for (int l = 0; l < VW; l++)
-            dst[l] = chunk * VW + l < NDET ? acc + 2 * ((chunk * POLMC_DSLOTS + s) * VW + l) : (__global ulong *)0;
-        wg_flush(dst, lo, hi, VW, L);
-#else
-        (void)L;
-        for (int l = 0; l < VW; l++)
-            if (chunk * VW + l < NDET)
-                atomic_add128(acc + 2 * ((chunk * POLMC_DSLOTS + s) * VW + l), lo[l], hi[l]);
-#endif
+        if (POLMC_WG_REDUCE) {
+            __global ulong *dst[VW];
+            for (int l = 0; l < VW; l++)
+                dst[l] = chunk * VW + l < NDET ? acc + 2 * ((chunk * POLMC_DSLOTS + s) * VW + l) : (__global ulong *)0;
+            wg_flush(dst, lo, hi, VW, L);
+        } else {
+            for (int l = 0; l < VW; l++)
+                if (chunk * VW + l < NDET)
+                    atomic_add128(acc + 2 * ((chunk * POLMC_DSLOTS + s) * VW + l), lo[l], hi[l]);
+        }
     }
 }
 
@@ -292,18 +295,17 @@ static inline void dacc_flush(__global ulong *acc, dacc *A, int chunk, __local u
 static inline void fg_flush(__global ulong *acc, int fgbase, const ulong *flo, const long *fhi,
                             __local ulong *L)
 {
-#if POLMC_WG_REDUCE
-    /* in groups of at most WG_SLOTS slots (the size of L) */
-    for (int c0 = 0; c0 < 2 * POLMC_FG_NCHAN; c0 += WG_SLOTS) {
-        int nv = min(WG_SLOTS, 2 * POLMC_FG_NCHAN - c0);
-        __global ulong *dst[WG_SLOTS];
-        for (int k = 0; k < nv; k++) dst[k] = acc + 2 * (fgbase + c0 + k);
-        wg_flush(dst, flo + c0, fhi + c0, nv, L);
+    if (POLMC_WG_REDUCE) {
+        /* in groups of at most WG_SLOTS slots (the size of L) */
+        for (int c0 = 0; c0 < 2 * POLMC_FG_NCHAN; c0 += WG_SLOTS) {
+            int nv = min(WG_SLOTS, 2 * POLMC_FG_NCHAN - c0);
+            __global ulong *dst[WG_SLOTS];
+            for (int k = 0; k < nv; k++) dst[k] = acc + 2 * (fgbase + c0 + k);
+            wg_flush(dst, flo + c0, fhi + c0, nv, L);
+        }
+    } else {
+        for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
     }
-#else
-    (void)L;
-    for (int c = 0; c < 2 * POLMC_FG_NCHAN; c++) atomic_add128(acc + 2 * (fgbase + c), flo[c], fhi[c]);
-#endif
 }
 
 static inline void dacc_init(dacc *A, realv *sc, __global const real *SC, int chunk)

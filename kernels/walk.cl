@@ -144,12 +144,7 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         int k = face / 2, side = face % 2;
         real A = AREA(face);
         real I = ph.S.x;
-#if HAS_SPEC
-        real w = ph.w;
-#else
-        real w = I;   /* no specular face: the scalar weight is I */
-#endif
-#if POLMC_GENERIC || S_ABSORBING
+        real w = HAS_SPEC ? ph.w : I;   /* no specular face: the scalar weight is I */
         if (ABSORBING && face == POLMC_CEILING) {
             real dx = ph.x[0] - SRC_X, dy = ph.x[1] - SRC_Y;
             if (dx * dx + dy * dy <= SRC_R * SRC_R) {
@@ -163,20 +158,17 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
                 break;
             }
         }
-#endif
         real a = MAT_A(face);
         /* The specular outcome, needed by the absorbed flux even when the
          * diffuse branch is taken; with a = 0 its terms a·x vanish and it is
          * not computed. */
         photon spec = ph;
         real spec_I = 0, spec_w = 0;
-#if HAS_SPEC
-        if (a > 0) {
+        if (HAS_SPEC && a > 0) {
             spec.w *= reflect_specular(face, spec.l, spec.e, &spec.S SC_PASS);
             spec_I = spec.S.x;
             spec_w = spec.w;
         }
-#endif
         /* Scoring with the incoming S (score_collision). */
         xf->fg[POLMC_FG_FACE(face, POLMC_F_INC_POL)] += I / A;
         xf->fg[POLMC_FG_FACE(face, POLMC_F_INC_SCA)] += w / A;
@@ -194,23 +186,17 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
          * so that it is exactly the reference's double comparison
          * ((m + 0.5)·2^-24 < a  <=>  m < T, T from the host). */
         real sgn = side ? -1 : 1;
-#if HAS_SPEC
-        if ((r.v[POLMC_HIT_SPECULAR] >> 8) < MAT_T(face)) {
+        if (HAS_SPEC && (r.v[POLMC_HIT_SPECULAR] >> 8) < MAT_T(face)) {
             ph = spec;
-        } else
-#endif
-        {
+        } else {
             cosine_direction(k, sgn, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), ph.l);
             any_perpendicular(ph.l, ph.e);
             ph.S = (real4)(ph.S.x * MAT_RHO_D(face), 0, 0, 0);
             ph.w *= MAT_RHO_D(face);
         }
-        /* Russian roulette on max(I, w); both weights share the decision. */
-#if HAS_SPEC
-        real wr = fmax(ph.S.x, ph.w);
-#else
-        real wr = ph.S.x;
-#endif
+        /* Russian roulette on max(I, w); both weights share the decision
+         * (without specular faces w = I). */
+        real wr = HAS_SPEC ? fmax(ph.S.x, ph.w) : ph.S.x;
         if (!(wr >= w_min)) {
             real pr = wr / w_min;
             if (!(u01(r.v[POLMC_HIT_ROULETTE]) < pr)) break;
