@@ -124,7 +124,7 @@ POLMC_FIXED_POINT_ADDS(acc_v, acc_pos, acc_sq, VW, realv, maskv, longv, ulongv)
 /* The same integers, added without 64-bit conversions (the per-history
  * sums of the detector and history lanes on CPU devices, whose vector
  * units convert floats to 32-bit integers natively but to 64-bit ones lane
- * by lane: AVX2 has no such instruction; README "Performance").  rint(X),
+ * by lane: AVX2 has no such instruction; docs/PERFORMANCE.md).  rint(X),
  * |X| < 2^120, is cut into NPIECE signed pieces,
  * X = Σ_k p_k·2^(24k): t_{k+1} = rint(t_k·2^-24) and p_k = t_k −
  * t_{k+1}·2^24 (|p_k| <= 2^23) are exact, because t_k and t_{k+1}·2^24 are

@@ -1,4 +1,4 @@
-/* The image series of a scoring event (README "The image series"): the
+/* The image series of a scoring event (docs/USER_GUIDE.md "The image series"): the
  * chains of orders 1..K, and with the stochastic series one sampled image of
  * order n > K with its importance weight (include/polmc/image_tail.h). */
 

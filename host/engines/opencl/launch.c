@@ -301,8 +301,8 @@ static int launch(polmc_cl *e, uint64_t seed, uint64_t first, uint64_t n, uint32
          * after another on one thread, so there a group is one block of
          * score_block histories and up to 16 of its chunks: the block's
          * records are then read from the
-         * cache by every chunk instead of from memory by each (README
-         * "Performance"); the flush, ~2·7·VW atomics per work-item, is
+         * cache by every chunk instead of from memory by each
+         * (docs/PERFORMANCE.md); the flush, ~2·7·VW atomics per work-item, is
          * spread over the block.  Which work-item adds which history does
          * not change the integer sums. */
         uint64_t hps;
