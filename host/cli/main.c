@@ -68,6 +68,15 @@ static const char *usage_scene =
     "  prints the scene as JSON with every default filled in (the scene a run uses);\n"
     "  without SCENE.json the built-in scene (the paper's room)\n";
 
+static const char *usage_kernel_source =
+    "usage: polmc kernel-source [SCENE.json] [--set PATH=VALUE]... [--generic]\n"
+    "                           [--precision float|double] [--constant-limit BYTES]\n"
+    "                           [--device-type gpu|cpu]\n"
+    "  prints the complete OpenCL C source the engine would build for the scene\n"
+    "  (generated prelude + kernel) on a device of that kind (default gpu) whose\n"
+    "  constant memory holds BYTES (default 65536), without a device: for offline\n"
+    "  compile checks\n";
+
 static const char *usage_check =
     "usage: polmc check [SCENE.json] [options]\n"
     "  runs the OpenCL engine and the reference on the same histories and compares\n"
@@ -475,7 +484,8 @@ static int cmd_scene(int argc, char **argv)
     return rc;
 }
 
-/* Hidden (not in --help): `polmc kernel-source [SCENE.json] [--set P=V]...
+/* Hidden (not in polmc --help; `polmc kernel-source --help` gives its own):
+ * `polmc kernel-source [SCENE.json] [--set P=V]...
  * [--generic] [--precision float|double] [--constant-limit BYTES]
  * [--device-type gpu|cpu]` prints the complete OpenCL C source the engine
  * would build for the scene (generated prelude + embedded kernel) on a device
@@ -559,6 +569,7 @@ int main(int argc, char **argv)
             if (!strcmp(cmd, "run")) fputs(usage, stdout);
             else if (!strcmp(cmd, "scene")) fputs(usage_scene, stdout);
             else if (!strcmp(cmd, "check")) fputs(usage_check, stdout);
+            else if (!strcmp(cmd, "kernel-source")) fputs(usage_kernel_source, stdout);
             else break;
             return 0;
         }

@@ -308,7 +308,7 @@ POLMC_API void polmc_result_free(polmc_result *r);
 /* The reference engine and the OpenCL engine trace the same histories of the
  * same stream, and every detector's E_pol, E_sca and components, its Stokes
  * Q, U, V, Δ and its SE, the face and global tallies are compared (the
- * bounds: docs/USER_GUIDE.md, "Checking a device").  The report's text is
+ * bounds: docs/USER_GUIDE.md, "`polmc check`").  The report's text is
  * what `polmc check` prints. */
 typedef struct {
     uint64_t photons;          /* histories (polmc_check_options_init: 10000; at most 1e8) */

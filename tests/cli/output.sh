@@ -50,7 +50,7 @@ ln -s target/real.json link.json
 n=$((n + 1))
 "$polmc" --version >ver.out 2>ver.err || fail "polmc --version: exit $?: $(cat ver.err)"
 grep -Eq '^polmc [0-9]+\.[0-9]+\.[0-9]+ \(commit [^)]+\)$' ver.out || fail "polmc --version: $(cat ver.out)"
-for c in run check scene; do
+for c in run check scene kernel-source; do
   n=$((n + 1))
   "$polmc" $c --help >h.out 2>h.err || fail "polmc $c --help: exit $?: $(cat h.err)"
   grep -q "usage: polmc $c" h.out || fail "polmc $c --help: no usage of '$c' on stdout: $(head -c 200 h.out)"
