@@ -8,6 +8,7 @@
 #include <cjson/cJSON.h>
 #include "polmc/polmc.h"
 #include "polmc/scene.h"
+#include "engines/opencl/engine_opencl.h"
 
 struct polmc_scene_doc {
     cJSON *tree;   /* every default filled in, so that an edit can reach a key the file omits */
@@ -24,6 +25,12 @@ int polmc_api_forward(char *text, polmc_message_fn fn, void *ctx);
 /* The validated scene of a document and, if tree is given, its effective
  * tree (every default written out).  0, or the error's code. */
 int polmc_api_build(const polmc_scene_doc *doc, polmc_scene *s, cJSON **tree, polmc_error *err);
+
+/* Applies the developer options "NAME=VALUE" opts[0, n) to cl in order
+ * (polmc_run_options.engine_options); 0, or POLMC_ERR_INPUT with the
+ * option's one-line message. */
+int polmc_api_engine_options(polmc_cl_options *cl, const char *const *opts, size_t n,
+                             polmc_error *err);
 
 /* Lines a module writes to a FILE, captured in memory. */
 typedef struct {

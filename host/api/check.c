@@ -111,17 +111,8 @@ static int stokes_check(FILE *out, const polmc_scene *s, const polmc_results *rr
 static int engine_options(const polmc_check_options *o, polmc_cl_options *cl, polmc_error *err)
 {
     memset(cl, 0, sizeof *cl);
-    for (size_t i = 0; i < o->n_engine_options; i++) {
-        char msg[POLMC_ERROR_MAX];
-        if (!o->engine_options || !o->engine_options[i]) {
-            polmc_api_error(err, POLMC_ERR_INPUT, "engine_options[%zu]: missing", i);
-            return POLMC_ERR_INPUT;
-        }
-        if (polmc_cl_options_set(cl, o->engine_options[i], msg, sizeof msg) != 0) {
-            polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
-            return POLMC_ERR_INPUT;
-        }
-    }
+    if (polmc_api_engine_options(cl, o->engine_options, o->n_engine_options, err) != 0)
+        return POLMC_ERR_INPUT;
     if (o->precision && strcmp(o->precision, "float") && strcmp(o->precision, "double")) {
         polmc_api_error(err, POLMC_ERR_INPUT, "--precision: one of float, double");
         return POLMC_ERR_INPUT;

@@ -84,3 +84,20 @@ char *polmc_api_capture_close(polmc_api_capture *c)
     return c->text;
 }
 
+
+int polmc_api_engine_options(polmc_cl_options *cl, const char *const *opts, size_t n,
+                             polmc_error *err)
+{
+    for (size_t i = 0; i < n; i++) {
+        char msg[POLMC_ERROR_MAX];
+        if (!opts || !opts[i]) {
+            polmc_api_error(err, POLMC_ERR_INPUT, "engine_options[%zu]: missing", i);
+            return POLMC_ERR_INPUT;
+        }
+        if (polmc_cl_options_set(cl, opts[i], msg, sizeof msg) != 0) {
+            polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
+            return POLMC_ERR_INPUT;
+        }
+    }
+    return 0;
+}

@@ -266,17 +266,8 @@ static int check_options(const polmc_run_options *o, polmc_cl_options *cl, polmc
         polmc_api_error(err, POLMC_ERR_INPUT, "checkpoint_every: must be a positive number of seconds");
         return POLMC_ERR_INPUT;
     }
-    for (size_t i = 0; i < o->n_engine_options; i++) {
-        char msg[POLMC_ERROR_MAX];
-        if (!o->engine_options || !o->engine_options[i]) {
-            polmc_api_error(err, POLMC_ERR_INPUT, "engine_options[%zu]: missing", i);
-            return POLMC_ERR_INPUT;
-        }
-        if (polmc_cl_options_set(cl, o->engine_options[i], msg, sizeof msg) != 0) {
-            polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
-            return POLMC_ERR_INPUT;
-        }
-    }
+    if (polmc_api_engine_options(cl, o->engine_options, o->n_engine_options, err) != 0)
+        return POLMC_ERR_INPUT;
     cl->device = o->device;
     cl->generic = o->generic;
     cl->double_precision = o->precision && !strcmp(o->precision, "double");
