@@ -55,6 +55,9 @@ set(POLMC_LIB_SOURCES
   host/physics/near_wall.c
   host/physics/tail.c
   host/physics/analog.c
+  host/photometry/photometry.c
+  host/photometry/ies.c
+  host/photometry/eulumdat.c
   host/stats/tally.c
   host/stats/batch.c
   host/stats/checks.c

@@ -12,6 +12,7 @@
 
 struct polmc_scene_doc {
     cJSON *tree;   /* every default filled in, so that an edit can reach a key the file omits */
+    char *base;    /* folder of the scene file (photometric files are relative to it), or NULL: the working directory */
 };
 
 /* Fills e (if any) with code and the formatted one-line message; NULL. */

@@ -47,7 +47,7 @@ int polmc_api_build(const polmc_scene_doc *doc, polmc_scene *s, cJSON **tree, po
         polmc_api_error(err, POLMC_ERR_INPUT, "scene: none given");
         return POLMC_ERR_INPUT;
     }
-    if (polmc_scene_build(doc->tree, s, msg, sizeof msg) != 0) {
+    if (polmc_scene_build_at(doc->tree, doc->base, s, msg, sizeof msg) != 0) {
         polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
         return POLMC_ERR_INPUT;
     }

@@ -53,7 +53,24 @@ static polmc_scene_doc *doc_of(cJSON *tree, polmc_error *err)
     }
     polmc_scene_fill_defaults(tree);
     d->tree = tree;
+    d->base = NULL;
     return d;
+}
+
+/* The folder part of path ("dir/x.json" -> "dir"; "x.json" -> NULL). */
+static int set_base(polmc_scene_doc *d, const char *path, polmc_error *err)
+{
+    const char *slash = path ? strrchr(path, '/') : NULL;
+    if (!slash) return 0;
+    size_t n = slash == path ? 1 : (size_t)(slash - path);
+    d->base = malloc(n + 1);
+    if (!d->base) {
+        polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
+        return -1;
+    }
+    memcpy(d->base, path, n);
+    d->base[n] = '\0';
+    return 0;
 }
 
 polmc_scene_doc *polmc_scene_doc_builtin(polmc_error *err)
@@ -82,7 +99,12 @@ polmc_scene_doc *polmc_scene_doc_read(const char *path, polmc_error *err)
     if (!path) return polmc_api_error(err, POLMC_ERR_INPUT, "scene file: no path");
     cJSON *t = polmc_scene_read_file(path, msg, sizeof msg);
     if (!t) return polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
-    return doc_of(t, err);
+    polmc_scene_doc *d = doc_of(t, err);
+    if (d && set_base(d, path, err) != 0) {
+        polmc_scene_doc_free(d);
+        return NULL;
+    }
+    return d;
 }
 
 polmc_scene_doc *polmc_scene_doc_copy(const polmc_scene_doc *doc, polmc_error *err)
@@ -91,13 +113,22 @@ polmc_scene_doc *polmc_scene_doc_copy(const polmc_scene_doc *doc, polmc_error *e
     if (!doc) return polmc_api_error(err, POLMC_ERR_INPUT, "scene: none given");
     cJSON *t = cJSON_Duplicate(doc->tree, 1);
     if (!t) return polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
-    return doc_of(t, err);
+    polmc_scene_doc *d = doc_of(t, err);
+    if (d && doc->base) {
+        d->base = strdup(doc->base);
+        if (!d->base) {
+            polmc_scene_doc_free(d);
+            return polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
+        }
+    }
+    return d;
 }
 
 void polmc_scene_doc_free(polmc_scene_doc *doc)
 {
     if (!doc) return;
     cJSON_Delete(doc->tree);
+    free(doc->base);
     free(doc);
 }
 

@@ -48,7 +48,11 @@ double polmc_tail_ratio_auto(const polmc_scene *s)
 {
     if (!polmc_scene_has_specular(s)) return 0.5;
     const double Np[3] = { 0, 0, -1 };
-    double p[3] = { s->source.center[0], s->source.center[1], s->size[2] };
+    /* the source's centre (of the first source of the sources[] form) on the ceiling */
+    const double *c = s->nsources == 0 ? s->source.center
+                      : s->sources[0].type == POLMC_SOURCE_DISK ? s->sources[0].center
+                                                                 : s->sources[0].pos;
+    double p[3] = { c[0], c[1], s->size[2] };
     polmc_detector d;
     memset(&d, 0, sizeof d);
     d.pos[0] = 0.37 * s->size[0];
@@ -95,7 +99,11 @@ polmc_tail_sample polmc_tail_draw(const polmc_tail *t, int K, uint64_t seed, uin
     uint32_t C = polmc_tail_count((uint32_t)r.n);
     r.t = polmc_tail_pick(polmc_tail_m(v.v[POLMC_TAIL_WORD_IMAGE]), C);
     r.kt = polmc_tail_kt(r.t, C);
-    polmc_tail_image((uint32_t)r.n, r.t, axis, side ? -1 : 1, r.idx);
+    int sigma = side == 0 ? 1 : -1;
+    if (side == POLMC_TAIL_BOTH_SIDES)
+        sigma = polmc_tail_m(v.v[POLMC_TAIL_WORD_SIDE]) < POLMC_TAIL_ONE / 2 ? 1 : -1;
+    polmc_tail_image((uint32_t)r.n, r.t, axis, sigma, r.idx);
     r.W = polmc_tail_weight(t->T, r.M, r.kt);
+    if (side == POLMC_TAIL_BOTH_SIDES && r.idx[axis] != 0) r.W *= 2;
     return r;
 }

@@ -69,7 +69,12 @@ int polmc_tail_init(polmc_tail *t, const polmc_scene *s);
 /* One draw at scoring event `event` (0 the emission, e >= 1 the e-th
  * collision) of history `history` of stream `seed`, on an emitting face of
  * axis `axis` (0, 1, 2) and side `side` (0: normal +e_axis, 1: −e_axis):
- * the image idx (i, j, k) of order n = K + 1 + M, and its weight W. */
+ * the image idx (i, j, k) of order n = K + 1 + M, and its weight W.
+ * side = POLMC_TAIL_BOTH_SIDES is an emitter that lights both sides of the
+ * axis (a luminaire inside the room, METHOD §5): word 2's 24-bit m2 picks
+ * σ = +1 (m2 < 2^23) or −1, and W doubles unless idx[axis] = 0 (an image
+ * that both sides contain). */
+#define POLMC_TAIL_BOTH_SIDES 2
 typedef struct {
     int n, M;
     uint32_t t, kt;

@@ -6,6 +6,16 @@
 #include "physics/mueller.h"
 #include "physics/stokes.h"
 #include "physics/vec3.h"
+#include "photometry/photometry.h"
+
+static const double PI = 3.14159265358979323846;
+
+double polmc_source_pi_intensity(const polmc_source *src, const double u[3])
+{
+    double v[3] = { v3_dot(u, src->c0), v3_dot(u, src->c90), v3_dot(u, src->aim) }, C, g;
+    polmc_photometry_angles(v, &C, &g);
+    return PI * polmc_photometry_intensity(src->phot, C, g) / src->phot->flux;
+}
 
 double polmc_image_coord(int i, double L, double r)
 {
@@ -49,33 +59,33 @@ static int find_crossings(const double p[3], const double q[3], const double u[3
     return n;
 }
 
-static int inside_absorbing_disk(const polmc_scene *s, const double x[3])
-{
-    double dx = x[0] - s->source.center[0], dy = x[1] - s->source.center[1];
-    return dx * dx + dy * dy <= s->source.radius * s->source.radius;
-}
-
-/* Follows the folded path of one image; returns 0 if the chain is blocked or
+/* Follows the folded path of one image to the detector at r; returns 0 if
+ * the chain is blocked (an absorbing disk, or an obstacle across a leg) or
  * has zero weight, else fills the polarized chain's Stokes vector S with its
  * reference vector e (that of the last reflection), the scalar chain weight
  * and the final folded direction. */
 static int follow_chain(const polmc_scene *s, const double p[3], const double u[3],
-                        const crossing *cr, int n, double S[4], double e[3], double *chain_sca,
-                        double v[3])
+                        const crossing *cr, int n, const double r[3], double S[4], double e[3],
+                        double *chain_sca, double v[3])
 {
-    double w = 1;
+    double w = 1, prev[3];
     S[0] = 1, S[1] = S[2] = S[3] = 0;
     v3_copy(v, u);
+    v3_copy(prev, p);
     polmc_any_perpendicular(v, e);
+    int absorbing = polmc_scene_has_absorbing(s), obstacles = s->nobstacles > 0;
     for (int i = 0; i < n; i++) {
         int a = cr[i].axis;
         int f = 2 * a + (v[a] > 0);          /* the face the folded direction points at */
         const polmc_material *m = &s->face[f];
         if (m->a == 0) return 0;
-        if (f == POLMC_CEILING && s->source.absorbing) {
-            double x[3];
+        if ((f == POLMC_CEILING && absorbing) || obstacles) {
+            double x[3];   /* the reflection point */
             for (int k = 0; k < 3; k++) x[k] = polmc_fold_coord(p[k] + cr[i].t * u[k], s->size[k]);
-            if (inside_absorbing_disk(s, x)) return 0;
+            x[a] = f % 2 ? s->size[a] : 0;
+            if (f == POLMC_CEILING && absorbing && polmc_in_absorbing_disk(s, x)) return 0;
+            if (obstacles && polmc_segment_blocked(s, prev, x)) return 0;
+            v3_copy(prev, x);
         }
         double N[3];
         v3_face_normal(f, N);
@@ -83,12 +93,21 @@ static int follow_chain(const polmc_scene *s, const double p[3], const double u[
         for (int k = 0; k < 4; k++) S[k] *= m->a;
         w *= m->a * A;
     }
+    if (obstacles && polmc_segment_blocked(s, prev, r)) return 0;
     *chain_sca = w;
     return 1;
 }
 
 polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], const double Np[3],
                                        const polmc_detector *d, int i, int j, int k)
+{
+    polmc_emitter em = { Np, NULL };
+    return polmc_image_chain_one_from(s, p, &em, d, i, j, k);
+}
+
+polmc_image_term polmc_image_chain_one_from(const polmc_scene *s, const double p[3],
+                                            const polmc_emitter *em, const polmc_detector *d,
+                                            int i, int j, int k)
 {
     polmc_image_term r = { 0, 0, 0, 0, 0 };
     int order = abs(i) + abs(j) + abs(k);
@@ -100,13 +119,13 @@ polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], 
     double u[3] = { q[0] - p[0], q[1] - p[1], q[2] - p[2] };
     double D2 = v3_dot(u, u), D = sqrt(D2);
     v3_scale(u, 1.0 / D);
-    double cos_p = v3_dot(Np, u);
+    double cos_p = em->src ? polmc_source_pi_intensity(em->src, u) : v3_dot(em->N, u);
     if (cos_p <= 0) return r;
     /* A detector on a reflecting plane makes some images coincide; those
      * show the wrong number of crossings and are skipped. */
     if (find_crossings(p, q, u, s->size, cr, order) != order) return r;
     double S[4], e[3], cs, v[3];
-    if (!follow_chain(s, p, u, cr, order, S, e, &cs, v)) return r;
+    if (!follow_chain(s, p, u, cr, order, d->pos, S, e, &cs, v)) return r;
     double cos_d = -v3_dot(d->normal, v);
     if (cos_d <= 0) return r;
     double g = cos_p * cos_d / D2;
@@ -126,6 +145,13 @@ polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], 
 polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], const double Np[3],
                                    const polmc_detector *d)
 {
+    polmc_emitter em = { Np, NULL };
+    return polmc_image_chains_from(s, p, &em, d);
+}
+
+polmc_image_sum polmc_image_chains_from(const polmc_scene *s, const double p[3],
+                                        const polmc_emitter *em, const polmc_detector *d)
+{
     polmc_image_sum sum = { 0, 0, 0, 0, 0, 0, 0 };
     int K = s->image_order;
     for (int i = -K; i <= K; i++)
@@ -133,7 +159,7 @@ polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], cons
             for (int k = -K + abs(i) + abs(j); k <= K - abs(i) - abs(j); k++) {
                 int order = abs(i) + abs(j) + abs(k);
                 if (order == 0) continue;
-                polmc_image_term t = polmc_image_chain_one(s, p, Np, d, i, j, k);
+                polmc_image_term t = polmc_image_chain_one_from(s, p, em, d, i, j, k);
                 sum.pol += t.pol;
                 sum.sca += t.sca;
                 sum.q += t.q;

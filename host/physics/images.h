@@ -32,6 +32,25 @@ typedef struct { double pol, sca, q, u, v; } polmc_image_term;
 polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], const double Np[3],
                                        const polmc_detector *d, int i, int j, int k);
 
+/* What emits toward the images: a Lambertian point of normal N (the chain
+ * term has cos_p = N·u), or a photometric source's opening, whose chain term
+ * has π·Î(u) in place of cos_p, Î = I/Φ_s its normalised intensity (sr⁻¹;
+ * for a Lambertian emitter Î = cos_p/π), so that every emitter factor stays
+ * w₀/π (METHOD §5). */
+typedef struct {
+    const double *N;            /* the Lambertian emitter's unit normal, or NULL */
+    const polmc_source *src;    /* the photometric source, or NULL */
+} polmc_emitter;
+
+/* π·Î(u) of a photometric source toward the unit world direction u. */
+double polmc_source_pi_intensity(const polmc_source *src, const double u[3]);
+
+polmc_image_term polmc_image_chain_one_from(const polmc_scene *s, const double p[3],
+                                            const polmc_emitter *em, const polmc_detector *d,
+                                            int i, int j, int k);
+polmc_image_sum polmc_image_chains_from(const polmc_scene *s, const double p[3],
+                                        const polmc_emitter *em, const polmc_detector *d);
+
 /* The image sum of orders 1..K (Σ of polmc_image_chain_one), without the emitter factor (w0/π or (1−a)ρ_d I_in/π). */
 polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], const double Np[3],
                                    const polmc_detector *d);

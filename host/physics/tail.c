@@ -8,6 +8,7 @@
  * everywhere), no libm function whose last bit may differ between
  * machines, and the exponent taken with frexp (exact). */
 #include <math.h>
+#include "physics/images.h"
 #include "physics/tail.h"
 
 /* the bin rule below (first significand bit) is that of two bins per octave */
@@ -36,9 +37,10 @@ static double source_G(const double p[3], const polmc_detector *d)
 
 /* The mean of the direct estimate w0·G/π per unit w0 over the uniform
  * emission points of the disk (METHOD §4 step 1, §5 "Direct"). */
-static double direct_mean(const polmc_scene *s, const polmc_detector *d)
+static double disk_mean(const polmc_scene *s, double R, const double centre[3],
+                        const polmc_detector *d)
 {
-    double R = s->source.radius, c[2] = { s->source.center[0], s->source.center[1] };
+    double c[2] = { centre[0], centre[1] };
     double p[3] = { c[0], c[1], s->size[2] };
     if (!(R > 0)) return source_G(p, d) / PI;
     double sum = 0;
@@ -52,6 +54,33 @@ static double direct_mean(const polmc_scene *s, const polmc_detector *d)
             n++;
         }
     return sum / n / PI;
+}
+
+/* For the sources[] form: Σ_s (Φ_s/Φ)·(the source's mean), a luminaire's
+ * taken at the centre of its opening, Î(u)·cos_d/r², without obstacles (the
+ * thresholds are a-priori scales, not estimates). */
+static double direct_mean(const polmc_scene *s, const polmc_detector *d)
+{
+    if (s->nsources == 0) return disk_mean(s, s->source.radius, s->source.center, d);
+    double sum = 0;
+    for (int i = 0; i < s->nsources; i++) {
+        const polmc_source *src = &s->sources[i];
+        double m = 0;
+        if (src->type == POLMC_SOURCE_DISK) {
+            m = disk_mean(s, src->radius, src->center, d);
+        } else {
+            double u[3] = { d->pos[0] - src->pos[0], d->pos[1] - src->pos[1], d->pos[2] - src->pos[2] };
+            double r2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+            if (r2 > 0) {
+                double r = sqrt(r2);
+                for (int k = 0; k < 3; k++) u[k] /= r;
+                double cos_d = -(d->normal[0] * u[0] + d->normal[1] * u[1] + d->normal[2] * u[2]);
+                if (cos_d > 0) m = polmc_source_pi_intensity(src, u) / PI * cos_d / r2;
+            }
+        }
+        sum += src->flux / s->source.flux * m;
+    }
+    return sum;
 }
 
 /* A face's reflectance at normal incidence: the mixture of METHOD §3,

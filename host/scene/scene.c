@@ -3,10 +3,89 @@
 #include <stdlib.h>
 #include <string.h>
 #include "polmc/scene.h"
+#include "photometry/photometry.h"
 
 const char *const polmc_face_names[POLMC_NFACES] = {
     "wall_x0", "wall_x1", "wall_y0", "wall_y1", "floor", "ceiling"
 };
+
+const char *const polmc_obstacle_face_names[POLMC_NFACES] = { "x0", "x1", "y0", "y1", "z0", "z1" };
+
+const polmc_material *polmc_surface_material(const polmc_scene *s, int h)
+{
+    if (h < POLMC_NFACES) return &s->face[h];
+    h -= POLMC_NFACES;
+    return &s->obstacles[h / POLMC_NFACES].face[h % POLMC_NFACES];
+}
+
+/* The slab test of a closed box against the segment a + t·(b − a), t in
+ * [0, 1]: the parameter interval [t0, t1] inside the box, clipped to [0, 1].
+ * A zero-thickness box (a panel) has a one-point slab on its thin axis, which
+ * the closed test keeps. */
+static int segment_box(const double a[3], const double b[3], const double lo[3],
+                       const double hi[3], double *t0, double *t1)
+{
+    double u = 0, v = 1;
+    for (int k = 0; k < 3; k++) {
+        double d = b[k] - a[k];
+        if (d == 0) {
+            if (a[k] < lo[k] || a[k] > hi[k]) return 0;
+            continue;
+        }
+        double ta = (lo[k] - a[k]) / d, tb = (hi[k] - a[k]) / d;
+        if (ta > tb) { double t = ta; ta = tb; tb = t; }
+        if (ta > u) u = ta;
+        if (tb < v) v = tb;
+        if (u > v) return 0;
+    }
+    *t0 = u, *t1 = v;
+    return 1;
+}
+
+int polmc_segment_blocked(const polmc_scene *s, const double a[3], const double b[3])
+{
+    for (int o = 0; o < s->nobstacles; o++) {
+        double t0, t1;
+        if (segment_box(a, b, s->obstacles[o].lo, s->obstacles[o].hi, &t0, &t1) &&
+            t1 > POLMC_VIS_EPS && t0 < 1 - POLMC_VIS_EPS)
+            return 1;
+    }
+    return 0;
+}
+
+int polmc_in_absorbing_disk(const polmc_scene *s, const double x[3])
+{
+    if (s->nsources == 0) {
+        if (!s->source.absorbing) return 0;
+        double dx = x[0] - s->source.center[0], dy = x[1] - s->source.center[1];
+        return dx * dx + dy * dy <= s->source.radius * s->source.radius;
+    }
+    for (int i = 0; i < s->nsources; i++) {
+        const polmc_source *src = &s->sources[i];
+        if (src->type != POLMC_SOURCE_DISK || !src->absorbing) continue;
+        double dx = x[0] - src->center[0], dy = x[1] - src->center[1];
+        if (dx * dx + dy * dy <= src->radius * src->radius) return 1;
+    }
+    return 0;
+}
+
+int polmc_source_face(const polmc_scene *s, const polmc_source *src)
+{
+    if (src->type == POLMC_SOURCE_DISK) return POLMC_CEILING;
+    for (int f = 0; f < POLMC_NFACES; f++) {
+        int k = polmc_face_axis(f);
+        if (src->pos[k] == (polmc_face_side(f) ? s->size[k] : 0)) return f;
+    }
+    return -1;
+}
+
+int polmc_scene_has_absorbing(const polmc_scene *s)
+{
+    if (s->nsources == 0) return s->source.absorbing != 0;
+    for (int i = 0; i < s->nsources; i++)
+        if (s->sources[i].type == POLMC_SOURCE_DISK && s->sources[i].absorbing) return 1;
+    return 0;
+}
 
 double polmc_face_area(const polmc_scene *s, int f)
 {
@@ -53,6 +132,22 @@ void polmc_detector_reference(const polmc_detector *d, double r[3])
     for (int i = 0; i < 3; i++) r[i] /= len;
 }
 
+/* Two photometric tables with the same values (or both absent). */
+static int same_table(const polmc_photometry *a, const polmc_photometry *b)
+{
+    if (!a || !b) return a == b;
+    if (a->nc != b->nc || a->ng != b->ng || a->flux != b->flux || a->opening != b->opening ||
+        a->length != b->length || a->width != b->width)
+        return 0;
+    for (int i = 0; i < a->nc; i++)
+        if (a->c[i] != b->c[i]) return 0;
+    for (int i = 0; i < a->ng; i++)
+        if (a->g[i] != b->g[i]) return 0;
+    for (int i = 0; i < a->nc * a->ng; i++)
+        if (a->I[i] != b->I[i]) return 0;
+    return 1;
+}
+
 static int eq3(const double a[3], const double b[3])
 {
     return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
@@ -77,6 +172,23 @@ int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b)
         if (strcmp(a->det[d].name, b->det[d].name) || !eq3(a->det[d].pos, b->det[d].pos) ||
             !eq3(a->det[d].normal, b->det[d].normal) || !eq3(a->det[d].reference, b->det[d].reference))
             return 0;
+    if (a->nsources != b->nsources || a->nobstacles != b->nobstacles) return 0;
+    for (int i = 0; i < a->nsources; i++) {
+        const polmc_source *x = &a->sources[i], *y = &b->sources[i];
+        if (strcmp(x->name, y->name) || x->type != y->type || x->flux != y->flux ||
+            !eq3(x->center, y->center) || x->radius != y->radius || x->absorbing != y->absorbing ||
+            !eq3(x->pos, y->pos) || !eq3(x->aim, y->aim) || !eq3(x->c0, y->c0) ||
+            x->iscale != y->iscale || strcmp(x->file, y->file) ||
+            !same_table(x->phot, y->phot))
+            return 0;
+    }
+    for (int o = 0; o < a->nobstacles; o++) {
+        const polmc_obstacle *x = &a->obstacles[o], *y = &b->obstacles[o];
+        if (strcmp(x->name, y->name) || !eq3(x->lo, y->lo) || !eq3(x->hi, y->hi)) return 0;
+        for (int f = 0; f < POLMC_NFACES; f++)
+            if (strcmp(x->face[f].name, y->face[f].name) || x->face[f].rho_d != y->face[f].rho_d)
+                return 0;
+    }
     if (a->ngrid != b->ngrid) return 0;
     for (int g = 0; g < a->ngrid; g++) {
         const polmc_grid *x = &a->grid[g], *y = &b->grid[g];
@@ -98,4 +210,15 @@ void polmc_scene_free(polmc_scene *s)
     free(s->grid);
     s->grid = NULL;
     s->ngrid = 0;
+    for (int i = 0; i < s->nsources; i++)
+        if (s->sources[i].phot) {
+            polmc_photometry_free(s->sources[i].phot);
+            free(s->sources[i].phot);
+        }
+    free(s->sources);
+    s->sources = NULL;
+    s->nsources = 0;
+    free(s->obstacles);
+    s->obstacles = NULL;
+    s->nobstacles = 0;
 }

@@ -61,5 +61,9 @@ void polmc_scene_fill_references(cJSON *root, const polmc_scene *s);
 
 /* Validates the tree and fills *out (caller frees with polmc_scene_free); 0 on success. */
 int polmc_scene_build(const cJSON *root, polmc_scene *out, char *err, size_t errlen);
+/* The same, with the files a scene names (photometric sources' "file")
+ * relative to the folder base (NULL: the working directory). */
+int polmc_scene_build_at(const cJSON *root, const char *base, polmc_scene *out, char *err,
+                         size_t errlen);
 
 #endif

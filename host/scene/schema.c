@@ -101,6 +101,30 @@ static const struct field source_fields[] = {
 };
 const shape SOURCE = { SH_OBJECT, source_fields, NULL };
 
+/* sources[] (METHOD §1 "Sources"): a disk (the keys of source) or a luminaire
+ * from a photometric file */
+static const struct field source_item_fields[] = {
+    { "name", &LEAF }, { "type", &LEAF }, { "center", &VEC3 }, { "radius", &LEAF },
+    { "flux", &LEAF }, { "absorbing", &LEAF }, { "file", &LEAF }, { "position", &VEC3 },
+    { "aim", &VEC3 }, { "c0", &VEC3 }, { "multiplier", &LEAF }, { "maintenance_factor", &LEAF },
+    { NULL, NULL }
+};
+const shape SOURCE_ITEM = { SH_OBJECT, source_item_fields, NULL };
+static const shape SOURCES = { SH_ARRAY, NULL, &SOURCE_ITEM };
+
+/* obstacles[] (METHOD §1 "Obstacles"): boxes with a material, or one per face */
+const struct field obstacle_face_fields[] = {
+    { "x0", &LEAF }, { "x1", &LEAF }, { "y0", &LEAF }, { "y1", &LEAF },
+    { "z0", &LEAF }, { "z1", &LEAF }, { "all", &LEAF }, { NULL, NULL }
+};
+static const shape OBSTACLE_FACES = { SH_OBJECT, obstacle_face_fields, NULL };
+static const struct field obstacle_fields[] = {
+    { "name", &LEAF }, { "min", &VEC3 }, { "max", &VEC3 }, { "material", &LEAF },
+    { "materials", &OBSTACLE_FACES }, { NULL, NULL }
+};
+const shape OBSTACLE = { SH_OBJECT, obstacle_fields, NULL };
+static const shape OBSTACLES = { SH_ARRAY, NULL, &OBSTACLE };
+
 static const struct field detector_fields[] = {
     { "name", &LEAF }, { "position", &VEC3 }, { "normal", &VEC3 }, { "reference", &VEC3 },
     { NULL, NULL }
@@ -114,7 +138,8 @@ static const struct field plane_fields[] = { { "axis", &LEAF }, { "offset", &LEA
 const shape PLANE = { SH_OBJECT, plane_fields, NULL };
 static const struct field grid_fields[] = {
     { "name", &LEAF }, { "plane", &PLANE }, { "face", &LEAF }, { "normal", &VEC3 },
-    { "spacing", &PAIR }, { "count", &PAIR }, { "margin", &LEAF }, { NULL, NULL }
+    { "spacing", &PAIR }, { "count", &PAIR }, { "margin", &LEAF }, { "obstacle", &LEAF },
+    { NULL, NULL }
 };
 const shape GRID = { SH_OBJECT, grid_fields, NULL };
 static const shape GRIDS = { SH_ARRAY, NULL, &GRID };
@@ -128,7 +153,8 @@ const shape ESTIMATOR = { SH_OBJECT, estimator_fields, NULL };
 
 static const struct field root_fields[] = {
     { "room", &ROOM }, { "materials", &MATERIALS }, { "faces", &FACES },
-    { "source", &SOURCE }, { "detectors", &DETECTORS }, { "grids", &GRIDS },
+    { "source", &SOURCE }, { "sources", &SOURCES }, { "obstacles", &OBSTACLES },
+    { "maintenance_factor", &LEAF }, { "detectors", &DETECTORS }, { "grids", &GRIDS },
     { "estimator", &ESTIMATOR }, { NULL, NULL }
 };
 const shape ROOT = { SH_OBJECT, root_fields, NULL };

@@ -34,6 +34,9 @@
 #define face_fields polmc_scene_json_face_fields
 #define FACES polmc_scene_json_faces
 #define SOURCE polmc_scene_json_source
+#define SOURCE_ITEM polmc_scene_json_source_item
+#define OBSTACLE polmc_scene_json_obstacle
+#define obstacle_face_fields polmc_scene_json_obstacle_face_fields
 #define DETECTOR polmc_scene_json_detector
 #define PLANE polmc_scene_json_plane
 #define GRID polmc_scene_json_grid
@@ -94,7 +97,10 @@ struct field {
 };
 
 /* The objects that build.c checks, and the root that set.c walks from. */
-extern const shape ROOM, IOR, MATERIAL, FACES, SOURCE, DETECTOR, PLANE, GRID, ESTIMATOR, ROOT;
+extern const shape ROOM, IOR, MATERIAL, FACES, SOURCE, SOURCE_ITEM, OBSTACLE, DETECTOR, PLANE, GRID,
+    ESTIMATOR, ROOT;
+/* An obstacle's six faces in lf order, then "all". */
+extern const struct field obstacle_face_fields[];
 
 /* The six faces in enum polmc_face order, then "all". */
 extern const struct field face_fields[];

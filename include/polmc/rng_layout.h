@@ -28,6 +28,19 @@ typedef uint32_t polmc_u32;
 #define POLMC_EMIT_ANGLE 1
 #define POLMC_EMIT_COS 2
 #define POLMC_EMIT_AZIMUTH 3
+/* Block 0 of a scene of the sources[] form (METHOD §7): the source, then
+ * the point on its disk or luminous opening; the direction from block
+ * POLMC_EMIT_DIR_BLOCK: a disk's cosθ and azimuth, a photometric table's
+ * cell, γ and C (host/photometry/photometry.h). */
+#define POLMC_SRC_CHOICE 0
+#define POLMC_SRC_POINT_U 1
+#define POLMC_SRC_POINT_V 2
+#define POLMC_EMIT_DIR_BLOCK 0x40000000u
+#define POLMC_DIR_COS 0
+#define POLMC_DIR_AZIMUTH 1
+#define POLMC_DIR_CELL 0
+#define POLMC_DIR_GAMMA 1
+#define POLMC_DIR_C 2
 #define POLMC_HIT_SPECULAR 0
 #define POLMC_HIT_COS 1
 #define POLMC_HIT_AZIMUTH 2
@@ -38,10 +51,15 @@ typedef uint32_t polmc_u32;
  * scoring event e (0 the emission, e >= 1 the e-th collision; word 0 the
  * order, word 1 the image, include/polmc/image_tail.h); the analog
  * estimator's detector jitter uses 0xC0000000 + i (host/physics/analog.h).  The
- * ranges [2^31, 2^31 + 1e9] and [0xC0000000, …) never meet. */
+ * ranges [2^31, 2^31 + 1e9] and [0xC0000000, …) never meet.  The emission's
+ * direction in a scene of sources[] is block 2^30 (POLMC_EMIT_DIR_BLOCK),
+ * above the history's own blocks and below the tail's. */
 #define POLMC_TAIL_BLOCK 0x80000000u
 #define POLMC_TAIL_WORD_ORDER 0
 #define POLMC_TAIL_WORD_IMAGE 1
+/* an emitter lighting both sides of its axis (a luminaire inside the room):
+ * the side σ (host/physics/image_tail.h, POLMC_TAIL_BOTH_SIDES) */
+#define POLMC_TAIL_WORD_SIDE 2
 
 /* Philox4x32-10 as Random123 defines it (philox.h: philox4x32_R(10, ctr,
  * key), with its multipliers PHILOX_M4x32_*, its key increments PHILOX_W32_*

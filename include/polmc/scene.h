@@ -20,6 +20,9 @@ enum polmc_image_series { POLMC_SERIES_DETERMINISTIC = 0, POLMC_SERIES_STOCHASTI
 #define POLMC_NAME_MAX 64
 #define POLMC_MAX_DETECTORS 4096
 #define POLMC_MAX_IMAGE_ORDER 64
+#define POLMC_MAX_SOURCES 64
+#define POLMC_MAX_OBSTACLES 64
+#define POLMC_PATH_MAX 1024
 
 typedef struct {
     char name[POLMC_NAME_MAX];
@@ -61,7 +64,42 @@ typedef struct {
     int nx, ny;
     double normal[3];    /* unit, every point's */
     int first;           /* the detector index of point (0, 0) */
+    int obstacle;        /* 1 + the index of the obstacle whose face the grid lies on, else 0 */
 } polmc_grid;
+
+/* A light source of the `sources` form (METHOD §1, "Sources").  Every emitted
+ * history starts with the scene's total flux Φ = Σ Φ_s as its weight and
+ * picks source s with probability Φ_s/Φ. */
+enum polmc_source_type { POLMC_SOURCE_DISK = 0, POLMC_SOURCE_PHOTOMETRIC = 1 };
+
+struct polmc_photometry;   /* host/photometry/photometry.h */
+
+typedef struct {
+    char name[POLMC_NAME_MAX];
+    int type;                       /* enum polmc_source_type */
+    double flux;                    /* Φ_s emitted, after `flux`, `multiplier` and the
+                                       maintenance factors; > 0 */
+    /* disk: a Lambertian disk on the ceiling emitting downwards (as `source`) */
+    double center[3], radius;
+    int absorbing;
+    /* photometric: the intensity table of a file, the luminaire's frame and its opening */
+    double pos[3];                  /* the centre of the luminous opening */
+    double aim[3], c0[3], c90[3];   /* unit: γ = 0, C = 0 and C = 90° (c90 = c0 × aim) */
+    struct polmc_photometry *phot;  /* owned; its I in cd as the file gives them */
+    double iscale;                  /* I_emitted = iscale · phot I, i.e. Φ_s / phot flux */
+    char file[POLMC_PATH_MAX];      /* the file as the scene names it */
+} polmc_source;
+
+/* An axis-aligned box inside the room (METHOD §1, "Obstacles"): a desk, a
+ * cabinet, a partition (zero thickness on one axis).  Its faces, numbered
+ * lf = 2·axis + side like the room's, lie on x_axis = lo (side 0, outward
+ * normal −e_axis) and x_axis = hi (side 1, +e_axis); each has a Lambertian
+ * material (a = 0: the image chains reflect on the room's faces only). */
+typedef struct {
+    char name[POLMC_NAME_MAX];
+    double lo[3], hi[3];
+    polmc_material face[POLMC_NFACES];
+} polmc_obstacle;
 
 typedef struct {
     double size[3];                 /* Lx, Ly, Lz */
@@ -71,7 +109,13 @@ typedef struct {
         double radius;
         double flux;
         int absorbing;              /* the disk is black instead of ceiling material */
-    } source;
+    } source;                       /* the one-source form; with `sources` (nsources > 0)
+                                       only .flux is used: Φ = Σ Φ_s, every history's
+                                       starting weight */
+    int nsources;                   /* 0: the disk of `source`; else the sources[] form */
+    polmc_source *sources;          /* nsources entries, owned */
+    int nobstacles;
+    polmc_obstacle *obstacles;      /* nobstacles entries, owned */
     int ndet;
     polmc_detector *det;            /* ndet entries, owned: those of "detectors", then
                                        every grid's points */
@@ -91,6 +135,40 @@ typedef struct {
 } polmc_scene;
 
 extern const char *const polmc_face_names[POLMC_NFACES];
+/* An obstacle's faces by name: "x0", "x1", "y0", "y1", "z0", "z1". */
+extern const char *const polmc_obstacle_face_names[POLMC_NFACES];
+
+/* Surfaces a photon can hit: the room's faces 0..5, then obstacle o's face
+ * lf as POLMC_NFACES + POLMC_NFACES·o + lf. */
+static inline int polmc_surface_is_obstacle(int h) { return h >= POLMC_NFACES; }
+/* The room face whose inward normal is the outward normal of surface h (h
+ * itself for a room face): obstacle face 2k + side faces like room face
+ * 2k + 1 − side. */
+static inline int polmc_surface_normal_face(int h)
+{
+    if (h < POLMC_NFACES) return h;
+    int lf = (h - POLMC_NFACES) % POLMC_NFACES;
+    return 2 * (lf / 2) + 1 - lf % 2;
+}
+
+/* The material of surface h. */
+const polmc_material *polmc_surface_material(const polmc_scene *s, int h);
+
+/* Whether the open segment a → b (its points with parameter in
+ * (POLMC_VIS_EPS, 1 − POLMC_VIS_EPS)) meets a closed obstacle box: the
+ * visibility test of every estimate (METHOD §5).  0 without obstacles. */
+#define POLMC_VIS_EPS 1e-5
+int polmc_segment_blocked(const polmc_scene *s, const double a[3], const double b[3]);
+
+/* Whether x (on the ceiling) lies inside an absorbing source disk. */
+int polmc_in_absorbing_disk(const polmc_scene *s, const double x[3]);
+/* The room face that source src lies on (a disk: the ceiling), or −1 for a
+ * luminaire inside the room.  Such a luminaire emits into the room only
+ * (polmc_scene_build refuses one that would emit into its face). */
+int polmc_source_face(const polmc_scene *s, const polmc_source *src);
+
+/* Whether the scene has an absorbing disk. */
+int polmc_scene_has_absorbing(const polmc_scene *s);
 
 double polmc_face_area(const polmc_scene *s, int f);
 /* The grid whose points include detector d, or -1. */

@@ -32,6 +32,7 @@ cjson_libs=$(pkg-config --libs libcjson 2>/dev/null || echo -lcjson)
   -Iinclude -Ihost $cjson_cflags \
   tests/fuzz/fuzz_scene.c host/scene/scene.c host/scene/schema.c host/scene/build.c \
   host/scene/defaults.c host/scene/warnings.c host/scene/read.c host/scene/set.c \
+  host/photometry/photometry.c host/photometry/ies.c host/photometry/eulumdat.c \
   $cjson_libs -lm -o "$out/fuzz_scene"
 cp -n tests/fuzz/corpus/* "$out/corpus/" 2>/dev/null || true
 echo "fuzz: running $out/fuzz_scene for $seconds s"

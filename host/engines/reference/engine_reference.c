@@ -15,6 +15,7 @@
 #include "physics/near_wall.h"
 #include "polmc/rng_layout.h"
 #include "physics/vec3.h"
+#include "photometry/photometry.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -44,7 +45,7 @@ static void cosine_direction(int k, double sign, double u_cos, double u_az, doub
 }
 
 /* G(p→d) = cos_p·cos_d/|r_d − p|², zero unless both cosines are positive (METHOD §5). */
-static double geometry_factor(const double p[3], const double Np[3], const polmc_detector *d)
+static double geometry_factor_open(const double p[3], const double Np[3], const polmc_detector *d)
 {
     double u[3] = { d->pos[0] - p[0], d->pos[1] - p[1], d->pos[2] - p[2] };
     double r2 = v3_dot(u, u);
@@ -53,6 +54,15 @@ static double geometry_factor(const double p[3], const double Np[3], const polmc
     double cos_p = v3_dot(Np, u) / r, cos_d = -v3_dot(d->normal, u) / r;
     if (cos_p <= 0 || cos_d <= 0) return 0;
     return cos_p * cos_d / r2;
+}
+
+/* ... and zero where an obstacle hides d from p (METHOD §5). */
+static double geometry_factor_in(const polmc_scene *s, const double p[3], const double Np[3],
+                                 const polmc_detector *d)
+{
+    double g = geometry_factor_open(p, Np, d);
+    if (g > 0 && s->nobstacles > 0 && polmc_segment_blocked(s, p, d->pos)) return 0;
+    return g;
 }
 
 /* The kernel of the local estimate at a collision at p on face f: G(p→d),
@@ -68,19 +78,20 @@ static double local_kernel(const polmc_scene *s, int f, const double p[3], const
                            const polmc_detector *d)
 {
     double eps = s->near_wall_radius;
-    if (eps > 0) {
+    if (s->nobstacles > 0 && polmc_segment_blocked(s, p, d->pos)) return 0;
+    if (eps > 0 && f < POLMC_NFACES) {
         double u[3] = { d->pos[0] - p[0], d->pos[1] - p[1], d->pos[2] - p[2] };
         if (v3_dot(u, u) < eps * eps) {
             polmc_near_region r = polmc_near_region_of(s, d, f, eps);
             if (r.area > 0) return r.omega / r.area;
         }
     }
-    return geometry_factor(p, Np, d);
+    return geometry_factor_open(p, Np, d);
 }
 
 double polmc_reference_geometry_factor(const double p[3], const double Np[3], const polmc_detector *d)
 {
-    return geometry_factor(p, Np, d);
+    return geometry_factor_open(p, Np, d);
 }
 
 double polmc_reference_local_kernel(const polmc_scene *s, int f, const double p[3],
@@ -98,15 +109,17 @@ typedef struct {
     uint64_t seed, index;
 } history_ctx;
 
-/* Adds the image chains from p (on face `face`, at scoring event `event`),
- * scaled by the emitter factors of the polarized and the scalar weight (and
- * their Q, U, V in the detector frames, METHOD §5.1, by the polarized one):
- * orders 1..K exactly, and with the stochastic series one sampled image of
- * order n > K with its weight W (include/polmc/image_tail.h), the same image
- * for every detector.  The IMGK channels get order K (deterministic series)
- * or the sampled tail (stochastic). */
-static void score_images(const polmc_scene *s, const history_ctx *h, int face, uint32_t event,
-                         const double p[3], const double Np[3], double f_pol, double f_sca,
+/* Adds the image chains from p (emitted by em, at scoring event `event`;
+ * tail_face the room face whose side the emitter lights, or −1 for a
+ * luminaire that lights both sides of every axis), scaled by the emitter
+ * factors of the polarized and the scalar weight (and their Q, U, V in the
+ * detector frames, METHOD §5.1, by the polarized one): orders 1..K exactly,
+ * and with the stochastic series one sampled image of order n > K with its
+ * weight W (include/polmc/image_tail.h), the same image for every detector.
+ * The IMGK channels get order K (deterministic series) or the sampled tail
+ * (stochastic). */
+static void score_images(const polmc_scene *s, const history_ctx *h, int tail_face, uint32_t event,
+                         const double p[3], const polmc_emitter *em, double f_pol, double f_sca,
                          double *x)
 {
     /* Without a specular face every chain has weight exactly 0: skipping
@@ -117,7 +130,7 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int face, u
     int tail = h->tail->on;
     if (s->image_order > 0)
         for (int d = 0; d < s->ndet; d++) {
-            polmc_image_sum is = polmc_image_chains(s, p, Np, &s->det[d]);
+            polmc_image_sum is = polmc_image_chains_from(s, p, em, &s->det[d]);
             x[polmc_chan_det(d, POLMC_D_IMG_POL)] += f_pol * is.pol;
             x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += f_sca * is.sca;
             x[polmc_chan_det(d, POLMC_D_Q)] += f_pol * is.q;
@@ -129,10 +142,11 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int face, u
             }
         }
     if (!tail || s->ndet == 0) return;
-    polmc_tail_sample t = polmc_tail_draw(h->tail, s->image_order, h->seed, h->index, event,
-                                          polmc_face_axis(face), polmc_face_side(face));
+    int axis = tail_face >= 0 ? polmc_face_axis(tail_face) : POLMC_FLOOR / 2;
+    int side = tail_face >= 0 ? polmc_face_side(tail_face) : POLMC_TAIL_BOTH_SIDES;
+    polmc_tail_sample t = polmc_tail_draw(h->tail, s->image_order, h->seed, h->index, event, axis, side);
     for (int d = 0; d < s->ndet; d++) {
-        polmc_image_term c = polmc_image_chain_one(s, p, Np, &s->det[d], t.idx[0], t.idx[1], t.idx[2]);
+        polmc_image_term c = polmc_image_chain_one_from(s, p, em, &s->det[d], t.idx[0], t.idx[1], t.idx[2]);
         double sp = f_pol * (t.W * c.pol), ss = f_sca * (t.W * c.sca);
         x[polmc_chan_det(d, POLMC_D_IMG_POL)] += sp;
         x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += ss;
@@ -145,8 +159,8 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int face, u
 }
 
 /* Step 1 of METHOD §4 with the direct (n = 0) estimate and the image chains
- * from the emission point.  The source normal is −z. */
-static void emit(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
+ * from the emission point: the disk of `source`, whose normal is −z. */
+static void emit_disk(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
 {
     double u[4];
     draw(h->seed, h->index, 0, u);
@@ -163,13 +177,139 @@ static void emit(const polmc_scene *s, const history_ctx *h, photon *ph, double 
 
     const double Ns[3] = { 0, 0, -1 };
     for (int d = 0; d < s->ndet; d++)
-        x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * geometry_factor(ph->x, Ns, &s->det[d]);
-    score_images(s, h, POLMC_CEILING, 0, ph->x, Ns, w0 / PI, w0 / PI, x);
+        x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * geometry_factor_in(s, ph->x, Ns, &s->det[d]);
+    polmc_emitter em = { Ns, NULL };
+    score_images(s, h, POLMC_CEILING, 0, ph->x, &em, w0 / PI, w0 / PI, x);
 }
 
-/* Step 2: flight to the first face hit; the hit point is put exactly on the
- * face plane and the other coordinates are kept inside the box.  Returns the
- * face; raw gets the end point as computed, before either correction. */
+/* The source of a history of the sources[] form: the first s with
+ * u < Σ_{j<=s} Φ_j/Φ (METHOD §7). */
+static int choose_source(const polmc_scene *s, double u)
+{
+    double F = 0;
+    for (int i = 0; i + 1 < s->nsources; i++) {
+        F += s->sources[i].flux / s->source.flux;
+        if (u < F) return i;
+    }
+    return s->nsources - 1;
+}
+
+/* The luminaire-frame unit vector (sinγ cosC, sinγ sinC, cosγ) in the world:
+ * x·c0 + y·c90 + z·aim. */
+static void luminaire_direction(const polmc_source *src, double C, double g, double l[3])
+{
+    double v[3] = { sin(g) * cos(C), sin(g) * sin(C), cos(g) };
+    for (int k = 0; k < 3; k++) l[k] = v[0] * src->c0[k] + v[1] * src->c90[k] + v[2] * src->aim[k];
+}
+
+/* Step 1 for the sources[] form (METHOD §4, §7): the source s with
+ * probability Φ_s/Φ, a point on its disk or luminous opening, a direction
+ * from its emission law; the direct estimate w₀·Î(u)·cos_d/r² (Î = cos_p/π
+ * for a disk) and the images from the emission point. */
+static void emit_sources(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
+{
+    double u[4], v[4];
+    draw(h->seed, h->index, 0, u);
+    draw(h->seed, h->index, POLMC_EMIT_DIR_BLOCK, v);
+    const polmc_source *src = &s->sources[choose_source(s, u[POLMC_SRC_CHOICE])];
+    double w0 = s->source.flux;
+    ph->S[0] = w0, ph->S[1] = ph->S[2] = ph->S[3] = 0;
+    ph->w = w0;
+    double up = u[POLMC_SRC_POINT_U], vp = u[POLMC_SRC_POINT_V];
+    static const double Ns[3] = { 0, 0, -1 };
+    polmc_emitter em = { Ns, NULL };
+    if (src->type == POLMC_SOURCE_DISK) {
+        double rr = src->radius * sqrt(up), ang = 2 * PI * vp;
+        ph->x[0] = src->center[0] + rr * cos(ang);
+        ph->x[1] = src->center[1] + rr * sin(ang);
+        ph->x[2] = s->size[2];
+        cosine_direction(2, -1.0, v[POLMC_DIR_COS], v[POLMC_DIR_AZIMUTH], ph->l);
+    } else {
+        const polmc_photometry *pt = src->phot;
+        double a = 0, b = 0;   /* along c0 and c90 */
+        if (pt->opening == POLMC_OPENING_RECT) {
+            a = (up - 0.5) * pt->length;
+            b = (vp - 0.5) * pt->width;
+        } else if (pt->opening == POLMC_OPENING_DISK) {
+            double rr = 0.5 * pt->width * sqrt(up), ang = 2 * PI * vp;
+            a = rr * cos(ang);
+            b = rr * sin(ang);
+        }
+        for (int k = 0; k < 3; k++) {
+            double y = src->pos[k] + a * src->c0[k] + b * src->c90[k];
+            ph->x[k] = y < 0 ? 0 : y > s->size[k] ? s->size[k] : y;
+        }
+        double C, g;
+        polmc_photometry_sample(pt, v[POLMC_DIR_CELL], v[POLMC_DIR_GAMMA], v[POLMC_DIR_C], &C, &g);
+        luminaire_direction(src, C, g, ph->l);
+        em.N = NULL;
+        em.src = src;
+    }
+    polmc_any_perpendicular(ph->l, ph->e);
+    for (int d = 0; d < s->ndet; d++) {
+        const polmc_detector *det = &s->det[d];
+        double g;
+        if (src->type == POLMC_SOURCE_DISK) {
+            g = geometry_factor_in(s, ph->x, Ns, det);
+        } else {
+            double r[3] = { det->pos[0] - ph->x[0], det->pos[1] - ph->x[1], det->pos[2] - ph->x[2] };
+            double r2 = v3_dot(r, r);
+            g = 0;
+            if (r2 > 0) {
+                double rl = sqrt(r2), ur[3] = { r[0] / rl, r[1] / rl, r[2] / rl };
+                double cos_d = -v3_dot(det->normal, ur);
+                if (cos_d > 0) {
+                    double pi_i = polmc_source_pi_intensity(src, ur);
+                    if (pi_i > 0 && !(s->nobstacles > 0 && polmc_segment_blocked(s, ph->x, det->pos)))
+                        g = pi_i * cos_d / r2;
+                }
+            }
+        }
+        x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * g;
+    }
+    score_images(s, h, polmc_source_face(s, src), 0, ph->x, &em, w0 / PI, w0 / PI, x);
+}
+
+static void emit(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
+{
+    if (s->nsources == 0) emit_disk(s, h, ph, x);
+    else emit_sources(s, h, ph, x);
+}
+
+/* The first obstacle face the ray x + t·l, 0 <= t < *t, enters (METHOD §4):
+ * the slab test of each box, a hit where the entry t0 >= 0 and the exit
+ * t1 > 0 with t0 <= t1 (a photon leaving a face of a box is not inside it:
+ * its exit is 0).  Returns the surface (POLMC_NFACES + 6·o + lf) and lowers
+ * *t, or −1. */
+static int fly_obstacles(const polmc_scene *s, const double x[3], const double l[3], double *t)
+{
+    int hit = -1;
+    for (int o = 0; o < s->nobstacles; o++) {
+        const polmc_obstacle *ob = &s->obstacles[o];
+        double t0 = -INFINITY, t1 = INFINITY;
+        int axis = -1, ok = 1;
+        for (int k = 0; k < 3 && ok; k++) {
+            if (l[k] == 0) {
+                ok = x[k] >= ob->lo[k] && x[k] <= ob->hi[k];
+                continue;
+            }
+            double ta = (ob->lo[k] - x[k]) / l[k], tb = (ob->hi[k] - x[k]) / l[k];
+            if (l[k] < 0) { double q = ta; ta = tb; tb = q; }
+            if (ta > t0) t0 = ta, axis = k;
+            if (tb < t1) t1 = tb;
+        }
+        if (!ok || axis < 0 || !(t0 <= t1) || !(t1 > 0) || !(t0 >= 0) || !(t0 < *t)) continue;
+        *t = t0;
+        hit = POLMC_NFACES + POLMC_NFACES * o + 2 * axis + (l[axis] < 0);
+    }
+    return hit;
+}
+
+/* Step 2: flight to the first surface hit (a face of the room or of an
+ * obstacle); the hit point is put exactly on the surface's plane and the
+ * other coordinates are kept inside the box (and inside the face of an
+ * obstacle).  Returns the surface; raw gets the end point as computed,
+ * before either correction. */
 static int fly(const polmc_scene *s, photon *ph, double raw[3])
 {
     double tmin = INFINITY;
@@ -181,6 +321,21 @@ static int fly(const polmc_scene *s, photon *ph, double raw[3])
         if (t < tmin) tmin = t, face = 2 * k + side;
     }
     if (tmin < 0) tmin = 0;
+    if (s->nobstacles > 0) {
+        int h = fly_obstacles(s, ph->x, ph->l, &tmin);
+        if (h >= 0) {
+            const polmc_obstacle *ob = &s->obstacles[(h - POLMC_NFACES) / POLMC_NFACES];
+            int lf = (h - POLMC_NFACES) % POLMC_NFACES, k = lf / 2;
+            for (int i = 0; i < 3; i++) {
+                ph->x[i] += tmin * ph->l[i];
+                raw[i] = ph->x[i];
+                if (ph->x[i] < ob->lo[i]) ph->x[i] = ob->lo[i];
+                if (ph->x[i] > ob->hi[i]) ph->x[i] = ob->hi[i];
+            }
+            ph->x[k] = lf % 2 ? ob->hi[k] : ob->lo[k];
+            return h;
+        }
+    }
     for (int k = 0; k < 3; k++) {
         ph->x[k] += tmin * ph->l[k];
         raw[k] = ph->x[k];
@@ -194,30 +349,35 @@ static int fly(const polmc_scene *s, photon *ph, double raw[3])
 
 static int in_absorbing_source(const polmc_scene *s, int face, const double x[3])
 {
-    if (!s->source.absorbing || face != POLMC_CEILING) return 0;
-    double dx = x[0] - s->source.center[0], dy = x[1] - s->source.center[1];
-    return dx * dx + dy * dy <= s->source.radius * s->source.radius;
+    return face == POLMC_CEILING && polmc_in_absorbing_disk(s, x);
 }
 
-/* Step 3: scoring at a collision with the incoming S (and w).  The specular
- * outcome (S_spec, w_spec, l', e') is computed by the caller since the
- * absorbed flux needs it. */
+/* Step 3: scoring at a collision on surface h with the incoming S (and w).
+ * The specular outcome (S_spec, w_spec, l', e') is computed by the caller
+ * since the absorbed flux needs it.  An obstacle's faces have no face
+ * channels: their absorbed flux goes to the global channels only. */
 static void score_collision(const polmc_scene *s, const history_ctx *h, int face, long event,
                             const photon *in, const photon *spec, double *x)
 {
-    const polmc_material *m = &s->face[face];
+    const polmc_material *m = polmc_surface_material(s, face);
+    int nf = polmc_surface_normal_face(face), room = face < POLMC_NFACES;
     double N[3];
-    v3_face_normal(face, N);
-    double I = in->S[0], w = in->w, A = polmc_face_area(s, face);
+    v3_face_normal(nf, N);
+    double I = in->S[0], w = in->w;
 
-    x[polmc_chan_face(s->ndet, face, POLMC_F_INC_POL)] += I / A;
-    x[polmc_chan_face(s->ndet, face, POLMC_F_INC_SCA)] += w / A;
+    if (room) {
+        double A = polmc_face_area(s, face);
+        x[polmc_chan_face(s->ndet, face, POLMC_F_INC_POL)] += I / A;
+        x[polmc_chan_face(s->ndet, face, POLMC_F_INC_SCA)] += w / A;
+    }
 
     /* Expected absorbed weight: incoming minus the expected reflected weight. */
     double abs_pol = I - (m->a * spec->S[0] + (1 - m->a) * m->rho_d * I);
     double abs_sca = w - (m->a * spec->w + (1 - m->a) * m->rho_d * w);
-    x[polmc_chan_face(s->ndet, face, POLMC_F_ABS_POL)] += abs_pol;
-    x[polmc_chan_face(s->ndet, face, POLMC_F_ABS_SCA)] += abs_sca;
+    if (room) {
+        x[polmc_chan_face(s->ndet, face, POLMC_F_ABS_POL)] += abs_pol;
+        x[polmc_chan_face(s->ndet, face, POLMC_F_ABS_SCA)] += abs_sca;
+    }
     x[polmc_chan_global(s->ndet, POLMC_G_ABS_POL)] += abs_pol;
     x[polmc_chan_global(s->ndet, POLMC_G_ABS_SCA)] += abs_sca;
 
@@ -229,7 +389,8 @@ static void score_collision(const polmc_scene *s, const history_ctx *h, int face
             x[polmc_chan_det(d, POLMC_D_DIF_POL)] += kd * I * g;
             x[polmc_chan_det(d, POLMC_D_DIF_SCA)] += kd * w * g;
         }
-    score_images(s, h, face, (uint32_t)event, in->x, N, kd * I, kd * w, x);
+    polmc_emitter em = { N, NULL };
+    score_images(s, h, nf, (uint32_t)event, in->x, &em, kd * I, kd * w, x);
 }
 
 /* The hit on a black source disk: everything is absorbed, and the ceiling
@@ -296,16 +457,17 @@ static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, 
             score_absorbing_source(s, &ph, x);
             break;
         }
-        const polmc_material *m = &s->face[face];
+        const polmc_material *m = polmc_surface_material(s, face);
         photon spec = ph;
         double N[3];
-        v3_face_normal(face, N);
-        spec.w *= polmc_reflect_specular(m, N, spec.l, spec.e, spec.S);
+        v3_face_normal(polmc_surface_normal_face(face), N);
+        if (m->a > 0) spec.w *= polmc_reflect_specular(m, N, spec.l, spec.e, spec.S);
         score_collision(s, &hc, face, events, &ph, &spec, x);
         if (u[POLMC_HIT_SPECULAR] < m->a)
             ph = spec;   /* the probability a cancels the factor a of ρ */
         else
-            reflect_diffuse(m, face, u[POLMC_HIT_COS], u[POLMC_HIT_AZIMUTH], &ph);
+            reflect_diffuse(m, polmc_surface_normal_face(face), u[POLMC_HIT_COS],
+                            u[POLMC_HIT_AZIMUTH], &ph);
         if (!roulette(w_min, u[POLMC_HIT_ROULETTE], &ph)) break;
     }
     x[polmc_chan_global(s->ndet, POLMC_G_EVENTS)] = (double)events;
