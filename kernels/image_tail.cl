@@ -7,13 +7,14 @@
  * n > K drawn from block POLMC_TAIL_BLOCK + event, times its weight W, the
  * same image for every lane (the reference's score_images).  The IMGK
  * channels get order K, or the drawn tail. */
-static inline void add_images(const real *p, int pa, int pside, real sgn, real f_pol, real f_sca,
-                              const detv *d, dscores *x, event_id id TT_DECL SC_DECL)
+static inline void add_images(const real *p, int pa, int pside, real sgn, int em, int both,
+                              real f_pol, real f_sca, const detv *d, dscores *x,
+                              event_id id TT_DECL SC_DECL)
 {
 #if IMAGES
     if (f_pol == 0 && f_sca == 0) return;
     if (KORD > 0) {
-        image_sums is = image_chains(p, pa, pside, sgn, d SC_PASS);
+        image_sums is = image_chains(p, pa, pside, sgn, em, d SC_PASS);
         x->det[POLMC_D_IMG_POL] += f_pol * is.pol;
         x->det[POLMC_D_IMG_SCA] += f_sca * is.sca;
         x->det[POLMC_D_Q] += f_pol * is.q;
@@ -34,13 +35,18 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, real f
         uint t = polmc_tail_pick(polmc_tail_m(v.v[POLMC_TAIL_WORD_IMAGE]), C);
         uint kt = polmc_tail_kt(t, C);
         int idx[3];
-        polmc_tail_image(n, t, pa, pside ? -1 : 1, idx);
+        /* an emitter lighting both sides of axis pa (a luminaire inside
+         * the room): the side from word 2, weight 2 off the plane's own images */
+        int sigma = pside ? -1 : 1;
+        if (both) sigma = polmc_tail_m(v.v[POLMC_TAIL_WORD_SIDE]) < POLMC_TAIL_ONE / 2 ? 1 : -1;
+        polmc_tail_image(n, t, pa, sigma, idx);
         /* a chain through a face with a = 0 is exactly 0 (left out: x + 0 = x) */
         int live = 1;
         for (int a = 0; a < 3; a++) live &= idx[a] >= ILO(a) && idx[a] <= IHI(a);
         if (live) {
             real W = ((real)16777216 / (real)(TT[M] - TT[M + 1])) * ((real)16777216 / (real)kt);
-            image_term it = image_one(p, pa, pside, sgn, idx[0], idx[1], idx[2], d SC_PASS);
+            if (both && idx[pa] != 0) W *= 2;
+            image_term it = image_one(p, pa, pside, sgn, em, idx[0], idx[1], idx[2], d SC_PASS);
             realv sp = f_pol * (W * it.pol), ss = f_sca * (W * it.sca);
             x->det[POLMC_D_IMG_POL] += sp;
             x->det[POLMC_D_IMG_SCA] += ss;

@@ -98,15 +98,21 @@ typedef struct {
  * components flipped): to find the face of each reflection where the
  * material varies from face to face, and for the black disk's test.
  * Elsewhere v, va and side are unused (and removed by the compiler). */
-#define CHAIN_V (!CONST_MAT || ABSORBING)
+/* the obstacles' visibility along the chain's legs (which needs v too) */
+#if ROOM
+#define OBST_CHAINS (S_NOBST > 0)
+#else
+#define OBST_CHAINS 0
+#endif
+#define CHAIN_V (!CONST_MAT || ABSORBING || OBST_CHAINS)
 
 /* The chain of image (i, j, k), 1 <= |i|+|j|+|k| = order, from p (on face
  * axis pa, plane side pside, normal sgn·e_a) to all lanes: chain·cos_p·cos_d/D²
  * for the polarized and the scalar weight (polmc_image_chain_one); 0 in the
  * lanes where the image is behind p, the detector does not face it, the
  * crossing count is wrong or the black disk blocks it. */
-static inline image_term image_one(const real *p, int pa, int pside, real sgn, int i, int j, int k,
-                                   const detv *d SC_DECL)
+static inline image_term image_one(const real *p, int pa, int pside, real sgn, int em, int i, int j,
+                                   int k, const detv *d SC_DECL)
 {
     const image_term z = { RV(0), RV(0), RV(0), RV(0) };
     int ai = abs(i), aj = abs(j), ak = abs(k);
@@ -114,7 +120,8 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     int idx[3] = { i, j, k };
     /* Behind the emitter for every detector: the reference skips
      * these by cos_p <= 0 (p lies exactly on its plane). */
-    if (pside == 0 ? idx[pa] < 0 : idx[pa] > 0) return z;
+    const int lum = ROOM && em >= 0;   /* a luminaire: π·Î(u) in place of cos_p, no side */
+    if (!lum && (pside == 0 ? idx[pa] < 0 : idx[pa] > 0)) return z;
     realv q0 = image_coord_v(i, LSIZE(0), d->px);
     realv q1 = image_coord_v(j, LSIZE(1), d->py);
     realv q2 = image_coord_v(k, LSIZE(2), d->pz);
@@ -124,7 +131,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
      * unnormalised vectors; the exact test follows). */
     {
         realv e0 = (ai & 1) ? -u0 : u0, e1 = (aj & 1) ? -u1 : u1, e2 = (ak & 1) ? -u2 : u2;
-        maskv pre = (sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2)) > 0) &
+        maskv pre = (lum ? MV(-1) : (sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2)) > 0)) &
                     (d->nx * e0 + d->ny * e1 + d->nz * e2 < 0);
         if (!any(pre)) return z;
     }
@@ -132,6 +139,9 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     realv invD = (real)1 / D;
     u0 *= invD, u1 *= invD, u2 *= invD;
     realv cos_p = sgn * (pa == 0 ? u0 : (pa == 1 ? u1 : u2));
+#if PHOT
+    if (lum) cos_p = phot_pi_intensity_v(em, u0, u1, u2);
+#endif
     maskv ok = cos_p > 0;
     /* Crossing count = |i|+|j|+|k| (find_crossings): on an axis
      * with index n > 0 iff p_a < L and q_a > n·L; n < 0 iff
@@ -206,6 +216,10 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     maskv rem0 = MV(ai), rem1 = MV(aj), rem2 = MV(ak);
     maskv pv0 = MV(0), pv1 = MV(0), pv2 = MV(0);   /* the previous reflection's axis */
     realv v0 = u0, v1 = u1, v2 = u2;   /* the direction along the chain (CHAIN_V) */
+#if ROOM
+    /* the start of the chain's current leg (OBST_CHAINS) */
+    realv l0 = RV(p[0]), l1 = RV(p[1]), l2 = RV(p[2]);
+#endif
     for (int rr = 0; rr < order; rr++) {
         maskv isx, isy, isz;
         if (naxes == 1) {
@@ -270,6 +284,33 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         realv Sk = F.S;
 #endif
 #endif
+#if ROOM
+        if (OBST_CHAINS && any(ok)) {
+            /* the reflection point (folded, on its plane): a black disk
+             * there, or an obstacle across the leg to it, blocks the chain */
+            realv hs = select(select(h2, h1, isy), h0, isx), as = select(select(a2, a1, isy), a0, isx);
+            realv t = hs / as;
+            realv x0 = fold_v(p[0] + t * u0, LSIZE(0));
+            realv x1 = fold_v(p[1] + t * u1, LSIZE(1));
+            realv x2 = fold_v(p[2] + t * u2, LSIZE(2));
+            x0 = select(x0, select(RV(0), RV(LSIZE(0)), side), isx);
+            x1 = select(x1, select(RV(0), RV(LSIZE(1)), side), isy);
+            x2 = select(x2, select(RV(0), RV(LSIZE(2)), side), isz);
+#if ABSORBING
+            ok &= ~(isz & side & in_black_disk_v(x0, x1));
+#endif
+            ok &= ~blocked_v(l0, l1, l2, x0, x1, x2);
+            l0 = x0, l1 = x1, l2 = x2;
+        } else if (ABSORBING) {
+            maskv on_ceil = isz & side;
+            if (any(on_ceil & ok)) {
+                realv t2 = h2 / a2;
+                realv x0 = fold_v(p[0] + t2 * u0, LSIZE(0));
+                realv x1 = fold_v(p[1] + t2 * u1, LSIZE(1));
+                ok &= ~(on_ceil & in_black_disk_v(x0, x1));
+            }
+        }
+#else
         if (ABSORBING) {
             /* a reflection inside the black source disk blocks the chain */
             maskv on_ceil = isz & side;
@@ -281,6 +322,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
                 ok &= ~(on_ceil & (dx * dx + dy * dy <= SRC_R * SRC_R));
             }
         }
+#endif
         if (rr > 0 && naxes > 1) {
             /* from the previous reflection's plane into this one's: the
              * pair's rotation where the axis changes, the sign of sin 2φ
@@ -335,8 +377,16 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             } else if (ABSORBING && ak) {
                 h2 += LSIZE(2);
             }
+            if (OBST_CHAINS && naxes == 1) {
+                if (ai) h0 += LSIZE(0);
+                if (aj) h1 += LSIZE(1);
+                if (ak && !ABSORBING) h2 += LSIZE(2);
+            }
         }
     }
+#if ROOM
+    if (OBST_CHAINS && any(ok)) ok &= ~blocked_v(l0, l1, l2, d->px, d->py, d->pz);
+#endif
     /* s̃ of the last reflection: v × e_a with v's a-component not yet
      * flipped, i.e. f × e_a with the final direction f. */
     realv sp0 = select(select(f1, -f2, pv1), RV(0), pv0);
@@ -378,7 +428,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     return t;
 }
 
-static image_sums image_chains(const real *p, int pa, int pside, real sgn, const detv *d SC_DECL)
+static image_sums image_chains(const real *p, int pa, int pside, real sgn, int em, const detv *d SC_DECL)
 {
     image_sums r = { RV(0), RV(0), RV(0), RV(0), RV(0), RV(0) };
     const int K = KORD;
@@ -393,7 +443,7 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, const
                 int ak = abs(k);
                 int order = ai + aj + ak;
                 if (order == 0) continue;
-                image_term t = image_one(p, pa, pside, sgn, i, j, k, d SC_PASS);
+                image_term t = image_one(p, pa, pside, sgn, em, i, j, k, d SC_PASS);
                 r.pol += t.pol;
                 r.sca += t.sca;
                 r.q += t.q;

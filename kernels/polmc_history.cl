@@ -49,7 +49,8 @@
  *   specular faces only), S_CONST_MAT (all faces share one material),
  *   S_METAL (some specular face has a complex index, k > 0: the complex
  *   Fresnel code and V in the image chains; 0 compiles none of it),
- *   S_ABSORBING, room, source, w_min, areas, materials; S_NEAR (the bounded
+ *   S_ABSORBING, room, source, w_min, areas, materials; S_ROOM (the
+ *   sources[] or obstacles[] form) with the tables of rooms.cl; S_NEAR (the bounded
  *   local estimate near faces, estimator.near_wall_radius > 0 with some near
  *   region not empty) and S_NEAR_EPS2 (ε²).  The detectors' positions,
  *   normals, near regions, reference axes and tail thresholds are rows of
@@ -79,6 +80,7 @@
 #include "sampling.cl"      /* random numbers and the directions drawn from them */
 #include "optics.cl"        /* Fresnel blocks, Mueller matrices, the specular reflection */
 #include "detectors.cl"     /* the detectors as vector lanes, the geometry factor */
+#include "rooms.cl"         /* obstacles and luminaires (ROOM) */
 #include "images.cl"        /* the image chains */
 #include "image_tail.cl"    /* the image series: orders 1..K and the sampled tail */
 #include "fixed_point.cl"   /* exact 128-bit sums */

@@ -33,6 +33,8 @@
 #define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
 #define NEAR 1
 #define NEAR_EPS2 (P[P_NEAR_EPS2])
+#define ROOM 0   /* rooms of sources[] and obstacles[]: the specialised kernel only */
+#define PHOT 0
 #define ILO(a) (-(1 << 30))   /* no bound: every chain is computed */
 #define IHI(a) (1 << 30)
 #define TAIL (IP[IP_TAIL])
@@ -40,6 +42,12 @@
 #else
 #define HAS_SPEC S_HAS_SPEC
 #define IMAGES S_IMAGES
+#define ROOM S_ROOM   /* sources[] or obstacles[] (rooms.cl) */
+#if S_ROOM
+#define PHOT S_PHOT   /* some photometric source */
+#else
+#define PHOT 0
+#endif
 #define NDET S_NDET
 #define NCHUNK S_NCHUNK
 #define KORD S_K

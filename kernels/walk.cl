@@ -20,6 +20,7 @@ typedef struct {
 #define MAX_EVENTS ((long)S_MAX_EVENTS)
 #endif
 
+#if !ROOM
 /* One scoring event for all lanes: the emission point (event 0: the direct
  * estimate, emitter factor 1/π) or a collision on `face` (the local
  * estimate through the diffuse part, factors kd·I and kd·w), then the image
@@ -41,8 +42,72 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
         x->det[POLMC_D_DIF_POL] += fp * g;
         x->det[POLMC_D_DIF_SCA] += fs * g;
     }
-    add_images(p, k, side, sgn, fp, fs, d, x, id TT_PASS SC_PASS);
+    add_images(p, k, side, sgn, -1, 0, fp, fs, d, x, id TT_PASS SC_PASS);
 }
+
+#else
+/* The same in a room of sources[] and obstacles[]: the emission of source
+ * s = −1 − face (a disk: as above; a luminaire: the direct term
+ * fp·π·Î(u)·cos_d/r², Î its normalised intensity toward the lane), or a
+ * collision on a room face (face < 6) or an obstacle face (6 + 6o + lf,
+ * whose normal is that of room face nf = 2k + 1 − side), every local
+ * estimate zero in the lanes an obstacle hides from p. */
+static inline void score_event(const real *p, int face, event_id id, real fp, real fs,
+                               const detv *d, dscores *x TT_DECL SC_DECL)
+{
+    if (face < 0) {
+        const int s = -1 - face;
+        if (LUM_I(s, SI_TYPE) == KSRC_DISK) {
+            realv g = geometry_v(p, POLMC_CEILING, d);
+            if (S_NOBST > 0 && any(g != 0)) g = select(RV(0), g, visible_v(p, d));
+            x->det[POLMC_D_DIRECT] += fp * g;
+            add_images(p, 2, 1, (real)-1, -1, 0, fp, fs, d, x, id TT_PASS SC_PASS);
+            return;
+        }
+#if PHOT
+        realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
+        realv r2 = ux * ux + uy * uy + uz * uz;
+        realv inv = (real)1 / sqrt(r2);
+        ux *= inv, uy *= inv, uz *= inv;
+        realv cos_d = -(d->nx * ux + d->ny * uy + d->nz * uz);
+        maskv ok = (r2 > 0) & (cos_d > 0);
+        realv g = RV(0);
+        if (any(ok)) {
+            realv pii = phot_pi_intensity_v(s, ux, uy, uz);
+            ok &= pii > 0;
+            if (S_NOBST > 0 && any(ok)) ok &= visible_v(p, d);
+            g = select(RV(0), pii * cos_d / r2, ok);
+        }
+        x->det[POLMC_D_DIRECT] += fp * g;
+        const int tf = LUM_I(s, SI_TAIL);
+        if (tf >= 0) add_images(p, tf / 2, tf % 2, (tf % 2) ? (real)-1 : (real)1, s, 0, fp, fs, d, x, id TT_PASS SC_PASS);
+        else add_images(p, 2, 0, (real)1, s, 1, fp, fs, d, x, id TT_PASS SC_PASS);
+#endif
+        return;
+    }
+    realv g;
+    int nf;
+    if (face < 6) {
+        nf = face;
+        g = geometry_v(p, face, d);
+#if NEAR
+        g = near_v(g, p, face, d SC_PASS);
+#endif
+    } else {
+        const int lf = (face - 6) % 6;
+        nf = 2 * (lf / 2) + 1 - lf % 2;
+        const int a = nf / 2;
+        const real sg = (nf % 2) ? (real)-1 : (real)1;
+        realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
+        realv ra = a == 0 ? ux : (a == 1 ? uy : uz);
+        g = geometry_u(ux, uy, uz, d->nx, d->ny, d->nz, sg * ra);
+    }
+    if (S_NOBST > 0 && any(g != 0)) g = select(RV(0), g, visible_v(p, d));
+    x->det[POLMC_D_DIF_POL] += fp * g;
+    x->det[POLMC_D_DIF_SCA] += fs * g;
+    add_images(p, nf / 2, nf % 2, (nf % 2) ? (real)-1 : (real)1, -1, 0, fp, fs, d, x, id TT_PASS SC_PASS);
+}
+#endif
 
 /* Flight to the first face hit; the hit point is put exactly on the plane. */
 static inline int fly(photon *ph SC_DECL)
@@ -56,6 +121,24 @@ static inline int fly(photon *ph SC_DECL)
         if (t < tmin) tmin = t, face = 2 * k + side;
     }
     if (tmin < 0) tmin = 0;
+#if ROOM
+    if (S_NOBST > 0) {
+        /* an obstacle face first: the point on its plane, inside its box */
+        int h = fly_obstacles(ph->x, ph->l, &tmin);
+        if (h >= 0) {
+            const int o = (h - 6) / 6, lf = (h - 6) % 6, k = lf / 2;
+            for (int i = 0; i < 3; i++) {
+                ph->x[i] += tmin * ph->l[i];
+                ph->x[i] = clamp(ph->x[i], S_OLO[3 * o + i], S_OHI[3 * o + i]);
+            }
+            real plane = (lf % 2) ? S_OHI[3 * o + k] : S_OLO[3 * o + k];
+            ph->x[0] = k == 0 ? plane : ph->x[0];
+            ph->x[1] = k == 1 ? plane : ph->x[1];
+            ph->x[2] = k == 2 ? plane : ph->x[2];
+            return h;
+        }
+    }
+#endif
     for (int k = 0; k < 3; k++) {
         ph->x[k] += tmin * ph->l[k];
         if (ph->x[k] < 0) ph->x[k] = 0;
@@ -125,6 +208,23 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
 
     /* Emission (block 0): the direct score and the images from the emission point. */
     photon ph;
+#if ROOM
+    {
+        /* the source s, recorded as the event's face −1 − s (the one-source
+         * form: its disk, source 0, drawn as without obstacles) */
+#if S_SOURCES
+        int s = emission_room(seed, index, ph.x, ph.l);
+#else
+        philox4x32_ctr_t r0 = polmc_rng_block(seed, index, 0);
+        emission(r0.v, ph.x, ph.l SC_PASS);
+        int s = 0;
+#endif
+        any_perpendicular(ph.l, ph.e);
+        ph.S = (real4)(1, 0, 0, 0);
+        ph.w = 1;
+        SCORING_EVENT(ph.x, -1 - s, (real)1 / R_PI, (real)1 / R_PI, 0);
+    }
+#else
     {
         philox4x32_ctr_t r = polmc_rng_block(seed, index, 0);
         emission(r.v, ph.x, ph.l SC_PASS);
@@ -133,6 +233,7 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         ph.w = 1;
         SCORING_EVENT(ph.x, POLMC_CEILING, (real)1 / R_PI, (real)1 / R_PI, 0);
     }
+#endif
 
     const real w_min = W_MIN;
     long events = 0;
@@ -141,13 +242,46 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         int face = fly(&ph SC_PASS);
         events++;
         philox4x32_ctr_t r = polmc_rng_block(seed, index, (uint)events);
+#if ROOM
+        if (face >= 6) {
+            /* an obstacle face: diffuse (a = 0), no face channels; the
+             * reflection about its normal, that of room face 2k + 1 − side */
+            const int lf = (face - 6) % 6, ka = lf / 2;
+            const real rho = S_ORHO[face - 6];
+            real I = ph.S.x;
+            real w = HAS_SPEC ? ph.w : I;
+            real abs_pol = I - rho * I, abs_sca = w - rho * w;
+            xf->fg[FG_ABS_POL] += abs_pol;
+            xf->fg[FG_ABS_SCA] += abs_sca;
+            real kd = S_OKD[face - 6];
+            real fp = kd * I, fs = kd * w;
+            if (fp != 0 || fs != 0) SCORING_EVENT(ph.x, face, fp, fs, events);
+            cosine_direction(ka, (lf % 2) ? (real)1 : (real)-1, u01(r.v[POLMC_HIT_COS]),
+                             u01(r.v[POLMC_HIT_AZIMUTH]), ph.l);
+            any_perpendicular(ph.l, ph.e);
+            ph.S = (real4)(ph.S.x * rho, 0, 0, 0);
+            ph.w *= rho;
+            real wr = HAS_SPEC ? fmax(ph.S.x, ph.w) : ph.S.x;
+            if (!(wr >= w_min)) {
+                real pr = wr / w_min;
+                if (!(u01(r.v[POLMC_HIT_ROULETTE]) < pr)) break;
+                ph.S /= pr;
+                ph.w /= pr;
+            }
+            continue;
+        }
+#endif
         int k = face / 2, side = face % 2;
         real A = AREA(face);
         real I = ph.S.x;
         real w = HAS_SPEC ? ph.w : I;   /* no specular face: the scalar weight is I */
         if (ABSORBING && face == POLMC_CEILING) {
+#if ROOM
+            if (in_black_disk(ph.x[0], ph.x[1])) {
+#else
             real dx = ph.x[0] - SRC_X, dy = ph.x[1] - SRC_Y;
             if (dx * dx + dy * dy <= SRC_R * SRC_R) {
+#endif
                 /* the black disk: all absorbed; the ceiling counts the irradiance */
                 xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_INC_POL)] += I / A;
                 xf->fg[POLMC_FG_FACE(POLMC_CEILING, POLMC_F_INC_SCA)] += w / A;

@@ -20,15 +20,25 @@
  *        4: 1..Mc/4+1 (C0..C90, both planes)
  * Sources: the layout as documented by Paul Bourke's "EULUMDAT" page and
  * the DIALux knowledge base; the same Mc1/Mc2 table is in several readers.
+ * Isym 3 stores C270 → C0 → C90 by that rule (a writer that stores C90 →
+ * C270 instead cannot be told apart: same count; its file reads mirrored).
  * Decimal commas ("12,5") are read as points.  cd = cd/klm × (Σ of the lamp
- * sets' total flux)/1000: with absolute photometry (a negative number of
- * lamps) the flux field holds the luminaire's flux and the same formula
- * gives candela. */
+ * sets' total flux)/1000, every lamp set counting (a set of 0 lm adds
+ * nothing; the sum must be > 0): with absolute photometry (a negative number
+ * of lamps, DIALux's convention) the flux field holds the luminaire's flux
+ * and the same formula gives candela.  The cd/klm values are per 1000 lm of
+ * lamp flux, so the table's flux is LORL × the lamps' flux.  Dc, when not 0,
+ * must satisfy Mc × Dc = 360 (to 0.05°); the C angles themselves are read
+ * from the file. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "photometry/photometry_internal.h"
+
+/* the most lines read: 4 million, some 30 MB (an EULUMDAT file of 1° C
+ * planes and 0.5° γ angles has 130 000) */
+#define PHOT_LDT_MAX_LINES 4000000
 
 typedef struct {
     const char *s;
@@ -107,10 +117,13 @@ int phot_parse_eulumdat(const char *text, size_t len, const char *name, polmc_ph
             }
             f.line = bigger;
         }
+        if (f.nline >= PHOT_LDT_MAX_LINES) {
+            phot_fail(err, name, 0, "more than %d lines: too large for an EULUMDAT file", PHOT_LDT_MAX_LINES);
+            goto done;
+        }
         f.line[f.nline++] = (span){text + pos, e - pos};
         if (e < len && text[e] == '\r' && e + 1 < len && text[e + 1] == '\n') e++;
         pos = e + 1;
-        if (f.nline >= 4 * PHOT_MAX_COUNT * 10) break; /* more than any valid file; refused below */
     }
     if (f.nline == 0) {
         phot_fail(err, name, 0, "empty (neither an IES nor an EULUMDAT file)");
@@ -118,10 +131,19 @@ int phot_parse_eulumdat(const char *text, size_t len, const char *name, polmc_ph
     }
 
     int ityp, isym, mc, ng, nsets;
+    double dc;
     if (whole(&f, 2, "type indicator Ityp", 0, 3, &ityp) != 0) goto done;
     if (whole(&f, 3, "symmetry indicator Isym", 0, 4, &isym) != 0) goto done;
     if (whole(&f, 4, "number of C planes Mc", 1, PHOT_MAX_COUNT, &mc) != 0) goto done;
+    if (nonneg(&f, 5, "distance between C planes Dc", &dc) != 0) goto done;
     if (whole(&f, 6, "number of gamma angles Ng", 2, PHOT_MAX_COUNT, &ng) != 0) goto done;
+    /* Dc = 0 says the planes are not equidistant; otherwise the Mc planes
+     * cover the circle (Mc = 1, a rotational file, may give any Dc) */
+    if (mc > 1 && dc > 0 && fabs(mc * dc - 360.0) > 0.05) {
+        phot_fail(err, name, 5, "Mc %d and Dc %g inconsistent: Mc × Dc must be 360 (or Dc 0 for unequal steps)",
+                  mc, dc);
+        goto done;
+    }
     if ((isym == 2 && mc % 2 != 0) || ((isym == 3 || isym == 4) && mc % 4 != 0)) {
         phot_fail(err, name, 4, "number of C planes Mc %d: must be a multiple of %d for Isym %d", mc,
                   isym == 2 ? 2 : 4, isym);
@@ -149,11 +171,15 @@ int phot_parse_eulumdat(const char *text, size_t len, const char *name, polmc_ph
             goto done;
         }
         if (num(&f, 27 + 2 * nsets + k, "total luminous flux of the lamp set (lumens)", &phi) != 0) goto done;
-        if (!(phi > 0)) {
-            phot_fail(err, name, 27 + 2 * nsets + k, "total luminous flux of the lamp set %g: must be > 0 lm", phi);
+        if (!(phi >= 0) || phi > 1e12) {
+            phot_fail(err, name, 27 + 2 * nsets + k, "total luminous flux of the lamp set %g: must be from 0 to 1e12 lm", phi);
             goto done;
         }
         flux += phi;
+    }
+    if (!(flux > 0)) {
+        phot_fail(err, name, 27 + 2 * nsets, "total luminous flux of the lamp sets: 0 lm");
+        goto done;
     }
     int first_c = 27 + 6 * nsets + 10, first_g = first_c + mc, first_i = first_g + ng;
     for (int k = 0; k < 10; k++) {
@@ -161,6 +187,15 @@ int phot_parse_eulumdat(const char *text, size_t len, const char *name, polmc_ph
         if (num(&f, 27 + 6 * nsets + k, "direct ratio", &dr) != 0) goto done;
     }
 
+    /* every line the table needs is there before anything is allocated */
+    {
+        int nst_max = isym == 1 ? 1 : isym == 2 || isym == 3 ? mc / 2 + 1 : isym == 4 ? mc / 4 + 1 : mc;
+        long long last = (long long)first_i + (long long)nst_max * ng - 1;
+        if (last > f.nline) {
+            phot_fail(err, name, f.nline, "the file ends before the intensities (%d lines, %lld needed)", f.nline, last);
+            goto done;
+        }
+    }
     cang = malloc((size_t)mc * sizeof *cang);
     gang = malloc((size_t)ng * sizeof *gang);
     if (!cang || !gang) {

@@ -11,7 +11,12 @@
  *   the vertical angles γ, the horizontal angles C, then for each horizontal
  *   angle the candela values at the vertical angles.
  * Width is along the 90°–270° axis, length along 0°–180° (LM-63-2002 §5.11);
- * negative width and length give a circular opening of that diameter.
+ * negative width and length give a circular opening of that diameter (one
+ * of them 0 or both equal); a negative height (a sphere or cylinder in
+ * LM-63-2002) is taken as its magnitude.  Intensity = value × candela
+ * multiplier × ballast factor (× the ballast-lamp photometric factor for
+ * 1986–1995).  A file too short for its counts is refused before anything
+ * is allocated.
  * The horizontal angles say the symmetry: one angle 0 (rotational), 0..90
  * (each quadrant), 0..180 (about the 0–180 plane), 90..270 (LM-63-2002:
  * about the 90–270 plane), 0..360 (none). */

@@ -261,9 +261,10 @@ int phot_build(polmc_photometry *p, enum phot_symmetry sym, int nstored, const d
         for (int k = 0; k < nfull; k++) {
             src[k] = stored_plane(sym, nstored, cdeg, full[k]);
             if (src[k] < 0) { /* cannot happen: every angle is an image */
+                double a = full[k];
                 free(full);
                 free(src);
-                return phot_fail(err, name, 0, "C plane %g has no stored plane", full[k]);
+                return phot_fail(err, name, 0, "C plane %g has no stored plane", a);
             }
         }
     }

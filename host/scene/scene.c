@@ -79,6 +79,8 @@ int polmc_source_face(const polmc_scene *s, const polmc_source *src)
     return -1;
 }
 
+int polmc_scene_is_room(const polmc_scene *s) { return s->nsources > 0 || s->nobstacles > 0; }
+
 int polmc_scene_has_absorbing(const polmc_scene *s)
 {
     if (s->nsources == 0) return s->source.absorbing != 0;

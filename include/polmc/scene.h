@@ -167,6 +167,8 @@ int polmc_in_absorbing_disk(const polmc_scene *s, const double x[3]);
  * (polmc_scene_build refuses one that would emit into its face). */
 int polmc_source_face(const polmc_scene *s, const polmc_source *src);
 
+/* A room of the sources[] form or with obstacles (the kernel's ROOM code). */
+int polmc_scene_is_room(const polmc_scene *s);
 /* Whether the scene has an absorbing disk. */
 int polmc_scene_has_absorbing(const polmc_scene *s);
 

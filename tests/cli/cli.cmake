@@ -58,6 +58,12 @@ add_executable(fuzz_scene_replay ${POLMC_TESTS}/fuzz/fuzz_scene.c ${POLMC_TESTS}
 target_link_libraries(fuzz_scene_replay PRIVATE libpolmc)
 add_test(NAME fuzz_scene_replay
   COMMAND fuzz_scene_replay ${POLMC_TESTS}/fuzz/corpus ${POLMC_TESTS}/fuzz/regressions)
+# The same for the photometric readers (IES, EULUMDAT): their seeds and the
+# inputs that once failed
+add_executable(fuzz_photometry_replay ${POLMC_TESTS}/fuzz/fuzz_photometry.c ${POLMC_TESTS}/fuzz/replay_main.c)
+target_link_libraries(fuzz_photometry_replay PRIVATE libpolmc)
+add_test(NAME fuzz_photometry_replay
+  COMMAND fuzz_photometry_replay ${POLMC_TESTS}/fuzz/corpus_photometry ${POLMC_TESTS}/fuzz/regressions_photometry)
 
 # The README's commands: the quick start (the test command is
 # .ci/run's, the run command runs), every command of the summary, the

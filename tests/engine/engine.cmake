@@ -16,6 +16,8 @@ polmc_cl_test(test_opencl_history tail)
 polmc_cl_test(test_opencl_history metal)
 polmc_cl_test(test_opencl_history double)
 polmc_cl_test(test_opencl_history stokes)
+# rooms of sources[] and obstacles[]: luminaires, a black disk, obstacles, float, double, records
+polmc_cl_test(test_opencl_history rooms)
 # independent seeds within 4 SE, exact answers
 polmc_cl_test(test_opencl_stats)
 # specialised == generic, bitwise

@@ -17,15 +17,20 @@
  * stochastic image series; metal: complex indices, float and double; stokes: the polarization at
  * the detectors, see stokes_kernel()).
  * Exit 77 (skip) without an OpenCL device. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
+#include <cjson/cJSON.h>
 #include "check.h"
 #include "compare.h"
 #include "engines/opencl/engine_opencl.h"
 #include "engines/reference/engine_reference.h"
 #include "fixture.h"
 #include "physics/image_tail.h"
+#include "scene/scene_json.h"
 #include "scale/runner.h"
 #include "util/clock.h"
 #include "stokes_scenes.h"
@@ -278,6 +283,87 @@ static void stokes_kernel(polmc_cl_options o)
     polmc_scene_free(&s);
 }
 
+/* A room of the sources[] and obstacles[] form (the kernel's ROOM code):
+ * a luminaire flush with the ceiling with a table that depends on C, a
+ * pendant that lights up and down (the image tail's both sides), a black
+ * disk, and a desk, a cabinet against a wall and a zero-thickness panel;
+ * detectors on the floor, on the desk top, under the desk, on a wall, on the
+ * cabinet's side and tilted in the room.  The IES files are written into a
+ * temporary folder; a = 0.6 on the walls (images through obstacles). */
+static const char *room_ies_asym =
+    "IESNA:LM-63-2002\r\n[TEST] asymmetric\r\nTILT=NONE\r\n"
+    "1 -1 1 5 5 1 2 0.3 0.6 0\r\n1 1 0\r\n0 22.5 45 67.5 90\r\n0 45 90 135 180\r\n"
+    "900 850 700 300 0\r\n900 800 600 250 0\r\n900 700 400 150 0\r\n900 800 600 250 0\r\n"
+    "900 850 700 300 0\r\n";
+static const char *room_ies_pendant =
+    "IES:LM-63-2019\n[TEST] up and down\nTILT=NONE\n"
+    "1 -1 1 7 1 1 2 -0.2 0 0\n1 1 0\n0 30 60 90 120 150 180\n0\n"
+    "500 450 300 50 100 150 120\n";
+static const char *room_json =
+    "{\"room\": {\"size\": [3, 2.5, 2.7]},"
+    " \"materials\": {\"wall\": {\"diffuse_reflectance\": 0.5, \"specular_fraction\": 0.6},"
+    "   \"wood\": {\"diffuse_reflectance\": 0.4, \"specular_fraction\": 0},"
+    "   \"white\": {\"diffuse_reflectance\": 0.8, \"specular_fraction\": 0}},"
+    " \"faces\": {\"all\": \"wall\"},"
+    " \"sources\": [{\"name\": \"L1\", \"type\": \"photometric\", \"file\": \"asym.ies\","
+    "     \"position\": [1.0, 1.2, 2.7], \"c0\": [0, 1, 0]},"
+    "   {\"name\": \"P\", \"type\": \"photometric\", \"file\": \"pendant.ies\", \"position\": [2.2, 1.3, 2.0],"
+    "     \"multiplier\": 2},"
+    "   {\"name\": \"D\", \"type\": \"disk\", \"center\": [2.4, 0.5, 2.7], \"radius\": 0.15, \"flux\": 800,"
+    "     \"absorbing\": true}],"
+    " \"obstacles\": [{\"name\": \"desk\", \"min\": [0.6, 0.7, 0.72], \"max\": [1.8, 1.5, 0.75], \"material\": \"wood\"},"
+    "   {\"name\": \"cabinet\", \"min\": [2.5, 1.8, 0], \"max\": [3, 2.5, 1.9],"
+    "     \"materials\": {\"all\": \"white\", \"x0\": \"wood\"}},"
+    "   {\"name\": \"panel\", \"min\": [1.9, 0.2, 0], \"max\": [1.9, 1.0, 1.4], \"material\": \"white\"}],"
+    " \"detectors\": ["
+    "   {\"name\": \"floor1\", \"position\": [0.4, 0.4, 0], \"normal\": [0, 0, 1]},"
+    "   {\"name\": \"floor2\", \"position\": [1.2, 1.1, 0], \"normal\": [0, 0, 1]},"
+    "   {\"name\": \"floor3\", \"position\": [2.3, 0.6, 0], \"normal\": [0, 0, 1]},"
+    "   {\"name\": \"floor4\", \"position\": [1.5, 2.2, 0], \"normal\": [0, 0, 1]},"
+    "   {\"name\": \"desk\", \"position\": [1.0, 1.0, 0.75], \"normal\": [0, 0, 1]},"
+    "   {\"name\": \"desk_edge\", \"position\": [1.79, 1.49, 0.75], \"normal\": [0, 0, 1]},"
+    "   {\"name\": \"wall\", \"position\": [0, 1.25, 1.2], \"normal\": [1, 0, 0]},"
+    "   {\"name\": \"cabinet\", \"position\": [2.5, 2.1, 1.0], \"normal\": [-1, 0, 0]},"
+    "   {\"name\": \"tilted\", \"position\": [1.4, 1.9, 1.3], \"normal\": [0.48, -0.6, 0.64]}]}";
+
+static int write_text(const char *dir, const char *name, const char *text)
+{
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    FILE *f = fopen(path, "w");
+    if (!f) return -1;
+    fputs(text, f);
+    return fclose(f);
+}
+
+static int room_scene(polmc_scene *s, char *dir, size_t dirlen)
+{
+    snprintf(dir, dirlen, "%s/polmc_rooms_XXXXXX", getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
+    if (!mkdtemp(dir)) {
+        CHECK(0, "mkdtemp: %s", strerror(errno));
+        return -1;
+    }
+    CHECK(write_text(dir, "asym.ies", room_ies_asym) == 0, "writing asym.ies");
+    CHECK(write_text(dir, "pendant.ies", room_ies_pendant) == 0, "writing pendant.ies");
+    char err[1024];
+    cJSON *t = polmc_scene_parse(room_json, strlen(room_json), "room", err, sizeof err);
+    CHECK(t != NULL, "room scene: %s", err);
+    if (!t) return -1;
+    polmc_scene_fill_defaults(t);
+    int rc = polmc_scene_build_at(t, dir, s, err, sizeof err);
+    cJSON_Delete(t);
+    CHECK(rc == 0, "room scene: %s", err);
+    return rc;
+}
+
+static void remove_room_dir(const char *dir)
+{
+    char path[1200];
+    snprintf(path, sizeof path, "%s/asym.ies", dir), remove(path);
+    snprintf(path, sizeof path, "%s/pendant.ies", dir), remove(path);
+    rmdir(dir);
+}
+
 int main(int argc, char **argv)
 {
     const char *which = argc > 1 ? argv[1] : "a0.6";
@@ -364,10 +450,34 @@ int main(int argc, char **argv)
         polmc_scene t = varied_scene();
         compare("varied scene double", &t, 2000, 4, 1e-9, &o);
         polmc_scene_free(&t);
+    } else if (!strcmp(which, "rooms")) {
+        char dir[1100];
+        polmc_scene s;
+        if (room_scene(&s, dir, sizeof dir) == 0) {
+            polmc_scene_resolve_tail_ratio(&s);
+            s.image_series = POLMC_SERIES_DETERMINISTIC;
+            s.image_order = 2;
+            compare("rooms: 3 sources, 3 obstacles, K = 2", &s, 3000, 31, 1e-4, &o);
+            s.image_series = POLMC_SERIES_STOCHASTIC;
+            s.image_order = 1;
+            compare("rooms: the image tail, K = 1", &s, 3000, 32, 1e-4, &o);
+            polmc_cl_options od = o;
+            od.double_precision = 1;
+            compare("rooms: double", &s, 1000, 33, 1e-9, &od);
+            polmc_cl_options orec = o;
+            orec.path = POLMC_CL_PATH_RECORDS;
+            compare("rooms: the record path", &s, 2000, 34, 1e-4, &orec);
+            /* no black disk: the chain's direction is followed for the
+             * obstacles alone (CHAIN_V) */
+            for (int i = 0; i < s.nsources; i++) s.sources[i].absorbing = 0;
+            compare("rooms: no black disk", &s, 2000, 35, 1e-4, &o);
+            polmc_scene_free(&s);
+        }
+        remove_room_dir(dir);
     } else if (!strcmp(which, "stokes")) {
         stokes_kernel(o);
     } else {
-        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|tail|metal|double|stokes\n");
+        printf("usage: test_opencl_history a0|a0.6|a1|varied|near|tail|metal|double|stokes|rooms\n");
         return 2;
     }
     return check_finish("test_opencl_history");

@@ -15,6 +15,9 @@ polmc_test(test_metals)
 # calculation grids: generation, bad grids, summaries, --target-delta-se
 polmc_test(test_grids)
 set_tests_properties(test_grids PROPERTIES TIMEOUT 300)
+# photometric files: IES and EULUMDAT symmetries, flux, sampling, bad files, the examples
+polmc_test(test_photometry)
+target_compile_definitions(test_photometry PRIVATE POLMC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The repository explains itself: docs/METHOD.md exists with §1–§10, and no
 # file points to documents outside the clone

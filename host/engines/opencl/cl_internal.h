@@ -161,6 +161,8 @@ void polmc_ocl_fill_tally(const polmc_cl *e, polmc_tally *t);
 int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *o, int gpu,
                         uint64_t constant_bytes, char *err, size_t errlen);
 char *polmc_ocl_build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene *k);
+/* the bytes of the constant tables of a room of sources[] or obstacles[] */
+size_t polmc_ocl_room_table_bytes(const polmc_scene *s, size_t real_size);
 int polmc_ocl_build_kernel(polmc_cl *e, const char *prelude, char *err, size_t errlen);
 
 /* ---- launch.c */

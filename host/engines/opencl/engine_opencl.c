@@ -50,11 +50,6 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
         polmc_ocl_set_err(err, errlen, "the scene has no detectors");
         return NULL;
     }
-    if (s->nsources > 0 || s->nobstacles > 0) {
-        polmc_ocl_set_err(err, errlen, "%s: the OpenCL engine does not trace them yet; use --engine reference",
-                          s->nsources > 0 ? "sources" : "obstacles");
-        return NULL;
-    }
     dev_entry de;
     if (polmc_ocl_select_device(o->device, &de, err, errlen) != 0) return NULL;
     polmc_cl *e = calloc(1, sizeof *e);

@@ -19,6 +19,8 @@
 #include <string.h>
 #include "engines/opencl/cl_internal.h"
 #include "physics/tail.h"
+#include "physics/draw_threshold.h"
+#include "photometry/photometry.h"
 #include "util/clock.h"
 
 extern const char polmc_kernel_source[];
@@ -69,6 +71,148 @@ static void sb_real(strbuf *b, int dbl, double v)
     else sb_printf(b, "(%af)", (double)(float)v);
 }
 
+static void sb_reals(strbuf *b, int dbl, const char *rt, const char *name, const double *v, size_t n)
+{
+    sb_printf(b, "__constant %s %s[%zu] = {", rt, name, n ? n : 1);
+    if (n == 0) sb_real(b, dbl, 0);
+    for (size_t i = 0; i < n; i++) sb_real(b, dbl, v[i]), sb_printf(b, i + 1 < n ? ", " : "");
+    sb_printf(b, "};\n");
+}
+
+static void sb_uints(strbuf *b, const char *name, const uint32_t *v, size_t n)
+{
+    sb_printf(b, "__constant uint %s[%zu] = {", name, n ? n : 1);
+    if (n == 0) sb_printf(b, "0u");
+    for (size_t i = 0; i < n; i++) sb_printf(b, "%uu%s", (unsigned)v[i], i + 1 < n ? ", " : "");
+    sb_printf(b, "};\n");
+}
+
+/* The tables of a room of sources[] and obstacles[] (kernels/rooms.cl says
+ * what each holds).  The source thresholds come from the cumulative
+ * fractions Φ_s/Φ summed as the reference's choose_source() sums them, the
+ * cells' from the tables' cdf: both engines then choose on the same
+ * integer. */
+#define SI_N 9
+#define SR_N 18
+static void room_tables(strbuf *b, int dbl, const char *rt, const polmc_scene *s)
+{
+    int no = s->nobstacles, ns = s->nsources, nabs = 0, phot = 0;
+    size_t nC = 0, nG = 0, nI = 0, nT = 0;
+    for (int i = 0; i < ns; i++) {
+        const polmc_source *src = &s->sources[i];
+        if (src->type == POLMC_SOURCE_DISK && src->absorbing) nabs++;
+        if (src->type == POLMC_SOURCE_PHOTOMETRIC) {
+            const polmc_photometry *p = src->phot;
+            phot = 1;
+            nC += (size_t)p->nc, nG += (size_t)p->ng, nI += (size_t)p->nc * (size_t)p->ng;
+            nT += (size_t)(p->nc - 1) * (size_t)(p->ng - 1) + 1;
+        }
+    }
+    if (ns == 0) {   /* obstacles in a room of the one-source form */
+        nabs = s->source.absorbing ? 1 : 0;
+    }
+    sb_printf(b, "#define S_SOURCES %d\n", ns > 0);
+    sb_printf(b, "#define S_NOBST %d\n#define S_NSRC %d\n#define S_NABS %d\n#define S_PHOT %d\n"
+                 "#define S_PHOT_NEWTON_MAX %d\n#define S_VIS_EPS ",
+              no, ns > 0 ? ns : 1, nabs, phot, POLMC_PHOT_NEWTON_MAX);
+    sb_real(b, dbl, POLMC_VIS_EPS);
+    sb_printf(b, "\n");
+    double *r = calloc(6 * (size_t)(no ? no : 1) + SR_N * (size_t)(ns ? ns : 1) + 3 * (size_t)(nabs ? nabs : 1) + nC + nG + nI, sizeof *r);
+    int *ii = calloc(SI_N * (size_t)(ns ? ns : 1), sizeof *ii);
+    uint32_t *T = calloc(nT + (size_t)(ns ? ns : 1), sizeof *T);
+    if (!r || !ii || !T) {
+        b->oom = 1;
+        free(r), free(ii), free(T);
+        return;
+    }
+    for (int o = 0; o < no; o++)
+        for (int kk = 0; kk < 3; kk++) r[3 * o + kk] = s->obstacles[o].lo[kk];
+    sb_reals(b, dbl, rt, "S_OLO", r, 3 * (size_t)no);
+    for (int o = 0; o < no; o++)
+        for (int kk = 0; kk < 3; kk++) r[3 * o + kk] = s->obstacles[o].hi[kk];
+    sb_reals(b, dbl, rt, "S_OHI", r, 3 * (size_t)no);
+    for (int o = 0; o < no; o++)
+        for (int f = 0; f < 6; f++) r[6 * o + f] = s->obstacles[o].face[f].rho_d;
+    sb_reals(b, dbl, rt, "S_ORHO", r, 6 * (size_t)no);
+    for (int o = 0; o < no; o++)
+        for (int f = 0; f < 6; f++) {
+            const polmc_material *m = &s->obstacles[o].face[f];
+            r[6 * o + f] = (1 - m->a) * m->rho_d / PI;
+        }
+    sb_reals(b, dbl, rt, "S_OKD", r, 6 * (size_t)no);
+    /* the sources; the one-source form (obstacles only) as source 0, a disk */
+    polmc_source one;
+    memset(&one, 0, sizeof one);
+    const polmc_source *list = ns ? s->sources : &one;
+    int nl = ns ? ns : 1;
+    if (!ns) {
+        one.type = POLMC_SOURCE_DISK;
+        one.center[0] = s->source.center[0], one.center[1] = s->source.center[1];
+        one.radius = s->source.radius, one.absorbing = s->source.absorbing, one.flux = s->source.flux;
+    }
+    double F = 0;
+    size_t oc = 0, og = 0, oi = 0, ot = 0;
+    double *pc = r + 6 * (size_t)(no ? no : 1) + SR_N * (size_t)nl + 3 * (size_t)(nabs ? nabs : 1);
+    double *pg = pc + nC, *pi = pg + nG;
+    double *sr = r + 6 * (size_t)(no ? no : 1), *ab = sr + SR_N * (size_t)nl;
+    int ia = 0;
+    for (int i = 0; i < nl; i++) {
+        const polmc_source *src = &list[i];
+        if (i + 1 < nl) {
+            F += src->flux / s->source.flux;
+            T[i] = polmc_draw_threshold(F);
+        }
+        double *q = sr + SR_N * (size_t)i;
+        int *qi = ii + SI_N * (size_t)i;
+        q[0] = src->center[0], q[1] = src->center[1], q[2] = src->radius;
+        if (src->type == POLMC_SOURCE_DISK) {
+            qi[0] = 0;
+            qi[8] = POLMC_CEILING;
+            if (src->absorbing) ab[3 * ia] = src->center[0], ab[3 * ia + 1] = src->center[1], ab[3 * ia + 2] = src->radius, ia++;
+            continue;
+        }
+        const polmc_photometry *p = src->phot;
+        for (int kk = 0; kk < 3; kk++) {
+            q[3 + kk] = src->pos[kk], q[6 + kk] = src->c0[kk], q[9 + kk] = src->c90[kk];
+            q[12 + kk] = src->aim[kk];
+        }
+        q[15] = p->length, q[16] = p->width, q[17] = p->flux;
+        qi[0] = 1;
+        qi[1] = p->opening == POLMC_OPENING_RECT ? 1 : p->opening == POLMC_OPENING_DISK ? 2 : 0;
+        qi[2] = p->nc, qi[3] = p->ng;
+        qi[4] = (int)oc, qi[5] = (int)og, qi[6] = (int)oi, qi[7] = (int)ot;
+        qi[8] = polmc_source_face(s, src);
+        for (int c = 0; c < p->nc; c++) pc[oc++] = p->c[c];
+        for (int g = 0; g < p->ng; g++) pg[og++] = p->g[g];
+        for (size_t c = 0; c < (size_t)p->nc * (size_t)p->ng; c++) pi[oi++] = p->I[c];
+        size_t ncell = (size_t)(p->nc - 1) * (size_t)(p->ng - 1);
+        for (size_t c = 0; c <= ncell; c++) T[(size_t)nl + ot++] = polmc_draw_threshold(p->cell_cdf[c]);
+    }
+    sb_uints(b, "S_LUM_T", T, (size_t)nl);
+    sb_printf(b, "__constant int S_LUM_I[%d] = {", SI_N * nl);
+    for (int i = 0; i < SI_N * nl; i++) sb_printf(b, "%d%s", ii[i], i + 1 < SI_N * nl ? ", " : "};\n");
+    sb_reals(b, dbl, rt, "S_LUM_R", sr, SR_N * (size_t)nl);
+    sb_reals(b, dbl, rt, "S_ABSD", ab, 3 * (size_t)nabs);
+    sb_reals(b, dbl, rt, "S_PC", pc, nC);
+    sb_reals(b, dbl, rt, "S_PG", pg, nG);
+    sb_reals(b, dbl, rt, "S_PI", pi, nI);
+    sb_uints(b, "S_PT", T + nl, nT);
+    free(r), free(ii), free(T);
+}
+
+size_t polmc_ocl_room_table_bytes(const polmc_scene *s, size_t real_size)
+{
+    if (!polmc_scene_is_room(s)) return 0;
+    size_t n = 12 * (size_t)s->nobstacles + (SR_N + 3) * (size_t)(s->nsources + 1), u = (size_t)s->nsources + 1;
+    for (int i = 0; i < s->nsources; i++)
+        if (s->sources[i].type == POLMC_SOURCE_PHOTOMETRIC) {
+            const polmc_photometry *p = s->sources[i].phot;
+            n += (size_t)p->nc + (size_t)p->ng + (size_t)p->nc * (size_t)p->ng;
+            u += (size_t)(p->nc - 1) * (size_t)(p->ng - 1) + 1;
+        }
+    return n * real_size + (u + SI_N * (size_t)(s->nsources + 1)) * 4;
+}
+
 char *polmc_ocl_build_prelude(const polmc_cl *e, const polmc_scene *s, const kscene *k)
 {
     strbuf b = { NULL, 0, 0, 0 };
@@ -112,7 +256,10 @@ char *polmc_ocl_build_prelude(const polmc_cl *e, const polmc_scene *s, const ksc
                   "#define S_K %d\n#define S_CONST_MAT %d\n#define S_ABSORBING %d\n"
                   "#define S_MAX_EVENTS %ldL\n#define S_TAIL %d\n#define S_METAL %d\n",
               s->ndet, e->nchunk, e->act_sca, e->act_img, s->image_order, const_mat,
-              s->source.absorbing ? 1 : 0, s->max_events, e->tail->on, metal);
+              polmc_scene_has_absorbing(s), s->max_events, e->tail->on, metal);
+    int room = polmc_scene_is_room(s);
+    sb_printf(&b, "#define S_ROOM %d\n", room);
+    if (room) room_tables(&b, d, rt, s);
     const char *names[] = { "S_LX", "S_LY", "S_LZ" };
     for (int i = 0; i < 3; i++) {
         sb_printf(&b, "#define %s ", names[i]);
@@ -239,6 +386,11 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
     if (polmc_ocl_check_options(o, err, errlen) != 0) return -1;
     e->dbl = o->double_precision ? 1 : 0;
     e->generic = o->generic ? 1 : 0;
+    if (e->generic && polmc_scene_is_room(s)) {
+        polmc_ocl_set_err(err, errlen, "--generic: the generic kernel does not take sources[] or obstacles[]; "
+                                       "leave it out (the specialised kernel does)");
+        return -1;
+    }
     e->gpu = gpu;
     e->ndet = s->ndet;
     e->nchan = polmc_nchan(s->ndet);
@@ -272,7 +424,8 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
      * where it fits beside the other constant arguments; else global memory. */
     size_t es = e->dbl ? sizeof(double) : sizeof(float);
     size_t det_bytes = DET_ROWS * (size_t)e->nchunk * (size_t)e->vw * es;
-    size_t other = P_COUNT * es + IP_COUNT * sizeof(cl_int) + POLMC_TAIL_TABLE_MAX * sizeof(cl_uint);
+    size_t other = P_COUNT * es + IP_COUNT * sizeof(cl_int) + POLMC_TAIL_TABLE_MAX * sizeof(cl_uint) +
+                   polmc_ocl_room_table_bytes(s, es);
     e->det_constant = det_bytes + other <= constant_bytes && !o->det_global;
     e->no_chain_skip = o->no_chain_skip != 0;
     /* One chunk of detectors: trace and score in one pass (records would
@@ -285,7 +438,7 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
      * specialised kernel of a scene without specular faces, black disk or
      * near-wall remedy, on a CPU device. */
     int lanes_ok = !e->generic && !gpu && !polmc_scene_has_specular(s) && !s->source.absorbing &&
-                   s->near_wall_radius == 0 && !o->no_lanes;
+                   s->near_wall_radius == 0 && !o->no_lanes && !polmc_scene_is_room(s);
     e->lanes = lanes_ok && e->fused && e->nchunk == 1;
     /* more chunks: the trace pass walks the lanes too (polmc_lanes_trace) */
     e->lanes_trace = lanes_ok && !e->fused;
