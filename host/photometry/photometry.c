@@ -393,7 +393,7 @@ int polmc_photometry_read(const char *path, polmc_photometry *p, char err[POLMC_
     while (buf) {
         n += fread(buf + n, 1, cap - n, f);
         if (n < cap) break;
-        if (cap >= ((size_t)1 << 30)) { /* 1 GiB: not a photometric file */
+        if (cap >= ((size_t)1 << 26)) { /* 64 MiB: not a photometric file */
             free(buf);
             fclose(f);
             return phot_fail(err, path, 0, "too large for a photometric file");

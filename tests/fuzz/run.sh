@@ -52,3 +52,29 @@ if [ "$status" -ne 0 ]; then
   exit 1
 fi
 echo "fuzz: no crash in $seconds s"
+
+# The photometric-file readers (IES LM-63, EULUMDAT; host/photometry/), half
+# the time; the seeds are tests/fuzz/corpus_photometry/, a crash goes into
+# tests/fuzz/regressions_photometry/ (replayed by fuzz_photometry_replay).
+pseconds=$(( (seconds + 1) / 2 ))
+mkdir -p "$out/corpus_photometry"
+"$cc" -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fno-omit-frame-pointer \
+  -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+  -Iinclude -Ihost \
+  tests/fuzz/fuzz_photometry.c host/photometry/photometry.c host/photometry/ies.c host/photometry/eulumdat.c \
+  -lm -o "$out/fuzz_photometry"
+cp -n tests/fuzz/corpus_photometry/* "$out/corpus_photometry/" 2>/dev/null || true
+echo "fuzz: running $out/fuzz_photometry for $pseconds s"
+set +e
+nice "$out/fuzz_photometry" "$out/corpus_photometry" tests/fuzz/regressions_photometry \
+  -max_total_time="$pseconds" -max_len=4096 -timeout=10 -rss_limit_mb=2048 \
+  -print_final_stats=1 -artifact_prefix="$out/" >"$out/fuzz_photometry.log" 2>&1
+status=$?
+set -e
+grep -v -E '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse)' "$out/fuzz_photometry.log" | tail -n 20
+if [ "$status" -ne 0 ]; then
+  echo "fuzz: photometry FAILED (status $status); the input is in $out/crash-* (or leak-*, timeout-*):" >&2
+  echo "fuzz: copy it into tests/fuzz/regressions_photometry/ so that CTest replays it" >&2
+  exit 1
+fi
+echo "fuzz: no crash in the photometry readers in $pseconds s"

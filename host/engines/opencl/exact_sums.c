@@ -49,6 +49,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "engines/opencl/cl_internal.h"
+#include "photometry/photometry.h"
 
 void polmc_ocl_i192_add128(i192 *a, uint64_t lo, int64_t hi)
 {
@@ -106,6 +107,36 @@ static double detector_height(const polmc_scene *s, const polmc_detector *d)
     return h;
 }
 
+/* The bound of one contribution at detector d in a room of sources[] or
+ * obstacles[] (polmc_ocl_choose_scales): 1/(π h²) with h also the distance
+ * from the obstacles' face planes (a collision there scores
+ * kd·I·cos_p·cos_d/r² <= 1/(π h²)), and, for a luminaire, Î_max/r² with r
+ * the least distance from d to its opening (the direct term is
+ * w·Î(u)·cos_d/r²; the images lie farther away on every axis). */
+static double room_bound(const polmc_scene *s, const polmc_detector *d, double h)
+{
+    for (int o = 0; o < s->nobstacles; o++)
+        for (int k = 0; k < 3; k++) {
+            double c[2] = { fabs(d->pos[k] - s->obstacles[o].lo[k]), fabs(d->pos[k] - s->obstacles[o].hi[k]) };
+            for (int i = 0; i < 2; i++)
+                if (c[i] > 0 && c[i] < h) h = c[i];
+        }
+    double b = 1 / (PI * h * h);
+    double Lmax = fmax(s->size[0], fmax(s->size[1], s->size[2]));
+    for (int i = 0; i < s->nsources; i++) {
+        const polmc_source *src = &s->sources[i];
+        if (src->type != POLMC_SOURCE_PHOTOMETRIC) continue;
+        const polmc_photometry *p = src->phot;
+        double imax = 0;
+        for (int c = 0; c < p->nc * p->ng; c++) imax = fmax(imax, p->I[c]);
+        double r[3] = { d->pos[0] - src->pos[0], d->pos[1] - src->pos[1], d->pos[2] - src->pos[2] };
+        double dist = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) - 0.5 * hypot(p->length, p->width);
+        if (dist < 1e-6 * Lmax) dist = 1e-6 * Lmax;
+        b = fmax(b, imax / p->flux / (dist * dist));
+    }
+    return b;
+}
+
 static int ceil_log2(double x)
 {
     int e;
@@ -151,7 +182,8 @@ void polmc_ocl_choose_scales(polmc_cl *e, const polmc_scene *s, double *scale)
             int es = 0;
             if (d < s->ndet) {
                 double h = detector_height(s, &s->det[d]);
-                es = ceil_log2(1 / (PI * h * h));
+                es = polmc_scene_is_room(s) ? ceil_log2(room_bound(s, &s->det[d], h))
+                                            : ceil_log2(1 / (PI * h * h));
             }
             size_t at = (size_t)c * DSLOTS * (size_t)e->vw + (size_t)l;
             for (int sl = 0; sl < POLMC_D_NCHAN; sl++) {
