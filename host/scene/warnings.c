@@ -3,6 +3,7 @@
 #include "scene/scene_json.h"
 #include "scene/schema.h"
 
+#include <math.h>
 #include <stdio.h>
 
 /* ---- warnings ------------------------------------------------------------------ */
@@ -32,9 +33,46 @@ static int grid_warnings(FILE *err, const polmc_scene *s)
     return n;
 }
 
+/* Grid points inside an obstacle, or on its face looking into it (a floor
+ * grid under a cabinet), see nothing: E = 0 there, and they count in the
+ * grid's E_avg, E_min and U0 (a margin or another grid keeps them out). */
+static int grid_obstacle_warnings(FILE *err, const polmc_scene *s)
+{
+    int n = 0;
+    double step = 1e-9 * fmax(s->size[0], fmax(s->size[1], s->size[2]));
+    for (int g = 0; g < s->ngrid; g++) {
+        const polmc_grid *gr = &s->grid[g];
+        int inside = 0, first = -1, where = -1;
+        for (int k = 0; k < gr->nx * gr->ny; k++) {
+            const polmc_detector *d = &s->det[gr->first + k];
+            for (int o = 0; o < s->nobstacles; o++) {
+                const polmc_obstacle *ob = &s->obstacles[o];
+                int in = 1;
+                for (int a = 0; a < 3; a++) {
+                    double x = d->pos[a] + step * d->normal[a];   /* just in front of it */
+                    in &= x > ob->lo[a] && x < ob->hi[a];
+                }
+                if (in) {
+                    if (first < 0) first = k, where = o;
+                    inside++;
+                    break;
+                }
+            }
+        }
+        if (!inside) continue;
+        fprintf(err,
+                "polmc: warning: grids[%d]: %d of its %d points lie inside obstacles or look into one (the first, "
+                "%s, inside '%s'): E = 0 there, and they count in the grid's E_avg, E_min and U0; "
+                "a margin or smaller grids keep them out\n",
+                g, inside, gr->nx * gr->ny, s->det[gr->first + first].name, s->obstacles[where].name);
+        n++;
+    }
+    return n;
+}
+
 int polmc_scene_warn(FILE *err, const polmc_scene *s)
 {
-    int n = grid_warnings(err, s);
+    int n = grid_warnings(err, s) + grid_obstacle_warnings(err, s);
     for (int i = 0; i < s->ndet; i++) {
         if (polmc_scene_grid_of(s, i) >= 0) continue;   /* once per grid, above */
         const polmc_detector *d = &s->det[i];
