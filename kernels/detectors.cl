@@ -12,6 +12,9 @@ typedef struct {
 #if IMAGES
     realv rx, ry, rz;   /* the polarization frame's reference axis (METHOD §5.1) */
 #endif
+#if PER_SOURCE
+    realv src;   /* the source whose histories the lane scores, −1: all */
+#endif
 } detv;
 
 /* The geometry factor G(p→d) = cos_p·cos_d/|r_d − p|² of the local
@@ -94,6 +97,9 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
 #if IMAGES
     d.rx = DETP(POLMC_DET_REF + 0, chunk), d.ry = DETP(POLMC_DET_REF + 1, chunk);
     d.rz = DETP(POLMC_DET_REF + 2, chunk);
+#endif
+#if PER_SOURCE
+    d.src = DETP(POLMC_DET_SRC, chunk);
 #endif
     return d;
 }

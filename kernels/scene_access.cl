@@ -35,6 +35,7 @@
 #define NEAR_EPS2 (P[P_NEAR_EPS2])
 #define ROOM 0   /* rooms of sources[] and obstacles[]: the specialised kernel only */
 #define PHOT 0
+#define PER_SOURCE 0
 #define ILO(a) (-(1 << 30))   /* no bound: every chain is computed */
 #define IHI(a) (1 << 30)
 #define TAIL (IP[IP_TAIL])
@@ -45,8 +46,10 @@
 #define ROOM S_ROOM   /* sources[] or obstacles[] (rooms.cl) */
 #if S_ROOM
 #define PHOT S_PHOT   /* some photometric source */
+#define PER_SOURCE S_PER_SOURCE   /* copies of the detectors per source */
 #else
 #define PHOT 0
+#define PER_SOURCE 0
 #endif
 #define NDET S_NDET
 #define NCHUNK S_NCHUNK

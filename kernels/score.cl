@@ -51,12 +51,22 @@ static inline void score_records(dscores *x, ulong hl, uint n, __global const re
 {
     (void)nh, (void)cap;   /* REC_AT and TAG_AT use one of them */
     for (int c = 0; c < POLMC_D_NCHAN; c++) x->det[c] = RV(0);
+#if PER_SOURCE
+    /* the history's source, from its emission record (face −1 − s): the
+     * lanes of other sources' copies score nothing, and a chunk of them
+     * skips the history */
+    const maskv mine = (d->src < 0) | (d->src == (real)(-1 - (int)REC[REC_AT(0, POLMC_REC_FACE)]));
+    if (!any(mine)) n = 0;
+#endif
     for (uint r = 0; r < n; r++) {
         real p[3] = { REC[REC_AT(r, POLMC_REC_P + 0)], REC[REC_AT(r, POLMC_REC_P + 1)], REC[REC_AT(r, POLMC_REC_P + 2)] };
         int face = (int)REC[REC_AT(r, POLMC_REC_FACE)];
         event_id id = { seed, first + hl, TAG[TAG_AT(r)] };
         score_event(p, face, id, REC[REC_AT(r, POLMC_REC_FP)], REC[REC_AT(r, POLMC_REC_FS)], d, x TT_PASS SC_PASS);
     }
+#if PER_SOURCE
+    for (int c = 0; c < POLMC_D_NCHAN; c++) x->det[c] = select(RV(0), x->det[c], mine);
+#endif
     totals(x);
 }
 

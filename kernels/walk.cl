@@ -209,16 +209,19 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
     /* Emission (block 0): the direct score and the images from the emission point. */
     photon ph;
 #if ROOM
+    int src;   /* the history's source */
     {
         /* the source s, recorded as the event's face −1 − s (the one-source
          * form: its disk, source 0, drawn as without obstacles) */
 #if S_SOURCES
-        int s = emission_room(seed, index, ph.x, ph.l);
+        src = emission_room(seed, index, ph.x, ph.l);
 #else
         philox4x32_ctr_t r0 = polmc_rng_block(seed, index, 0);
         emission(r0.v, ph.x, ph.l SC_PASS);
-        int s = 0;
+        src = 0;
 #endif
+        const int s = src;
+        (void)src;
         any_perpendicular(ph.l, ph.e);
         ph.S = (real4)(1, 0, 0, 0);
         ph.w = 1;
@@ -339,6 +342,12 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         }
     }
 #undef SCORING_EVENT
+#if PER_SOURCE
+    if (mode == MODE_FUSED) {
+        const maskv mine = (d->src < 0) | (d->src == (real)src);
+        for (int c = 0; c < POLMC_D_NCHAN; c++) xd->det[c] = select(RV(0), xd->det[c], mine);
+    }
+#endif
     xf->events = events;
     *nrec = nr;
 }

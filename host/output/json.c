@@ -106,6 +106,8 @@ static void add_grids(cJSON *j, const polmc_scene *s, const polmc_results *r)
         polmc_grid_summarize(s, r, g, &m);
         cJSON *x = cJSON_CreateObject();
         cJSON_AddStringToObject(x, "name", gr->name);
+        if (gr->source) cJSON_AddStringToObject(x, "source", s->sources[gr->source - 1].name);
+        if (gr->obstacle) cJSON_AddStringToObject(x, "obstacle", s->obstacles[gr->obstacle - 1].name);
         cJSON *pl = cJSON_AddObjectToObject(x, "plane");
         cJSON_AddStringToObject(pl, "axis", axis[gr->axis]);
         cJSON_AddNumberToObject(pl, "offset", gr->offset);
@@ -265,6 +267,21 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddStringToObject(units, "note", "E in lx and fluxes in lm when source.flux is in lm; "
                                            "with the default flux 1, per unit of source flux");
     cJSON_AddNumberToObject(j, "flux", s->source.flux);
+    if (s->nsources > 0) {
+        /* the sources' fluxes; with per_source, the detectors and grids
+         * named SOURCE:NAME (and "source": SOURCE) are their contributions */
+        cJSON *srcs = cJSON_AddArrayToObject(j, "sources");
+        for (int k = 0; k < s->nsources; k++) {
+            const polmc_source *src = &s->sources[k];
+            cJSON *x = cJSON_CreateObject();
+            cJSON_AddStringToObject(x, "name", src->name);
+            cJSON_AddStringToObject(x, "type", src->type == POLMC_SOURCE_DISK ? "disk" : "photometric");
+            if (src->type == POLMC_SOURCE_PHOTOMETRIC) cJSON_AddStringToObject(x, "file", src->file);
+            cJSON_AddNumberToObject(x, "flux", src->flux);
+            cJSON_AddItemToArray(srcs, x);
+        }
+        cJSON_AddBoolToObject(j, "per_source", s->per_source != 0);
+    }
     add_est(j, "absorbed_total", r->absorbed_total);
     add_est(j, "absorbed_total_sca", r->absorbed_total_sca);
     cJSON *dets = cJSON_AddArrayToObject(j, "detectors");
@@ -272,6 +289,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         const polmc_det_result *o = &r->det[d];
         cJSON *x = cJSON_CreateObject();
         cJSON_AddStringToObject(x, "name", s->det[d].name);
+        if (s->det[d].source) cJSON_AddStringToObject(x, "source", s->sources[s->det[d].source - 1].name);
         cJSON_AddItemToObject(x, "position", vec3_json(s->det[d].pos));
         cJSON_AddItemToObject(x, "normal", vec3_json(s->det[d].normal));
         add_est(x, "E_pol", o->E_pol);

@@ -691,7 +691,7 @@ int polmc_plot_prepare(const char *dir, const polmc_scene *s, char *err, size_t 
     }
     if (make_dirs(dir, err, errlen)) return -1;
     for (int g = 0; g < s->ngrid; g++)
-        for (int k = 0; k < 5; k++) {
+        for (int k = 0; k < 5 && !s->grid[g].source; k++) {
             char *p = file_path(dir, s->grid[g].name, suffix[k]);
             int bad = !p || polmc_check_output_path(p, err, errlen) != 0;
             if (!p) snprintf(err, errlen, "--plot %s: out of memory", dir);
@@ -705,7 +705,7 @@ int polmc_plot_write(const char *dir, const char *label, const polmc_scene *s,
                      const polmc_results *r, char *err, size_t errlen)
 {
     for (int g = 0; g < s->ngrid; g++) {
-        for (int k = 0; k < 5; k++) {
+        for (int k = 0; k < 5 && !s->grid[g].source; k++) {   /* the contributions: JSON and CSV */
             char *p = file_path(dir, s->grid[g].name, suffix[k]);
             int rc;
             if (!p) {

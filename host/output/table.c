@@ -101,6 +101,7 @@ static void cell(FILE *out, const char *t, int width)
 
 static int table_lists(const polmc_scene *s, int d)
 {
+    if (s->det[d].source) return 0;   /* a source's contribution: the block "by source" */
     int g = polmc_scene_grid_of(s, d);
     return g < 0 || s->grid[g].nx * s->grid[g].ny <= TABLE_GRID_POINTS;
 }
@@ -109,7 +110,7 @@ static void table_grids_omitted(FILE *out, const polmc_scene *s)
 {
     for (int g = 0; g < s->ngrid; g++) {
         const polmc_grid *gr = &s->grid[g];
-        if (gr->nx * gr->ny > TABLE_GRID_POINTS)
+        if (!gr->source && gr->nx * gr->ny > TABLE_GRID_POINTS)
             fprintf(out, "%s[i,j]: %d points, not listed (more than %d; summary below); every "
                          "point with --csv or --json\n",
                     gr->name, gr->nx * gr->ny, TABLE_GRID_POINTS);
@@ -148,6 +149,7 @@ static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
     static const char axis[] = "xyz";
     for (int g = 0; g < s->ngrid; g++) {
         const polmc_grid *gr = &s->grid[g];
+        if (gr->source) continue;   /* in the block "by source" */
         polmc_grid_summary m;
         polmc_grid_summarize(s, r, g, &m);
         char where[80];
@@ -190,6 +192,52 @@ static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
                  "low, E_max\n  high, by up to ~1-2 SE); their SE is that point's.  E_avg, U0, U1, delta: SEs "
                  "from %d batch means\n  (METHOD §8.2), U0 and U1 with the two points held fixed%s\n",
             r->nbatch, r->nbatch < POLMC_BATCH_MIN ? " (n/a: fewer than 16 batches)" : "");
+}
+
+/* "per_source": each source's contribution at every listed detector and to
+ * every grid's E_avg and E_min (METHOD §4: the copies of a detector add up
+ * to it). */
+static void table_sources(FILE *out, const polmc_scene *s, const polmc_results *r, int nw)
+{
+    int n = s->ndet / (1 + s->nsources), ng = s->ngrid / (1 + s->nsources);
+    if (nw < 12) nw = 12;
+    fprintf(out, "\ncontributions by source (per_source): E polarized; a grid's E_avg and E_min "
+                 "(SEs from %d batch means)\n", r->nbatch);
+    cell(out, "source", 10);
+    cell(out, "flux [lm]", 12);
+    cell(out, "detector", nw);
+    cell(out, "E polarized", COL);
+    fprintf(out, "E_min of a grid\n");
+    for (int k = 0; k < s->nsources; k++) {
+        char flux[32];
+        snprintf(flux, sizeof flux, "%.6g", s->sources[k].flux);
+        int first = 1;
+        for (int d = 0; d < n; d++) {
+            if (!table_lists(s, d)) continue;
+            const polmc_det_result *o = &r->det[(k + 1) * n + d];
+            char b[80];
+            fmt_est(b, sizeof b, o->E_pol.mean, o->E_pol.se, 1);
+            cell(out, first ? s->sources[k].name : "", 10);
+            cell(out, first ? flux : "", 12);
+            cell(out, s->det[d].name, nw);
+            fprintf(out, "%s\n", b);
+            first = 0;
+        }
+        for (int g = 0; g < ng; g++) {
+            polmc_grid_summary m;
+            polmc_grid_summarize(s, r, (k + 1) * ng + g, &m);
+            char b[2][80], name[POLMC_NAME_MAX + 8];
+            fmt_opt(b[0], sizeof b[0], m.pol.avg, 1);
+            fmt_opt(b[1], sizeof b[1], m.pol.min, 1);
+            snprintf(name, sizeof name, "grid %s", s->grid[g].name);
+            cell(out, first ? s->sources[k].name : "", 10);
+            cell(out, first ? flux : "", 12);
+            cell(out, name, nw);
+            cell(out, b[0], COL);
+            fprintf(out, "%s\n", b[1]);
+            first = 0;
+        }
+    }
 }
 
 /* An estimate whose SE may be missing (batch means: NaN with too few
@@ -313,6 +361,7 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
     }
     table_grids_omitted(out, s);
     if (s->ngrid) table_grids(out, s, r);
+    if (s->per_source) table_sources(out, s, r, nw);
     report_polarization(out, s, r, nw);
     fprintf(out, "\n");
     cell(out, "face", nw);

@@ -1074,6 +1074,53 @@ static int in_closed_obstacle(const polmc_obstacle *o, const double x[3])
     return 1;
 }
 
+/* "per_source": a copy of every detector (grid points included) and of
+ * every grid per source, named SOURCE:NAME, after all the others; copy s
+ * scores the histories that source s emitted and nothing else, so that its
+ * E is that source's contribution and the copies of one detector add up to
+ * it (METHOD §4). */
+static int per_source_copies(errbuf *e, polmc_scene *s)
+{
+    if (s->nsources == 0)
+        return fail(e, "per_source", "needs \"sources\" (one \"source\" is the whole light)");
+    int n = s->ndet, ng = s->ngrid, ns = s->nsources;
+    if ((long)n * (1 + ns) > POLMC_MAX_DETECTORS)
+        return fail(e, "per_source", "%d detectors (grid points included) x (1 + %d sources) = %ld, "
+                                     "more than %d; fewer points or sources", n, ns, (long)n * (1 + ns),
+                    POLMC_MAX_DETECTORS);
+    polmc_detector *det = realloc(s->det, (size_t)n * (size_t)(1 + ns) * sizeof *det);
+    if (!det) return fail(e, "per_source", "out of memory");
+    s->det = det;
+    polmc_grid *gr = realloc(s->grid, (size_t)(ng ? ng : 1) * (size_t)(1 + ns) * sizeof *gr);
+    if (!gr) return fail(e, "per_source", "out of memory");
+    s->grid = gr;
+    for (int k = 0; k < ns; k++) {
+        const char *sn = s->sources[k].name;
+        for (int d = 0; d < n; d++) {
+            polmc_detector *c = &det[(size_t)(k + 1) * (size_t)n + (size_t)d];
+            *c = det[d];
+            if (strlen(sn) + 1 + strlen(det[d].name) >= POLMC_NAME_MAX)
+                return fail(e, "per_source", "the name '%s:%s' of a contribution would be longer than "
+                                             "%d characters; shorter names", sn, det[d].name, POLMC_NAME_MAX - 1);
+            bprintf(c->name, sizeof c->name, "%s:%s", sn, det[d].name);
+            c->source = k + 1;
+        }
+        for (int g = 0; g < ng; g++) {
+            polmc_grid *c = &gr[(size_t)(k + 1) * (size_t)ng + (size_t)g];
+            *c = gr[g];
+            if (strlen(sn) + 1 + strlen(gr[g].name) >= POLMC_NAME_MAX)
+                return fail(e, "per_source", "the name '%s:%s' of a contribution would be longer than "
+                                             "%d characters; shorter names", sn, gr[g].name, POLMC_NAME_MAX - 1);
+            bprintf(c->name, sizeof c->name, "%s:%s", sn, gr[g].name);
+            c->first = gr[g].first + (k + 1) * n;
+            c->source = k + 1;
+        }
+    }
+    s->ndet = n * (1 + ns);
+    s->ngrid = ng * (1 + ns);
+    return 0;
+}
+
 /* Detectors (not grid points, which may lie in furniture: they then see
  * nothing, see polmc_scene_warn) and sources against the obstacles. */
 static int check_in_obstacles(errbuf *e, const polmc_scene *s, int nexplicit)
@@ -1204,6 +1251,8 @@ static int build_all(errbuf *e, const cJSON *root, const char *base, polmc_scene
     int nexplicit = out->ndet;
     if (grids && build_grids(e, grids, out)) return -1;
     if (check_in_obstacles(e, out, nexplicit)) return -1;
+    if (get_bool(e, root, "", "per_source", 0, &out->per_source)) return -1;
+    if (out->per_source && per_source_copies(e, out)) return -1;
     return build_estimator(e, child(root, "estimator"), out);
 }
 

@@ -154,7 +154,7 @@ const shape ESTIMATOR = { SH_OBJECT, estimator_fields, NULL };
 static const struct field root_fields[] = {
     { "room", &ROOM }, { "materials", &MATERIALS }, { "faces", &FACES },
     { "source", &SOURCE }, { "sources", &SOURCES }, { "obstacles", &OBSTACLES },
-    { "maintenance_factor", &LEAF }, { "detectors", &DETECTORS }, { "grids", &GRIDS },
+    { "maintenance_factor", &LEAF }, { "per_source", &LEAF }, { "detectors", &DETECTORS }, { "grids", &GRIDS },
     { "estimator", &ESTIMATOR }, { NULL, NULL }
 };
 const shape ROOT = { SH_OBJECT, root_fields, NULL };

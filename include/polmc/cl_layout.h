@@ -31,13 +31,15 @@ POLMC_STATIC_CHECK(POLMC_SLOT_CROSS + 1 == POLMC_SQ_COARSE + POLMC_D_NCHAN &&
  * the position (3 rows), the normal (3), the near regions' mean kernels
  * Ω_f/A_f per face (−1 where empty; host/physics/near_wall.h), the
  * polarization frame's reference axis (3; METHOD §5.1) and the high-score
- * tail's threshold τ (NaN where the lane counts nothing; polmc/tail_bins.h). */
+ * tail's threshold τ (NaN where the lane counts nothing; polmc/tail_bins.h)
+ * and the source of a per-source copy (−1 for the others). */
 enum polmc_det_row {
     POLMC_DET_POS = 0,
     POLMC_DET_NORMAL = 3,
     POLMC_DET_NEAR = 6,
     POLMC_DET_REF = POLMC_DET_NEAR + POLMC_NFACES,
     POLMC_DET_TAU = POLMC_DET_REF + 3,
+    POLMC_DET_SRC,   /* "per_source": the source whose histories the lane scores, −1: all */
     POLMC_DET_ROWS
 };
 POLMC_STATIC_CHECK(POLMC_DET_NORMAL == POLMC_DET_POS + 3 && POLMC_DET_NEAR == POLMC_DET_NORMAL + 3,

@@ -44,6 +44,8 @@ typedef struct {
     double reference[3];  /* unit, ⊥ normal: the first axis of the detector's
                              polarization frame (METHOD §5.1); all zero: the
                              default, see polmc_detector_reference() */
+    int source;        /* 0; s + 1: a copy that scores the histories of source s
+                          alone, its contribution ("per_source") */
 } polmc_detector;
 
 /* A calculation grid (docs/USER_GUIDE.md "Work-plane grids"): nx × ny points at the
@@ -65,6 +67,7 @@ typedef struct {
     double normal[3];    /* unit, every point's */
     int first;           /* the detector index of point (0, 0) */
     int obstacle;        /* 1 + the index of the obstacle whose face the grid lies on, else 0 */
+    int source;          /* 0; s + 1: the copy of a grid for source s's contribution */
 } polmc_grid;
 
 /* A light source of the `sources` form (METHOD §1, "Sources").  Every emitted
@@ -114,6 +117,8 @@ typedef struct {
                                        starting weight */
     int nsources;                   /* 0: the disk of `source`; else the sources[] form */
     polmc_source *sources;          /* nsources entries, owned */
+    int per_source;                 /* "per_source": every detector and grid has a copy per
+                                       source (polmc_detector.source), after all the others */
     int nobstacles;
     polmc_obstacle *obstacles;      /* nobstacles entries, owned */
     int ndet;

@@ -336,7 +336,7 @@ static int write_text(const char *dir, const char *name, const char *text)
     return fclose(f);
 }
 
-static int room_scene(polmc_scene *s, char *dir, size_t dirlen)
+static int room_scene(polmc_scene *s, char *dir, size_t dirlen, int per_source)
 {
     snprintf(dir, dirlen, "%s/polmc_rooms_XXXXXX", getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
     if (!mkdtemp(dir)) {
@@ -350,10 +350,49 @@ static int room_scene(polmc_scene *s, char *dir, size_t dirlen)
     CHECK(t != NULL, "room scene: %s", err);
     if (!t) return -1;
     polmc_scene_fill_defaults(t);
+    if (per_source) cJSON_AddTrueToObject(t, "per_source");
     int rc = polmc_scene_build_at(t, dir, s, err, sizeof err);
     cJSON_Delete(t);
     CHECK(rc == 0, "room scene: %s", err);
     return rc;
+}
+
+/* per_source: every history comes from one source, so the copies of a
+ * detector add up to it, channel by channel — in the kernel's exact
+ * fixed-point sums to the last bit of their conversion (the copies share
+ * the detector's scale), in the reference to rounding. */
+static void per_source_sums(const polmc_scene *s, uint64_t n, uint64_t seed, const polmc_cl_options *o)
+{
+    char err[1024];
+    polmc_tally tr, tc;
+    polmc_tally_init(&tr, s->ndet);
+    polmc_tally_init(&tc, s->ndet);
+    polmc_cl *cl = polmc_cl_create(s, o, err, sizeof err);
+    CHECK(cl != NULL, "per_source: %s", err);
+    if (!cl) return;
+    polmc_reference_run(s, seed, 0, n, &tr);
+    CHECK(polmc_cl_run(cl, seed, 0, n, &tc, err, sizeof err) == 0, "per_source: %s", err);
+    int nd = s->ndet / (1 + s->nsources);
+    double wr = 0, wc = 0;
+    for (int d = 0; d < nd; d++)
+        for (int c = 0; c < POLMC_D_NCHAN; c++) {
+            double sr = 0, sc = 0, mr = tr.sum[polmc_chan_det(d, c)], mc = tc.sum[polmc_chan_det(d, c)];
+            for (int k = 1; k <= s->nsources; k++) {
+                sr += tr.sum[polmc_chan_det(k * nd + d, c)];
+                sc += tc.sum[polmc_chan_det(k * nd + d, c)];
+            }
+            double fr = fmax(fabs(tr.sum[polmc_chan_det(d, POLMC_D_TOT_POL)]), 1e-300);
+            double fc = fmax(fabs(tc.sum[polmc_chan_det(d, POLMC_D_TOT_POL)]), 1e-300);
+            wr = fmax(wr, fabs(sr - mr) / fr);
+            wc = fmax(wc, fabs(sc - mc) / fc);
+        }
+    printf("per_source: the copies' sums against the detector's, worst relative to E: reference "
+           "%.2e, opencl %.2e\n", wr, wc);
+    CHECK(wr <= 1e-12, "per_source: the reference's copies add up to %.3e off", wr);
+    CHECK(wc <= 1e-12, "per_source: the kernel's copies add up to %.3e off", wc);
+    polmc_cl_free(cl);
+    polmc_tally_free(&tr);
+    polmc_tally_free(&tc);
 }
 
 static void remove_room_dir(const char *dir)
@@ -453,7 +492,7 @@ int main(int argc, char **argv)
     } else if (!strcmp(which, "rooms")) {
         char dir[1100];
         polmc_scene s;
-        if (room_scene(&s, dir, sizeof dir) == 0) {
+        if (room_scene(&s, dir, sizeof dir, 0) == 0) {
             polmc_scene_resolve_tail_ratio(&s);
             s.image_series = POLMC_SERIES_DETERMINISTIC;
             s.image_order = 2;
@@ -471,6 +510,14 @@ int main(int argc, char **argv)
              * obstacles alone (CHAIN_V) */
             for (int i = 0; i < s.nsources; i++) s.sources[i].absorbing = 0;
             compare("rooms: no black disk", &s, 2000, 35, 1e-4, &o);
+            polmc_scene_free(&s);
+        }
+        remove_room_dir(dir);
+        if (room_scene(&s, dir, sizeof dir, 1) == 0) {
+            polmc_scene_resolve_tail_ratio(&s);
+            s.image_order = 1;
+            compare("rooms: per_source (a copy of every detector per source)", &s, 2000, 36, 1e-4, &o);
+            per_source_sums(&s, 2000, 36, &o);
             polmc_scene_free(&s);
         }
         remove_room_dir(dir);

@@ -72,6 +72,8 @@ int polmc_ocl_create_buffers(polmc_cl *e, const polmc_scene *s, const kscene *k,
      * padding lanes and detectors without a threshold */
     for (size_t l = 0; l < lanes; l++)
         det[POLMC_DET_TAU * lanes + l] = (int)l < s->ndet && e->ht_exp[l] != POLMC_TAIL_OFF ? ldexp(1.0, e->ht_exp[l]) : NAN;
+    for (size_t l = 0; l < lanes; l++)
+        det[POLMC_DET_SRC * lanes + l] = (int)l < s->ndet ? s->det[l].source - 1 : -1;
     polmc_ocl_choose_scales(e, s, scale);
     for (int i = 0; i < 3; i++) P[P_L + i] = k->L[i], P[P_SRC + i] = k->src[i];
     P[P_WMIN] = k->wmin;

@@ -111,7 +111,7 @@ static void room_tables(strbuf *b, int dbl, const char *rt, const polmc_scene *s
     if (ns == 0) {   /* obstacles in a room of the one-source form */
         nabs = s->source.absorbing ? 1 : 0;
     }
-    sb_printf(b, "#define S_SOURCES %d\n", ns > 0);
+    sb_printf(b, "#define S_SOURCES %d\n#define S_PER_SOURCE %d\n", ns > 0, s->per_source);
     sb_printf(b, "#define S_NOBST %d\n#define S_NSRC %d\n#define S_NABS %d\n#define S_PHOT %d\n"
                  "#define S_PHOT_NEWTON_MAX %d\n#define S_VIS_EPS ",
               no, ns > 0 ? ns : 1, nabs, phot, POLMC_PHOT_NEWTON_MAX);

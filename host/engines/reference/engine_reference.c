@@ -107,7 +107,15 @@ double polmc_reference_local_kernel(const polmc_scene *s, int f, const double p[
 typedef struct {
     const polmc_tail *tail;
     uint64_t seed, index;
+    int src;   /* the history's source once drawn (sources[] form), else −1 */
 } history_ctx;
+
+/* Whether detector d scores the history: not a per_source copy of another
+ * source (whose score is 0, engine's history() end; skipped for speed). */
+static int scores_history(const polmc_scene *s, const history_ctx *h, int d)
+{
+    return s->det[d].source == 0 || h->src < 0 || s->det[d].source == h->src + 1;
+}
 
 /* Adds the image chains from p (emitted by em, at scoring event `event`;
  * tail_face the room face whose side the emitter lights, or −1 for a
@@ -130,6 +138,7 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int tail_fa
     int tail = h->tail->on;
     if (s->image_order > 0)
         for (int d = 0; d < s->ndet; d++) {
+            if (!scores_history(s, h, d)) continue;
             polmc_image_sum is = polmc_image_chains_from(s, p, em, &s->det[d]);
             x[polmc_chan_det(d, POLMC_D_IMG_POL)] += f_pol * is.pol;
             x[polmc_chan_det(d, POLMC_D_IMG_SCA)] += f_sca * is.sca;
@@ -146,6 +155,7 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int tail_fa
     int side = tail_face >= 0 ? polmc_face_side(tail_face) : POLMC_TAIL_BOTH_SIDES;
     polmc_tail_sample t = polmc_tail_draw(h->tail, s->image_order, h->seed, h->index, event, axis, side);
     for (int d = 0; d < s->ndet; d++) {
+        if (!scores_history(s, h, d)) continue;
         polmc_image_term c = polmc_image_chain_one_from(s, p, em, &s->det[d], t.idx[0], t.idx[1], t.idx[2]);
         double sp = f_pol * (t.W * c.pol), ss = f_sca * (t.W * c.sca);
         x[polmc_chan_det(d, POLMC_D_IMG_POL)] += sp;
@@ -206,12 +216,14 @@ static void luminaire_direction(const polmc_source *src, double C, double g, dou
  * probability Φ_s/Φ, a point on its disk or luminous opening, a direction
  * from its emission law; the direct estimate w₀·Î(u)·cos_d/r² (Î = cos_p/π
  * for a disk) and the images from the emission point. */
-static void emit_sources(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
+static int emit_sources(const polmc_scene *s, history_ctx *h, photon *ph, double *x)
 {
     double u[4], v[4];
     draw(h->seed, h->index, 0, u);
     draw(h->seed, h->index, POLMC_EMIT_DIR_BLOCK, v);
-    const polmc_source *src = &s->sources[choose_source(s, u[POLMC_SRC_CHOICE])];
+    const int which = choose_source(s, u[POLMC_SRC_CHOICE]);
+    h->src = which;
+    const polmc_source *src = &s->sources[which];
     double w0 = s->source.flux;
     ph->S[0] = w0, ph->S[1] = ph->S[2] = ph->S[3] = 0;
     ph->w = w0;
@@ -247,6 +259,7 @@ static void emit_sources(const polmc_scene *s, const history_ctx *h, photon *ph,
     }
     polmc_any_perpendicular(ph->l, ph->e);
     for (int d = 0; d < s->ndet; d++) {
+        if (!scores_history(s, h, d)) continue;
         const polmc_detector *det = &s->det[d];
         double g;
         if (src->type == POLMC_SOURCE_DISK) {
@@ -268,12 +281,17 @@ static void emit_sources(const polmc_scene *s, const history_ctx *h, photon *ph,
         x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * g;
     }
     score_images(s, h, polmc_source_face(s, src), 0, ph->x, &em, w0 / PI, w0 / PI, x);
+    return which;
 }
 
-static void emit(const polmc_scene *s, const history_ctx *h, photon *ph, double *x)
+/* The emission; returns the source (0 for the one-source form). */
+static int emit(const polmc_scene *s, history_ctx *h, photon *ph, double *x)
 {
-    if (s->nsources == 0) emit_disk(s, h, ph, x);
-    else emit_sources(s, h, ph, x);
+    if (s->nsources == 0) {
+        emit_disk(s, h, ph, x);
+        return 0;
+    }
+    return emit_sources(s, h, ph, x);
 }
 
 /* The first obstacle face the ray x + t·l, 0 <= t < *t, enters (METHOD §4):
@@ -385,6 +403,7 @@ static void score_collision(const polmc_scene *s, const history_ctx *h, int face
     double kd = (1 - m->a) * m->rho_d / PI;
     if (kd > 0)
         for (int d = 0; d < s->ndet; d++) {
+            if (!scores_history(s, h, d)) continue;
             double g = local_kernel(s, face, in->x, N, &s->det[d]);
             x[polmc_chan_det(d, POLMC_D_DIF_POL)] += kd * I * g;
             x[polmc_chan_det(d, POLMC_D_DIF_SCA)] += kd * w * g;
@@ -435,9 +454,9 @@ static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, 
                    double *x, polmc_hit_fn hook, void *ctx)
 {
     memset(x, 0, (size_t)polmc_nchan(s->ndet) * sizeof *x);
-    history_ctx hc = { tail, seed, index };
+    history_ctx hc = { tail, seed, index, -1 };
     photon ph;
-    emit(s, &hc, &ph, x);
+    const int src = emit(s, &hc, &ph, x);
     double w_min = s->roulette_threshold * s->source.flux;
     long events = 0;
     int capped = 0;
@@ -471,6 +490,11 @@ static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, 
         if (!roulette(w_min, u[POLMC_HIT_ROULETTE], &ph)) break;
     }
     x[polmc_chan_global(s->ndet, POLMC_G_EVENTS)] = (double)events;
+    /* per_source: a source's copies score its own histories only */
+    if (s->per_source)
+        for (int d = 0; d < s->ndet; d++)
+            if (s->det[d].source != 0 && s->det[d].source != src + 1)
+                for (int c = 0; c < POLMC_D_NCHAN; c++) x[polmc_chan_det(d, c)] = 0;
     for (int d = 0; d < s->ndet; d++) {
         double dir = x[polmc_chan_det(d, POLMC_D_DIRECT)];
         x[polmc_chan_det(d, POLMC_D_TOT_POL)] =
