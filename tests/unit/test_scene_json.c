@@ -398,7 +398,7 @@ typedef struct {
 static const bad_set bad_sets[] = {
     { "room.sise=[1,1,1]", "--set room.sise: no such key (did you mean 'size'?)" },
     { "nosuch=1", "--set nosuch: no such key 'nosuch' (there: room, materials, faces, source, "
-                  "sources, obstacles, maintenance_factor, detectors, grids, estimator)" },
+                  "sources, obstacles, maintenance_factor, per_source, detectors, grids, estimator)" },
     { "materials.wood.ior=2", "--set materials.wood.ior: no such key 'wood' (there: paper)" },
     { "materials.papr.ior=2", "--set materials.papr.ior: no such key (did you mean 'paper'?)" },
     { "materials.paper.iorr=2", "(did you mean 'ior'?)" },
