@@ -46,3 +46,12 @@ $0 run --validate-analog $a --photons 10 >/dev/null 2>&1; r=$?; \
 add_test(NAME cli_validate_analog_seed
   COMMAND sh -c "$0 run --validate-analog 0.05 --photons 10 --analog-photons 100 --seed 9007199254740993 \
 | grep -q 'seed 9007199254740993,'" ${_polmc})
+# rooms (sources[], photometric luminaires, obstacles), reference engine: point
+# luminaires against the test's own bilinear I(C,γ) to 1e-9, the flux and the
+# maintenance factors, exact box shadows, obstacle identities and the
+# superposition of sources (46 checks within 4 SE on fixed seeds)
+polmc_test(test_rooms)
+# a known bug, DISABLED until the engine is fixed: a zero-thickness panel lying
+# on a room face (a black rug on a grey floor) is ignored, the face wins the tie
+add_test(NAME test_rooms_panel_on_face COMMAND test_rooms panel_on_face)
+set_tests_properties(test_rooms_panel_on_face PROPERTIES DISABLED TRUE)
