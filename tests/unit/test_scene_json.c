@@ -534,6 +534,162 @@ static void run_bad_sets(void)
     }
 }
 
+/* ---- bad rooms: sources[], obstacles, grids on obstacles ------------------ */
+
+/* Edits (as bad_edits) of a valid room, ROOM_BASE: a photometric luminaire
+ * from lamp.ies (written into tmpdir, named by its absolute path: %s), a
+ * disk, a desk (one material) and a cabinet (per-face materials), a grid
+ * on the desk's top.  The room itself must build (checked first). */
+static const char ROOM_BASE[] =
+    "{\"room\": {\"size\": [4, 3, 2.5]}, "
+    "\"materials\": {\"grey\": {\"diffuse_reflectance\": 0.5}, "
+    "\"shiny\": {\"diffuse_reflectance\": 0.5, \"specular_fraction\": 0.3}}, "
+    "\"faces\": {\"all\": \"grey\"}, "
+    "\"sources\": [{\"name\": \"L1\", \"type\": \"photometric\", \"file\": \"%s/lamp.ies\", "
+    "\"position\": [2, 1.5, 2.4], \"aim\": [0, 0, -1], \"c0\": [1, 0, 0]}, "
+    "{\"name\": \"D\", \"type\": \"disk\", \"center\": [1, 2.5, 2.5], \"radius\": 0.1, \"flux\": 100}], "
+    "\"obstacles\": [{\"name\": \"desk\", \"min\": [0.5, 0.5, 0], \"max\": [1.5, 1.2, 0.75], "
+    "\"material\": \"grey\"}, {\"name\": \"cab\", \"min\": [3, 2, 0], \"max\": [3.8, 2.8, 1.8], "
+    "\"materials\": {\"all\": \"grey\", \"z1\": \"grey\"}}], "
+    "\"detectors\": [{\"name\": \"a\", \"position\": [2, 1.5, 0], \"normal\": [0, 0, 1]}], "
+    "\"grids\": [{\"name\": \"top\", \"obstacle\": \"desk\", \"face\": \"z1\", \"count\": [2, 2]}]}";
+
+static const bad_edit bad_rooms[] = {
+    /* sources */
+    { { "+source={\"center\": [2, 1.5, 2.5], \"radius\": 0.05}" },
+      "sources: not allowed together with \"source\" (one disk, or a list)" },
+    { { "sources=[]" }, "sources: must not be empty" },
+    { { "sources={}" }, "sources: must be an array (got an object)" },
+    { { "sources[0].type=spot" }, "sources[0].type: must be \"disk\" or \"photometric\" (got \"spot\")" },
+    { { "-sources[0].type" }, "sources[0].type: missing (\"disk\" or \"photometric\")" },
+    { { "-sources[0].file" }, "sources[0].file: missing (an IES LM-63 or EULUMDAT file)" },
+    { { "sources[0].file=\"\"" }, "sources[0].file: must not be empty" },
+    { { "sources[0].file=/nonexistent/lamp.ies" },
+      "sources[0].file: /nonexistent/lamp.ies: cannot open: No such file or directory" },
+    { { "sources[0].file=lamp_that_is_not_there.ies" },
+      "sources[0].file: lamp_that_is_not_there.ies: cannot open" },
+    { { "-sources[0].position" }, "sources[0].position: missing" },
+    { { "sources[0].position=[2,1.5,2.6]" },
+      "sources[0].position: outside the room (z = 2.6 is not in [0, 2.5])" },
+    { { "sources[0].position=[-0.1,1.5,2]" },
+      "sources[0].position: outside the room (x = -0.1 is not in [0, 4])" },
+    { { "sources[0].aim=[0,0,0]" }, "sources[0].aim: must be a unit vector (|v| = 0)" },
+    { { "sources[0].aim=[0,0,-2]" }, "sources[0].aim: must be a unit vector (|v| = 2)" },
+    { { "sources[0].c0=[0,0,1]" },
+      "sources[0].c0: must be perpendicular to aim (c0·aim = -1): c0 is the direction of the "
+      "C = 0 half-plane, aim that of γ = 0" },
+    { { "sources[0].c0=[0.6,0,0.8]" }, "sources[0].c0: must be perpendicular to aim" },
+    { { "sources[0].multiplier=0" }, "sources[0].multiplier: must be > 0 (got 0)" },
+    { { "+sources[0].multiplier=-2" }, "sources[0].multiplier: must be > 0 (got -2)" },
+    { { "+sources[0].flux=0" }, "sources[0].flux: must be > 0 (got 0)" },
+    { { "+sources[0].maintenance_factor=0" }, "sources[0].maintenance_factor: must be > 0 (got 0)" },
+    { { "+sources[0].maintenance_factor=1.01" },
+      "sources[0].maintenance_factor: must be <= 1 (got 1.01)" },
+    { { "+maintenance_factor=0" }, "maintenance_factor: must be > 0 (got 0)" },
+    { { "+maintenance_factor=1.5" }, "maintenance_factor: must be <= 1 (got 1.5)" },
+    { { "+maintenance_factor=\"0.8\"" }, "maintenance_factor: must be a number (got a string)" },
+    { { "sources[1].name=L1" }, "sources[1].name: duplicate source name 'L1' (also sources[0])" },
+    { { "+sources[0].radius=0.1" }, "sources[0].radius: only for \"type\": \"disk\"" },
+    { { "+sources[1].file=\"x.ies\"" }, "sources[1].file: only for \"type\": \"photometric\"" },
+    { { "+sources[1].multiplier=2" }, "sources[1].multiplier: only for \"type\": \"photometric\"" },
+    { { "+sources[0].colour=1" }, "sources[0].colour: unknown key" },
+    { { "sources[0].position=[2,1.5,2.5]", "sources[0].aim=[0,0,1]" },
+      "sources[0].position: on the ceiling, but the luminaire emits into it" },
+    { { "sources[1].center=[1,2.5,2.4]" }, "sources[1].center: must lie on the ceiling plane z = 2.5" },
+    { { "sources[0]={\"type\": \"disk\", \"center\": [1.2, 2.5, 2.5], \"radius\": 0.2}" },
+      "sources[1]: overlaps the disk of sources[0]" },
+    /* obstacles */
+    { { "obstacles=[]" }, "obstacles: must not be empty (leave it out)" },
+    { { "obstacles[0].max=[1.5,1.2,3]" }, "obstacles[0].max: outside the room (z = 3 is not in [0, 2.5])" },
+    { { "obstacles[0].min=[-1,0.5,0]" }, "obstacles[0].min: outside the room (x = -1 is not in [0, 4])" },
+    { { "obstacles[0].min=[1.6,0.5,0]" }, "obstacles[0].max: x = 1.5 is below min's 1.6" },
+    { { "obstacles[0].min=[0.5,0.5,1]" }, "obstacles[0].max: z = 0.75 is below min's 1" },
+    { { "obstacles[0].max=[0.5,0.5,0.75]" }, "obstacles[0]: has zero size along 2 axes" },
+    { { "-obstacles[0].max" }, "obstacles[0].max: missing" },
+    { { "obstacles[1].min=[1,1,0]" }, "obstacles[1]: 'cab' overlaps obstacles[0] 'desk' (boxes may "
+                                      "touch, not overlap)" },
+    { { "obstacles[1].min=[0.7,0.7,0.2]", "obstacles[1].max=[1,1,0.5]" },
+      "obstacles[1]: 'cab' overlaps obstacles[0] 'desk'" },   /* inside it */
+    { { "obstacles[1].min=[1,1,0.3]", "obstacles[1].max=[1,2,1]" },
+      "obstacles[1]: 'cab' overlaps obstacles[0] 'desk'" },   /* a panel through it */
+    { { "obstacles[0].material=shiny" },
+      "obstacles[0].material: material 'shiny' has a specular part (specular_fraction 0.3); "
+      "obstacles reflect diffusely only" },
+    { { "obstacles[1].materials.z1=shiny" },
+      "obstacles[1].materials.z1: material 'shiny' has a specular part" },
+    { { "obstacles[1].materials.all=shiny" }, "obstacles[1].materials.all: material 'shiny' has a specular" },
+    { { "obstacles[0].material=wood" }, "obstacles[0].material: unknown material 'wood'" },
+    { { "-obstacles[0].material" }, "obstacles[0].material: missing (a material name, or \"materials\"" },
+    { { "+obstacles[0].materials={\"all\": \"grey\"}" },
+      "obstacles[0].materials: not allowed together with \"material\"" },
+    { { "obstacles[1].materials={\"z1\": \"grey\"}" },
+      "obstacles[1].materials.x0: missing (name all six faces x0 … z1, or give \"all\")" },
+    { { "+obstacles[1].materials.top=\"grey\"" }, "obstacles[1].materials.top: unknown key" },
+    { { "obstacles[1].name=desk" }, "obstacles[1].name: duplicate obstacle name 'desk' (also obstacles[0])" },
+    { { "+obstacles[0].colour=1" }, "obstacles[0].colour: unknown key" },
+    /* against the obstacles */
+    { { "detectors[0].position=[1,1,0.5]" },
+      "detectors[0].position: inside obstacles[0] 'desk' (a detector may lie on its faces, not in it)" },
+    { { "sources[0].position=[1,1,0.5]" }, "sources[0]: lies in or on obstacles[0] 'desk'" },
+    { { "sources[0].position=[1,1,0.75]" }, "sources[0]: lies in or on obstacles[0] 'desk'" },  /* on it */
+    { { "obstacles[1].max=[3.8,2.8,2.5]", "sources[1].center=[3.4,2.4,2.5]" },
+      "sources[1]: lies in or on obstacles[1] 'cab'" },
+    /* grids on obstacles */
+    { { "grids[0].obstacle=table" }, "grids[0].obstacle: no obstacle named 'table'" },
+    { { "grids[0].obstacle=dsk" }, "grids[0].obstacle: no obstacle named 'dsk' (did you mean 'desk'?)" },
+    { { "grids[0].obstacle=3" }, "grids[0].obstacle: must be a string naming an obstacle (got a number)" },
+    { { "grids[0].face=top" }, "grids[0].face: unknown obstacle face 'top' (one of x0, x1, y0, y1, z0, z1)" },
+    { { "grids[0].face=floor" }, "grids[0].face: unknown obstacle face 'floor'" },
+    { { "-grids[0].face" }, "grids[0].face: missing (the obstacle's face: x0, x1, y0, y1, z0 or z1)" },
+    { { "+grids[0].plane={\"axis\": \"z\", \"offset\": 0.75}" },
+      "grids[0].plane: not allowed together with \"obstacle\"" },
+    { { "grids[0].margin=0.35" }, "grids[0].margin: leaves no area: the plane is 1 x 0.7 m" },
+};
+
+static int build_ok(cJSON *root, polmc_scene *s, const char *what);
+
+static void run_bad_rooms(void)
+{
+    const char *ies = "IESNA:LM-63-2002\nTILT=NONE\n1 1000 1 4 1 1 2 0 0 0\n1 1 10\n"
+                      "0 30 60 90\n0\n100 80 40 0\n";
+    CHECK(write_temp("lamp.ies", ies, strlen(ies)) != NULL, "cannot write lamp.ies");
+    char text[sizeof ROOM_BASE + 512], err[512];
+    snprintf(text, sizeof text, ROOM_BASE, tmpdir);
+    cJSON *base = polmc_scene_parse(text, strlen(text), "room", err, sizeof err);
+    CHECK(base != NULL, "the base room does not parse: %s", err);
+    if (!base) return;
+    polmc_scene s;
+    if (build_ok(base, &s, "the base room") == 0) {
+        CHECK(s.nsources == 2 && s.nobstacles == 2 && s.ngrid == 1, "the base room: %d sources, "
+              "%d obstacles, %d grids", s.nsources, s.nobstacles, s.ngrid);
+        polmc_scene_free(&s);
+    }
+    for (size_t i = 0; i < sizeof bad_rooms / sizeof bad_rooms[0]; i++) {
+        const bad_edit *c = &bad_rooms[i];
+        cJSON *root = cJSON_Duplicate(base, 1);
+        int edits_ok = 1;
+        for (int k = 0; k < 4 && c->edits[k]; k++)
+            if (apply_edit(root, c->edits[k], err, sizeof err) != 0) {
+                CHECK(0, "room edit '%s' failed: %s", c->edits[k], err);
+                edits_ok = 0;
+            }
+        if (edits_ok) {
+            strcpy(err, "stale");
+            int rc = polmc_scene_build(root, &s, err, sizeof err);
+            nbad++;
+            CHECK(rc != 0, "room: '%s' was accepted", c->edits[0]);
+            CHECK(strstr(err, c->expect) != NULL, "room: '%s': expected '%s', got '%s'",
+                  c->edits[0], c->expect, err);
+            CHECK(one_line(err), "room: '%s': error is not one line: '%s'", c->edits[0], err);
+            CHECK(rc == 0 || (s.sources == NULL && s.obstacles == NULL && s.det == NULL),
+                  "room: '%s': a failed build left memory", c->edits[0]);
+            if (rc == 0) polmc_scene_free(&s);
+        }
+        cJSON_Delete(root);
+    }
+    cJSON_Delete(base);
+}
+
 /* Files that cannot be read, a NUL byte, enormous inputs. */
 static void run_bad_misc(void)
 {
@@ -993,6 +1149,7 @@ int main(void)
     run_bad_texts();
     run_bad_sets();
     run_bad_misc();
+    run_bad_rooms();
     run_small_buffers();
     printf("%d bad inputs checked\n", nbad);
     CHECK(nbad >= 40, "at least 40 bad inputs (%d)", nbad);
@@ -1002,8 +1159,8 @@ int main(void)
     test_set();
     test_complex_ior();
     char path[512];
-    const char *names[] = { "bad.json", "nul.json", "printed.json" };
-    for (int i = 0; i < 3; i++) {
+    const char *names[] = { "bad.json", "nul.json", "printed.json", "lamp.ies" };
+    for (int i = 0; i < 4; i++) {
         snprintf(path, sizeof path, "%s/%s", tmpdir, names[i]);
         remove(path);
     }

@@ -13,14 +13,14 @@
  *      room, within 4 SE in a grey one with obstacles;
  *   3. an exact box shadow: points 1e-4 m either side of four shadow edges,
  *      grids on the box's faces;
- *   4. identities: a black panel on a black floor, and a panel of the
- *      floor's material on the floor, change nothing;
+ *   4. identities: one box ≡ two touching boxes (same histories, 1e-12),
+ *      a room end filled by an obstacle ≡ the shorter room (4 SE);
  *   5. superposition: E(L1 + L2) = E(L1) + E(L2) within 4 combined SE.
  *
  * The statistical checks (2, 4, 5) compare within NSIGMA = 4 standard
  * errors on fixed seeds: for a normal error one check fails by chance with
- * probability 6.3e-5; there are 2 + 20 + 24 = 46 of them, so a correct
- * engine fails this file by chance with probability about 3e-3 per choice
+ * probability 6.3e-5; there are 6 + 12 + 12 = 30 of them, so a correct
+ * engine fails this file by chance with probability about 2e-3 per choice
  * of seeds — with the fixed seeds here it either always passes or always
  * fails.  Everything else is exact (1e-9 relative, or == 0).
  *

@@ -49,7 +49,7 @@ add_test(NAME cli_validate_analog_seed
 # rooms (sources[], photometric luminaires, obstacles), reference engine: point
 # luminaires against the test's own bilinear I(C,γ) to 1e-9, the flux and the
 # maintenance factors, exact box shadows, obstacle identities and the
-# superposition of sources (46 checks within 4 SE on fixed seeds)
+# superposition of sources (30 checks within 4 SE on fixed seeds; ~30 s)
 polmc_test(test_rooms)
 # a known bug, DISABLED until the engine is fixed: a zero-thickness panel lying
 # on a room face (a black rug on a grey floor) is ignored, the face wins the tie
