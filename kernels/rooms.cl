@@ -28,8 +28,9 @@ enum { KOPEN_POINT = 0, KOPEN_RECT = 1, KOPEN_DISK = 2 };
 
 /* ---- obstacles ---------------------------------------------------------- */
 
-/* The first obstacle face the ray x + t·l, 0 <= t < *t, enters
- * (fly_obstacles): the surface 6 + 6o + lf, *t lowered, or −1. */
+/* The first obstacle face the ray x + t·l, 0 <= t <= *t, enters
+ * (fly_obstacles; ties go to the obstacle): the surface 6 + 6o + lf, *t
+ * lowered, or −1. */
 static inline int fly_obstacles(const real *x, const real *l, real *tt)
 {
     int hit = -1;
@@ -50,7 +51,7 @@ static inline int fly_obstacles(const real *x, const real *l, real *tt)
             if (ta > t0) t0 = ta, axis = k;
             if (tb < t1) t1 = tb;
         }
-        if (!ok || axis < 0 || !(t0 <= t1) || !(t1 > 0) || !(t0 >= 0) || !(t0 < *tt)) continue;
+        if (!ok || axis < 0 || !(t0 <= t1) || !(t1 > 0) || !(t0 >= 0) || !(t0 <= *tt)) continue;
         *tt = t0;
         hit = 6 + 6 * o + 2 * axis + (l[axis] < 0);
     }

@@ -51,7 +51,6 @@ add_test(NAME cli_validate_analog_seed
 # maintenance factors, exact box shadows, obstacle identities and the
 # superposition of sources (30 checks within 4 SE on fixed seeds; ~30 s)
 polmc_test(test_rooms)
-# a known bug, DISABLED until the engine is fixed: a zero-thickness panel lying
-# on a room face (a black rug on a grey floor) is ignored, the face wins the tie
+# a zero-thickness panel lying on a room face (a black rug on a grey floor)
+# is what the light meets: the obstacle wins the tie with the face
 add_test(NAME test_rooms_panel_on_face COMMAND test_rooms panel_on_face)
-set_tests_properties(test_rooms_panel_on_face PROPERTIES DISABLED TRUE)

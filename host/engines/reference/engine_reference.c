@@ -297,8 +297,10 @@ static int emit(const polmc_scene *s, history_ctx *h, photon *ph, double *x)
 /* The first obstacle face the ray x + t·l, 0 <= t < *t, enters (METHOD §4):
  * the slab test of each box, a hit where the entry t0 >= 0 and the exit
  * t1 > 0 with t0 <= t1 (a photon leaving a face of a box is not inside it:
- * its exit is 0).  Returns the surface (POLMC_NFACES + 6·o + lf) and lowers
- * *t, or −1. */
+ * its exit is 0), no farther than *t: a tie goes to the obstacle, so that a
+ * panel lying on a room face (a rug on the floor) is what the light meets,
+ * and among obstacles to the later one.  Returns the surface
+ * (POLMC_NFACES + 6·o + lf) and lowers *t, or −1. */
 static int fly_obstacles(const polmc_scene *s, const double x[3], const double l[3], double *t)
 {
     int hit = -1;
@@ -316,7 +318,7 @@ static int fly_obstacles(const polmc_scene *s, const double x[3], const double l
             if (ta > t0) t0 = ta, axis = k;
             if (tb < t1) t1 = tb;
         }
-        if (!ok || axis < 0 || !(t0 <= t1) || !(t1 > 0) || !(t0 >= 0) || !(t0 < *t)) continue;
+        if (!ok || axis < 0 || !(t0 <= t1) || !(t1 > 0) || !(t0 >= 0) || !(t0 <= *t)) continue;
         *t = t0;
         hit = POLMC_NFACES + POLMC_NFACES * o + 2 * axis + (l[axis] < 0);
     }
