@@ -1123,6 +1123,41 @@ static int per_source_copies(errbuf *e, polmc_scene *s)
 
 /* Detectors (not grid points, which may lie in furniture: they then see
  * nothing, see polmc_scene_warn) and sources against the obstacles. */
+/* A ceiling disk whose area meets the top of a box that reaches the ceiling. */
+static int disk_on_obstacle(const polmc_scene *s, const polmc_obstacle *ob, const double c[3], double r)
+{
+    if (ob->hi[2] < s->size[2]) return 0;
+    double dx = fmax(fmax(ob->lo[0] - c[0], c[0] - ob->hi[0]), 0);
+    double dy = fmax(fmax(ob->lo[1] - c[1], c[1] - ob->hi[1]), 0);
+    return dx * dx + dy * dy < r * r;
+}
+
+/* A luminous opening (its bounding box: the rectangle's corners, a disk's
+ * square) that shares interior with a box, or lies in it along a flat axis. */
+static int opening_in_obstacle(const polmc_obstacle *ob, const polmc_source *src)
+{
+    const polmc_photometry *p = src->phot;
+    if (p->opening == POLMC_OPENING_POINT) return 0;   /* the centre, checked */
+    double lo[3], hi[3];
+    for (int k = 0; k < 3; k++) lo[k] = hi[k] = src->pos[k];
+    for (int q = 0; q < 4; q++) {
+        double hl = 0.5 * p->length * (q & 1 ? 1 : -1), hw = 0.5 * p->width * (q & 2 ? 1 : -1);
+        for (int k = 0; k < 3; k++) {
+            double x = src->pos[k] + hl * src->c0[k] + hw * src->c90[k];
+            lo[k] = fmin(lo[k], x), hi[k] = fmax(hi[k], x);
+        }
+    }
+    for (int k = 0; k < 3; k++) {
+        double tol = 1e-12 * fmax(1, fabs(src->pos[k]));
+        if (hi[k] - lo[k] <= tol) {
+            if (!(lo[k] >= ob->lo[k] && lo[k] <= ob->hi[k])) return 0;
+        } else if (!(hi[k] > ob->lo[k] && lo[k] < ob->hi[k])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 static int check_in_obstacles(errbuf *e, const polmc_scene *s, int nexplicit)
 {
     for (int o = 0; o < s->nobstacles; o++) {
@@ -1138,9 +1173,16 @@ static int check_in_obstacles(errbuf *e, const polmc_scene *s, int nexplicit)
             if (in_closed_obstacle(ob, x))
                 return fail(e, index_path("sources", i).s, "lies in or on obstacles[%d] '%s'", o,
                             ob->name);
+            if (src->type == POLMC_SOURCE_DISK ? disk_on_obstacle(s, ob, src->center, src->radius)
+                                               : opening_in_obstacle(ob, src))
+                return fail(e, index_path("sources", i).s,
+                            "its %s reaches into or onto obstacles[%d] '%s'",
+                            src->type == POLMC_SOURCE_DISK ? "disk" : "luminous opening (from the file)",
+                            o, ob->name);
         }
-        if (s->nsources == 0 && in_closed_obstacle(ob, s->source.center))
-            return fail(e, "source.center", "lies in or on obstacles[%d] '%s'", o, ob->name);
+        if (s->nsources == 0 && (in_closed_obstacle(ob, s->source.center) ||
+                                 disk_on_obstacle(s, ob, s->source.center, s->source.radius)))
+            return fail(e, "source.center", "the disk lies in or on obstacles[%d] '%s'", o, ob->name);
     }
     return 0;
 }

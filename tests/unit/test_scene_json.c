@@ -634,6 +634,12 @@ static const bad_edit bad_rooms[] = {
     { { "sources[0].position=[1,1,0.75]" }, "sources[0]: lies in or on obstacles[0] 'desk'" },  /* on it */
     { { "obstacles[1].max=[3.8,2.8,2.5]", "sources[1].center=[3.4,2.4,2.5]" },
       "sources[1]: lies in or on obstacles[1] 'cab'" },
+    /* the luminous opening's edge, not its centre, inside the desk */
+    { { "sources[0].position=[1.55,1,0.7]" },
+      "sources[0]: its luminous opening (from the file) reaches into or onto obstacles[0] 'desk'" },
+    /* the disk's edge, not its centre, on the top of a box that reaches the ceiling */
+    { { "obstacles[1].max=[3.8,2.8,2.5]", "sources[1].center=[2.95,2.4,2.5]" },
+      "sources[1]: its disk reaches into or onto obstacles[1] 'cab'" },
     /* grids on obstacles */
     { { "grids[0].obstacle=table" }, "grids[0].obstacle: no obstacle named 'table'" },
     { { "grids[0].obstacle=dsk" }, "grids[0].obstacle: no obstacle named 'dsk' (did you mean 'desk'?)" },
@@ -650,7 +656,8 @@ static int build_ok(cJSON *root, polmc_scene *s, const char *what);
 
 static void run_bad_rooms(void)
 {
-    const char *ies = "IESNA:LM-63-2002\nTILT=NONE\n1 1000 1 4 1 1 2 0 0 0\n1 1 10\n"
+    /* a 0.2 m disk opening (negative width, metres) */
+    const char *ies = "IESNA:LM-63-2002\nTILT=NONE\n1 1000 1 4 1 1 2 -0.2 0 0\n1 1 10\n"
                       "0 30 60 90\n0\n100 80 40 0\n";
     CHECK(write_temp("lamp.ies", ies, strlen(ies)) != NULL, "cannot write lamp.ies");
     char text[sizeof ROOM_BASE + 512], err[512];
