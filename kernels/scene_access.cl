@@ -124,6 +124,8 @@
  * The block's global channels by their index in it: */
 #define FG_ABS_POL POLMC_FG_GLOBAL(POLMC_G_ABS_POL)
 #define FG_ABS_SCA POLMC_FG_GLOBAL(POLMC_G_ABS_SCA)
+#define FG_ABS_OBST_POL POLMC_FG_GLOBAL(POLMC_G_ABS_OBST_POL)
+#define FG_ABS_OBST_SCA POLMC_FG_GLOBAL(POLMC_G_ABS_OBST_SCA)
 #define FG_EVENTS POLMC_FG_GLOBAL(POLMC_G_EVENTS)
 
 /* Channels the kernel computes; the host fills in the others (SCA = POL

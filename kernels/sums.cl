@@ -8,7 +8,8 @@
                  (ACT_IMG && ((c) == POLMC_D_Q || (c) == POLMC_D_U || (ACT_V && (c) == POLMC_D_V))) || \
                  (ACT_SCA && ((c) == POLMC_D_DIF_SCA || (c) == POLMC_D_TOT_SCA)) || \
                  (ACT_IMG && ACT_SCA && ((c) == POLMC_D_IMG_SCA || (c) == POLMC_D_IMGK_SCA)))
-#define FACT(c) ((c) < POLMC_FG_GLOBAL(0) ? (ACT_SCA || ((c) % 2) == 0) : (c) == FG_ABS_POL || ACT_SCA)
+#define FACT(c) ((c) < POLMC_FG_GLOBAL(0) ? (ACT_SCA || ((c) % 2) == 0) \
+                                       : (c) == FG_ABS_POL || (c) == FG_ABS_OBST_POL || ACT_SCA)
 
 /* The private 128-bit accumulators of one detector chunk, and their flush
  * into the global tallies (layout: see polmc_score). */

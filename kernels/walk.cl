@@ -256,6 +256,8 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
             real abs_pol = I - rho * I, abs_sca = w - rho * w;
             xf->fg[FG_ABS_POL] += abs_pol;
             xf->fg[FG_ABS_SCA] += abs_sca;
+            xf->fg[FG_ABS_OBST_POL] += abs_pol;
+            xf->fg[FG_ABS_OBST_SCA] += abs_sca;
             real kd = S_OKD[face - 6];
             real fp = kd * I, fs = kd * w;
             if (fp != 0 || fs != 0) SCORING_EVENT(ph.x, face, fp, fs, events);

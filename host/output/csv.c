@@ -130,6 +130,10 @@ char *polmc_report_faces_csv(const polmc_scene *s, const polmc_results *r)
                                 o->absorbed_pol.mean, o->absorbed_pol.se, o->absorbed_sca.mean,
                                 o->absorbed_sca.se);
     }
+    if (s->nobstacles > 0)   /* what the obstacles absorb: a part of the total, no face */
+        len += (size_t)snprintf(buf + len, cap - len, "obstacles,,,,,,%.10g,%.4g,%.10g,%.4g\n",
+                                r->absorbed_obstacles.mean, r->absorbed_obstacles.se,
+                                r->absorbed_obstacles_sca.mean, r->absorbed_obstacles_sca.se);
     return buf;
 }
 

@@ -284,6 +284,10 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     }
     add_est(j, "absorbed_total", r->absorbed_total);
     add_est(j, "absorbed_total_sca", r->absorbed_total_sca);
+    if (s->nobstacles > 0) {   /* the part of the total that the obstacles absorb */
+        add_est(j, "absorbed_obstacles", r->absorbed_obstacles);
+        add_est(j, "absorbed_obstacles_sca", r->absorbed_obstacles_sca);
+    }
     cJSON *dets = cJSON_AddArrayToObject(j, "detectors");
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *o = &r->det[d];

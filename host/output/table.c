@@ -379,6 +379,14 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
         cell(out, b[1], COL);
         fprintf(out, "%s\n", b[2]);
     }
+    if (s->nobstacles > 0) {
+        char b[80];
+        fmt_est(b, sizeof b, r->absorbed_obstacles.mean, r->absorbed_obstacles.se, 1);
+        cell(out, "obstacles", nw);
+        cell(out, "", COL);
+        cell(out, "", COL);
+        fprintf(out, "%s\n", b);
+    }
     {
         char b[80];
         fmt_est(b, sizeof b, r->absorbed_total.mean, r->absorbed_total.se, 1);

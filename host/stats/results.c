@@ -84,6 +84,8 @@ int polmc_results_from_tally(const polmc_scene *s, const polmc_tally *t, polmc_r
     }
     r->absorbed_total = polmc_tally_estimate(t, polmc_chan_global(s->ndet, POLMC_G_ABS_POL));
     r->absorbed_total_sca = polmc_tally_estimate(t, polmc_chan_global(s->ndet, POLMC_G_ABS_SCA));
+    r->absorbed_obstacles = polmc_tally_estimate(t, polmc_chan_global(s->ndet, POLMC_G_ABS_OBST_POL));
+    r->absorbed_obstacles_sca = polmc_tally_estimate(t, polmc_chan_global(s->ndet, POLMC_G_ABS_OBST_SCA));
     r->events_per_history = polmc_tally_estimate(t, polmc_chan_global(s->ndet, POLMC_G_EVENTS));
     return 0;
 }

@@ -51,6 +51,8 @@ enum polmc_face_channel {
 enum polmc_global_channel {
     POLMC_G_ABS_POL = 0,  /* total absorbed, polarized: = Φ in expectation */
     POLMC_G_ABS_SCA,
+    POLMC_G_ABS_OBST_POL, /* the part of it absorbed by obstacles (METHOD §1) */
+    POLMC_G_ABS_OBST_SCA,
     POLMC_G_EVENTS,       /* collisions in the history */
     POLMC_G_NCHAN
 };
@@ -67,7 +69,9 @@ enum polmc_global_channel {
 POLMC_STATIC_CHECK(POLMC_F_NCHAN % 2 == 0 && POLMC_F_INC_POL % 2 == 0 && POLMC_F_ABS_POL % 2 == 0 &&
                        POLMC_F_INC_SCA == POLMC_F_INC_POL + 1 && POLMC_F_ABS_SCA == POLMC_F_ABS_POL + 1,
                    face_sca_follows_pol);
-POLMC_STATIC_CHECK(POLMC_G_ABS_SCA == POLMC_G_ABS_POL + 1 && POLMC_G_EVENTS == POLMC_G_NCHAN - 1,
+POLMC_STATIC_CHECK(POLMC_G_ABS_SCA == POLMC_G_ABS_POL + 1 && POLMC_G_ABS_OBST_POL % 2 == 0 &&
+                       POLMC_G_ABS_OBST_SCA == POLMC_G_ABS_OBST_POL + 1 &&
+                       POLMC_G_EVENTS == POLMC_G_NCHAN - 1,
                    global_events_last);
 
 #endif

@@ -99,6 +99,7 @@ typedef struct {
     uint64_t truncated_histories;
     polmc_estimate events_per_history;
     polmc_estimate absorbed_total, absorbed_total_sca;
+    polmc_estimate absorbed_obstacles, absorbed_obstacles_sca;   /* part of the total */
     double image_truncation_share, image_truncation_share_se; /* the worst detector */
     double delta_truncation_over_se;  /* the worst detector's (deterministic series) */
     int delta_truncation_worst;       /* its index */

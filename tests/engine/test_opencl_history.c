@@ -143,7 +143,8 @@ static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t
                                                  "imgK_pol", "imgK_sca", "tot_pol", "tot_sca",
                                                  "S_Q", "S_U", "S_V" };
     static const char *fnames[POLMC_F_NCHAN] = { "inc_pol", "inc_sca", "abs_pol", "abs_sca" };
-    static const char *gnames[POLMC_G_NCHAN] = { "abs_total_pol", "abs_total_sca", "events" };
+    static const char *gnames[POLMC_G_NCHAN] = { "abs_total_pol", "abs_total_sca", "abs_obst_pol",
+                                                 "abs_obst_sca", "events" };
     double wd[POLMC_D_NCHAN] = { 0 }, wdq[POLMC_D_NCHAN] = { 0 }, wf[POLMC_F_NCHAN] = { 0 },
            wg[POLMC_G_NCHAN] = { 0 }, wq = 0, wc = 0;
     for (int d = 0; d < s->ndet; d++) {

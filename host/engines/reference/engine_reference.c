@@ -400,6 +400,10 @@ static void score_collision(const polmc_scene *s, const history_ctx *h, int face
     }
     x[polmc_chan_global(s->ndet, POLMC_G_ABS_POL)] += abs_pol;
     x[polmc_chan_global(s->ndet, POLMC_G_ABS_SCA)] += abs_sca;
+    if (!room) {
+        x[polmc_chan_global(s->ndet, POLMC_G_ABS_OBST_POL)] += abs_pol;
+        x[polmc_chan_global(s->ndet, POLMC_G_ABS_OBST_SCA)] += abs_sca;
+    }
 
     /* Local estimate through the diffuse part (paper eq. 19–20). */
     double kd = (1 - m->a) * m->rho_d / PI;
