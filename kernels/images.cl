@@ -380,7 +380,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             if (OBST_CHAINS && naxes == 1) {
                 if (ai) h0 += LSIZE(0);
                 if (aj) h1 += LSIZE(1);
-                if (ak && !ABSORBING) h2 += LSIZE(2);
+                if (!ABSORBING && ak) h2 += LSIZE(2);
             }
         }
     }

@@ -75,5 +75,14 @@ one fused_generic_double POLMC_CL_SHAPE=cpu -- --photons 2 --generic --precision
     --set estimator.image_order=1 --set estimator.image_series='"stochastic"' \
     --set estimator.near_wall_radius=0.01
 
+# a room of luminaires and obstacles (kernels/rooms.cl: the photometric
+# tables, the slab tests, the visibility of the image chains' legs),
+# records with overflow, per-source copies
+one rooms -- --engine-option record_cap=2 --photons 4 \
+    "$(cd "$(dirname "$0")/../.." && pwd)/docs/examples/office_luminaires.json" \
+    --set 'grids=[{"name": "d", "obstacle": "desk1", "face": "z1", "count": [2, 2]}]' \
+    --set 'detectors=[{"position": [5.5, 0.5, 1.9], "normal": [0, 0, 1]}, {"position": [3, 2, 0], "normal": [0, 0, 1]}]' \
+    --set per_source=true
+
 echo "oclgrind: $n runs, $failed failed"
 [ $failed -eq 0 ]
