@@ -205,6 +205,7 @@ static void check_row(const polmc_scene *s, const polmc_tally *t, const polmc_ba
     q->fom_per_history = F;
     q->n_eff = t->sumsq[ch] > 0 ? t->sum[ch] * t->sum[ch] / t->sumsq[ch] : 0;
     if (!(N > 0) || q->mean == 0) return;   /* no light: nothing to check */
+    if (q->rse * sqrt(N) < POLMC_CK_EXACT_SPREAD) return;   /* exact: nothing to check either */
     q->fom = seconds > 0 && q->rse > 0 ? 1 / (q->rse * q->rse * seconds) : NAN;
     q->status[POLMC_CK_RSE] = pass_if(1, q->rse <= POLMC_CK_RSE_MAX);
     if (b && b->nbatch >= POLMC_BATCH_MIN) {

@@ -55,6 +55,13 @@ extern const char *const polmc_check_names[POLMC_CK_N];
 enum { POLMC_CK_NA = -1, POLMC_CK_FAIL = 0, POLMC_CK_PASS = 1 };
 
 #define POLMC_CK_RSE_MAX 0.05
+/* A score whose per-history spread, R·√N, is below this is constant to the
+ * arithmetic's rounding (a point luminaire's direct light in a black room):
+ * exact, with nothing for the checks to judge (METHOD §8.5).  The float
+ * kernel's rounded squares alone leave an apparent spread of up to
+ * √(2⁻²⁴) ≈ 2.4·10⁻⁴; a Monte Carlo score of any real room spreads by far
+ * more than 10⁻³. */
+#define POLMC_CK_EXACT_SPREAD 1e-3
 #define POLMC_CK_VOV_MAX 0.1
 #define POLMC_CK_VOV_TREND_FLOOR 0.01
 #define POLMC_CK_TAIL_MIN 3.0

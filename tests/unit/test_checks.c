@@ -39,7 +39,7 @@
 static uint64_t rng_state = 0x2545F4914F6CDD1Dull;
 static double uniform(void) { return splitmix_uniform_open(&rng_state); }
 
-enum { EXPONENTIAL, UNIFORM, PARETO15, PARETO35 };
+enum { EXPONENTIAL, UNIFORM, PARETO15, PARETO35, CONSTANT, NEARLY_CONSTANT };
 
 static double draw(int kind)
 {
@@ -48,6 +48,10 @@ static double draw(int kind)
     case EXPONENTIAL: return -log(u);
     case UNIFORM: return u;
     case PARETO15: return pow(u, -1 / 1.5);
+    /* a point luminaire's direct light, exact but for the float kernel's
+     * rounding (relative 2^-24), and a score that spreads by 1 % */
+    case CONSTANT: return 33.07 * (1 + 0x1p-24 * (2 * u - 1));
+    case NEARLY_CONSTANT: return 33.07 * (1 + 0.01 * (2 * u - 1));
     default: return pow(u, -1 / 3.5);
     }
 }
@@ -196,6 +200,26 @@ static void test_bookkeeping(void)
     CHECK(f.floor_bin == 7 && f.n == 30, "floor bin %d, n %llu", f.floor_bin, (unsigned long long)f.n);
 }
 
+/* A score the same in every history to rounding is exact: every check n/a
+ * (none can fail); one that spreads by 1 % is checked as usual. */
+static void test_exact_scores(const polmc_scene *s)
+{
+    polmc_tally t;
+    polmc_batches b;
+    polmc_det_checks c;
+    polmc_tally_init(&t, 1);
+    run(CONSTANT, 32000, &t, &b, &c, s);
+    int applied = 0;
+    for (int k = 0; k < POLMC_CK_N; k++) applied += c.q[0].status[k] != POLMC_CK_NA;
+    CHECK(applied == 0 && c.passed, "a constant score: %d checks applied", applied);
+    polmc_batches_free(&b);
+    run(NEARLY_CONSTANT, 32000, &t, &b, &c, s);
+    CHECK(c.q[0].status[POLMC_CK_RSE] == POLMC_CK_PASS && c.q[0].status[POLMC_CK_BATCH_SE] != POLMC_CK_NA,
+          "a score spread by 1 %%: the checks were not applied");
+    polmc_batches_free(&b);
+    polmc_tally_free(&t);
+}
+
 int main(void)
 {
     polmc_scene s;
@@ -208,5 +232,6 @@ int main(void)
     test_bookkeeping();
     test_tail_fit();
     test_vov_and_alarms(&s);
+    test_exact_scores(&s);
     return check_finish("test_checks");
 }
