@@ -264,23 +264,17 @@ static inline int choose_source(uint word)
     return S_NSRC - 1;
 }
 
-/* The emission of a history (emit_sources): source s, the point x on its
- * disk or opening, the direction l.  Returns s. */
-static inline int emission_room(ulong seed, ulong index, real *x, real *l)
+/* The point x of source s's disk or opening for the draws up, vp
+ * (source_point), kept in the room. */
+static inline void lum_point(int s, real up, real vp, real *x)
 {
-    philox4x32_ctr_t r = polmc_rng_block(seed, index, 0);
-    philox4x32_ctr_t v = polmc_rng_block(seed, index, POLMC_EMIT_DIR_BLOCK);
-    int s = choose_source(r.v[POLMC_SRC_CHOICE]);
-    real up = u01(r.v[POLMC_SRC_POINT_U]), vp = u01(r.v[POLMC_SRC_POINT_V]);
     if (LUM_I(s, SI_TYPE) == KSRC_DISK) {
         real rr = LUM_R(s, SR_RADIUS) * sqrt(up);
         x[0] = LUM_R(s, SR_CX) + rr * cospi(2 * vp);
         x[1] = LUM_R(s, SR_CY) + rr * sinpi(2 * vp);
         x[2] = LSIZE(2);
-        cosine_direction(2, (real)-1, u01(v.v[POLMC_DIR_COS]), u01(v.v[POLMC_DIR_AZIMUTH]), l);
-        return s;
+        return;
     }
-#if PHOT
     real a = 0, b = 0;   /* along c0 and c90 */
     int op = LUM_I(s, SI_OPENING);
     if (op == KOPEN_RECT) {
@@ -295,6 +289,21 @@ static inline int emission_room(ulong seed, ulong index, real *x, real *l)
         real y = LUM_R(s, SR_POS + k) + a * LUM_R(s, SR_C0 + k) + b * LUM_R(s, SR_C90 + k);
         x[k] = clamp(y, (real)0, LSIZE(k));
     }
+}
+
+/* The emission of a history (emit_sources): source s, the point x on its
+ * disk or opening, the direction l.  Returns s. */
+static inline int emission_room(ulong seed, ulong index, real *x, real *l)
+{
+    philox4x32_ctr_t r = polmc_rng_block(seed, index, 0);
+    philox4x32_ctr_t v = polmc_rng_block(seed, index, POLMC_EMIT_DIR_BLOCK);
+    int s = choose_source(r.v[POLMC_SRC_CHOICE]);
+    lum_point(s, u01(r.v[POLMC_SRC_POINT_U]), u01(r.v[POLMC_SRC_POINT_V]), x);
+    if (LUM_I(s, SI_TYPE) == KSRC_DISK) {
+        cosine_direction(2, (real)-1, u01(v.v[POLMC_DIR_COS]), u01(v.v[POLMC_DIR_AZIMUTH]), l);
+        return s;
+    }
+#if PHOT
     real C, g;
     phot_sample(s, v.v, &C, &g);
     real sgm = sin(g), cgm = cos(g), sc = sin(C), cs = cos(C);

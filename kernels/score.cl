@@ -53,10 +53,10 @@ static inline void score_records(dscores *x, ulong hl, uint n, __global const re
     for (int c = 0; c < POLMC_D_NCHAN; c++) x->det[c] = RV(0);
 #if PER_SOURCE
     /* the history's source, from its emission record (face −1 − s): the
-     * lanes of other sources' copies score nothing, and a chunk of them
-     * skips the history */
+     * lanes of other sources' copies score their own direct light only, and
+     * a chunk of them scores the emission alone */
     const maskv mine = (d->src < 0) | (d->src == (real)(-1 - (int)REC[REC_AT(0, POLMC_REC_FACE)]));
-    if (!any(mine)) n = 0;
+    if (!any(mine)) n = 1;
 #endif
     for (uint r = 0; r < n; r++) {
         real p[3] = { REC[REC_AT(r, POLMC_REC_P + 0)], REC[REC_AT(r, POLMC_REC_P + 1)], REC[REC_AT(r, POLMC_REC_P + 2)] };
@@ -65,7 +65,8 @@ static inline void score_records(dscores *x, ulong hl, uint n, __global const re
         score_event(p, face, id, REC[REC_AT(r, POLMC_REC_FP)], REC[REC_AT(r, POLMC_REC_FS)], d, x TT_PASS SC_PASS);
     }
 #if PER_SOURCE
-    for (int c = 0; c < POLMC_D_NCHAN; c++) x->det[c] = select(RV(0), x->det[c], mine);
+    for (int c = 0; c < POLMC_D_NCHAN; c++)
+        if (c != POLMC_D_DIRECT) x->det[c] = select(RV(0), x->det[c], mine);
 #endif
     totals(x);
 }

@@ -46,6 +46,34 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
 }
 
 #else
+/* π × source j's direct light from x at every lane per unit of its flux
+ * (source_direct): G(x→d) for a disk, π·Î(u)·cos_d/r² for a luminaire, 0
+ * where an obstacle hides the lane. */
+static inline realv direct_v(int j, const real *x, const detv *d)
+{
+    if (LUM_I(j, SI_TYPE) == KSRC_DISK) {
+        realv g = geometry_v(x, POLMC_CEILING, d);
+        if (S_NOBST > 0 && any(g != 0)) g = select(RV(0), g, visible_v(x, d));
+        return g;
+    }
+    realv g = RV(0);
+#if PHOT
+    realv ux = d->px - x[0], uy = d->py - x[1], uz = d->pz - x[2];
+    realv r2 = ux * ux + uy * uy + uz * uz;
+    realv inv = (real)1 / sqrt(r2);
+    ux *= inv, uy *= inv, uz *= inv;
+    realv cos_d = -(d->nx * ux + d->ny * uy + d->nz * uz);
+    maskv ok = (r2 > 0) & (cos_d > 0);
+    if (any(ok)) {
+        realv pii = phot_pi_intensity_v(j, ux, uy, uz);
+        ok &= pii > 0;
+        if (S_NOBST > 0 && any(ok)) ok &= visible_v(x, d);
+        g = select(RV(0), pii * cos_d / r2, ok);
+    }
+#endif
+    return g;
+}
+
 /* The same in a room of sources[] and obstacles[]: the emission of source
  * s = −1 − face (a disk: as above; a luminaire: the direct term
  * fp·π·Î(u)·cos_d/r², Î its normalised intensity toward the lane), or a
@@ -57,28 +85,29 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
 {
     if (face < 0) {
         const int s = -1 - face;
+#if S_SOURCES
+        /* every source's direct light, source j from its own point for
+         * the history's draws (emit_sources); a per_source copy takes its
+         * own source's */
+        philox4x32_ctr_t r0 = polmc_rng_block(id.seed, id.index, 0);
+        const real up = u01(r0.v[POLMC_SRC_POINT_U]), vp = u01(r0.v[POLMC_SRC_POINT_V]);
+        for (int j = 0; j < S_NSRC; j++) {
+            real xj[3] = { p[0], p[1], p[2] };
+            if (j != s) lum_point(j, up, vp, xj);
+            realv wj = RV(S_LUM_FRAC[j] * fp);
+#if PER_SOURCE
+            wj = select(RV(0), wj, (d->src < 0) | (d->src == (real)j));
+#endif
+            x->det[POLMC_D_DIRECT] += wj * direct_v(j, xj, d);
+        }
+#else
+        x->det[POLMC_D_DIRECT] += fp * direct_v(s, p, d);
+#endif
         if (LUM_I(s, SI_TYPE) == KSRC_DISK) {
-            realv g = geometry_v(p, POLMC_CEILING, d);
-            if (S_NOBST > 0 && any(g != 0)) g = select(RV(0), g, visible_v(p, d));
-            x->det[POLMC_D_DIRECT] += fp * g;
             add_images(p, 2, 1, (real)-1, -1, 0, fp, fs, d, x, id TT_PASS SC_PASS);
             return;
         }
 #if PHOT
-        realv ux = d->px - p[0], uy = d->py - p[1], uz = d->pz - p[2];
-        realv r2 = ux * ux + uy * uy + uz * uz;
-        realv inv = (real)1 / sqrt(r2);
-        ux *= inv, uy *= inv, uz *= inv;
-        realv cos_d = -(d->nx * ux + d->ny * uy + d->nz * uz);
-        maskv ok = (r2 > 0) & (cos_d > 0);
-        realv g = RV(0);
-        if (any(ok)) {
-            realv pii = phot_pi_intensity_v(s, ux, uy, uz);
-            ok &= pii > 0;
-            if (S_NOBST > 0 && any(ok)) ok &= visible_v(p, d);
-            g = select(RV(0), pii * cos_d / r2, ok);
-        }
-        x->det[POLMC_D_DIRECT] += fp * g;
         const int tf = LUM_I(s, SI_TAIL);
         if (tf >= 0) add_images(p, tf / 2, tf % 2, (tf % 2) ? (real)-1 : (real)1, s, 0, fp, fs, d, x, id TT_PASS SC_PASS);
         else add_images(p, 2, 0, (real)1, s, 1, fp, fs, d, x, id TT_PASS SC_PASS);
@@ -347,7 +376,8 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
 #if PER_SOURCE
     if (mode == MODE_FUSED) {
         const maskv mine = (d->src < 0) | (d->src == (real)src);
-        for (int c = 0; c < POLMC_D_NCHAN; c++) xd->det[c] = select(RV(0), xd->det[c], mine);
+        for (int c = 0; c < POLMC_D_NCHAN; c++)
+            if (c != POLMC_D_DIRECT) xd->det[c] = select(RV(0), xd->det[c], mine);
     }
 #endif
     xf->events = events;

@@ -358,10 +358,12 @@ static int room_scene(polmc_scene *s, char *dir, size_t dirlen, int per_source)
     return rc;
 }
 
-/* per_source: every history comes from one source, so the copies of a
- * detector add up to it, channel by channel — in the kernel's exact
- * fixed-point sums to the last bit of their conversion (the copies share
- * the detector's scale), in the reference to rounding. */
+/* per_source: every history comes from one source, and every source's
+ * direct light is scored in every history, so the copies of a detector add
+ * up to it, channel by channel, to rounding: in double (the reference) to
+ * 1e-12, in the float kernel to 1e-6 (the detector's direct term is a sum
+ * of the sources' terms rounded once per history, the copies' are not; the
+ * other channels are bitwise those of their one source, in exact sums). */
 static void per_source_sums(const polmc_scene *s, uint64_t n, uint64_t seed, const polmc_cl_options *o)
 {
     char err[1024];
@@ -390,7 +392,7 @@ static void per_source_sums(const polmc_scene *s, uint64_t n, uint64_t seed, con
     printf("per_source: the copies' sums against the detector's, worst relative to E: reference "
            "%.2e, opencl %.2e\n", wr, wc);
     CHECK(wr <= 1e-12, "per_source: the reference's copies add up to %.3e off", wr);
-    CHECK(wc <= 1e-12, "per_source: the kernel's copies add up to %.3e off", wc);
+    CHECK(wc <= (o->double_precision ? 1e-12 : 1e-6), "per_source: the kernel's copies add up to %.3e off", wc);
     polmc_cl_free(cl);
     polmc_tally_free(&tr);
     polmc_tally_free(&tc);

@@ -489,8 +489,9 @@ static void test_flux(void)
         CHECK(check_rel(faces, s->absorbed_total.value, 1e-9, 0),
               "%s, no obstacles: Σ faces' absorbed %.17g, total %.17g", c[k].name, faces,
               s->absorbed_total.value);
-        /* E follows the intensities' scale: exact with one source; with two, each
-         * history scores the source it picked (Φ_s/Φ), so within 4 SE */
+        /* E follows the intensities' scale, exactly: every history scores every
+         * source's direct light (METHOD §5), so two point sources in a black
+         * room give Σ I·cos θ/d² with no noise at all */
         for (int i = 0; i < N; i++) {
             double eA = direct_E(&tA, &LA, pos[i], nrm[i]), eB = direct_E(&tB, &LB, pos[i], nrm[i]);
             if (k == 0) check_direct_only("flux A", r, i, eA);
@@ -498,7 +499,7 @@ static void test_flux(void)
             if (k == 2) {
                 char w[64];
                 snprintf(w, sizeof w, "flux A + B: E_pol at point %d", i);
-                check_stat(w, polmc_result_detector(r, i)->E_pol, eA + eB);
+                check_direct_only(w, r, i, eA + eB);
             }
         }
         polmc_result_free(r);

@@ -189,6 +189,11 @@ static void room_tables(strbuf *b, int dbl, const char *rt, const polmc_scene *s
         for (size_t c = 0; c <= ncell; c++) T[(size_t)nl + ot++] = polmc_draw_threshold(p->cell_cdf[c]);
     }
     sb_uints(b, "S_LUM_T", T, (size_t)nl);
+    {   /* Φ_j/Φ: every source's direct term in every history */
+        double fr[POLMC_MAX_SOURCES];
+        for (int i = 0; i < nl; i++) fr[i] = list[i].flux / s->source.flux;
+        sb_reals(b, dbl, rt, "S_LUM_FRAC", fr, (size_t)nl);
+    }
     sb_printf(b, "__constant int S_LUM_I[%d] = {", SI_N * nl);
     for (int i = 0; i < SI_N * nl; i++) sb_printf(b, "%d%s", ii[i], i + 1 < SI_N * nl ? ", " : "};\n");
     sb_reals(b, dbl, rt, "S_LUM_R", sr, SR_N * (size_t)nl);

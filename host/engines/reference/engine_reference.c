@@ -212,10 +212,60 @@ static void luminaire_direction(const polmc_source *src, double C, double g, dou
     for (int k = 0; k < 3; k++) l[k] = v[0] * src->c0[k] + v[1] * src->c90[k] + v[2] * src->aim[k];
 }
 
+/* The point of source src's disk or luminous opening for the draws up, vp
+ * (METHOD §7), kept in the room. */
+static void source_point(const polmc_scene *s, const polmc_source *src, double up, double vp,
+                         double x[3])
+{
+    if (src->type == POLMC_SOURCE_DISK) {
+        double rr = src->radius * sqrt(up), ang = 2 * PI * vp;
+        x[0] = src->center[0] + rr * cos(ang);
+        x[1] = src->center[1] + rr * sin(ang);
+        x[2] = s->size[2];
+        return;
+    }
+    const polmc_photometry *pt = src->phot;
+    double a = 0, b = 0;   /* along c0 and c90 */
+    if (pt->opening == POLMC_OPENING_RECT) {
+        a = (up - 0.5) * pt->length;
+        b = (vp - 0.5) * pt->width;
+    } else if (pt->opening == POLMC_OPENING_DISK) {
+        double rr = 0.5 * pt->width * sqrt(up), ang = 2 * PI * vp;
+        a = rr * cos(ang);
+        b = rr * sin(ang);
+    }
+    for (int k = 0; k < 3; k++) {
+        double y = src->pos[k] + a * src->c0[k] + b * src->c90[k];
+        x[k] = y < 0 ? 0 : y > s->size[k] ? s->size[k] : y;
+    }
+}
+
+/* π × the direct light of source src, emitting from x, at detector det per
+ * unit of its flux: G(x→d) for a disk, π·Î(u)·cos_d/r² for a luminaire;
+ * 0 where an obstacle hides d. */
+static double source_direct(const polmc_scene *s, const polmc_source *src, const double x[3],
+                            const polmc_detector *det)
+{
+    static const double Ns[3] = { 0, 0, -1 };
+    if (src->type == POLMC_SOURCE_DISK) return geometry_factor_in(s, x, Ns, det);
+    double r[3] = { det->pos[0] - x[0], det->pos[1] - x[1], det->pos[2] - x[2] };
+    double r2 = v3_dot(r, r);
+    if (!(r2 > 0)) return 0;
+    double rl = sqrt(r2), ur[3] = { r[0] / rl, r[1] / rl, r[2] / rl };
+    double cos_d = -v3_dot(det->normal, ur);
+    if (!(cos_d > 0)) return 0;
+    double pi_i = polmc_source_pi_intensity(src, ur);
+    if (!(pi_i > 0) || (s->nobstacles > 0 && polmc_segment_blocked(s, x, det->pos))) return 0;
+    return pi_i * cos_d / r2;
+}
+
 /* Step 1 for the sources[] form (METHOD §4, §7): the source s with
  * probability Φ_s/Φ, a point on its disk or luminous opening, a direction
- * from its emission law; the direct estimate w₀·Î(u)·cos_d/r² (Î = cos_p/π
- * for a disk) and the images from the emission point. */
+ * from its emission law, and the images from the emission point.  The
+ * direct term is every source's, in every history: Σ_j w₀·(Φ_j/Φ)·Î_j(u)·
+ * cos_d/r² (Î = cos_p/π for a disk), source j emitting from its own point
+ * for the same draws — exact for point sources, whichever was drawn.  A
+ * per_source copy takes its own source's term only. */
 static int emit_sources(const polmc_scene *s, history_ctx *h, photon *ph, double *x)
 {
     double u[4], v[4];
@@ -230,55 +280,26 @@ static int emit_sources(const polmc_scene *s, history_ctx *h, photon *ph, double
     double up = u[POLMC_SRC_POINT_U], vp = u[POLMC_SRC_POINT_V];
     static const double Ns[3] = { 0, 0, -1 };
     polmc_emitter em = { Ns, NULL };
+    source_point(s, src, up, vp, ph->x);
     if (src->type == POLMC_SOURCE_DISK) {
-        double rr = src->radius * sqrt(up), ang = 2 * PI * vp;
-        ph->x[0] = src->center[0] + rr * cos(ang);
-        ph->x[1] = src->center[1] + rr * sin(ang);
-        ph->x[2] = s->size[2];
         cosine_direction(2, -1.0, v[POLMC_DIR_COS], v[POLMC_DIR_AZIMUTH], ph->l);
     } else {
-        const polmc_photometry *pt = src->phot;
-        double a = 0, b = 0;   /* along c0 and c90 */
-        if (pt->opening == POLMC_OPENING_RECT) {
-            a = (up - 0.5) * pt->length;
-            b = (vp - 0.5) * pt->width;
-        } else if (pt->opening == POLMC_OPENING_DISK) {
-            double rr = 0.5 * pt->width * sqrt(up), ang = 2 * PI * vp;
-            a = rr * cos(ang);
-            b = rr * sin(ang);
-        }
-        for (int k = 0; k < 3; k++) {
-            double y = src->pos[k] + a * src->c0[k] + b * src->c90[k];
-            ph->x[k] = y < 0 ? 0 : y > s->size[k] ? s->size[k] : y;
-        }
         double C, g;
-        polmc_photometry_sample(pt, v[POLMC_DIR_CELL], v[POLMC_DIR_GAMMA], v[POLMC_DIR_C], &C, &g);
+        polmc_photometry_sample(src->phot, v[POLMC_DIR_CELL], v[POLMC_DIR_GAMMA], v[POLMC_DIR_C], &C, &g);
         luminaire_direction(src, C, g, ph->l);
         em.N = NULL;
         em.src = src;
     }
     polmc_any_perpendicular(ph->l, ph->e);
-    for (int d = 0; d < s->ndet; d++) {
-        if (!scores_history(s, h, d)) continue;
-        const polmc_detector *det = &s->det[d];
-        double g;
-        if (src->type == POLMC_SOURCE_DISK) {
-            g = geometry_factor_in(s, ph->x, Ns, det);
-        } else {
-            double r[3] = { det->pos[0] - ph->x[0], det->pos[1] - ph->x[1], det->pos[2] - ph->x[2] };
-            double r2 = v3_dot(r, r);
-            g = 0;
-            if (r2 > 0) {
-                double rl = sqrt(r2), ur[3] = { r[0] / rl, r[1] / rl, r[2] / rl };
-                double cos_d = -v3_dot(det->normal, ur);
-                if (cos_d > 0) {
-                    double pi_i = polmc_source_pi_intensity(src, ur);
-                    if (pi_i > 0 && !(s->nobstacles > 0 && polmc_segment_blocked(s, ph->x, det->pos)))
-                        g = pi_i * cos_d / r2;
-                }
-            }
+    for (int j = 0; j < s->nsources; j++) {
+        const polmc_source *sj = &s->sources[j];
+        double xj[3], f = w0 * (sj->flux / s->source.flux) / PI;
+        if (j == which) v3_copy(xj, ph->x);
+        else source_point(s, sj, up, vp, xj);
+        for (int d = 0; d < s->ndet; d++) {
+            if (s->det[d].source != 0 && s->det[d].source != j + 1) continue;
+            x[polmc_chan_det(d, POLMC_D_DIRECT)] += f * source_direct(s, sj, xj, &s->det[d]);
         }
-        x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * g;
     }
     score_images(s, h, polmc_source_face(s, src), 0, ph->x, &em, w0 / PI, w0 / PI, x);
     return which;
@@ -496,11 +517,13 @@ static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, 
         if (!roulette(w_min, u[POLMC_HIT_ROULETTE], &ph)) break;
     }
     x[polmc_chan_global(s->ndet, POLMC_G_EVENTS)] = (double)events;
-    /* per_source: a source's copies score its own histories only */
+    /* per_source: a source's copies score its own histories only, and its
+     * direct light in every history (emit_sources) */
     if (s->per_source)
         for (int d = 0; d < s->ndet; d++)
             if (s->det[d].source != 0 && s->det[d].source != src + 1)
-                for (int c = 0; c < POLMC_D_NCHAN; c++) x[polmc_chan_det(d, c)] = 0;
+                for (int c = 0; c < POLMC_D_NCHAN; c++)
+                    if (c != POLMC_D_DIRECT) x[polmc_chan_det(d, c)] = 0;   /* its own, every history */
     for (int d = 0; d < s->ndet; d++) {
         double dir = x[polmc_chan_det(d, POLMC_D_DIRECT)];
         x[polmc_chan_det(d, POLMC_D_TOT_POL)] =
