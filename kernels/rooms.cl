@@ -59,23 +59,33 @@ static inline int fly_obstacles(const real *x, const real *l, real *tt)
 }
 
 /* Per lane: does an obstacle cross the segment a → b (polmc_segment_blocked:
- * the closed box meets the segment at parameters in (ε, 1 − ε))? */
+ * the closed box meets the segment at parameters in (ε, 1 − ε))?  The
+ * reciprocals of b − a once per segment, and a box that no lane's segment
+ * bounding box meets is passed over. */
 static inline maskv blocked_v(realv a0, realv a1, realv a2, realv b0, realv b1, realv b2)
 {
     maskv bl = MV(0);
     const realv A[3] = { a0, a1, a2 }, B[3] = { b0, b1, b2 };
+    realv inv[3], mn[3], mx[3];
+    maskv flat[3];
+    for (int k = 0; k < 3; k++) {
+        realv d = B[k] - A[k];
+        flat[k] = d == 0;
+        inv[k] = (real)1 / select(d, RV(1), flat[k]);
+        mn[k] = fmin(A[k], B[k]), mx[k] = fmax(A[k], B[k]);
+    }
     for (int o = 0; o < S_NOBST; o++) {
+        maskv near = MV(-1);
+        for (int k = 0; k < 3; k++) near &= (mx[k] >= S_OLO[3 * o + k]) & (mn[k] <= S_OHI[3 * o + k]);
+        if (!any(near)) continue;
         realv u = RV(0), v = RV(1);
-        maskv in = MV(-1);
+        maskv in = near;
         for (int k = 0; k < 3; k++) {
             real lo = S_OLO[3 * o + k], hi = S_OHI[3 * o + k];
-            realv d = B[k] - A[k];
-            maskv flat = d == 0;
-            in &= ~(flat & ((A[k] < lo) | (A[k] > hi)));
-            realv dd = select(d, RV(1), flat);
-            realv ta = (lo - A[k]) / dd, tb = (hi - A[k]) / dd;
-            realv tl = select(fmin(ta, tb), RV(-R_HUGE), flat);
-            realv th = select(fmax(ta, tb), RV(R_HUGE), flat);
+            in &= ~(flat[k] & ((A[k] < lo) | (A[k] > hi)));
+            realv ta = (lo - A[k]) * inv[k], tb = (hi - A[k]) * inv[k];
+            realv tl = select(fmin(ta, tb), RV(-R_HUGE), flat[k]);
+            realv th = select(fmax(ta, tb), RV(R_HUGE), flat[k]);
             u = fmax(u, tl);
             v = fmin(v, th);
         }

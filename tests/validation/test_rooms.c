@@ -24,9 +24,11 @@
  * of seeds — with the fixed seeds here it either always passes or always
  * fails.  Everything else is exact (1e-9 relative, or == 0).
  *
- * Every run goes through run_scene() with ENGINE; the OpenCL engine refuses
- * rooms for now.  When it takes them, loop over both engines there (the
- * 1e-9 checks then need the float kernel's tolerance, ~1e-5).
+ * Every run goes through run_scene() with ENGINE: the reference engine, or
+ * with the argument `opencl` the OpenCL kernel (float) on the known
+ * answers 1 and 3 and the flux checks of 2, the exact ones then to 1e-5
+ * (the float kernel's rounding of I, the angles and 1/r²; exit 77, skipped,
+ * without an OpenCL device).
  */
 #include <math.h>
 #include <stdarg.h>
@@ -39,7 +41,7 @@
 #include "polmc/polmc.h"
 
 #define NSIGMA 4.0
-#define EXACT_TOL 1e-9
+static double EXACT_TOL = 1e-9;
 static const double PI = 3.14159265358979323846;
 static const char *ENGINE = "reference";
 
@@ -786,12 +788,25 @@ int main(int argc, char **argv)
         { "superposition", test_superposition },
     };
     int known_bug = argc > 1 && strcmp(argv[1], "panel_on_face") == 0;
+    int opencl = argc > 1 && strcmp(argv[1], "opencl") == 0;
+    if (opencl) {
+        int ndev = 0;
+        polmc_free(polmc_devices_text(&ndev));
+        if (ndev <= 0) {
+            printf("SKIP: no OpenCL device\n");
+            rmdir(tmpdir);
+            return 77;
+        }
+        ENGINE = "opencl";
+        EXACT_TOL = 1e-5;
+    }
     if (known_bug) {
         const table tA = table_A();
         write_ies("a.ies", &tA);
         test_panel_on_face();
     }
     for (size_t i = 0; !known_bug && i < sizeof tests / sizeof tests[0]; i++) {
+        if (opencl && (tests[i].fn == test_identities || tests[i].fn == test_superposition)) continue;
         struct timespec t0, t1;
         clock_gettime(CLOCK_MONOTONIC, &t0);
         tests[i].fn();
