@@ -51,6 +51,9 @@ add_test(NAME cli_validate_analog_seed
 # maintenance factors, exact box shadows, obstacle identities and the
 # superposition of sources (30 checks within 4 SE on fixed seeds; ~30 s)
 polmc_test(test_rooms)
+# the same known answers (point luminaires, shadows, fluxes) through the
+# OpenCL kernel, to the float kernel's 1e-5 (skipped without a device)
+polmc_cl_test(test_rooms opencl)
 # a zero-thickness panel lying on a room face (a black rug on a grey floor)
 # is what the light meets: the obstacle wins the tie with the face
 add_test(NAME test_rooms_panel_on_face COMMAND test_rooms panel_on_face)
