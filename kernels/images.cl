@@ -17,6 +17,21 @@ static inline realv fold_v(realv x, real L)
     return select(m, 2 * L - m, m > L);
 }
 
+#if ROOM
+/* The room coordinate of the unfolded coordinate y on an axis with image
+ * index n (its sign the direction of the crossings) after c crossings of
+ * that axis (per lane): the fold of polmc_fold_coord without fmod — y lies
+ * in [cL, (c+1)L] (n > 0) or [−cL, (1−c)L] (n < 0), and odd c mirrors it. */
+static inline realv unfold_back(realv y, int n, maskv c, real L)
+{
+    if (n == 0) return y;
+    realv cr = CONVERT_REALV(c);
+    maskv odd = (c & 1) != 0;
+    if (n > 0) return select(y - cr * L, (cr + 1) * L - y, odd);
+    return select(y + cr * L, (1 - cr) * L - y, odd);
+}
+#endif
+
 /* Per-lane material value of face f = 2a + side (a, side per lane). */
 #if !CONST_MAT
 #define FACE_SEL(MAC, fv) face_sel(MAC(0), MAC(1), MAC(2), MAC(3), MAC(4), MAC(5), fv)
@@ -217,8 +232,10 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     maskv pv0 = MV(0), pv1 = MV(0), pv2 = MV(0);   /* the previous reflection's axis */
     realv v0 = u0, v1 = u1, v2 = u2;   /* the direction along the chain (CHAIN_V) */
 #if ROOM
-    /* the start of the chain's current leg (OBST_CHAINS) */
+    /* the start of the chain's current leg, and the reflections made so far
+     * on each axis (OBST_CHAINS) */
     realv l0 = RV(p[0]), l1 = RV(p[1]), l2 = RV(p[2]);
+    maskv k0 = MV(0), k1 = MV(0), k2 = MV(0);
 #endif
     for (int rr = 0; rr < order; rr++) {
         maskv isx, isy, isz;
@@ -290,9 +307,9 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
              * there, or an obstacle across the leg to it, blocks the chain */
             realv hs = select(select(h2, h1, isy), h0, isx), as = select(select(a2, a1, isy), a0, isx);
             realv t = hs / as;
-            realv x0 = fold_v(p[0] + t * u0, LSIZE(0));
-            realv x1 = fold_v(p[1] + t * u1, LSIZE(1));
-            realv x2 = fold_v(p[2] + t * u2, LSIZE(2));
+            realv x0 = unfold_back(p[0] + t * u0, i, k0, LSIZE(0));
+            realv x1 = unfold_back(p[1] + t * u1, j, k1, LSIZE(1));
+            realv x2 = unfold_back(p[2] + t * u2, k, k2, LSIZE(2));
             x0 = select(x0, select(RV(0), RV(LSIZE(0)), side), isx);
             x1 = select(x1, select(RV(0), RV(LSIZE(1)), side), isy);
             x2 = select(x2, select(RV(0), RV(LSIZE(2)), side), isz);
@@ -361,6 +378,9 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
 #endif
         w *= af * A;
         pv0 = isx, pv1 = isy, pv2 = isz;
+#if ROOM
+        if (OBST_CHAINS) k0 -= isx, k1 -= isy, k2 -= isz;   /* a true mask is −1 */
+#endif
         if (CHAIN_V) {
             /* flip the reflected component */
             v0 = select(v0, -v0, isx);
