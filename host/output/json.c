@@ -124,6 +124,8 @@ static void add_grids(cJSON *j, const polmc_scene *s, const polmc_results *r)
         cJSON_AddNumberToObject(x, "margin", gr->margin);
         cJSON_AddNumberToObject(x, "first_detector", gr->first);
         cJSON_AddNumberToObject(x, "points", gr->nx * gr->ny);
+        if (s->nobstacles > 0)   /* read 0 and left out of the summary */
+            cJSON_AddNumberToObject(x, "points_in_obstacles", gr->nx * gr->ny - m.pol.points);
         add_grid_stats(x, s, &m.pol, "");
         add_grid_stats(x, s, &m.sca, "_sca");
         add_grid_est(x, "rel_diff", "", m.delta);

@@ -164,6 +164,9 @@ static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
                 gr->name, gr->nx, gr->ny, where, gr->normal[0], gr->normal[1], gr->normal[2],
                 axis[gr->u], gr->lo[0], gr->hi[0], axis[gr->v], gr->lo[1], gr->hi[1],
                 (gr->hi[0] - gr->lo[0]) / gr->nx, (gr->hi[1] - gr->lo[1]) / gr->ny);
+        if (m.pol.points < gr->nx * gr->ny)
+            fprintf(out, "  %d points inside obstacles (they read 0) left out of the figures below\n",
+                    gr->nx * gr->ny - m.pol.points);
         cell(out, "", 18);
         cell(out, "polarized", COL);
         cell(out, "scalar", COL);

@@ -83,6 +83,52 @@ static void fill_grid_defaults(cJSON *grids)
     }
 }
 
+static cJSON *vec3(double x, double y, double z)
+{
+    const double v[3] = { x, y, z };
+    return cJSON_CreateDoubleArray(v, 3);
+}
+
+/* The sources[] form's and the obstacles' defaults (by each source's type:
+ * a disk takes no aim, a luminaire no radius); the root's maintenance
+ * factor and per_source only in that form, so that scenes of one `source`
+ * print as before. */
+static void fill_room_defaults(cJSON *root)
+{
+    cJSON *srcs = cJSON_GetObjectItemCaseSensitive(root, "sources"), *x;
+    if (cJSON_IsArray(srcs)) {
+        int i = 0;
+        cJSON_ArrayForEach(x, srcs) {
+            char name[16];
+            snprintf(name, sizeof name, "L%d", ++i);
+            if (!cJSON_IsObject(x)) continue;
+            add_default(x, "name", cJSON_CreateString(name));
+            const cJSON *t = cJSON_GetObjectItemCaseSensitive(x, "type");
+            const char *type = cJSON_IsString(t) ? t->valuestring : "";
+            if (strcmp(type, "photometric") == 0) {
+                add_default(x, "aim", vec3(0, 0, -1));
+                add_default(x, "c0", vec3(1, 0, 0));
+                add_default(x, "multiplier", cJSON_CreateNumber(1));
+            } else if (strcmp(type, "disk") == 0) {
+                add_default(x, "flux", cJSON_CreateNumber(1));
+                add_default(x, "absorbing", cJSON_CreateFalse());
+            }
+            add_default(x, "maintenance_factor", cJSON_CreateNumber(1));
+        }
+        add_default(root, "maintenance_factor", cJSON_CreateNumber(1));
+        add_default(root, "per_source", cJSON_CreateFalse());
+    }
+    cJSON *obs = cJSON_GetObjectItemCaseSensitive(root, "obstacles");
+    if (cJSON_IsArray(obs)) {
+        int i = 0;
+        cJSON_ArrayForEach(x, obs) {
+            char name[16];
+            snprintf(name, sizeof name, "o%d", ++i);
+            add_default(x, "name", cJSON_CreateString(name));
+        }
+    }
+}
+
 void polmc_scene_fill_defaults(cJSON *root)
 {
     if (!cJSON_IsObject(root)) return;
@@ -107,6 +153,7 @@ void polmc_scene_fill_defaults(cJSON *root)
                 cJSON_AddItemToObject(d, "name", cJSON_CreateString(name));
         }
     }
+    fill_room_defaults(root);
     fill_grid_defaults(cJSON_GetObjectItemCaseSensitive(root, "grids"));
     add_default(root, "estimator", cJSON_CreateObject());
     cJSON *est = cJSON_GetObjectItemCaseSensitive(root, "estimator");

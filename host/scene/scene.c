@@ -79,6 +79,22 @@ int polmc_source_face(const polmc_scene *s, const polmc_source *src)
     return -1;
 }
 
+int polmc_detector_in_obstacle(const polmc_scene *s, int d)
+{
+    const polmc_detector *det = &s->det[d];
+    double step = 1e-9 * fmax(s->size[0], fmax(s->size[1], s->size[2]));
+    for (int o = 0; o < s->nobstacles; o++) {
+        const polmc_obstacle *ob = &s->obstacles[o];
+        int in = 1;
+        for (int a = 0; a < 3; a++) {
+            double x = det->pos[a] + step * det->normal[a];   /* just in front of it */
+            in &= x > ob->lo[a] && x < ob->hi[a];
+        }
+        if (in) return 1;
+    }
+    return 0;
+}
+
 int polmc_scene_is_room(const polmc_scene *s) { return s->nsources > 0 || s->nobstacles > 0; }
 
 int polmc_scene_has_absorbing(const polmc_scene *s)

@@ -44,26 +44,26 @@ static int grid_obstacle_warnings(FILE *err, const polmc_scene *s)
         const polmc_grid *gr = &s->grid[g];
         int inside = 0, first = -1, where = -1;
         for (int k = 0; k < gr->nx * gr->ny; k++) {
-            const polmc_detector *d = &s->det[gr->first + k];
-            for (int o = 0; o < s->nobstacles; o++) {
-                const polmc_obstacle *ob = &s->obstacles[o];
-                int in = 1;
-                for (int a = 0; a < 3; a++) {
-                    double x = d->pos[a] + step * d->normal[a];   /* just in front of it */
-                    in &= x > ob->lo[a] && x < ob->hi[a];
-                }
-                if (in) {
-                    if (first < 0) first = k, where = o;
-                    inside++;
-                    break;
+            if (!polmc_detector_in_obstacle(s, gr->first + k)) continue;
+            if (first < 0) {
+                first = k;
+                const polmc_detector *d = &s->det[gr->first + k];
+                for (int o = 0; o < s->nobstacles && where < 0; o++) {
+                    int in = 1;
+                    for (int a = 0; a < 3; a++) {
+                        double x = d->pos[a] + step * d->normal[a];
+                        in &= x > s->obstacles[o].lo[a] && x < s->obstacles[o].hi[a];
+                    }
+                    if (in) where = o;
                 }
             }
+            inside++;
         }
         if (!inside) continue;
         fprintf(err,
                 "polmc: warning: grids[%d]: %d of its %d points lie inside obstacles or look into one (the first, "
-                "%s, inside '%s'): E = 0 there, and they count in the grid's E_avg, E_min and U0; "
-                "a margin or smaller grids keep them out\n",
+                "%s, inside '%s'): they read 0 and are left out of the grid's E_avg, E_min, E_max, "
+                "U0 and U1\n",
                 g, inside, gr->nx * gr->ny, s->det[gr->first + first].name, s->obstacles[where].name);
         n++;
     }

@@ -3,29 +3,36 @@
 #include "stats/batch.h"
 #include "stats/grid.h"
 
+/* The grid's points that count: all but those inside an obstacle (or on
+ * its face looking into it), which read 0 by construction. */
 typedef struct {
     int first, npts, chan;    /* the grid's detectors, POLMC_D_TOT_POL or _SCA */
     int min_at, max_at;
+    const polmc_scene *s;
+    int nin;                  /* the points that count */
 } stat_ctx;
+
+static int counts(const stat_ctx *c, int d) { return !polmc_detector_in_obstacle(c->s, d); }
 
 static double grid_sum(const double *sum, const stat_ctx *c, int chan)
 {
     double a = 0;
-    for (int k = 0; k < c->npts; k++) a += sum[polmc_chan_det(c->first + k, chan)];
+    for (int k = 0; k < c->npts; k++)
+        if (c->s->nobstacles == 0 || counts(c, c->first + k)) a += sum[polmc_chan_det(c->first + k, chan)];
     return a;
 }
 
 static double avg_stat(const double *sum, double n, void *ctx)
 {
     const stat_ctx *c = ctx;
-    return grid_sum(sum, c, c->chan) / (n * c->npts);
+    return grid_sum(sum, c, c->chan) / (n * c->nin);
 }
 
 static double u0_stat(const double *sum, double n, void *ctx)
 {
     (void)n;
     const stat_ctx *c = ctx;
-    return sum[polmc_chan_det(c->min_at, c->chan)] * c->npts / grid_sum(sum, c, c->chan);
+    return sum[polmc_chan_det(c->min_at, c->chan)] * c->nin / grid_sum(sum, c, c->chan);
 }
 
 static double u1_stat(const double *sum, double n, void *ctx)
@@ -51,12 +58,24 @@ static double batch_se(const polmc_results *r, polmc_batch_stat f, stat_ctx *c)
     return polmc_batches_estimate(b, b->last, b->last_histories, f, c).se;
 }
 
-static void stats(const polmc_results *r, const polmc_grid *gr, int pol, polmc_grid_stats *o)
+static stat_ctx context(const polmc_scene *s, const polmc_grid *gr, int chan)
 {
-    stat_ctx c = { gr->first, gr->nx * gr->ny, pol ? POLMC_D_TOT_POL : POLMC_D_TOT_SCA, 0, 0 };
+    stat_ctx c = { gr->first, gr->nx * gr->ny, chan, gr->first, gr->first, s, 0 };
+    for (int k = 0; k < c.npts; k++) c.nin += s->nobstacles == 0 || counts(&c, c.first + k);
+    return c;
+}
+
+static void stats(const polmc_scene *s, const polmc_results *r, const polmc_grid *gr, int pol,
+                  polmc_grid_stats *o)
+{
+    stat_ctx c = context(s, gr, pol ? POLMC_D_TOT_POL : POLMC_D_TOT_SCA);
+    o->points = c.nin;
     double acc = 0;
-    c.min_at = c.max_at = c.first;
+    int d0 = c.first;
+    while (s->nobstacles > 0 && d0 + 1 < c.first + c.npts && !counts(&c, d0)) d0++;
+    c.min_at = c.max_at = d0;
     for (int d = c.first; d < c.first + c.npts; d++) {
+        if (s->nobstacles > 0 && !counts(&c, d)) continue;
         double E = pol ? r->det[d].E_pol.mean : r->det[d].E_sca.mean;
         double Emin = pol ? r->det[c.min_at].E_pol.mean : r->det[c.min_at].E_sca.mean;
         double Emax = pol ? r->det[c.max_at].E_pol.mean : r->det[c.max_at].E_sca.mean;
@@ -68,7 +87,7 @@ static void stats(const polmc_results *r, const polmc_grid *gr, int pol, polmc_g
     o->max_at = c.max_at;
     o->min = pol ? r->det[c.min_at].E_pol : r->det[c.min_at].E_sca;
     o->max = pol ? r->det[c.max_at].E_pol : r->det[c.max_at].E_sca;
-    o->avg.mean = acc / c.npts;
+    o->avg.mean = c.nin > 0 ? acc / c.nin : NAN;
     o->avg.se = batch_se(r, avg_stat, &c);
     o->u0.mean = o->avg.mean != 0 ? o->min.mean / o->avg.mean : NAN;
     o->u0.se = o->avg.mean != 0 ? batch_se(r, u0_stat, &c) : NAN;
@@ -80,9 +99,9 @@ void polmc_grid_summarize(const polmc_scene *s, const polmc_results *r, int g,
                           polmc_grid_summary *out)
 {
     const polmc_grid *gr = &s->grid[g];
-    stats(r, gr, 1, &out->pol);
-    stats(r, gr, 0, &out->sca);
-    stat_ctx c = { gr->first, gr->nx * gr->ny, POLMC_D_TOT_POL, 0, 0 };
+    stats(s, r, gr, 1, &out->pol);
+    stats(s, r, gr, 0, &out->sca);
+    stat_ctx c = context(s, gr, POLMC_D_TOT_POL);
     if (out->sca.avg.mean != 0) {
         out->delta.mean = out->pol.avg.mean / out->sca.avg.mean - 1;
         out->delta.se = batch_se(r, delta_stat, &c);

@@ -13,7 +13,10 @@
 #include "polmc/scene.h"
 #include "polmc/tally.h"
 
+/* A grid's points inside an obstacle, or on its face looking into it, read 0
+ * by construction and are left out of every figure below. */
 typedef struct {
+    int points;                /* the points that count */
     polmc_estimate avg;        /* the mean of the points' E; batch-means SE */
     int min_at, max_at;        /* the detectors with the least and the largest E */
     polmc_estimate min, max;   /* E there, with that point's per-history SE */

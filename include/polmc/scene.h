@@ -172,6 +172,9 @@ int polmc_in_absorbing_disk(const polmc_scene *s, const double x[3]);
  * (polmc_scene_build refuses one that would emit into its face). */
 int polmc_source_face(const polmc_scene *s, const polmc_source *src);
 
+/* Whether detector d sees only the inside of an obstacle: it lies in one,
+ * or on its face looking into it (a floor point under a cabinet). */
+int polmc_detector_in_obstacle(const polmc_scene *s, int d);
 /* A room of the sources[] form or with obstacles (the kernel's ROOM code). */
 int polmc_scene_is_room(const polmc_scene *s);
 /* Whether the scene has an absorbing disk. */

@@ -454,6 +454,53 @@ static void test_summaries(void)
     polmc_scene_free(&s);
 }
 
+/* A floor grid under a box: the 4 points the box covers (on its bottom face,
+ * looking into it) read 0 and are left out of E_avg, E_min, U0; the others
+ * make them. */
+static void test_points_in_obstacles(void)
+{
+    polmc_scene s;
+    if (build("{\"room\": {\"size\": [2, 2, 2]},"
+              " \"materials\": {\"w\": {\"diffuse_reflectance\": 0.5}},"
+              " \"faces\": {\"all\": \"w\"}, \"source\": {\"center\": [1, 1, 2], \"radius\": 0.2},"
+              " \"obstacles\": [{\"name\": \"box\", \"min\": [0, 0, 0], \"max\": [0.9, 0.9, 0.5], \"material\": \"w\"}],"
+              " \"grids\": [{\"name\": \"f\", \"face\": \"floor\", \"count\": [4, 4]}],"
+              " \"estimator\": {\"image_order\": 1}}", &s)) {
+        CHECK(0, "the scene with a box on the floor");
+        return;
+    }
+    polmc_results r;
+    if (run_ref(&s, 3200, 7, 0, 0, &r) == 0) {
+        polmc_grid_summary m;
+        polmc_grid_summarize(&s, &r, 0, &m);
+        double mean = 0, lo = INFINITY;
+        int n = 0, covered = 0;
+        for (int k = 0; k < 16; k++) {
+            const polmc_detector *d = &s.det[s.grid[0].first + k];
+            int under = d->pos[0] < 0.9 && d->pos[1] < 0.9;
+            CHECK(under == polmc_detector_in_obstacle(&s, s.grid[0].first + k), "%s: under the box %d",
+                  d->name, under);
+            if (under) {
+                covered++;
+                CHECK(r.det[s.grid[0].first + k].E_pol.mean == 0, "%s under the box reads %g", d->name,
+                      r.det[s.grid[0].first + k].E_pol.mean);
+                continue;
+            }
+            double E = r.det[s.grid[0].first + k].E_pol.mean;
+            mean += E, n++;
+            lo = fmin(lo, E);
+        }
+        mean /= n;
+        CHECK(covered == 4 && m.pol.points == 12, "%d covered, %d points counted", covered, m.pol.points);
+        CHECK(check_rel(m.pol.avg.mean, mean, 1e-12, 0) && m.pol.min.mean == lo && lo > 0 &&
+                  check_rel(m.pol.u0.mean, lo / mean, 1e-12, 0),
+              "E_avg %.10g (want %.10g), E_min %.10g (want %.10g)", m.pol.avg.mean, mean,
+              m.pol.min.mean, lo);
+        polmc_results_free(&r);
+    }
+    polmc_scene_free(&s);
+}
+
 /* U0 of grid 0 of text, and its SE, after n histories. */
 static int u0_of(const char *text, uint64_t n, double *u0, double *se)
 {
@@ -542,6 +589,7 @@ int main(void)
     test_tree();
     test_bad();
     test_summaries();
+    test_points_in_obstacles();
     test_uniform();
     test_target_delta_se();
     return check_finish("test_grids");
