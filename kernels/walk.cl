@@ -182,6 +182,20 @@ static inline int fly(photon *ph SC_DECL)
     return face;
 }
 
+/* Russian roulette on max(I, w); both weights share the decision (without
+ * specular faces w = I).  Returns 0 when the photon dies. */
+static inline int roulette(photon *ph, uint word, real w_min)
+{
+    real wr = HAS_SPEC ? fmax(ph->S.x, ph->w) : ph->S.x;
+    if (!(wr >= w_min)) {
+        real pr = wr / w_min;
+        if (!(u01(word) < pr)) return 0;
+        ph->S /= pr;
+        ph->w /= pr;
+    }
+    return 1;
+}
+
 /* A history with more scoring events than the record capacity is marked by
  * polmc_trace and scored by polmc_histories, which traces it again and
  * scores on the way: the same events, in the same order, through the same
@@ -295,13 +309,7 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
             any_perpendicular(ph.l, ph.e);
             ph.S = (real4)(ph.S.x * rho, 0, 0, 0);
             ph.w *= rho;
-            real wr = HAS_SPEC ? fmax(ph.S.x, ph.w) : ph.S.x;
-            if (!(wr >= w_min)) {
-                real pr = wr / w_min;
-                if (!(u01(r.v[POLMC_HIT_ROULETTE]) < pr)) break;
-                ph.S /= pr;
-                ph.w /= pr;
-            }
+            if (!roulette(&ph, r.v[POLMC_HIT_ROULETTE], w_min)) break;
             continue;
         }
 #endif
@@ -362,15 +370,7 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
             ph.S = (real4)(ph.S.x * MAT_RHO_D(face), 0, 0, 0);
             ph.w *= MAT_RHO_D(face);
         }
-        /* Russian roulette on max(I, w); both weights share the decision
-         * (without specular faces w = I). */
-        real wr = HAS_SPEC ? fmax(ph.S.x, ph.w) : ph.S.x;
-        if (!(wr >= w_min)) {
-            real pr = wr / w_min;
-            if (!(u01(r.v[POLMC_HIT_ROULETTE]) < pr)) break;
-            ph.S /= pr;
-            ph.w /= pr;
-        }
+        if (!roulette(&ph, r.v[POLMC_HIT_ROULETTE], w_min)) break;
     }
 #undef SCORING_EVENT
 #if PER_SOURCE

@@ -90,7 +90,7 @@ int polmc_detector_in_obstacle(const polmc_scene *s, int d)
             double x = det->pos[a] + step * det->normal[a];   /* just in front of it */
             in &= x > ob->lo[a] && x < ob->hi[a];
         }
-        if (in) return 1;
+        if (in) return o + 1;
     }
     return 0;
 }

@@ -3,7 +3,6 @@
 #include "scene/scene_json.h"
 #include "scene/schema.h"
 
-#include <math.h>
 #include <stdio.h>
 
 /* ---- warnings ------------------------------------------------------------------ */
@@ -34,29 +33,20 @@ static int grid_warnings(FILE *err, const polmc_scene *s)
 }
 
 /* Grid points inside an obstacle, or on its face looking into it (a floor
- * grid under a cabinet), see nothing: E = 0 there, and they count in the
- * grid's E_avg, E_min and U0 (a margin or another grid keeps them out). */
+ * grid under a cabinet), see nothing: E = 0 there, and the grid's summary
+ * leaves them out (host/stats/grid.c).  Once per grid, not per source's
+ * copy of it. */
 static int grid_obstacle_warnings(FILE *err, const polmc_scene *s)
 {
     int n = 0;
-    double step = 1e-9 * fmax(s->size[0], fmax(s->size[1], s->size[2]));
     for (int g = 0; g < s->ngrid; g++) {
         const polmc_grid *gr = &s->grid[g];
+        if (gr->source) continue;
         int inside = 0, first = -1, where = -1;
         for (int k = 0; k < gr->nx * gr->ny; k++) {
-            if (!polmc_detector_in_obstacle(s, gr->first + k)) continue;
-            if (first < 0) {
-                first = k;
-                const polmc_detector *d = &s->det[gr->first + k];
-                for (int o = 0; o < s->nobstacles && where < 0; o++) {
-                    int in = 1;
-                    for (int a = 0; a < 3; a++) {
-                        double x = d->pos[a] + step * d->normal[a];
-                        in &= x > s->obstacles[o].lo[a] && x < s->obstacles[o].hi[a];
-                    }
-                    if (in) where = o;
-                }
-            }
+            int o = polmc_detector_in_obstacle(s, gr->first + k);
+            if (!o) continue;
+            if (first < 0) first = k, where = o - 1;
             inside++;
         }
         if (!inside) continue;

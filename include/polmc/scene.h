@@ -173,7 +173,8 @@ int polmc_in_absorbing_disk(const polmc_scene *s, const double x[3]);
 int polmc_source_face(const polmc_scene *s, const polmc_source *src);
 
 /* Whether detector d sees only the inside of an obstacle: it lies in one,
- * or on its face looking into it (a floor point under a cabinet). */
+ * or on its face looking into it (a floor point under a cabinet).  Returns
+ * 1 + the obstacle's index, or 0. */
 int polmc_detector_in_obstacle(const polmc_scene *s, int d);
 /* A room of the sources[] form or with obstacles (the kernel's ROOM code). */
 int polmc_scene_is_room(const polmc_scene *s);

@@ -351,7 +351,10 @@ static int room_scene(polmc_scene *s, char *dir, size_t dirlen, int per_source)
     CHECK(t != NULL, "room scene: %s", err);
     if (!t) return -1;
     polmc_scene_fill_defaults(t);
-    if (per_source) cJSON_AddTrueToObject(t, "per_source");
+    if (per_source) {
+        cJSON_DeleteItemFromObjectCaseSensitive(t, "per_source");
+        cJSON_AddTrueToObject(t, "per_source");
+    }
     int rc = polmc_scene_build_at(t, dir, s, err, sizeof err);
     cJSON_Delete(t);
     CHECK(rc == 0, "room scene: %s", err);
