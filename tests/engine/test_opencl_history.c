@@ -285,7 +285,8 @@ static void stokes_kernel(polmc_cl_options o)
 }
 
 /* A room of the sources[] and obstacles[] form (the kernel's ROOM code):
- * a luminaire flush with the ceiling with a table that depends on C, a
+ * two luminaires flush with the ceiling with a table that depends on C
+ * (one file: the kernel shares the table), a
  * pendant that lights up and down (the image tail's both sides), a black
  * disk, and a desk, a cabinet against a wall and a zero-thickness panel;
  * detectors on the floor, on the desk top, under the desk, on a wall, on the
@@ -308,6 +309,8 @@ static const char *room_json =
     " \"faces\": {\"all\": \"wall\"},"
     " \"sources\": [{\"name\": \"L1\", \"type\": \"photometric\", \"file\": \"asym.ies\","
     "     \"position\": [1.0, 1.2, 2.7], \"c0\": [0, 1, 0]},"
+    "   {\"name\": \"L2\", \"type\": \"photometric\", \"file\": \"asym.ies\","
+    "     \"position\": [2.0, 0.6, 2.7], \"multiplier\": 0.5},"
     "   {\"name\": \"P\", \"type\": \"photometric\", \"file\": \"pendant.ies\", \"position\": [2.2, 1.3, 2.0],"
     "     \"multiplier\": 2},"
     "   {\"name\": \"D\", \"type\": \"disk\", \"center\": [2.4, 0.5, 2.7], \"radius\": 0.15, \"flux\": 800,"
@@ -502,7 +505,7 @@ int main(int argc, char **argv)
             polmc_scene_resolve_tail_ratio(&s);
             s.image_series = POLMC_SERIES_DETERMINISTIC;
             s.image_order = 2;
-            compare("rooms: 3 sources, 3 obstacles, K = 2", &s, 3000, 31, 1e-4, &o);
+            compare("rooms: 4 sources, 3 obstacles, K = 2", &s, 3000, 31, 1e-4, &o);
             s.image_series = POLMC_SERIES_STOCHASTIC;
             s.image_order = 1;
             compare("rooms: the image tail, K = 1", &s, 3000, 32, 1e-4, &o);

@@ -94,6 +94,15 @@ static void sb_uints(strbuf *b, const char *name, const uint32_t *v, size_t n)
  * integer. */
 #define SI_N 9
 #define SR_N 18
+
+/* Two photometric tables alike to the bit (the same file, read twice). */
+static int same_table(const polmc_photometry *a, const polmc_photometry *b)
+{
+    size_t nc = (size_t)a->nc, ng = (size_t)a->ng;
+    return a->nc == b->nc && a->ng == b->ng && !memcmp(a->c, b->c, nc * sizeof *a->c) &&
+           !memcmp(a->g, b->g, ng * sizeof *a->g) && !memcmp(a->I, b->I, nc * ng * sizeof *a->I) &&
+           !memcmp(a->cell_cdf, b->cell_cdf, ((nc - 1) * (ng - 1) + 1) * sizeof *a->cell_cdf);
+}
 static void room_tables(strbuf *b, int dbl, const char *rt, const polmc_scene *s)
 {
     int no = s->nobstacles, ns = s->nsources, nabs = 0, phot = 0;
@@ -180,8 +189,17 @@ static void room_tables(strbuf *b, int dbl, const char *rt, const polmc_scene *s
         qi[0] = 1;
         qi[1] = p->opening == POLMC_OPENING_RECT ? 1 : p->opening == POLMC_OPENING_DISK ? 2 : 0;
         qi[2] = p->nc, qi[3] = p->ng;
-        qi[4] = (int)oc, qi[5] = (int)og, qi[6] = (int)oi, qi[7] = (int)ot;
         qi[8] = polmc_source_face(s, src);
+        /* luminaires of one photometric file share its table (constant
+         * memory is 64 KiB on many GPUs) */
+        int same = -1;
+        for (int j = 0; j < i && same < 0; j++)
+            if (list[j].type == POLMC_SOURCE_PHOTOMETRIC && same_table(list[j].phot, p)) same = j;
+        if (same >= 0) {
+            for (int q4 = 4; q4 < 8; q4++) qi[q4] = ii[SI_N * (size_t)same + (size_t)q4];
+            continue;
+        }
+        qi[4] = (int)oc, qi[5] = (int)og, qi[6] = (int)oi, qi[7] = (int)ot;
         for (int c = 0; c < p->nc; c++) pc[oc++] = p->c[c];
         for (int g = 0; g < p->ng; g++) pg[og++] = p->g[g];
         for (size_t c = 0; c < (size_t)p->nc * (size_t)p->ng; c++) pi[oi++] = p->I[c];
@@ -198,10 +216,10 @@ static void room_tables(strbuf *b, int dbl, const char *rt, const polmc_scene *s
     for (int i = 0; i < SI_N * nl; i++) sb_printf(b, "%d%s", ii[i], i + 1 < SI_N * nl ? ", " : "};\n");
     sb_reals(b, dbl, rt, "S_LUM_R", sr, SR_N * (size_t)nl);
     sb_reals(b, dbl, rt, "S_ABSD", ab, 3 * (size_t)nabs);
-    sb_reals(b, dbl, rt, "S_PC", pc, nC);
-    sb_reals(b, dbl, rt, "S_PG", pg, nG);
-    sb_reals(b, dbl, rt, "S_PI", pi, nI);
-    sb_uints(b, "S_PT", T + nl, nT);
+    sb_reals(b, dbl, rt, "S_PC", pc, oc);
+    sb_reals(b, dbl, rt, "S_PG", pg, og);
+    sb_reals(b, dbl, rt, "S_PI", pi, oi);
+    sb_uints(b, "S_PT", T + nl, ot);
     free(r), free(ii), free(T);
 }
 
