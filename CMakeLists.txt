@@ -44,6 +44,7 @@ set(POLMC_LIB_SOURCES
   host/scene/scene.c
   host/scene/schema.c
   host/scene/build.c
+  host/scene/build_room.c
   host/scene/defaults.c
   host/scene/warnings.c
   host/scene/read.c

@@ -1,10 +1,11 @@
 /* polmc_scene_build(): the tree checked against the schema (schema.c) and
  * each object's values checked by plain code, one small function per
- * object, into a polmc_scene (METHOD §1, §3). */
+ * object, into a polmc_scene (METHOD §1, §3).  The sources[] form, the
+ * obstacles and what they exclude are in build_room.c. */
 #include "scene/scene_json.h"
 #include "scene/schema.h"
+#include "scene/build_internal.h"
 #include "polmc/image_tail.h"
-#include "photometry/photometry.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -13,7 +14,7 @@
 
 /* ---- typed getters ------------------------------------------------------------- */
 
-static const cJSON *child(const cJSON *obj, const char *key)
+const cJSON *bld_child(const cJSON *obj, const char *key)
 {
     return cJSON_GetObjectItemCaseSensitive(obj, key);
 }
@@ -30,7 +31,7 @@ static int check_duplicates(errbuf *e, const cJSON *obj, const char *path)
 }
 
 /* v must be an object whose keys all belong to sh, each once. */
-static int check_object(errbuf *e, const cJSON *v, const char *path, const shape *sh)
+int bld_check_object(errbuf *e, const cJSON *v, const char *path, const shape *sh)
 {
     if (!cJSON_IsObject(v))
         return fail(e, path[0] ? path : "scene", "must be an object (got %s)", type_name(v));
@@ -46,7 +47,7 @@ static int check_object(errbuf *e, const cJSON *v, const char *path, const shape
 static int require(errbuf *e, const cJSON *obj, const char *path, const char *key,
                    const cJSON **out)
 {
-    *out = child(obj, key);
+    *out = bld_child(obj, key);
     return *out ? 0 : fail(e, key_path(path, key).s, "missing");
 }
 
@@ -57,11 +58,6 @@ static int as_number(errbuf *e, const cJSON *v, const char *path, double *out)
     *out = v->valuedouble;
     return 0;
 }
-
-typedef struct {
-    double lo, hi;
-    int lo_open, hi_open;
-} range;
 
 static int check_range(errbuf *e, const char *path, double v, range r)
 {
@@ -75,11 +71,11 @@ static int check_range(errbuf *e, const char *path, double v, range r)
 }
 
 /* obj.key as a number in r; def when absent and not required. */
-static int get_number(errbuf *e, const cJSON *obj, const char *opath, const char *key,
-                      int required, double def, range r, double *out)
+int bld_get_number(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                   int required, double def, range r, double *out)
 {
     pathstr p = key_path(opath, key);
-    const cJSON *v = child(obj, key);
+    const cJSON *v = bld_child(obj, key);
     if (!v) {
         *out = def;
         return required ? fail(e, p.s, "missing") : 0;
@@ -93,7 +89,7 @@ static int get_integer(errbuf *e, const cJSON *obj, const char *opath, const cha
                        long def, long lo, long hi, long *out)
 {
     pathstr p = key_path(opath, key);
-    const cJSON *v = child(obj, key);
+    const cJSON *v = bld_child(obj, key);
     double x = 0;
     *out = def;
     if (!v) return 0;
@@ -104,10 +100,10 @@ static int get_integer(errbuf *e, const cJSON *obj, const char *opath, const cha
     return 0;
 }
 
-static int get_string(errbuf *e, const cJSON *obj, const char *opath, const char *key,
-                      const char *def, const char **out)
+int bld_get_string(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                   const char *def, const char **out)
 {
-    const cJSON *v = child(obj, key);
+    const cJSON *v = bld_child(obj, key);
     *out = def;
     if (!v) return 0;
     if (!cJSON_IsString(v) || !v->valuestring)
@@ -116,10 +112,10 @@ static int get_string(errbuf *e, const cJSON *obj, const char *opath, const char
     return 0;
 }
 
-static int get_bool(errbuf *e, const cJSON *obj, const char *opath, const char *key,
-                    int def, int *out)
+int bld_get_bool(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                 int def, int *out)
 {
-    const cJSON *v = child(obj, key);
+    const cJSON *v = bld_child(obj, key);
     *out = def;
     if (!v) return 0;
     if (!cJSON_IsBool(v))
@@ -129,8 +125,8 @@ static int get_bool(errbuf *e, const cJSON *obj, const char *opath, const char *
 }
 
 /* obj.key as an array of exactly 3 finite numbers (required). */
-static int get_vec3(errbuf *e, const cJSON *obj, const char *opath, const char *key,
-                    double out[3])
+int bld_get_vec3(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                 double out[3])
 {
     pathstr p = key_path(opath, key);
     const cJSON *v;
@@ -147,7 +143,7 @@ static int get_vec3(errbuf *e, const cJSON *obj, const char *opath, const char *
 }
 
 /* Copies a name of at most POLMC_NAME_MAX - 1 characters. */
-static int check_name(errbuf *e, const char *path, const char *what, const char *name)
+int bld_check_name(errbuf *e, const char *path, const char *what, const char *name)
 {
     if (!name[0]) return fail(e, path, "%s must not be empty", what);
     if (strlen(name) >= POLMC_NAME_MAX)
@@ -159,8 +155,8 @@ static int check_name(errbuf *e, const char *path, const char *what, const char 
 
 static int build_room(errbuf *e, const cJSON *room, polmc_scene *out)
 {
-    if (check_object(e, room, "room", &ROOM)) return -1;
-    if (get_vec3(e, room, "room", "size", out->size)) return -1;
+    if (bld_check_object(e, room, "room", &ROOM)) return -1;
+    if (bld_get_vec3(e, room, "room", "size", out->size)) return -1;
     for (int k = 0; k < 3; k++)
         if (check_range(e, index_path("room.size", k).s, out->size[k],
                         (range){ 0, 1e6, 1, 0 }))
@@ -174,7 +170,7 @@ static int parse_model(errbuf *e, const cJSON *m, const char *path, int *model)
 {
     static const char *const names[] = { "fresnel", "fresnel-normalized" };
     const char *s;
-    if (get_string(e, m, path, "specular_model", names[0], &s)) return -1;
+    if (bld_get_string(e, m, path, "specular_model", names[0], &s)) return -1;
     for (int i = 0; i < 2; i++)
         if (strcmp(s, names[i]) == 0) {
             *model = i;
@@ -191,7 +187,7 @@ static int parse_model(errbuf *e, const cJSON *m, const char *path, int *model)
 static int parse_rho_s(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
 {
     pathstr p = key_path(path, "specular_reflectance");
-    const cJSON *v = child(m, "specular_reflectance");
+    const cJSON *v = bld_child(m, "specular_reflectance");
     out->rho_s = 0;
     if (out->model == POLMC_FRESNEL) {
         if (v)
@@ -220,7 +216,7 @@ static int parse_rho_s(errbuf *e, const cJSON *m, const char *path, polmc_materi
 static int parse_ior(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
 {
     pathstr p = key_path(path, "ior"), pn, pk;
-    const cJSON *v = child(m, "ior"), *vn, *vk;
+    const cJSON *v = bld_child(m, "ior"), *vn, *vk;
     out->n = 1.5, out->k = 0;
     if (!v) return 0;
     if (cJSON_IsNumber(v))
@@ -233,7 +229,7 @@ static int parse_ior(errbuf *e, const cJSON *m, const char *path, polmc_material
         vn = cJSON_GetArrayItem(v, 0), vk = cJSON_GetArrayItem(v, 1);
         pn = index_path(p.s, 0), pk = index_path(p.s, 1);
     } else if (cJSON_IsObject(v)) {
-        if (check_object(e, v, p.s, &IOR) || require(e, v, p.s, "n", &vn) ||
+        if (bld_check_object(e, v, p.s, &IOR) || require(e, v, p.s, "n", &vn) ||
             require(e, v, p.s, "k", &vk))
             return -1;
         pn = key_path(p.s, "n"), pk = key_path(p.s, "k");
@@ -250,12 +246,12 @@ static int parse_ior(errbuf *e, const cJSON *m, const char *path, polmc_material
     return check_range(e, pn.s, out->n, (range){ 0.001, 1000, 0, 0 });
 }
 
-static int parse_material(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
+int bld_parse_material(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
 {
     memset(out, 0, sizeof *out);
-    if (check_object(e, m, path, &MATERIAL)) return -1;
-    if (get_number(e, m, path, "diffuse_reflectance", 1, 0, (range){ 0, 1, 0, 0 }, &out->rho_d) ||
-        get_number(e, m, path, "specular_fraction", 0, 0, (range){ 0, 1, 0, 0 }, &out->a) ||
+    if (bld_check_object(e, m, path, &MATERIAL)) return -1;
+    if (bld_get_number(e, m, path, "diffuse_reflectance", 1, 0, (range){ 0, 1, 0, 0 }, &out->rho_d) ||
+        bld_get_number(e, m, path, "specular_fraction", 0, 0, (range){ 0, 1, 0, 0 }, &out->a) ||
         parse_ior(e, m, path, out) ||
         parse_model(e, m, path, &out->model) || parse_rho_s(e, m, path, out))
         return -1;
@@ -273,7 +269,7 @@ static int check_materials(errbuf *e, const cJSON *mats)
     cJSON_ArrayForEach(m, mats) {
         polmc_material tmp;
         pathstr p = key_path("materials", m->string);
-        if (check_name(e, p.s, "material name", m->string) || parse_material(e, m, p.s, &tmp))
+        if (bld_check_name(e, p.s, "material name", m->string) || bld_parse_material(e, m, p.s, &tmp))
             return -1;
     }
     return 0;
@@ -282,12 +278,12 @@ static int check_materials(errbuf *e, const cJSON *mats)
 /* ---- faces --------------------------------------------------------------------- */
 
 /* v (at path) names a material of mats; *m gets it. */
-static int face_material(errbuf *e, const cJSON *v, const char *path, const cJSON *mats,
-                         const cJSON **m)
+int bld_face_material(errbuf *e, const cJSON *v, const char *path, const cJSON *mats,
+                      const cJSON **m)
 {
     if (!cJSON_IsString(v) || !v->valuestring)
         return fail(e, path, "must be a string naming a material (got %s)", type_name(v));
-    *m = child(mats, v->valuestring);
+    *m = bld_child(mats, v->valuestring);
     if (!*m)
         return fail(e, path, "unknown material '%s'%s", v->valuestring,
                     hint(suggest_key(mats, v->valuestring)).s);
@@ -296,20 +292,20 @@ static int face_material(errbuf *e, const cJSON *v, const char *path, const cJSO
 
 static int build_faces(errbuf *e, const cJSON *faces, const cJSON *mats, polmc_scene *out)
 {
-    if (check_object(e, faces, "faces", &FACES)) return -1;
-    const cJSON *all = child(faces, "all"), *m;
-    if (all && face_material(e, all, "faces.all", mats, &m)) return -1;
+    if (bld_check_object(e, faces, "faces", &FACES)) return -1;
+    const cJSON *all = bld_child(faces, "all"), *m;
+    if (all && bld_face_material(e, all, "faces.all", mats, &m)) return -1;
     for (int f = 0; f < POLMC_NFACES; f++) {
         const char *name = face_fields[f].name;
         pathstr p = key_path("faces", name);
-        const cJSON *v = child(faces, name);
+        const cJSON *v = bld_child(faces, name);
         if (!v && !all) return fail(e, p.s, "missing (name all six faces, or give \"all\")");
         if (!v) {
             v = all;
             bprintf(p.s, sizeof p.s, "faces.all");
         }
-        if (face_material(e, v, p.s, mats, &m)) return -1;
-        if (parse_material(e, m, key_path("materials", m->string).s, &out->face[f])) return -1;
+        if (bld_face_material(e, v, p.s, mats, &m)) return -1;
+        if (bld_parse_material(e, m, key_path("materials", m->string).s, &out->face[f])) return -1;
         bprintf(out->face[f].name, sizeof out->face[f].name, "%s", m->string);
     }
     return 0;
@@ -321,11 +317,11 @@ static int build_source(errbuf *e, const cJSON *src, polmc_scene *out)
 {
     double *c = out->source.center, R;
     const double *L = out->size;
-    if (check_object(e, src, "source", &SOURCE) || get_vec3(e, src, "source", "center", c) ||
-        get_number(e, src, "source", "radius", 1, 0, (range){ 0, HUGE_VAL, 1, 0 }, &R) ||
-        get_number(e, src, "source", "flux", 0, 1, (range){ 0, HUGE_VAL, 1, 0 },
+    if (bld_check_object(e, src, "source", &SOURCE) || bld_get_vec3(e, src, "source", "center", c) ||
+        bld_get_number(e, src, "source", "radius", 1, 0, (range){ 0, HUGE_VAL, 1, 0 }, &R) ||
+        bld_get_number(e, src, "source", "flux", 0, 1, (range){ 0, HUGE_VAL, 1, 0 },
                    &out->source.flux) ||
-        get_bool(e, src, "source", "absorbing", 0, &out->source.absorbing))
+        bld_get_bool(e, src, "source", "absorbing", 0, &out->source.absorbing))
         return -1;
     out->source.radius = R;
     if (fabs(c[2] - L[2]) > 1e-9 * L[2])
@@ -346,7 +342,7 @@ static int build_source(errbuf *e, const cJSON *src, polmc_scene *out)
 static int parse_position(errbuf *e, const cJSON *d, const char *path, const double L[3],
                           double pos[3])
 {
-    if (get_vec3(e, d, path, "position", pos)) return -1;
+    if (bld_get_vec3(e, d, path, "position", pos)) return -1;
     for (int k = 0; k < 3; k++) {
         double tol = 1e-12 * L[k];
         if (pos[k] < -tol || pos[k] > L[k] + tol)
@@ -360,7 +356,7 @@ static int parse_position(errbuf *e, const cJSON *d, const char *path, const dou
 
 static int parse_normal(errbuf *e, const cJSON *d, const char *path, double nrm[3])
 {
-    if (get_vec3(e, d, path, "normal", nrm)) return -1;
+    if (bld_get_vec3(e, d, path, "normal", nrm)) return -1;
     double len = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
     if (!(fabs(len - 1) <= 1e-6))
         return fail(e, key_path(path, "normal").s, "must be a unit vector (|n| = %.9g)", len);
@@ -376,10 +372,10 @@ static int parse_reference(errbuf *e, const cJSON *d, const char *path, const do
                            double ref[3])
 {
     ref[0] = ref[1] = ref[2] = 0;
-    const cJSON *v = child(d, "reference");
+    const cJSON *v = bld_child(d, "reference");
     if (!v || cJSON_IsNull(v)) return 0;
     pathstr p = key_path(path, "reference");
-    if (get_vec3(e, d, path, "reference", ref)) return -1;
+    if (bld_get_vec3(e, d, path, "reference", ref)) return -1;
     double len = sqrt(ref[0] * ref[0] + ref[1] * ref[1] + ref[2] * ref[2]);
     if (!(fabs(len - 1) <= 1e-6))
         return fail(e, p.s, "must be a unit vector perpendicular to the normal (|r| = %.9g)", len);
@@ -401,9 +397,9 @@ static int parse_detector(errbuf *e, const cJSON *d, int i, const double L[3],
 {
     pathstr p = index_path("detectors", i);
     const char *name;
-    if (check_object(e, d, p.s, &DETECTOR) || get_string(e, d, p.s, "name", NULL, &name))
+    if (bld_check_object(e, d, p.s, &DETECTOR) || bld_get_string(e, d, p.s, "name", NULL, &name))
         return -1;
-    if (name && check_name(e, key_path(p.s, "name").s, "name", name)) return -1;
+    if (name && bld_check_name(e, key_path(p.s, "name").s, "name", name)) return -1;
     if (name) bprintf(out->name, sizeof out->name, "%s", name);
     else bprintf(out->name, sizeof out->name, "d%d", i + 1);
     return parse_position(e, d, p.s, L, out->pos) || parse_normal(e, d, p.s, out->normal) ||
@@ -444,9 +440,9 @@ static int build_detectors(errbuf *e, const cJSON *arr, int may_be_empty, polmc_
 /* A key that is there and not null: null stands for "absent" in the keys that
  * exclude each other (plane/face, spacing/count), so that --set can switch
  * a grid from one form to the other. */
-static const cJSON *given(const cJSON *obj, const char *key)
+const cJSON *bld_given(const cJSON *obj, const char *key)
 {
-    const cJSON *v = child(obj, key);
+    const cJSON *v = bld_child(obj, key);
     return v && !cJSON_IsNull(v) ? v : NULL;
 }
 
@@ -497,17 +493,17 @@ static int grid_plane(errbuf *e, const cJSON *v, const char *path, const polmc_s
                       polmc_grid *out)
 {
     const char *axis;
-    if (check_object(e, v, path, &PLANE)) return -1;
+    if (bld_check_object(e, v, path, &PLANE)) return -1;
     pathstr pa = key_path(path, "axis"), po = key_path(path, "offset");
-    const cJSON *a = child(v, "axis");
+    const cJSON *a = bld_child(v, "axis");
     if (!a) return fail(e, pa.s, "missing (\"x\", \"y\" or \"z\": the plane's normal axis)");
-    if (get_string(e, v, path, "axis", NULL, &axis)) return -1;
+    if (bld_get_string(e, v, path, "axis", NULL, &axis)) return -1;
     if (!axis[0] || axis[1] || !strchr("xyz", axis[0]))
         return fail(e, pa.s, "must be \"x\", \"y\" or \"z\" (got \"%s\")", axis);
     out->face = -1;
     out->axis = axis[0] - 'x';
     out->normal[out->axis] = 1;
-    if (get_number(e, v, path, "offset", 1, 0, (range){ -HUGE_VAL, HUGE_VAL, 0, 0 }, &out->offset))
+    if (bld_get_number(e, v, path, "offset", 1, 0, (range){ -HUGE_VAL, HUGE_VAL, 0, 0 }, &out->offset))
         return -1;
     double L = sc->size[out->axis], tol = 1e-12 * L;
     if (out->offset < -tol || out->offset > L + tol)
@@ -523,7 +519,7 @@ static int grid_obstacle(errbuf *e, const cJSON *g, const cJSON *obst, const cha
                          const polmc_scene *sc, polmc_grid *out)
 {
     pathstr po = key_path(path, "obstacle"), pf = key_path(path, "face");
-    if (given(g, "plane"))
+    if (bld_given(g, "plane"))
         return fail(e, key_path(path, "plane").s,
                     "not allowed together with \"obstacle\" (a grid on an obstacle lies on one of "
                     "its faces: \"face\": \"z1\" is its top)");
@@ -537,7 +533,7 @@ static int grid_obstacle(errbuf *e, const cJSON *g, const cJSON *obst, const cha
     }
     if (o < 0)
         return fail(e, po.s, "no obstacle named '%s'%s", obst->valuestring, hint(sg.best).s);
-    const cJSON *face = given(g, "face");
+    const cJSON *face = bld_given(g, "face");
     if (!face) return fail(e, pf.s, "missing (the obstacle's face: x0, x1, y0, y1, z0 or z1)");
     if (!cJSON_IsString(face) || !face->valuestring)
         return fail(e, pf.s, "must be a string naming a face (got %s)", type_name(face));
@@ -564,9 +560,9 @@ static int parse_grid(errbuf *e, const cJSON *g, int gi, const polmc_scene *sc, 
     pathstr psp = key_path(p.s, "spacing"), pc = key_path(p.s, "count");
     const char *name;
     memset(out, 0, sizeof *out);
-    if (check_object(e, g, p.s, &GRID) || get_string(e, g, p.s, "name", NULL, &name)) return -1;
+    if (bld_check_object(e, g, p.s, &GRID) || bld_get_string(e, g, p.s, "name", NULL, &name)) return -1;
     if (name) {
-        if (check_name(e, pn.s, "name", name)) return -1;
+        if (bld_check_name(e, pn.s, "name", name)) return -1;
         /* it names the points, NAME[i,j], and the files of --plot */
         if (strspn(name, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-") !=
             strlen(name))
@@ -576,7 +572,7 @@ static int parse_grid(errbuf *e, const cJSON *g, int gi, const polmc_scene *sc, 
     } else {
         bprintf(out->name, sizeof out->name, "g%d", gi + 1);
     }
-    const cJSON *face = given(g, "face"), *plane = given(g, "plane"), *obst = given(g, "obstacle");
+    const cJSON *face = bld_given(g, "face"), *plane = bld_given(g, "plane"), *obst = bld_given(g, "obstacle");
     double ext_lo[2], ext_hi[2];   /* the plane's extent: the room's, or the obstacle face's */
     if (obst) {
         if (grid_obstacle(e, g, obst, p.s, sc, out)) return -1;
@@ -597,8 +593,8 @@ static int parse_grid(errbuf *e, const cJSON *g, int gi, const polmc_scene *sc, 
         ext_lo[k] = ob ? ob->lo[ax] : 0;
         ext_hi[k] = ob ? ob->hi[ax] : sc->size[ax];
     }
-    if (child(g, "normal") && parse_normal(e, g, p.s, out->normal)) return -1;
-    if (get_number(e, g, p.s, "margin", 0, 0, (range){ 0, HUGE_VAL, 0, 0 }, &out->margin))
+    if (bld_child(g, "normal") && parse_normal(e, g, p.s, out->normal)) return -1;
+    if (bld_get_number(e, g, p.s, "margin", 0, 0, (range){ 0, HUGE_VAL, 0, 0 }, &out->margin))
         return -1;
     double Lu = ext_hi[0] - ext_lo[0], Lv = ext_hi[1] - ext_lo[1], w[2];
     w[0] = Lu - 2 * out->margin;
@@ -612,7 +608,7 @@ static int parse_grid(errbuf *e, const cJSON *g, int gi, const polmc_scene *sc, 
     out->lo[1] = ext_lo[1] + out->margin;
     out->hi[0] = ext_hi[0] - out->margin;
     out->hi[1] = ext_hi[1] - out->margin;
-    const cJSON *sp = given(g, "spacing"), *ct = given(g, "count");
+    const cJSON *sp = bld_given(g, "spacing"), *ct = bld_given(g, "count");
     if (sp && ct) return fail(e, pc.s, "not allowed together with \"spacing\" (give one of them)");
     if (!sp && !ct)
         return fail(e, psp.s, "missing (give \"spacing\": [dx, dy] in m, or \"count\": [nx, ny])");
@@ -674,7 +670,7 @@ static int build_grids(errbuf *e, const cJSON *arr, polmc_scene *out)
         out->ngrid = gi + 1;   /* freed with the scene from here on */
         int points = gr->nx * gr->ny;
         if (points > POLMC_MAX_DETECTORS - total)
-            return fail(e, key_path(p.s, given(g, "spacing") ? "spacing" : "count").s,
+            return fail(e, key_path(p.s, bld_given(g, "spacing") ? "spacing" : "count").s,
                         "%d x %d = %d points make %d detectors with the %d before (at most %d)",
                         gr->nx, gr->ny, points, total + points, total, POLMC_MAX_DETECTORS);
         gr->first = total;
@@ -714,479 +710,6 @@ static int build_grids(errbuf *e, const cJSON *arr, polmc_scene *out)
     return 0;
 }
 
-/* ---- sources[] ------------------------------------------------------------------ */
-
-/* A unit vector given to 1e-6, made exact. */
-static int get_unit(errbuf *e, const cJSON *obj, const char *opath, const char *key,
-                    const double def[3], double out[3])
-{
-    if (!child(obj, key)) {
-        out[0] = def[0], out[1] = def[1], out[2] = def[2];
-        return 0;
-    }
-    if (get_vec3(e, obj, opath, key, out)) return -1;
-    double len = sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
-    if (!(fabs(len - 1) <= 1e-6))
-        return fail(e, key_path(opath, key).s, "must be a unit vector (|v| = %.9g)", len);
-    for (int k = 0; k < 3; k++) out[k] /= len;
-    return 0;
-}
-
-/* A disk of the sources[] form: the keys and rules of `source`. */
-static int build_disk_source(errbuf *e, const cJSON *src, const char *path, const double L[3],
-                             polmc_source *out)
-{
-    double *c = out->center;
-    if (get_vec3(e, src, path, "center", c) ||
-        get_number(e, src, path, "radius", 1, 0, (range){ 0, HUGE_VAL, 1, 0 }, &out->radius) ||
-        get_number(e, src, path, "flux", 0, 1, (range){ 0, HUGE_VAL, 1, 0 }, &out->flux) ||
-        get_bool(e, src, path, "absorbing", 0, &out->absorbing))
-        return -1;
-    static const char *const photometric_only[] = { "file", "position", "aim", "c0", "multiplier" };
-    for (size_t i = 0; i < sizeof photometric_only / sizeof *photometric_only; i++)
-        if (child(src, photometric_only[i]))
-            return fail(e, key_path(path, photometric_only[i]).s,
-                        "only for \"type\": \"photometric\" (a disk has center, radius, flux, "
-                        "absorbing)");
-    double R = out->radius;
-    if (fabs(c[2] - L[2]) > 1e-9 * L[2])
-        return fail(e, key_path(path, "center").s,
-                    "must lie on the ceiling plane z = %s (got z = %s)", fmtnum(L[2]).s,
-                    fmtnum(c[2]).s);
-    c[2] = L[2];
-    if (c[0] - R < 0 || c[0] + R > L[0] || c[1] - R < 0 || c[1] + R > L[1])
-        return fail(e, path,
-                    "disk of radius %s at (%s, %s) does not fit inside the ceiling "
-                    "[0, %s] x [0, %s]",
-                    fmtnum(R).s, fmtnum(c[0]).s, fmtnum(c[1]).s, fmtnum(L[0]).s,
-                    fmtnum(L[1]).s);
-    return 0;
-}
-
-/* The file named relative to the scene file's folder (base; NULL: the
- * working directory), unless absolute. */
-static void resolve_path(const char *base, const char *file, char *out, size_t n)
-{
-    if (file[0] == '/' || !base || !base[0]) bprintf(out, n, "%s", file);
-    else bprintf(out, n, "%s/%s", base, file);
-}
-
-/* The world direction of luminaire-frame (x, y, z): x·c0 + y·c90 + z·aim. */
-static void lum_to_world(const polmc_source *s, const double v[3], double w[3])
-{
-    for (int k = 0; k < 3; k++) w[k] = v[0] * s->c0[k] + v[1] * s->c90[k] + v[2] * s->aim[k];
-}
-
-/* A luminaire on a face of the room must not emit into it: every table
- * direction of a cell with light (a corner with I > 0) must point into the
- * room (N·d >= −1e-9).  Checking the cells' corners is exact for the usual
- * case, a table ending at γ = 90° aimed along the face's normal. */
-static int check_not_into_face(errbuf *e, const char *path, const polmc_source *s,
-                               const double L[3])
-{
-    const polmc_photometry *p = s->phot;
-    for (int f = 0; f < POLMC_NFACES; f++) {
-        int k = polmc_face_axis(f);
-        double plane = polmc_face_side(f) ? L[k] : 0;
-        if (fabs(s->pos[k] - plane) > 1e-9 * L[k]) continue;
-        double N = polmc_face_side(f) ? -1 : 1;   /* the inward normal's component on k */
-        for (int ic = 0; ic + 1 < p->nc; ic++)
-            for (int ig = 0; ig + 1 < p->ng; ig++) {
-                int lit = 0;
-                for (int q = 0; q < 4; q++) lit |= p->I[(ic + q / 2) * p->ng + ig + q % 2] > 0;
-                if (!lit) continue;
-                for (int q = 0; q < 4; q++) {
-                    double C = p->c[ic + q / 2], g = p->g[ig + q % 2];
-                    double v[3] = { sin(g) * cos(C), sin(g) * sin(C), cos(g) }, w[3];
-                    lum_to_world(s, v, w);
-                    if (N * w[k] < -1e-9)
-                        return fail(e, key_path(path, "position").s,
-                                    "on the %s, but the luminaire emits into it (I > 0 near "
-                                    "C = %.4g°, γ = %.4g°): move it into the room or aim it away",
-                                    polmc_face_names[f], C * 180 / 3.14159265358979323846,
-                                    g * 180 / 3.14159265358979323846);
-                }
-            }
-    }
-    return 0;
-}
-
-static int build_photometric_source(errbuf *e, const cJSON *src, const char *path,
-                                    const char *base, const double L[3], polmc_source *out)
-{
-    const char *file;
-    if (get_string(e, src, path, "file", NULL, &file)) return -1;
-    if (!file) return fail(e, key_path(path, "file").s, "missing (an IES LM-63 or EULUMDAT file)");
-    if (!file[0]) return fail(e, key_path(path, "file").s, "must not be empty");
-    static const char *const disk_only[] = { "center", "radius", "absorbing" };
-    for (size_t i = 0; i < sizeof disk_only / sizeof *disk_only; i++)
-        if (child(src, disk_only[i]))
-            return fail(e, key_path(path, disk_only[i]).s,
-                        "only for \"type\": \"disk\" (a photometric source has file, position, "
-                        "aim, c0, flux, multiplier)");
-    bprintf(out->file, sizeof out->file, "%s", file);
-    static const double down[3] = { 0, 0, -1 }, xaxis[3] = { 1, 0, 0 };
-    double flux = 0, mult;
-    if (get_vec3(e, src, path, "position", out->pos) ||
-        get_unit(e, src, path, "aim", down, out->aim) ||
-        get_unit(e, src, path, "c0", xaxis, out->c0) ||
-        get_number(e, src, path, "flux", 0, 0, (range){ 0, HUGE_VAL, 1, 0 }, &flux) ||
-        get_number(e, src, path, "multiplier", 0, 1, (range){ 0, HUGE_VAL, 1, 0 }, &mult))
-        return -1;
-    double ca = (out->c0[0] * out->aim[0] + out->c0[1] * out->aim[1] + out->c0[2] * out->aim[2]);
-    if (!(fabs(ca) <= 1e-6))
-        return fail(e, key_path(path, "c0").s,
-                    "must be perpendicular to aim (c0·aim = %.9g): c0 is the direction of the "
-                    "C = 0 half-plane, aim that of γ = 0", ca);
-    double len2 = 0;
-    for (int k = 0; k < 3; k++) {
-        out->c0[k] -= ca * out->aim[k];
-        len2 += out->c0[k] * out->c0[k];
-    }
-    for (int k = 0; k < 3; k++) out->c0[k] /= sqrt(len2);
-    const double *c0 = out->c0, *a = out->aim;   /* c90 = c0 × aim */
-    out->c90[0] = c0[1] * a[2] - c0[2] * a[1];
-    out->c90[1] = c0[2] * a[0] - c0[0] * a[2];
-    out->c90[2] = c0[0] * a[1] - c0[1] * a[0];
-    for (int k = 0; k < 3; k++) {
-        double tol = 1e-12 * L[k];
-        if (out->pos[k] < -tol || out->pos[k] > L[k] + tol)
-            return fail(e, key_path(path, "position").s,
-                        "outside the room (%c = %s is not in [0, %s])", "xyz"[k],
-                        fmtnum(out->pos[k]).s, fmtnum(L[k]).s);
-        out->pos[k] = out->pos[k] < 0 ? 0 : out->pos[k] > L[k] ? L[k] : out->pos[k];
-        /* on a face to 1e-9: exactly on it (the emission then lights the room only) */
-        if (fabs(out->pos[k]) <= 1e-9 * L[k]) out->pos[k] = 0;
-        if (fabs(out->pos[k] - L[k]) <= 1e-9 * L[k]) out->pos[k] = L[k];
-    }
-    char full[2 * POLMC_PATH_MAX + 2], perr[POLMC_PHOT_ERR];
-    resolve_path(base, file, full, sizeof full);
-    out->phot = calloc(1, sizeof *out->phot);
-    if (!out->phot) return fail(e, path, "out of memory");
-    if (polmc_photometry_read(full, out->phot, perr) != 0) {
-        free(out->phot);
-        out->phot = NULL;
-        return fail(e, key_path(path, "file").s, "%s", perr);
-    }
-    if (!(out->phot->flux > 0))
-        return fail(e, key_path(path, "file").s, "%s: the luminaire emits no light (all intensities 0)",
-                    file);
-    /* the opening's corners (rectangle, or the disk's bounding square) in the room */
-    const polmc_photometry *p = out->phot;
-    if (p->opening != POLMC_OPENING_POINT)
-        for (int q = 0; q < 4; q++) {
-            double hl = 0.5 * p->length * (q & 1 ? 1 : -1), hw = 0.5 * p->width * (q & 2 ? 1 : -1);
-            for (int k = 0; k < 3; k++) {
-                double x = out->pos[k] + hl * out->c0[k] + hw * out->c90[k];
-                if (x < -1e-9 * L[k] || x > L[k] * (1 + 1e-9))
-                    return fail(e, key_path(path, "position").s,
-                                "the luminous opening (%s x %s m, from the file) reaches outside "
-                                "the room along %c",
-                                fmtnum(p->length).s, fmtnum(p->width).s, "xyz"[k]);
-            }
-        }
-    out->flux = (flux > 0 ? flux : p->flux) * mult;
-    return check_not_into_face(e, path, out, L);
-}
-
-static int build_sources(errbuf *e, const cJSON *arr, const char *base, polmc_scene *out)
-{
-    if (!cJSON_IsArray(arr)) return fail(e, "sources", "must be an array (got %s)", type_name(arr));
-    int n = cJSON_GetArraySize(arr);
-    if (n == 0) return fail(e, "sources", "must not be empty");
-    if (n > POLMC_MAX_SOURCES)
-        return fail(e, "sources", "too many sources (%d; at most %d)", n, POLMC_MAX_SOURCES);
-    out->sources = calloc((size_t)n, sizeof *out->sources);
-    if (!out->sources) return fail(e, "sources", "out of memory");
-    int i = 0;
-    const cJSON *src;
-    double total = 0;
-    cJSON_ArrayForEach(src, arr) {
-        pathstr p = index_path("sources", i);
-        polmc_source *s = &out->sources[i];
-        out->nsources = i + 1;   /* freed with the scene from here on */
-        const char *name, *type;
-        double mf;
-        if (check_object(e, src, p.s, &SOURCE_ITEM) || get_string(e, src, p.s, "name", NULL, &name) ||
-            get_string(e, src, p.s, "type", NULL, &type) ||
-            get_number(e, src, p.s, "maintenance_factor", 0, 1, (range){ 0, 1, 1, 0 }, &mf))
-            return -1;
-        if (name && check_name(e, key_path(p.s, "name").s, "name", name)) return -1;
-        if (name) bprintf(s->name, sizeof s->name, "%s", name);
-        else bprintf(s->name, sizeof s->name, "L%d", i + 1);
-        for (int j = 0; j < i; j++)
-            if (strcmp(out->sources[j].name, s->name) == 0)
-                return fail(e, key_path(p.s, "name").s, "duplicate source name '%s' (also sources[%d])",
-                            s->name, j);
-        if (!type) return fail(e, key_path(p.s, "type").s, "missing (\"disk\" or \"photometric\")");
-        if (strcmp(type, "disk") == 0) {
-            s->type = POLMC_SOURCE_DISK;
-            if (build_disk_source(e, src, p.s, out->size, s)) return -1;
-            for (int j = 0; j < i; j++) {
-                const polmc_source *t = &out->sources[j];
-                if (t->type != POLMC_SOURCE_DISK) continue;
-                double dx = t->center[0] - s->center[0], dy = t->center[1] - s->center[1];
-                if (sqrt(dx * dx + dy * dy) < t->radius + s->radius)
-                    return fail(e, p.s, "overlaps the disk of sources[%d]", j);
-            }
-        } else if (strcmp(type, "photometric") == 0) {
-            s->type = POLMC_SOURCE_PHOTOMETRIC;
-            if (build_photometric_source(e, src, p.s, base, out->size, s)) return -1;
-        } else {
-            return fail(e, key_path(p.s, "type").s, "must be \"disk\" or \"photometric\" (got \"%s\")",
-                        type);
-        }
-        s->flux *= mf;
-        if (s->type == POLMC_SOURCE_PHOTOMETRIC) s->iscale = s->flux / s->phot->flux;
-        total += s->flux;
-        i++;
-    }
-    out->source.flux = total;
-    return 0;
-}
-
-/* ---- obstacles[] ---------------------------------------------------------------- */
-
-/* Whether closed intervals [a0, a1] and [b0, b1] share interior: an open
- * overlap, or a zero-width one (a panel) strictly inside the other. */
-static int axis_overlap(double a0, double a1, double b0, double b1)
-{
-    if (a0 == a1 && b0 == b1) return a0 == b0;
-    if (a0 == a1) return b0 < a0 && a0 < b1;
-    if (b0 == b1) return a0 < b0 && b0 < a1;
-    return fmax(a0, b0) < fmin(a1, b1);
-}
-
-static int obstacle_material(errbuf *e, const cJSON *v, const char *path, const cJSON *mats,
-                             polmc_material *out)
-{
-    const cJSON *m;
-    if (face_material(e, v, path, mats, &m)) return -1;
-    pathstr mp = key_path("materials", m->string);
-    if (parse_material(e, m, mp.s, out)) return -1;
-    bprintf(out->name, sizeof out->name, "%s", m->string);
-    if (out->a > 0)
-        return fail(e, path,
-                    "material '%s' has a specular part (specular_fraction %s); obstacles reflect "
-                    "diffusely only: the image chains mirror the room's faces, not the boxes in it",
-                    m->string, fmtnum(out->a).s);
-    return 0;
-}
-
-static int build_obstacles(errbuf *e, const cJSON *arr, const cJSON *mats, polmc_scene *out)
-{
-    if (!cJSON_IsArray(arr))
-        return fail(e, "obstacles", "must be an array (got %s)", type_name(arr));
-    int n = cJSON_GetArraySize(arr);
-    if (n == 0) return fail(e, "obstacles", "must not be empty (leave it out)");
-    if (n > POLMC_MAX_OBSTACLES)
-        return fail(e, "obstacles", "too many obstacles (%d; at most %d)", n, POLMC_MAX_OBSTACLES);
-    out->obstacles = calloc((size_t)n, sizeof *out->obstacles);
-    if (!out->obstacles) return fail(e, "obstacles", "out of memory");
-    const double *L = out->size;
-    int i = 0;
-    const cJSON *ob;
-    cJSON_ArrayForEach(ob, arr) {
-        pathstr p = index_path("obstacles", i);
-        polmc_obstacle *o = &out->obstacles[i];
-        out->nobstacles = i + 1;
-        const char *name;
-        if (check_object(e, ob, p.s, &OBSTACLE) || get_string(e, ob, p.s, "name", NULL, &name))
-            return -1;
-        if (name && check_name(e, key_path(p.s, "name").s, "name", name)) return -1;
-        if (name) bprintf(o->name, sizeof o->name, "%s", name);
-        else bprintf(o->name, sizeof o->name, "o%d", i + 1);
-        for (int j = 0; j < i; j++)
-            if (strcmp(out->obstacles[j].name, o->name) == 0)
-                return fail(e, key_path(p.s, "name").s,
-                            "duplicate obstacle name '%s' (also obstacles[%d])", o->name, j);
-        if (get_vec3(e, ob, p.s, "min", o->lo) || get_vec3(e, ob, p.s, "max", o->hi)) return -1;
-        int thin = 0;
-        for (int k = 0; k < 3; k++) {
-            double tol = 1e-12 * L[k];
-            for (int w = 0; w < 2; w++) {
-                double *x = w ? &o->hi[k] : &o->lo[k];
-                if (*x < -tol || *x > L[k] + tol)
-                    return fail(e, key_path(p.s, w ? "max" : "min").s,
-                                "outside the room (%c = %s is not in [0, %s])", "xyz"[k],
-                                fmtnum(*x).s, fmtnum(L[k]).s);
-                *x = *x < 0 ? 0 : *x > L[k] ? L[k] : *x;
-            }
-            if (o->hi[k] < o->lo[k])
-                return fail(e, key_path(p.s, "max").s, "%c = %s is below min's %s", "xyz"[k],
-                            fmtnum(o->hi[k]).s, fmtnum(o->lo[k]).s);
-            thin += o->hi[k] == o->lo[k];
-        }
-        if (thin > 1)
-            return fail(e, p.s, "has zero size along %d axes (a box, or a panel: zero along one)",
-                        thin);
-        const cJSON *mat = given(ob, "material"), *fm = given(ob, "materials");
-        if (mat && fm)
-            return fail(e, key_path(p.s, "materials").s, "not allowed together with \"material\"");
-        if (!mat && !fm)
-            return fail(e, key_path(p.s, "material").s,
-                        "missing (a material name, or \"materials\" per face x0 … z1)");
-        if (mat) {
-            polmc_material m;
-            if (obstacle_material(e, mat, key_path(p.s, "material").s, mats, &m)) return -1;
-            for (int f = 0; f < POLMC_NFACES; f++) o->face[f] = m;
-        } else {
-            pathstr pf = key_path(p.s, "materials");
-            if (check_object(e, fm, pf.s, &(shape){ SH_OBJECT, obstacle_face_fields, NULL }))
-                return -1;
-            const cJSON *all = child(fm, "all");
-            for (int f = 0; f < POLMC_NFACES; f++) {
-                const char *fname = obstacle_face_fields[f].name;
-                const cJSON *v = child(fm, fname);
-                pathstr q = key_path(pf.s, v ? fname : "all");
-                if (!v && !all)
-                    return fail(e, key_path(pf.s, fname).s,
-                                "missing (name all six faces x0 … z1, or give \"all\")");
-                if (obstacle_material(e, v ? v : all, q.s, mats, &o->face[f])) return -1;
-            }
-        }
-        for (int j = 0; j < i; j++) {
-            const polmc_obstacle *q = &out->obstacles[j];
-            int over = 1;
-            for (int k = 0; k < 3; k++) over &= axis_overlap(o->lo[k], o->hi[k], q->lo[k], q->hi[k]);
-            if (over)
-                return fail(e, p.s, "'%s' overlaps obstacles[%d] '%s' (boxes may touch, not "
-                                    "overlap)", o->name, j, q->name);
-        }
-        i++;
-    }
-    return 0;
-}
-
-/* Whether x lies strictly inside obstacle o (on its faces is outside). */
-static int inside_obstacle(const polmc_obstacle *o, const double x[3])
-{
-    for (int k = 0; k < 3; k++)
-        if (!(x[k] > o->lo[k] && x[k] < o->hi[k])) return 0;
-    return 1;
-}
-
-/* Whether x lies in the closed box o. */
-static int in_closed_obstacle(const polmc_obstacle *o, const double x[3])
-{
-    for (int k = 0; k < 3; k++)
-        if (x[k] < o->lo[k] || x[k] > o->hi[k]) return 0;
-    return 1;
-}
-
-/* "per_source": a copy of every detector (grid points included) and of
- * every grid per source, named SOURCE:NAME, after all the others; copy s
- * scores the histories that source s emitted and nothing else, so that its
- * E is that source's contribution and the copies of one detector add up to
- * it (METHOD §4). */
-static int per_source_copies(errbuf *e, polmc_scene *s)
-{
-    if (s->nsources == 0)
-        return fail(e, "per_source", "needs \"sources\" (one \"source\" is the whole light)");
-    int n = s->ndet, ng = s->ngrid, ns = s->nsources;
-    if ((long)n * (1 + ns) > POLMC_MAX_DETECTORS)
-        return fail(e, "per_source", "%d detectors (grid points included) x (1 + %d sources) = %ld, "
-                                     "more than %d; fewer points or sources", n, ns, (long)n * (1 + ns),
-                    POLMC_MAX_DETECTORS);
-    polmc_detector *det = realloc(s->det, (size_t)n * (size_t)(1 + ns) * sizeof *det);
-    if (!det) return fail(e, "per_source", "out of memory");
-    s->det = det;
-    polmc_grid *gr = realloc(s->grid, (size_t)(ng ? ng : 1) * (size_t)(1 + ns) * sizeof *gr);
-    if (!gr) return fail(e, "per_source", "out of memory");
-    s->grid = gr;
-    for (int k = 0; k < ns; k++) {
-        const char *sn = s->sources[k].name;
-        for (int d = 0; d < n; d++) {
-            polmc_detector *c = &det[(size_t)(k + 1) * (size_t)n + (size_t)d];
-            *c = det[d];
-            if (strlen(sn) + 1 + strlen(det[d].name) >= POLMC_NAME_MAX)
-                return fail(e, "per_source", "the name '%s:%s' of a contribution would be longer than "
-                                             "%d characters; shorter names", sn, det[d].name, POLMC_NAME_MAX - 1);
-            bprintf(c->name, sizeof c->name, "%s:%s", sn, det[d].name);
-            c->source = k + 1;
-        }
-        for (int g = 0; g < ng; g++) {
-            polmc_grid *c = &gr[(size_t)(k + 1) * (size_t)ng + (size_t)g];
-            *c = gr[g];
-            if (strlen(sn) + 1 + strlen(gr[g].name) >= POLMC_NAME_MAX)
-                return fail(e, "per_source", "the name '%s:%s' of a contribution would be longer than "
-                                             "%d characters; shorter names", sn, gr[g].name, POLMC_NAME_MAX - 1);
-            bprintf(c->name, sizeof c->name, "%s:%s", sn, gr[g].name);
-            c->first = gr[g].first + (k + 1) * n;
-            c->source = k + 1;
-        }
-    }
-    s->ndet = n * (1 + ns);
-    s->ngrid = ng * (1 + ns);
-    return 0;
-}
-
-/* Detectors (not grid points, which may lie in furniture: they then see
- * nothing, see polmc_scene_warn) and sources against the obstacles. */
-/* A ceiling disk whose area meets the top of a box that reaches the ceiling. */
-static int disk_on_obstacle(const polmc_scene *s, const polmc_obstacle *ob, const double c[3], double r)
-{
-    if (ob->hi[2] < s->size[2]) return 0;
-    double dx = fmax(fmax(ob->lo[0] - c[0], c[0] - ob->hi[0]), 0);
-    double dy = fmax(fmax(ob->lo[1] - c[1], c[1] - ob->hi[1]), 0);
-    return dx * dx + dy * dy < r * r;
-}
-
-/* A luminous opening (its bounding box: the rectangle's corners, a disk's
- * square) that shares interior with a box, or lies in it along a flat axis. */
-static int opening_in_obstacle(const polmc_obstacle *ob, const polmc_source *src)
-{
-    const polmc_photometry *p = src->phot;
-    if (p->opening == POLMC_OPENING_POINT) return 0;   /* the centre, checked */
-    double lo[3], hi[3];
-    for (int k = 0; k < 3; k++) lo[k] = hi[k] = src->pos[k];
-    for (int q = 0; q < 4; q++) {
-        double hl = 0.5 * p->length * (q & 1 ? 1 : -1), hw = 0.5 * p->width * (q & 2 ? 1 : -1);
-        for (int k = 0; k < 3; k++) {
-            double x = src->pos[k] + hl * src->c0[k] + hw * src->c90[k];
-            lo[k] = fmin(lo[k], x), hi[k] = fmax(hi[k], x);
-        }
-    }
-    for (int k = 0; k < 3; k++) {
-        double tol = 1e-12 * fmax(1, fabs(src->pos[k]));
-        if (hi[k] - lo[k] <= tol) {
-            if (!(lo[k] >= ob->lo[k] && lo[k] <= ob->hi[k])) return 0;
-        } else if (!(hi[k] > ob->lo[k] && lo[k] < ob->hi[k])) {
-            return 0;
-        }
-    }
-    return 1;
-}
-
-static int check_in_obstacles(errbuf *e, const polmc_scene *s, int nexplicit)
-{
-    for (int o = 0; o < s->nobstacles; o++) {
-        const polmc_obstacle *ob = &s->obstacles[o];
-        for (int d = 0; d < nexplicit; d++)
-            if (inside_obstacle(ob, s->det[d].pos))
-                return fail(e, key_path(index_path("detectors", d).s, "position").s,
-                            "inside obstacles[%d] '%s' (a detector may lie on its faces, not in it)",
-                            o, ob->name);
-        for (int i = 0; i < s->nsources; i++) {
-            const polmc_source *src = &s->sources[i];
-            const double *x = src->type == POLMC_SOURCE_DISK ? src->center : src->pos;
-            if (in_closed_obstacle(ob, x))
-                return fail(e, index_path("sources", i).s, "lies in or on obstacles[%d] '%s'", o,
-                            ob->name);
-            if (src->type == POLMC_SOURCE_DISK ? disk_on_obstacle(s, ob, src->center, src->radius)
-                                               : opening_in_obstacle(ob, src))
-                return fail(e, index_path("sources", i).s,
-                            "its %s reaches into or onto obstacles[%d] '%s'",
-                            src->type == POLMC_SOURCE_DISK ? "disk" : "luminous opening (from the file)",
-                            o, ob->name);
-        }
-        if (s->nsources == 0 && (in_closed_obstacle(ob, s->source.center) ||
-                                 disk_on_obstacle(s, ob, s->source.center, s->source.radius)))
-            return fail(e, "source.center", "the disk lies in or on obstacles[%d] '%s'", o, ob->name);
-    }
-    return 0;
-}
-
 /* ---- estimator ----------------------------------------------------------------- */
 
 /* estimator.image_series: "stochastic" (the default) or "deterministic". */
@@ -1194,7 +717,7 @@ static int parse_series(errbuf *e, const cJSON *est, int *series)
 {
     static const char *const names[] = { "deterministic", "stochastic" };
     const char *s;
-    if (get_string(e, est, "estimator", "image_series", names[1], &s)) return -1;
+    if (bld_get_string(e, est, "estimator", "image_series", names[1], &s)) return -1;
     for (int i = 0; i < 2; i++)
         if (strcmp(s, names[i]) == 0) {
             *series = i;   /* enum polmc_image_series order */
@@ -1217,7 +740,7 @@ static int parse_series(errbuf *e, const cJSON *est, int *series)
 static int parse_tail_ratio(errbuf *e, const cJSON *est, double *q)
 {
     const char *path = "estimator.image_tail_ratio";
-    const cJSON *v = child(est, "image_tail_ratio");
+    const cJSON *v = bld_child(est, "image_tail_ratio");
     *q = 0;
     if (!v) return 0;
     if (cJSON_IsString(v) && v->valuestring && strcmp(v->valuestring, "auto") == 0) return 0;
@@ -1239,15 +762,15 @@ static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
     out->roulette_threshold = 1e-3;
     out->max_events = 100000;
     if (est) {
-        if (check_object(e, est, "estimator", &ESTIMATOR) ||
+        if (bld_check_object(e, est, "estimator", &ESTIMATOR) ||
             get_integer(e, est, "estimator", "image_order", 3, 0, POLMC_MAX_IMAGE_ORDER, &order) ||
             parse_series(e, est, &out->image_series) ||
             parse_tail_ratio(e, est, &out->image_tail_ratio) ||
-            get_number(e, est, "estimator", "roulette_threshold", 0, 1e-3, (range){ 0, 1, 1, 0 },
+            bld_get_number(e, est, "estimator", "roulette_threshold", 0, 1e-3, (range){ 0, 1, 1, 0 },
                        &out->roulette_threshold) ||
             get_integer(e, est, "estimator", "max_events", 100000, 1, 1000000000L,
                         &out->max_events) ||
-            get_number(e, est, "estimator", "near_wall_radius", 0, 0,
+            bld_get_number(e, est, "estimator", "near_wall_radius", 0, 0,
                        (range){ 0, INFINITY, 0, 0 }, &out->near_wall_radius))
             return -1;
         out->image_order = (int)order;
@@ -1269,33 +792,33 @@ static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
 static int build_all(errbuf *e, const cJSON *root, const char *base, polmc_scene *out)
 {
     const cJSON *room, *mats, *faces;
-    if (check_object(e, root, "", &ROOT)) return -1;
+    if (bld_check_object(e, root, "", &ROOT)) return -1;
     if (require(e, root, "", "room", &room) || build_room(e, room, out)) return -1;
     if (require(e, root, "", "materials", &mats) || check_materials(e, mats)) return -1;
     if (require(e, root, "", "faces", &faces) || build_faces(e, faces, mats, out)) return -1;
-    const cJSON *src = given(root, "source"), *srcs = given(root, "sources");
+    const cJSON *src = bld_given(root, "source"), *srcs = bld_given(root, "sources");
     if (src && srcs)
         return fail(e, "sources", "not allowed together with \"source\" (one disk, or a list)");
     if (!src && !srcs) return fail(e, "source", "missing (give \"source\" or \"sources\")");
     if (src ? build_source(e, src, out) : build_sources(e, srcs, base, out)) return -1;
     double mf;
-    if (get_number(e, root, "", "maintenance_factor", 0, 1, (range){ 0, 1, 1, 0 }, &mf)) return -1;
+    if (bld_get_number(e, root, "", "maintenance_factor", 0, 1, (range){ 0, 1, 1, 0 }, &mf)) return -1;
     out->source.flux *= mf;
     for (int i = 0; i < out->nsources; i++) {
         out->sources[i].flux *= mf;
         out->sources[i].iscale *= mf;
     }
-    const cJSON *obs = given(root, "obstacles");
+    const cJSON *obs = bld_given(root, "obstacles");
     if (obs && build_obstacles(e, obs, mats, out)) return -1;
-    const cJSON *dets = child(root, "detectors"), *grids = child(root, "grids");
+    const cJSON *dets = bld_child(root, "detectors"), *grids = bld_child(root, "grids");
     if (!dets && !grids) return fail(e, "detectors", "missing (give detectors, grids or both)");
     if (dets && build_detectors(e, dets, grids != NULL, out)) return -1;
     int nexplicit = out->ndet;
     if (grids && build_grids(e, grids, out)) return -1;
     if (check_in_obstacles(e, out, nexplicit)) return -1;
-    if (get_bool(e, root, "", "per_source", 0, &out->per_source)) return -1;
+    if (bld_get_bool(e, root, "", "per_source", 0, &out->per_source)) return -1;
     if (out->per_source && per_source_copies(e, out)) return -1;
-    return build_estimator(e, child(root, "estimator"), out);
+    return build_estimator(e, bld_child(root, "estimator"), out);
 }
 
 int polmc_scene_build_at(const cJSON *root, const char *base, polmc_scene *out, char *err,

@@ -30,7 +30,7 @@ cjson_libs=$(pkg-config --libs libcjson 2>/dev/null || echo -lcjson)
 "$cc" -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fno-omit-frame-pointer \
   -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
   -Iinclude -Ihost $cjson_cflags \
-  tests/fuzz/fuzz_scene.c host/scene/scene.c host/scene/schema.c host/scene/build.c \
+  tests/fuzz/fuzz_scene.c host/scene/scene.c host/scene/schema.c host/scene/build.c host/scene/build_room.c \
   host/scene/defaults.c host/scene/warnings.c host/scene/read.c host/scene/set.c \
   host/photometry/photometry.c host/photometry/ies.c host/photometry/eulumdat.c \
   $cjson_libs -lm -o "$out/fuzz_scene"
