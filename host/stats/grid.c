@@ -1,5 +1,6 @@
 /* Grid summaries; see grid.h and METHOD §8.2. */
 #include <math.h>
+#include <stdlib.h>
 #include "stats/batch.h"
 #include "stats/grid.h"
 
@@ -9,16 +10,21 @@ typedef struct {
     int first, npts, chan;    /* the grid's detectors, POLMC_D_TOT_POL or _SCA */
     int min_at, max_at;
     const polmc_scene *s;
+    const unsigned char *in;  /* per point: it counts; NULL: ask the scene (or no obstacles) */
     int nin;                  /* the points that count */
 } stat_ctx;
 
-static int counts(const stat_ctx *c, int d) { return !polmc_detector_in_obstacle(c->s, d); }
+static int counts(const stat_ctx *c, int d)
+{
+    if (c->in) return c->in[d - c->first];
+    return c->s->nobstacles == 0 || !polmc_detector_in_obstacle(c->s, d);
+}
 
 static double grid_sum(const double *sum, const stat_ctx *c, int chan)
 {
     double a = 0;
     for (int k = 0; k < c->npts; k++)
-        if (c->s->nobstacles == 0 || counts(c, c->first + k)) a += sum[polmc_chan_det(c->first + k, chan)];
+        if (counts(c, c->first + k)) a += sum[polmc_chan_det(c->first + k, chan)];
     return a;
 }
 
@@ -58,24 +64,24 @@ static double batch_se(const polmc_results *r, polmc_batch_stat f, stat_ctx *c)
     return polmc_batches_estimate(b, b->last, b->last_histories, f, c).se;
 }
 
-static stat_ctx context(const polmc_scene *s, const polmc_grid *gr, int chan)
+static stat_ctx context(const polmc_scene *s, const polmc_grid *gr, const unsigned char *in, int chan)
 {
-    stat_ctx c = { gr->first, gr->nx * gr->ny, chan, gr->first, gr->first, s, 0 };
-    for (int k = 0; k < c.npts; k++) c.nin += s->nobstacles == 0 || counts(&c, c.first + k);
+    stat_ctx c = { gr->first, gr->nx * gr->ny, chan, gr->first, gr->first, s, in, 0 };
+    for (int k = 0; k < c.npts; k++) c.nin += counts(&c, c.first + k);
     return c;
 }
 
-static void stats(const polmc_scene *s, const polmc_results *r, const polmc_grid *gr, int pol,
-                  polmc_grid_stats *o)
+static void stats(const polmc_scene *s, const polmc_results *r, const polmc_grid *gr,
+                  const unsigned char *in, int pol, polmc_grid_stats *o)
 {
-    stat_ctx c = context(s, gr, pol ? POLMC_D_TOT_POL : POLMC_D_TOT_SCA);
+    stat_ctx c = context(s, gr, in, pol ? POLMC_D_TOT_POL : POLMC_D_TOT_SCA);
     o->points = c.nin;
     double acc = 0;
     int d0 = c.first;
-    while (s->nobstacles > 0 && d0 + 1 < c.first + c.npts && !counts(&c, d0)) d0++;
+    while (d0 + 1 < c.first + c.npts && !counts(&c, d0)) d0++;
     c.min_at = c.max_at = d0;
     for (int d = c.first; d < c.first + c.npts; d++) {
-        if (s->nobstacles > 0 && !counts(&c, d)) continue;
+        if (!counts(&c, d)) continue;
         double E = pol ? r->det[d].E_pol.mean : r->det[d].E_sca.mean;
         double Emin = pol ? r->det[c.min_at].E_pol.mean : r->det[c.min_at].E_sca.mean;
         double Emax = pol ? r->det[c.max_at].E_pol.mean : r->det[c.max_at].E_sca.mean;
@@ -99,13 +105,17 @@ void polmc_grid_summarize(const polmc_scene *s, const polmc_results *r, int g,
                           polmc_grid_summary *out)
 {
     const polmc_grid *gr = &s->grid[g];
-    stats(s, r, gr, 1, &out->pol);
-    stats(s, r, gr, 0, &out->sca);
-    stat_ctx c = context(s, gr, POLMC_D_TOT_POL);
+    /* which points count, once (every batch's statistic sums over them) */
+    unsigned char *in = s->nobstacles > 0 ? malloc((size_t)(gr->nx * gr->ny)) : NULL;
+    for (int k = 0; in && k < gr->nx * gr->ny; k++) in[k] = !polmc_detector_in_obstacle(s, gr->first + k);
+    stats(s, r, gr, in, 1, &out->pol);
+    stats(s, r, gr, in, 0, &out->sca);
+    stat_ctx c = context(s, gr, in, POLMC_D_TOT_POL);
     if (out->sca.avg.mean != 0) {
         out->delta.mean = out->pol.avg.mean / out->sca.avg.mean - 1;
         out->delta.se = batch_se(r, delta_stat, &c);
     } else {
         out->delta.mean = out->delta.se = NAN;
     }
+    free(in);
 }
