@@ -9,7 +9,7 @@ typedef struct {
 #if NEAR
     realv nk[6];   /* Ω_f/A_f of the lane's near region on face f, −1: none */
 #endif
-#if IMAGES
+#if IMAGES || POLSRC
     realv rx, ry, rz;   /* the polarization frame's reference axis (METHOD §5.1) */
 #endif
 #if PER_SOURCE
@@ -94,7 +94,7 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
 #if NEAR
     for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
 #endif
-#if IMAGES
+#if IMAGES || POLSRC
     d.rx = DETP(POLMC_DET_REF + 0, chunk), d.ry = DETP(POLMC_DET_REF + 1, chunk);
     d.rz = DETP(POLMC_DET_REF + 2, chunk);
 #endif

@@ -2,24 +2,25 @@
  * chains of orders 1..K, and with the stochastic series one sampled image of
  * order n > K with its importance weight (include/polmc/image_tail.h). */
 
-/* The image chains from p with the emitter factors f_pol, f_sca: orders
+/* The image chains from p with the emitter factors f_pol, f_sca (ps: the
+ * polarized source whose light starts the chains, or −1): orders
  * 1..K exactly, then, with the stochastic series (TAIL), one image of order
  * n > K drawn from block POLMC_TAIL_BLOCK + event, times its weight W, the
  * same image for every lane (the reference's score_images).  The IMGK
  * channels get order K, or the drawn tail. */
-static inline void add_images(const real *p, int pa, int pside, real sgn, int em, int both,
+static inline void add_images(const real *p, int pa, int pside, real sgn, int em, int both, int ps,
                               real f_pol, real f_sca, const detv *d, dscores *x,
                               event_id id TT_DECL SC_DECL)
 {
 #if IMAGES
     if (f_pol == 0 && f_sca == 0) return;
     if (KORD > 0) {
-        image_sums is = image_chains(p, pa, pside, sgn, em, d SC_PASS);
+        image_sums is = image_chains(p, pa, pside, sgn, em, ps, d SC_PASS);
         x->det[POLMC_D_IMG_POL] += f_pol * is.pol;
         x->det[POLMC_D_IMG_SCA] += f_sca * is.sca;
         x->det[POLMC_D_Q] += f_pol * is.q;
         x->det[POLMC_D_U] += f_pol * is.u;
-#if METAL
+#if CARRY_V
         x->det[POLMC_D_V] += f_pol * is.v;
 #endif
         if (!TAIL) {
@@ -46,7 +47,7 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, int em
         if (live) {
             real W = ((real)16777216 / (real)(TT[M] - TT[M + 1])) * ((real)16777216 / (real)kt);
             if (both && idx[pa] != 0) W *= 2;
-            image_term it = image_one(p, pa, pside, sgn, em, idx[0], idx[1], idx[2], d SC_PASS);
+            image_term it = image_one(p, pa, pside, sgn, em, ps, idx[0], idx[1], idx[2], d SC_PASS);
             realv sp = f_pol * (W * it.pol), ss = f_sca * (W * it.sca);
             x->det[POLMC_D_IMG_POL] += sp;
             x->det[POLMC_D_IMG_SCA] += ss;
@@ -54,7 +55,7 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, int em
             x->det[POLMC_D_IMGK_SCA] += ss;
             x->det[POLMC_D_Q] += f_pol * (W * it.q);
             x->det[POLMC_D_U] += f_pol * (W * it.u);
-#if METAL
+#if CARRY_V
             x->det[POLMC_D_V] += f_pol * (W * it.v);
 #endif
         }

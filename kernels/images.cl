@@ -52,7 +52,7 @@ static inline realv face_sel(real m0, real m1, real m2, real m3, real m4, real m
 
 typedef struct {
     realv pol, sca, polK, scaK, q, u;
-#if METAL
+#if CARRY_V
     realv v;
 #endif
 } image_sums;
@@ -101,10 +101,12 @@ static inline void pair_rotation(realv mab, realv uc, realv p2, realv *cs, realv
  * rotation).  A dielectric's block only scales V, which then never feeds
  * back into I, and the first rotation acts on (1,0,0,0), so the state is
  * (I, Q, U) and the first reflection needs no rotation; with a metal face
- * (METAL) the block's S turns U into V and back, and V joins the state. */
+ * (METAL) the block's S turns U into V and back, and V joins the state.  A
+ * polarized source's chains (ps >= 0) start from its stokes, turned from its
+ * frame into the first reflection's plane, with its V (POLSRC_V). */
 typedef struct {
     realv pol, sca, q, u;   /* I, the scalar weight, Q and U in the detector frame */
-#if METAL
+#if CARRY_V
     realv v;                /* V: no rotation changes it */
 #endif
 } image_term;
@@ -126,9 +128,10 @@ typedef struct {
  * for the polarized and the scalar weight (polmc_image_chain_one); 0 in the
  * lanes where the image is behind p, the detector does not face it, the
  * crossing count is wrong or the black disk blocks it. */
-static inline image_term image_one(const real *p, int pa, int pside, real sgn, int em, int i, int j,
-                                   int k, const detv *d SC_DECL)
+static inline image_term image_one(const real *p, int pa, int pside, real sgn, int em, int ps, int i,
+                                   int j, int k, const detv *d SC_DECL)
 {
+    (void)ps;   /* the polarized source, POLSRC only */
     const image_term z = { RV(0), RV(0), RV(0), RV(0) };
     int ai = abs(i), aj = abs(j), ak = abs(k);
     int order = ai + aj + ak;
@@ -208,8 +211,11 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
 #endif
     /* Follow the chain in every lane. */
     realv I = RV(1), Q = RV(0), U = RV(0), w = RV(1);
-#if METAL
+#if CARRY_V
     realv V = RV(0);
+#if POLSRC_V
+    if (ps >= 0) V = RV(LUM_R(ps, SR_STOKES + 2));
+#endif
 #endif
     const realv a0 = fabs(u0), a1 = fabs(u1), a2 = fabs(u2);
     const int naxes = (ai != 0) + (aj != 0) + (ak != 0);
@@ -365,6 +371,23 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             U = -sin2 * Q + cos2 * U;
             Q = Qr;
         }
+#if POLSRC
+        if (rr == 0 && ps >= 0) {
+            /* the source's (q, u) from its frame about u into the first
+             * reflection's plane: p̃ = e_a − u_a·u, polmc_reflect_specular's
+             * p = s × l up to length and sign (no turn at normal incidence) */
+            realv ua = select(select(u2, u1, isy), u0, isx);
+            realv p0 = select(RV(0), RV(1), isx) - ua * u0;
+            realv p1 = select(RV(0), RV(1), isy) - ua * u1;
+            realv p2 = select(RV(0), RV(1), isz) - ua * u2;
+            realv s0, s1, s2, c2, s2n;
+            src_frame_v(ps, u0, u1, u2, &s0, &s1, &s2);
+            turn_v(s0, s1, s2, p0, p1, p2, u0, u1, u2, &c2, &s2n);
+            const real q = LUM_R(ps, SR_STOKES), uq = LUM_R(ps, SR_STOKES + 1);
+            Q = c2 * q + s2n * uq;
+            U = c2 * uq - s2n * q;
+        }
+#endif
         realv In = A * I + B * Q;
         realv Qn = B * I + A * Q;
         I = In * af;
@@ -375,6 +398,9 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         U = Un * af;
 #else
         U = (U * C) * af;
+#if CARRY_V
+        V = (V * C) * af;
+#endif
 #endif
         w *= af * A;
         pv0 = isx, pv1 = isy, pv2 = isz;
@@ -442,13 +468,14 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
     image_term t = { select(RV(0), I * g, ok), select(RV(0), w * g, ok),
                      select(RV(0), (c2n * Q + s2n * U) * gq, ok),
                      select(RV(0), (c2n * U - s2n * Q) * gq, ok) };
-#if METAL
+#if CARRY_V
     t.v = select(RV(0), V * g, ok);
 #endif
     return t;
 }
 
-static image_sums image_chains(const real *p, int pa, int pside, real sgn, int em, const detv *d SC_DECL)
+static image_sums image_chains(const real *p, int pa, int pside, real sgn, int em, int ps,
+                               const detv *d SC_DECL)
 {
     image_sums r = { RV(0), RV(0), RV(0), RV(0), RV(0), RV(0) };
     const int K = KORD;
@@ -463,12 +490,12 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, int e
                 int ak = abs(k);
                 int order = ai + aj + ak;
                 if (order == 0) continue;
-                image_term t = image_one(p, pa, pside, sgn, em, i, j, k, d SC_PASS);
+                image_term t = image_one(p, pa, pside, sgn, em, ps, i, j, k, d SC_PASS);
                 r.pol += t.pol;
                 r.sca += t.sca;
                 r.q += t.q;
                 r.u += t.u;
-#if METAL
+#if CARRY_V
                 r.v += t.v;
 #endif
                 if (!TAIL && order == K) {

@@ -11,7 +11,8 @@
  *   S_NOBST, S_OLO/S_OHI[3o + k]  the boxes; S_ORHO/S_OKD[6o + lf] their
  *       faces' ρ_d and ρ_d/π (obstacle faces are diffuse: a = 0);
  *   S_NSRC, S_LUM_T[s]  m < T_s chooses source s (cumulative Φ_s/Φ);
- *   S_LUM_I[8s + ...]  SI_* below;  S_LUM_R[SR_N·s + ...]  SR_* below;
+ *   S_LUM_I[8s + ...]  SI_* below;  S_LUM_R[SR_N·s + ...]  SR_* below
+ *       (SR_STOKES: q, u, v of the emitted light, about src_frame());
  *   S_PC, S_PG, S_PI  the photometric tables (C, γ in radians, cd) one
  *       after the other, S_PT their cells' cdf as draw thresholds;
  *   S_NABS, S_ABSD[3i + ...]  the black disks (x, y, radius). */
@@ -19,7 +20,7 @@
 #if ROOM
 enum { SI_TYPE, SI_OPENING, SI_NC, SI_NG, SI_OFF_C, SI_OFF_G, SI_OFF_I, SI_OFF_T, SI_TAIL, SI_N };
 enum { SR_CX, SR_CY, SR_RADIUS, SR_POS, SR_C0 = SR_POS + 3, SR_C90 = SR_C0 + 3, SR_AIM = SR_C90 + 3,
-       SR_LENGTH = SR_AIM + 3, SR_WIDTH, SR_FLUX, SR_N };
+       SR_LENGTH = SR_AIM + 3, SR_WIDTH, SR_FLUX, SR_STOKES, SR_N = SR_STOKES + 3 };
 /* the source types and openings as program.c writes them */
 enum { KSRC_DISK = 0, KSRC_PHOT = 1 };
 enum { KOPEN_POINT = 0, KOPEN_RECT = 1, KOPEN_DISK = 2 };
@@ -262,6 +263,59 @@ static inline void phot_sample(int s, const uint *r, real *C, real *gam)
     t = clamp(t, (real)0, (real)1);
     *C = cc[ic] + t * (cc[ic + 1] - cc[ic]);
     *gam = g;
+}
+#endif
+
+#if POLSRC
+/* Whether source s emits polarized light. */
+static inline int src_polarized(int s)
+{
+    return LUM_R(s, SR_STOKES) != 0 || LUM_R(s, SR_STOKES + 1) != 0 || LUM_R(s, SR_STOKES + 2) != 0;
+}
+
+/* The first axis of source s's polarization frame for light leaving along
+ * the unit direction u (polmc_source_frame_axis): c0 carried by the
+ * smallest rotation that takes aim to u, c0 − (c0·u)(u + aim)/(1 + aim·u),
+ * normalised; c0 where 1 + aim·u <= 1e-12. */
+static inline void src_frame(int s, const real *u, real *e)
+{
+    real c[3] = { LUM_R(s, SR_C0), LUM_R(s, SR_C0 + 1), LUM_R(s, SR_C0 + 2) };
+    real a[3] = { LUM_R(s, SR_AIM), LUM_R(s, SR_AIM + 1), LUM_R(s, SR_AIM + 2) };
+    real cu = dot3(c, u), k = 1 + dot3(a, u);
+    if (!(k > (real)1e-12)) {
+        e[0] = c[0], e[1] = c[1], e[2] = c[2];
+        return;
+    }
+    for (int i = 0; i < 3; i++) e[i] = c[i] - cu * (u[i] + a[i]) / k;
+    scale3(e, (real)1 / sqrt(dot3(e, e)));
+}
+
+/* The same per lane, unnormalised: (1 + aim·u)·c0 − (c0·u)(u + aim) (c0
+ * where 1 + aim·u <= 1e-12); the rotations use only its direction. */
+static inline void src_frame_v(int s, realv u0, realv u1, realv u2, realv *e0, realv *e1, realv *e2)
+{
+    const real c0 = LUM_R(s, SR_C0), c1 = LUM_R(s, SR_C0 + 1), c2 = LUM_R(s, SR_C0 + 2);
+    const real a0 = LUM_R(s, SR_AIM), a1 = LUM_R(s, SR_AIM + 1), a2 = LUM_R(s, SR_AIM + 2);
+    realv cu = c0 * u0 + c1 * u1 + c2 * u2, k = 1 + (a0 * u0 + a1 * u1 + a2 * u2);
+    maskv deg = !(k > (real)1e-12);
+    *e0 = select(k * c0 - cu * (u0 + a0), RV(c0), deg);
+    *e1 = select(k * c1 - cu * (u1 + a1), RV(c1), deg);
+    *e2 = select(k * c2 - cu * (u2 + a2), RV(c2), deg);
+}
+
+/* cos 2φ and sin 2φ of the turn from the reference vector ∝ (a0, a1, a2)
+ * to ∝ (b0, b1, b2), both ⊥ the unit direction v, per lane (METHOD §2:
+ * c = a·b, s = (a × b)·v over c² + s²); no turn where c² + s² = 0. */
+static inline void turn_v(realv a0, realv a1, realv a2, realv b0, realv b1, realv b2, realv v0,
+                          realv v1, realv v2, realv *c2, realv *s2)
+{
+    realv c = a0 * b0 + a1 * b1 + a2 * b2;
+    realv s = (a1 * b2 - a2 * b1) * v0 + (a2 * b0 - a0 * b2) * v1 + (a0 * b1 - a1 * b0) * v2;
+    realv r2 = c * c + s * s;
+    maskv deg = !(r2 > 0);
+    realv ir = (real)1 / select(r2, RV(1), deg);
+    *c2 = select((c * c - s * s) * ir, RV(1), deg);
+    *s2 = select(2 * c * s * ir, RV(0), deg);
 }
 #endif
 

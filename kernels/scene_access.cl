@@ -36,6 +36,8 @@
 #define ROOM 0   /* rooms of sources[] and obstacles[]: the specialised kernel only */
 #define PHOT 0
 #define PER_SOURCE 0
+#define POLSRC 0
+#define POLSRC_V 0
 #define ILO(a) (-(1 << 30))   /* no bound: every chain is computed */
 #define IHI(a) (1 << 30)
 #define TAIL (IP[IP_TAIL])
@@ -44,6 +46,8 @@
 #define HAS_SPEC S_HAS_SPEC
 #define IMAGES S_IMAGES
 #define ROOM S_ROOM   /* sources[] or obstacles[] (rooms.cl) */
+#define POLSRC S_POLSRC   /* some source emits polarized light (a sources[] room) */
+#define POLSRC_V S_POLSRC_V   /* ... with a circular part */
 #if S_ROOM
 #define PHOT S_PHOT   /* some photometric source */
 #define PER_SOURCE S_PER_SOURCE   /* copies of the detectors per source */
@@ -129,11 +133,15 @@
 #define FG_EVENTS POLMC_FG_GLOBAL(POLMC_G_EVENTS)
 
 /* Channels the kernel computes; the host fills in the others (SCA = POL
- * when no face is specular, images and Q, U, V 0 without image code).
- * V: a chain starts unpolarized, and a dielectric's block has a real
- * C = r_s·r_p acting on U and V alike, so without a metal V stays exactly 0
- * and is not carried; a metal's block (S ≠ 0) turns U into V, and
- * image_one() carries it (METAL). */
+ * when no face is specular, images 0 without image code, Q, U, V 0
+ * without images or polarized sources).
+ * V: a chain from an unpolarized emitter starts unpolarized, and a
+ * dielectric's block has a real C = r_s·r_p acting on U and V alike, so
+ * without a metal V stays exactly 0 and is not carried; a metal's block
+ * (S ≠ 0) turns U into V, and image_one() carries it (METAL), as it does a
+ * source's own V (POLSRC_V), which a dielectric scales by C. */
 #define ACT_SCA HAS_SPEC
 #define ACT_IMG IMAGES
-#define ACT_V METAL
+#define ACT_POL (IMAGES || POLSRC)
+#define ACT_V (METAL || POLSRC_V)
+#define CARRY_V (METAL || POLSRC_V)

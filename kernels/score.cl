@@ -67,6 +67,9 @@ static inline void score_records(dscores *x, ulong hl, uint n, __global const re
 #if PER_SOURCE
     for (int c = 0; c < POLMC_D_NCHAN; c++)
         if (c != POLMC_D_DIRECT) x->det[c] = select(RV(0), x->det[c], mine);
+#if POLSRC
+    direct_pol_copies(-1 - (int)REC[REC_AT(0, POLMC_REC_FACE)], seed, first + hl, d, x);
+#endif
 #endif
     totals(x);
 }

@@ -5,7 +5,7 @@
 /* Which per-detector sums the kernel tallies (the host derives the rest). */
 #define DACT(c) ((c) == POLMC_D_DIRECT || (c) == POLMC_D_DIF_POL || (c) == POLMC_D_TOT_POL || \
                  (ACT_IMG && ((c) == POLMC_D_IMG_POL || (c) == POLMC_D_IMGK_POL)) || \
-                 (ACT_IMG && ((c) == POLMC_D_Q || (c) == POLMC_D_U || (ACT_V && (c) == POLMC_D_V))) || \
+                 (ACT_POL && ((c) == POLMC_D_Q || (c) == POLMC_D_U || (ACT_V && (c) == POLMC_D_V))) || \
                  (ACT_SCA && ((c) == POLMC_D_DIF_SCA || (c) == POLMC_D_TOT_SCA)) || \
                  (ACT_IMG && ACT_SCA && ((c) == POLMC_D_IMG_SCA || (c) == POLMC_D_IMGK_SCA)))
 #define FACT(c) ((c) < POLMC_FG_GLOBAL(0) ? (ACT_SCA || ((c) % 2) == 0) \

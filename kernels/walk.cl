@@ -42,7 +42,7 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
         x->det[POLMC_D_DIF_POL] += fp * g;
         x->det[POLMC_D_DIF_SCA] += fs * g;
     }
-    add_images(p, k, side, sgn, -1, 0, fp, fs, d, x, id TT_PASS SC_PASS);
+    add_images(p, k, side, sgn, -1, 0, -1, fp, fs, d, x, id TT_PASS SC_PASS);
 }
 
 #else
@@ -74,6 +74,59 @@ static inline realv direct_v(int j, const real *x, const detv *d)
     return g;
 }
 
+#if POLSRC
+/* The polarization of source j's direct light gw (per lane: its factor
+ * times direct_v()) from x, into the Q, U, V of the lanes `to`
+ * (direct_polarization): the source's stokes turned from its frame about
+ * the direction of flight v into the detector's, the unnormalised
+ * (1 + cos_d)·r − (r·v)(v − n) of image_one(). */
+static inline void direct_pol_v(int j, const real *x, realv gw, maskv to, const detv *d, dscores *o)
+{
+    if (!src_polarized(j)) return;
+    maskv on = to & (gw != 0);
+    if (!any(on)) return;
+    realv v0 = d->px - x[0], v1 = d->py - x[1], v2 = d->pz - x[2];
+    realv inv = (real)1 / sqrt(select(v0 * v0 + v1 * v1 + v2 * v2, RV(1), ~on));
+    v0 *= inv, v1 *= inv, v2 *= inv;
+    realv s0, s1, s2;
+    src_frame_v(j, v0, v1, v2, &s0, &s1, &s2);
+    realv kk = (real)1 - (d->nx * v0 + d->ny * v1 + d->nz * v2);
+    realv rv = d->rx * v0 + d->ry * v1 + d->rz * v2;
+    realv e0 = kk * d->rx - rv * (v0 - d->nx);
+    realv e1 = kk * d->ry - rv * (v1 - d->ny);
+    realv e2 = kk * d->rz - rv * (v2 - d->nz);
+    realv c2, s2n;
+    turn_v(s0, s1, s2, e0, e1, e2, v0, v1, v2, &c2, &s2n);
+    const real q = LUM_R(j, SR_STOKES), u = LUM_R(j, SR_STOKES + 1);
+    o->det[POLMC_D_Q] += select(RV(0), gw * (c2 * q + s2n * u), on);
+    o->det[POLMC_D_U] += select(RV(0), gw * (c2 * u - s2n * q), on);
+#if POLSRC_V
+    o->det[POLMC_D_V] += select(RV(0), gw * LUM_R(j, SR_STOKES + 2), on);
+#endif
+}
+#endif
+
+#if POLSRC && PER_SOURCE
+/* The direct light's polarization at the per_source copies of the polarized
+ * sources other than the history's own s, after the mask that cleared their
+ * Q, U, V (direct_polarization_copies): score_event's terms for the same
+ * draws. */
+static inline void direct_pol_copies(int s, ulong seed, ulong index, const detv *d, dscores *x)
+{
+    philox4x32_ctr_t r0 = polmc_rng_block(seed, index, 0);
+    const real up = u01(r0.v[POLMC_SRC_POINT_U]), vp = u01(r0.v[POLMC_SRC_POINT_V]);
+    for (int j = 0; j < S_NSRC; j++) {
+        if (j == s || !src_polarized(j)) continue;
+        const maskv to = d->src == (real)j;
+        if (!any(to)) continue;
+        real xj[3];
+        lum_point(j, up, vp, xj);
+        realv gj = RV(S_LUM_FRAC[j] * ((real)1 / R_PI)) * direct_v(j, xj, d);
+        direct_pol_v(j, xj, gj, to, d, x);
+    }
+}
+#endif
+
 /* The same in a room of sources[] and obstacles[]: the emission of source
  * s = −1 − face (a disk: as above; a luminaire: the direct term
  * fp·π·Î(u)·cos_d/r², Î its normalised intensity toward the lane), or a
@@ -98,19 +151,35 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
 #if PER_SOURCE
             wj = select(RV(0), wj, (d->src < 0) | (d->src == (real)j));
 #endif
-            x->det[POLMC_D_DIRECT] += wj * direct_v(j, xj, d);
+            realv gj = wj * direct_v(j, xj, d);
+            x->det[POLMC_D_DIRECT] += gj;
+#if POLSRC
+            /* the copies of another source than the history's: after the
+             * per_source mask (direct_pol_copies) */
+            maskv to = MV(-1);
+#if PER_SOURCE
+            to = (d->src < 0) | MV(j == s ? -1 : 0);
+#endif
+            direct_pol_v(j, xj, gj, to, d, x);
+#endif
         }
 #else
         x->det[POLMC_D_DIRECT] += fp * direct_v(s, p, d);
 #endif
+        /* the source's own polarization starts its image chains */
+#if POLSRC
+        const int ps = src_polarized(s) ? s : -1;
+#else
+        const int ps = -1;
+#endif
         if (LUM_I(s, SI_TYPE) == KSRC_DISK) {
-            add_images(p, 2, 1, (real)-1, -1, 0, fp, fs, d, x, id TT_PASS SC_PASS);
+            add_images(p, 2, 1, (real)-1, -1, 0, ps, fp, fs, d, x, id TT_PASS SC_PASS);
             return;
         }
 #if PHOT
         const int tf = LUM_I(s, SI_TAIL);
-        if (tf >= 0) add_images(p, tf / 2, tf % 2, (tf % 2) ? (real)-1 : (real)1, s, 0, fp, fs, d, x, id TT_PASS SC_PASS);
-        else add_images(p, 2, 0, (real)1, s, 1, fp, fs, d, x, id TT_PASS SC_PASS);
+        if (tf >= 0) add_images(p, tf / 2, tf % 2, (tf % 2) ? (real)-1 : (real)1, s, 0, ps, fp, fs, d, x, id TT_PASS SC_PASS);
+        else add_images(p, 2, 0, (real)1, s, 1, ps, fp, fs, d, x, id TT_PASS SC_PASS);
 #endif
         return;
     }
@@ -134,7 +203,7 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
     if (S_NOBST > 0 && any(g != 0)) g = select(RV(0), g, visible_v(p, d));
     x->det[POLMC_D_DIF_POL] += fp * g;
     x->det[POLMC_D_DIF_SCA] += fs * g;
-    add_images(p, nf / 2, nf % 2, (nf % 2) ? (real)-1 : (real)1, -1, 0, fp, fs, d, x, id TT_PASS SC_PASS);
+    add_images(p, nf / 2, nf % 2, (nf % 2) ? (real)-1 : (real)1, -1, 0, -1, fp, fs, d, x, id TT_PASS SC_PASS);
 }
 #endif
 
@@ -265,8 +334,17 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
 #endif
         const int s = src;
         (void)src;
-        any_perpendicular(ph.l, ph.e);
-        ph.S = (real4)(1, 0, 0, 0);
+#if POLSRC
+        if (src_polarized(s)) {
+            /* the source's own state, about its frame (emit_sources) */
+            src_frame(s, ph.l, ph.e);
+            ph.S = (real4)(1, LUM_R(s, SR_STOKES), LUM_R(s, SR_STOKES + 1), LUM_R(s, SR_STOKES + 2));
+        } else
+#endif
+        {
+            any_perpendicular(ph.l, ph.e);
+            ph.S = (real4)(1, 0, 0, 0);
+        }
         ph.w = 1;
         SCORING_EVENT(ph.x, -1 - s, (real)1 / R_PI, (real)1 / R_PI, 0);
     }
@@ -378,6 +456,9 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         const maskv mine = (d->src < 0) | (d->src == (real)src);
         for (int c = 0; c < POLMC_D_NCHAN; c++)
             if (c != POLMC_D_DIRECT) xd->det[c] = select(RV(0), xd->det[c], mine);
+#if POLSRC
+        direct_pol_copies(src, seed, index, d, xd);
+#endif
     }
 #endif
     xf->events = events;

@@ -65,14 +65,19 @@ static int find_crossings(const double p[3], const double q[3], const double u[3
  * reference vector e (that of the last reflection), the scalar chain weight
  * and the final folded direction. */
 static int follow_chain(const polmc_scene *s, const double p[3], const double u[3],
-                        const crossing *cr, int n, const double r[3], double S[4], double e[3],
-                        double *chain_sca, double v[3])
+                        const crossing *cr, int n, const double r[3], const polmc_source *pol,
+                        double S[4], double e[3], double *chain_sca, double v[3])
 {
     double w = 1, prev[3];
-    S[0] = 1, S[1] = S[2] = S[3] = 0;
     v3_copy(v, u);
     v3_copy(prev, p);
-    polmc_any_perpendicular(v, e);
+    if (pol) {
+        for (int k = 0; k < 4; k++) S[k] = pol->stokes[k];
+        polmc_source_frame_axis(pol, v, e);
+    } else {
+        S[0] = 1, S[1] = S[2] = S[3] = 0;
+        polmc_any_perpendicular(v, e);
+    }
     int absorbing = polmc_scene_has_absorbing(s), obstacles = s->nobstacles > 0;
     for (int i = 0; i < n; i++) {
         int a = cr[i].axis;
@@ -101,7 +106,7 @@ static int follow_chain(const polmc_scene *s, const double p[3], const double u[
 polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], const double Np[3],
                                        const polmc_detector *d, int i, int j, int k)
 {
-    polmc_emitter em = { Np, NULL };
+    polmc_emitter em = { Np, NULL, NULL };
     return polmc_image_chain_one_from(s, p, &em, d, i, j, k);
 }
 
@@ -125,7 +130,7 @@ polmc_image_term polmc_image_chain_one_from(const polmc_scene *s, const double p
      * show the wrong number of crossings and are skipped. */
     if (find_crossings(p, q, u, s->size, cr, order) != order) return r;
     double S[4], e[3], cs, v[3];
-    if (!follow_chain(s, p, u, cr, order, d->pos, S, e, &cs, v)) return r;
+    if (!follow_chain(s, p, u, cr, order, d->pos, em->pol, S, e, &cs, v)) return r;
     double cos_d = -v3_dot(d->normal, v);
     if (cos_d <= 0) return r;
     double g = cos_p * cos_d / D2;
@@ -145,7 +150,7 @@ polmc_image_term polmc_image_chain_one_from(const polmc_scene *s, const double p
 polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], const double Np[3],
                                    const polmc_detector *d)
 {
-    polmc_emitter em = { Np, NULL };
+    polmc_emitter em = { Np, NULL, NULL };
     return polmc_image_chains_from(s, p, &em, d);
 }
 

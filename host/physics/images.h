@@ -40,6 +40,9 @@ polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], 
 typedef struct {
     const double *N;            /* the Lambertian emitter's unit normal, or NULL */
     const polmc_source *src;    /* the photometric source, or NULL */
+    const polmc_source *pol;    /* the polarized source whose light this is (its
+                                   stokes about polmc_source_frame_axis), or NULL:
+                                   the chains start unpolarized */
 } polmc_emitter;
 
 /* π·Î(u) of a photometric source toward the unit world direction u. */

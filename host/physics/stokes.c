@@ -16,6 +16,18 @@ void polmc_detector_frame_axis(const polmc_detector *d, const double v[3], doubl
     v3_scale(e, 1 / v3_norm(e));
 }
 
+void polmc_source_frame_axis(const polmc_source *src, const double u[3], double e[3])
+{
+    const double *c = src->c0, *a = src->aim;
+    double cu = v3_dot(c, u), k = 1 + v3_dot(a, u);
+    if (!(k > 0)) {
+        v3_copy(e, c);
+        return;
+    }
+    for (int i = 0; i < 3; i++) e[i] = c[i] - cu * (u[i] + a[i]) / k;
+    v3_scale(e, 1 / v3_norm(e));
+}
+
 double polmc_dop(double Q, double U, double V, double I)
 {
     if (I == 0) return NAN;

@@ -24,6 +24,15 @@
  * e'(−n) = r, and turning r by α about n turns e'(v) by α about v. */
 void polmc_detector_frame_axis(const polmc_detector *d, const double v[3], double e[3]);
 
+/* The first axis of source src's polarization frame for light leaving along
+ * the unit direction u (METHOD §1, "Polarized sources"): c0 carried onto
+ * the wavefront ⊥ u by the smallest rotation that takes aim to u,
+ * e(u) = c0 − (c0·u)(u + aim)/(1 + aim·u), normalised — Ludwig's third
+ * definition, the detector frame's construction seen from the emitter.
+ * e(aim) = c0; defined for every u but u = −aim (straight behind the
+ * luminaire), where it is c0 (a direction of measure zero). */
+void polmc_source_frame_axis(const polmc_source *src, const double u[3], double e[3]);
+
 /* DoP from the channel means (or sums) Q, U, V, I; NaN when I = 0. */
 double polmc_dop(double Q, double U, double V, double I);
 

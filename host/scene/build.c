@@ -125,21 +125,27 @@ int bld_get_bool(errbuf *e, const cJSON *obj, const char *opath, const char *key
 }
 
 /* obj.key as an array of exactly 3 finite numbers (required). */
-int bld_get_vec3(errbuf *e, const cJSON *obj, const char *opath, const char *key,
-                 double out[3])
+int bld_get_vecn(errbuf *e, const cJSON *obj, const char *opath, const char *key, int n,
+                 double *out)
 {
     pathstr p = key_path(opath, key);
     const cJSON *v;
     if (require(e, obj, opath, key, &v)) return -1;
     if (!cJSON_IsArray(v))
-        return fail(e, p.s, "must be an array of 3 numbers (got %s)", type_name(v));
-    int n = cJSON_GetArraySize(v);
-    if (n != 3)
-        return fail(e, p.s, "must be an array of 3 numbers (got %d element%s)", n,
-                    n == 1 ? "" : "s");
-    for (int k = 0; k < 3; k++)
+        return fail(e, p.s, "must be an array of %d numbers (got %s)", n, type_name(v));
+    int m = cJSON_GetArraySize(v);
+    if (m != n)
+        return fail(e, p.s, "must be an array of %d numbers (got %d element%s)", n, m,
+                    m == 1 ? "" : "s");
+    for (int k = 0; k < n; k++)
         if (as_number(e, cJSON_GetArrayItem(v, k), index_path(p.s, k).s, &out[k])) return -1;
     return 0;
+}
+
+int bld_get_vec3(errbuf *e, const cJSON *obj, const char *opath, const char *key,
+                 double out[3])
+{
+    return bld_get_vecn(e, obj, opath, key, 3, out);
 }
 
 /* Copies a name of at most POLMC_NAME_MAX - 1 characters. */

@@ -24,6 +24,9 @@ int bld_get_string(errbuf *e, const cJSON *obj, const char *opath, const char *k
                    const char **out);
 int bld_get_bool(errbuf *e, const cJSON *obj, const char *opath, const char *key, int def, int *out);
 int bld_get_vec3(errbuf *e, const cJSON *obj, const char *opath, const char *key, double out[3]);
+/* obj.key as an array of n numbers (required) */
+int bld_get_vecn(errbuf *e, const cJSON *obj, const char *opath, const char *key, int n,
+                 double *out);
 int bld_check_name(errbuf *e, const char *path, const char *what, const char *name);
 /* materials.NAME checked into out; the material that faces.X's value v names */
 int bld_parse_material(errbuf *e, const cJSON *m, const char *path, polmc_material *out);

@@ -38,12 +38,23 @@ static int build_disk_source(errbuf *e, const cJSON *src, const char *path, cons
         bld_get_number(e, src, path, "flux", 0, 1, (range){ 0, HUGE_VAL, 1, 0 }, &out->flux) ||
         bld_get_bool(e, src, path, "absorbing", 0, &out->absorbing))
         return -1;
-    static const char *const photometric_only[] = { "file", "position", "aim", "c0", "multiplier" };
+    static const char *const photometric_only[] = { "file", "position", "aim", "multiplier" };
     for (size_t i = 0; i < sizeof photometric_only / sizeof *photometric_only; i++)
         if (bld_child(src, photometric_only[i]))
             return fail(e, key_path(path, photometric_only[i]).s,
                         "only for \"type\": \"photometric\" (a disk has center, radius, flux, "
-                        "absorbing)");
+                        "absorbing, c0, stokes)");
+    /* the frame of its polarization: aim −z, c0 horizontal */
+    static const double down[3] = { 0, 0, -1 }, xaxis[3] = { 1, 0, 0 };
+    if (get_unit(e, src, path, "c0", xaxis, out->c0)) return -1;
+    if (!(fabs(out->c0[2]) <= 1e-6))
+        return fail(e, key_path(path, "c0").s,
+                    "must be horizontal (c0_z = %.9g): a disk emits downwards, and c0 is the "
+                    "reference axis of its stokes", out->c0[2]);
+    double h = hypot(out->c0[0], out->c0[1]);
+    out->c0[0] /= h, out->c0[1] /= h, out->c0[2] = 0;
+    for (int k = 0; k < 3; k++) out->aim[k] = down[k];
+    out->c90[0] = -out->c0[1], out->c90[1] = out->c0[0], out->c90[2] = 0;   /* c0 × aim */
     double R = out->radius;
     if (fabs(c[2] - L[2]) > 1e-9 * L[2])
         return fail(e, key_path(path, "center").s,
@@ -119,7 +130,7 @@ static int build_photometric_source(errbuf *e, const cJSON *src, const char *pat
         if (bld_child(src, disk_only[i]))
             return fail(e, key_path(path, disk_only[i]).s,
                         "only for \"type\": \"disk\" (a photometric source has file, position, "
-                        "aim, c0, flux, multiplier)");
+                        "aim, c0, flux, multiplier, stokes)");
     bprintf(out->file, sizeof out->file, "%s", file);
     static const double down[3] = { 0, 0, -1 }, xaxis[3] = { 1, 0, 0 };
     double flux = 0, mult;
@@ -185,6 +196,28 @@ static int build_photometric_source(errbuf *e, const cJSON *src, const char *pat
     return check_not_into_face(e, path, out, L);
 }
 
+/* stokes: the emitted light's state as (1, q, u, v), q² + u² + v² <= 1;
+ * absent: unpolarized. */
+static int get_stokes(errbuf *e, const cJSON *src, const char *path, polmc_source *out)
+{
+    out->stokes[0] = 1, out->stokes[1] = out->stokes[2] = out->stokes[3] = 0;
+    if (!bld_child(src, "stokes")) return 0;
+    double S[4];
+    if (bld_get_vecn(e, src, path, "stokes", 4, S)) return -1;
+    pathstr p = key_path(path, "stokes");
+    if (S[0] != 1)
+        return fail(e, p.s,
+                    "the first element must be 1 (got %s): the source's own intensity is I, and "
+                    "Q, U, V are given as fractions of it", fmtnum(S[0]).s);
+    double dop = sqrt(S[1] * S[1] + S[2] * S[2] + S[3] * S[3]);
+    if (!(dop <= 1 + 1e-9))
+        return fail(e, p.s,
+                    "not a physical Stokes vector: its degree of polarization "
+                    "sqrt(Q² + U² + V²)/I = %.9g exceeds 1", dop);
+    for (int k = 1; k < 4; k++) out->stokes[k] = dop > 1 ? S[k] / dop : S[k];
+    return 0;
+}
+
 int build_sources(errbuf *e, const cJSON *arr, const char *base, polmc_scene *out)
 {
     if (!cJSON_IsArray(arr)) return fail(e, "sources", "must be an array (got %s)", type_name(arr));
@@ -232,6 +265,7 @@ int build_sources(errbuf *e, const cJSON *arr, const char *base, polmc_scene *ou
             return fail(e, key_path(p.s, "type").s, "must be \"disk\" or \"photometric\" (got \"%s\")",
                         type);
         }
+        if (get_stokes(e, src, p.s, s)) return -1;
         s->flux *= mf;
         if (s->type == POLMC_SOURCE_PHOTOMETRIC) s->iscale = s->flux / s->phot->flux;
         total += s->flux;

@@ -112,6 +112,11 @@ static void fill_room_defaults(cJSON *root)
             } else if (strcmp(type, "disk") == 0) {
                 add_default(x, "flux", cJSON_CreateNumber(1));
                 add_default(x, "absorbing", cJSON_CreateFalse());
+                add_default(x, "c0", vec3(1, 0, 0));
+            }
+            if (strcmp(type, "photometric") == 0 || strcmp(type, "disk") == 0) {
+                const double unpolarized[4] = { 1, 0, 0, 0 };
+                add_default(x, "stokes", cJSON_CreateDoubleArray(unpolarized, 4));
             }
             add_default(x, "maintenance_factor", cJSON_CreateNumber(1));
         }

@@ -126,10 +126,28 @@ int polmc_scene_grid_of(const polmc_scene *s, int d)
     return -1;
 }
 
+int polmc_source_polarized(const polmc_source *src)
+{
+    return src->stokes[1] != 0 || src->stokes[2] != 0 || src->stokes[3] != 0;
+}
+
+int polmc_scene_polarized_sources(const polmc_scene *s)
+{
+    int r = 0;
+    for (int i = 0; i < s->nsources; i++)
+        if (polmc_source_polarized(&s->sources[i])) r = s->sources[i].stokes[3] != 0 ? 2 : (r ? r : 1);
+    return r;
+}
+
+/* A source with a linear part (q or u ≠ 0) changes I at the first specular
+ * reflection (I' = A·I + B·Q): Δ ≠ 0 with one specular face.  A circular
+ * part alone does not (Q = 0 in every plane of incidence). */
 int polmc_scene_delta_zero(const polmc_scene *s)
 {
     int n = 0;
     for (int f = 0; f < POLMC_NFACES; f++) n += s->face[f].a > 0;
+    for (int i = 0; i < s->nsources; i++)
+        if (s->sources[i].stokes[1] != 0 || s->sources[i].stokes[2] != 0) return n == 0;
     return n < 2;
 }
 
@@ -196,7 +214,8 @@ int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b)
         if (strcmp(x->name, y->name) || x->type != y->type || x->flux != y->flux ||
             !eq3(x->center, y->center) || x->radius != y->radius || x->absorbing != y->absorbing ||
             !eq3(x->pos, y->pos) || !eq3(x->aim, y->aim) || !eq3(x->c0, y->c0) ||
-            x->iscale != y->iscale || strcmp(x->file, y->file) ||
+            x->iscale != y->iscale || strcmp(x->file, y->file) || x->stokes[1] != y->stokes[1] ||
+            x->stokes[2] != y->stokes[2] || x->stokes[3] != y->stokes[3] ||
             !same_table(x->phot, y->phot))
             return 0;
     }

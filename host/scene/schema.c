@@ -72,6 +72,7 @@ const char *type_name(const cJSON *v)
 
 static const shape LEAF = { SH_LEAF, NULL, NULL };
 static const shape VEC3 = { SH_ARRAY, NULL, &LEAF };
+static const shape VEC4 = { SH_ARRAY, NULL, &LEAF };
 
 static const struct field room_fields[] = { { "size", &VEC3 }, { NULL, NULL } };
 const shape ROOM = { SH_OBJECT, room_fields, NULL };
@@ -107,7 +108,7 @@ static const struct field source_item_fields[] = {
     { "name", &LEAF }, { "type", &LEAF }, { "center", &VEC3 }, { "radius", &LEAF },
     { "flux", &LEAF }, { "absorbing", &LEAF }, { "file", &LEAF }, { "position", &VEC3 },
     { "aim", &VEC3 }, { "c0", &VEC3 }, { "multiplier", &LEAF }, { "maintenance_factor", &LEAF },
-    { NULL, NULL }
+    { "stokes", &VEC4 }, { NULL, NULL }
 };
 const shape SOURCE_ITEM = { SH_OBJECT, source_item_fields, NULL };
 static const shape SOURCES = { SH_ARRAY, NULL, &SOURCE_ITEM };

@@ -91,6 +91,10 @@ typedef struct {
     struct polmc_photometry *phot;  /* owned; its I in cd as the file gives them */
     double iscale;                  /* I_emitted = iscale · phot I, i.e. Φ_s / phot flux */
     char file[POLMC_PATH_MAX];      /* the file as the scene names it */
+    /* the emitted light's state: (1, q, u, v) = S/I, q² + u² + v² <= 1,
+     * about the reference axis of polmc_source_frame_axis (METHOD §1);
+     * (1, 0, 0, 0) unpolarized.  A disk's frame is aim = −z and a horizontal c0. */
+    double stokes[4];
 } polmc_source;
 
 /* An axis-aligned box inside the room (METHOD §1, "Obstacles"): a desk, a
@@ -198,6 +202,12 @@ int polmc_scene_has_specular(const polmc_scene *s);
  * of unpolarized light scales I exactly like the scalar weight, so
  * Δ = 0 exactly (METHOD §6) — while the light can still be polarized. */
 int polmc_scene_delta_zero(const polmc_scene *s);
+
+/* Whether source src emits polarized light (q, u or v ≠ 0), and whether
+ * some source of the scene does: 1, and 2 when some source has a circular
+ * part (v ≠ 0). */
+int polmc_source_polarized(const polmc_source *src);
+int polmc_scene_polarized_sources(const polmc_scene *s);
 
 /* The detector's reference axis r (METHOD §5.1): d->reference when set,
  * else the default, +x projected onto the detector plane and normalised, or

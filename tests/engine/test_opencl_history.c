@@ -154,11 +154,14 @@ static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t
          * term; a rounding error of the frame's angle moves Q by that much
          * times I), i.e. relative to max(|x|, |Σ x_img|) and, for their
          * squares, max(Σx², Σ x_img²) */
-        int ci = polmc_chan_det(d, POLMC_D_IMG_POL);
+        int ci = polmc_chan_det(d, POLMC_D_IMG_POL), cd = polmc_chan_det(d, POLMC_D_DIRECT);
+        /* polarized sources: the direct light carries Q, U, V too */
+        int pd = polmc_scene_polarized_sources(s) > 0;
         for (int c = 0; c < POLMC_D_NCHAN; c++) {
             int ch = polmc_chan_det(d, c);
             int stokes = c == POLMC_D_Q || c == POLMC_D_U || c == POLMC_D_V;
-            double fs = stokes ? fabs(tr.sum[ci]) : 0, fq = stokes ? tr.sumsq[ci] : 0;
+            double fs = stokes ? fabs(tr.sum[ci]) + (pd ? fabs(tr.sum[cd]) : 0) : 0;
+            double fq = stokes ? tr.sumsq[ci] + (pd ? tr.sumsq[cd] : 0) : 0;
             wd[c] = fmax(wd[c], rel_floor(tr.sum[ch], tc.sum[ch], fs));
             wdq[c] = fmax(wdq[c], rel_floor(tr.sumsq[ch], tc.sumsq[ch], fq));
         }
@@ -530,6 +533,44 @@ int main(int argc, char **argv)
             polmc_scene_free(&s);
         }
         remove_room_dir(dir);
+        /* polarized sources: linear, elliptical (the kernel then carries V
+         * without a metal), a disk with a turned c0, one unpolarized */
+        for (int ps = 0; ps <= 1; ps++) {
+            if (room_scene(&s, dir, sizeof dir, ps) != 0) break;
+            polmc_scene_resolve_tail_ratio(&s);
+            static const double st[4][4] = { { 1, 0.6, -0.3, 0.2 }, { 1, -0.8, 0, 0 },
+                                             { 1, 0, 0, 0 }, { 1, 0.3, 0.5, -0.4 } };
+            for (int i = 0; i < s.nsources; i++)
+                for (int k = 0; k < 4; k++) s.sources[i].stokes[k] = st[i][k];
+            polmc_source *disk = &s.sources[3];
+            disk->c0[0] = 0.6, disk->c0[1] = 0.8, disk->c90[0] = -0.8, disk->c90[1] = 0.6;
+            if (!ps) {
+                s.image_series = POLMC_SERIES_DETERMINISTIC;
+                s.image_order = 2;
+                compare("rooms: polarized sources, K = 2", &s, 3000, 37, 1e-4, &o);
+                s.image_series = POLMC_SERIES_STOCHASTIC;
+                s.image_order = 1;
+                compare("rooms: polarized sources, the image tail", &s, 3000, 38, 1e-4, &o);
+                polmc_cl_options od = o;
+                od.double_precision = 1;
+                compare("rooms: polarized sources, double", &s, 1000, 39, 1e-9, &od);
+                polmc_cl_options orec = o;
+                orec.path = POLMC_CL_PATH_RECORDS;
+                compare("rooms: polarized sources, the record path", &s, 2000, 40, 1e-4, &orec);
+                /* without specular faces: Q, U, V from the direct light alone */
+                for (int f = 0; f < POLMC_NFACES; f++) s.face[f].a = 0;
+                compare("rooms: polarized sources, no specular face", &s, 2000, 41, 1e-4, &o);
+            } else {
+                s.image_order = 1;
+                compare("rooms: polarized sources, per_source", &s, 2000, 42, 1e-4, &o);
+                polmc_cl_options orec = o;
+                orec.path = POLMC_CL_PATH_RECORDS;
+                compare("rooms: polarized sources, per_source, the record path", &s, 2000, 43, 1e-4, &orec);
+                per_source_sums(&s, 2000, 42, &o);
+            }
+            polmc_scene_free(&s);
+            remove_room_dir(dir);
+        }
     } else if (!strcmp(which, "stokes")) {
         stokes_kernel(o);
     } else {

@@ -90,7 +90,7 @@ struct polmc_cl {
     char name[256];
     int dbl, generic, vw, nchunk, ndet, nchan;
     char build_options[256];
-    int act_sca, act_img;
+    int act_sca, act_img, act_pol;
     size_t nslot;             /* 128-bit slots */
     size_t local;
     int local_from_user;

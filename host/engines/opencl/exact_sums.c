@@ -259,9 +259,12 @@ void polmc_ocl_fill_tally(const polmc_cl *e, polmc_tally *t)
         }
         double vc = square_value(e, base + (size_t)POLMC_SLOT_CROSS * (size_t)e->vw);
         if (!e->act_img) {
-            int z[] = { POLMC_D_IMG_POL, POLMC_D_IMG_SCA, POLMC_D_IMGK_POL, POLMC_D_IMGK_SCA,
-                        POLMC_D_Q, POLMC_D_U, POLMC_D_V };
-            for (int i = 0; i < 7; i++) vs[z[i]] = vq[z[i]] = 0;
+            int z[] = { POLMC_D_IMG_POL, POLMC_D_IMG_SCA, POLMC_D_IMGK_POL, POLMC_D_IMGK_SCA };
+            for (int i = 0; i < 4; i++) vs[z[i]] = vq[z[i]] = 0;
+        }
+        if (!e->act_pol) {
+            int z[] = { POLMC_D_Q, POLMC_D_U, POLMC_D_V };
+            for (int i = 0; i < 3; i++) vs[z[i]] = vq[z[i]] = 0;
         }
         if (!e->act_sca) {
             int from[] = { POLMC_D_IMG_POL, POLMC_D_DIF_POL, POLMC_D_IMGK_POL, POLMC_D_TOT_POL };

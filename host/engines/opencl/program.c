@@ -93,7 +93,7 @@ static void sb_uints(strbuf *b, const char *name, const uint32_t *v, size_t n)
  * cells' from the tables' cdf: both engines then choose on the same
  * integer. */
 #define SI_N 9
-#define SR_N 18
+#define SR_N 21
 
 /* Two photometric tables alike to the bit (the same file, read twice). */
 static int same_table(const polmc_photometry *a, const polmc_photometry *b)
@@ -174,6 +174,11 @@ static void room_tables(strbuf *b, int dbl, const char *rt, const polmc_scene *s
         double *q = sr + SR_N * (size_t)i;
         int *qi = ii + SI_N * (size_t)i;
         q[0] = src->center[0], q[1] = src->center[1], q[2] = src->radius;
+        /* the polarization frame (a disk's too: aim −z) and its stokes */
+        for (int kk = 0; kk < 3; kk++) {
+            q[6 + kk] = src->c0[kk], q[9 + kk] = src->c90[kk], q[12 + kk] = src->aim[kk];
+            q[18 + kk] = src->stokes[1 + kk];
+        }
         if (src->type == POLMC_SOURCE_DISK) {
             qi[0] = 0;
             qi[8] = POLMC_CEILING;
@@ -281,7 +286,8 @@ char *polmc_ocl_build_prelude(const polmc_cl *e, const polmc_scene *s, const ksc
               s->ndet, e->nchunk, e->act_sca, e->act_img, s->image_order, const_mat,
               polmc_scene_has_absorbing(s), s->max_events, e->tail->on, metal);
     int room = polmc_scene_is_room(s);
-    sb_printf(&b, "#define S_ROOM %d\n", room);
+    sb_printf(&b, "#define S_ROOM %d\n#define S_POLSRC %d\n#define S_POLSRC_V %d\n", room,
+              polmc_scene_polarized_sources(s) > 0, polmc_scene_polarized_sources(s) == 2);
     if (room) room_tables(&b, d, rt, s);
     const char *names[] = { "S_LX", "S_LY", "S_LZ" };
     for (int i = 0; i < 3; i++) {
@@ -432,6 +438,8 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
     }
     e->act_sca = e->generic || polmc_scene_has_specular(s);
     e->act_img = e->generic || (e->act_sca && (s->image_order > 0 || e->tail->on));
+    /* Q, U, V: from the image chains, and from a polarized source's direct light */
+    e->act_pol = e->act_img || polmc_scene_polarized_sources(s) > 0;
     /* the tail rows the kernel counts: TOT_SCA only where it computes it */
     e->tc_words = (size_t)e->ndet * (e->act_sca ? 2 : 1) * POLMC_TAIL_BINS;
     /* Detector lanes: wide vectors on a CPU device (PoCL maps them onto its

@@ -12,6 +12,7 @@
 #include "physics/image_tail.h"
 #include "physics/images.h"
 #include "physics/mueller.h"
+#include "physics/stokes.h"
 #include "physics/near_wall.h"
 #include "polmc/rng_layout.h"
 #include "physics/vec3.h"
@@ -188,7 +189,7 @@ static void emit_disk(const polmc_scene *s, const history_ctx *h, photon *ph, do
     const double Ns[3] = { 0, 0, -1 };
     for (int d = 0; d < s->ndet; d++)
         x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * geometry_factor_in(s, ph->x, Ns, &s->det[d]);
-    polmc_emitter em = { Ns, NULL };
+    polmc_emitter em = { Ns, NULL, NULL };
     score_images(s, h, POLMC_CEILING, 0, ph->x, &em, w0 / PI, w0 / PI, x);
 }
 
@@ -259,6 +260,27 @@ static double source_direct(const polmc_scene *s, const polmc_source *src, const
     return pi_i * cos_d / r2;
 }
 
+/* The polarization of the direct light f·source_direct of a polarized
+ * source src emitting from x, at detector det (METHOD §5.1): its stokes,
+ * from the source's frame about the direction of flight into the
+ * detector's, times the same factor, into the detector's Q, U, V. */
+static void direct_polarization(const polmc_scene *s, const polmc_source *src, const double x[3],
+                                int d, double f, double *out)
+{
+    const polmc_detector *det = &s->det[d];
+    double c = f * source_direct(s, src, x, det);
+    if (c == 0) return;
+    double v[3] = { det->pos[0] - x[0], det->pos[1] - x[1], det->pos[2] - x[2] };
+    v3_scale(v, 1 / v3_norm(v));
+    double S[4] = { 1, src->stokes[1], src->stokes[2], src->stokes[3] }, es[3], ed[3];
+    polmc_source_frame_axis(src, v, es);
+    polmc_detector_frame_axis(det, v, ed);
+    polmc_rotate_stokes(S, es, ed, v);
+    out[polmc_chan_det(d, POLMC_D_Q)] += c * S[1];
+    out[polmc_chan_det(d, POLMC_D_U)] += c * S[2];
+    out[polmc_chan_det(d, POLMC_D_V)] += c * S[3];
+}
+
 /* Step 1 for the sources[] form (METHOD §4, §7): the source s with
  * probability Φ_s/Φ, a point on its disk or luminous opening, a direction
  * from its emission law, and the images from the emission point.  The
@@ -275,11 +297,11 @@ static int emit_sources(const polmc_scene *s, history_ctx *h, photon *ph, double
     h->src = which;
     const polmc_source *src = &s->sources[which];
     double w0 = s->source.flux;
-    ph->S[0] = w0, ph->S[1] = ph->S[2] = ph->S[3] = 0;
+    for (int k = 0; k < 4; k++) ph->S[k] = w0 * src->stokes[k];
     ph->w = w0;
     double up = u[POLMC_SRC_POINT_U], vp = u[POLMC_SRC_POINT_V];
     static const double Ns[3] = { 0, 0, -1 };
-    polmc_emitter em = { Ns, NULL };
+    polmc_emitter em = { Ns, NULL, NULL };
     source_point(s, src, up, vp, ph->x);
     if (src->type == POLMC_SOURCE_DISK) {
         cosine_direction(2, -1.0, v[POLMC_DIR_COS], v[POLMC_DIR_AZIMUTH], ph->l);
@@ -290,7 +312,12 @@ static int emit_sources(const polmc_scene *s, history_ctx *h, photon *ph, double
         em.N = NULL;
         em.src = src;
     }
-    polmc_any_perpendicular(ph->l, ph->e);
+    if (polmc_source_polarized(src)) {
+        polmc_source_frame_axis(src, ph->l, ph->e);
+        em.pol = src;
+    } else {
+        polmc_any_perpendicular(ph->l, ph->e);
+    }
     for (int j = 0; j < s->nsources; j++) {
         const polmc_source *sj = &s->sources[j];
         double xj[3], f = w0 * (sj->flux / s->source.flux) / PI;
@@ -299,10 +326,33 @@ static int emit_sources(const polmc_scene *s, history_ctx *h, photon *ph, double
         for (int d = 0; d < s->ndet; d++) {
             if (s->det[d].source != 0 && s->det[d].source != j + 1) continue;
             x[polmc_chan_det(d, POLMC_D_DIRECT)] += f * source_direct(s, sj, xj, &s->det[d]);
+            /* a copy of another source than the history's: after the
+             * per_source mask (direct_polarization_copies) */
+            if (polmc_source_polarized(sj) && (s->det[d].source == 0 || j == which))
+                direct_polarization(s, sj, xj, d, f, x);
         }
     }
     score_images(s, h, polmc_source_face(s, src), 0, ph->x, &em, w0 / PI, w0 / PI, x);
     return which;
+}
+
+/* The direct light's polarization at the per_source copies of the polarized
+ * sources j other than the history's own (`which`), whose Q, U, V the mask
+ * at the end of the history cleared: emit_sources' terms, for the same
+ * draws. */
+static void direct_polarization_copies(const polmc_scene *s, const history_ctx *h, int which,
+                                       double *x)
+{
+    double u[4];
+    draw(h->seed, h->index, 0, u);
+    for (int j = 0; j < s->nsources; j++) {
+        const polmc_source *sj = &s->sources[j];
+        if (j == which || !polmc_source_polarized(sj)) continue;
+        double xj[3], f = s->source.flux * (sj->flux / s->source.flux) / PI;
+        source_point(s, sj, u[POLMC_SRC_POINT_U], u[POLMC_SRC_POINT_V], xj);
+        for (int d = 0; d < s->ndet; d++)
+            if (s->det[d].source == j + 1) direct_polarization(s, sj, xj, d, f, x);
+    }
 }
 
 /* The emission; returns the source (0 for the one-source form). */
@@ -435,7 +485,7 @@ static void score_collision(const polmc_scene *s, const history_ctx *h, int face
             x[polmc_chan_det(d, POLMC_D_DIF_POL)] += kd * I * g;
             x[polmc_chan_det(d, POLMC_D_DIF_SCA)] += kd * w * g;
         }
-    polmc_emitter em = { N, NULL };
+    polmc_emitter em = { N, NULL, NULL };
     score_images(s, h, nf, (uint32_t)event, in->x, &em, kd * I, kd * w, x);
 }
 
@@ -524,6 +574,7 @@ static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, 
             if (s->det[d].source != 0 && s->det[d].source != src + 1)
                 for (int c = 0; c < POLMC_D_NCHAN; c++)
                     if (c != POLMC_D_DIRECT) x[polmc_chan_det(d, c)] = 0;   /* its own, every history */
+    if (s->per_source && polmc_scene_polarized_sources(s)) direct_polarization_copies(s, &hc, src, x);
     for (int d = 0; d < s->ndet; d++) {
         double dir = x[polmc_chan_det(d, POLMC_D_DIRECT)];
         x[polmc_chan_det(d, POLMC_D_TOT_POL)] =
