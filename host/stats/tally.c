@@ -111,7 +111,7 @@ polmc_estimate polmc_tally_rel_diff(const polmc_tally *t, int d)
     double n = (double)t->histories;
     int cp = polmc_chan_det(d, POLMC_D_TOT_POL), cs = polmc_chan_det(d, POLMC_D_TOT_SCA);
     double P = t->sum[cp] / n, S = t->sum[cs] / n;
-    if (S == 0 || P == 0) return r;
+    if (S == 0) return r;   /* P = 0 < S: Δ = −1 (a polarized source at Brewster's angle) */
     double vp = var_of_mean(t->sum[cp], t->sumsq[cp], n);
     double vs = var_of_mean(t->sum[cs], t->sumsq[cs], n);
     double vd = var_of_mean(t->sum[cp] - t->sum[cs], t->cross[d], n);

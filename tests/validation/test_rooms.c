@@ -15,7 +15,11 @@
  *      grids on the box's faces;
  *   4. identities: one box ≡ two touching boxes (same histories, 1e-12),
  *      a room end filled by an obstacle ≡ the shorter room (4 SE);
- *   5. superposition: E(L1 + L2) = E(L1) + E(L2) within 4 combined SE.
+ *   5. superposition: E(L1 + L2) = E(L1) + E(L2) within 4 combined SE;
+ *   6. polarized luminaires: Q, U, V of the direct light in closed form on
+ *      the floor, V and the degree of polarization elsewhere; Brewster's
+ *      angle on a glass floor (E_pol = 0 for light polarized in the plane of
+ *      incidence, Δ = −1; +1 across it), exact.
  *
  * The statistical checks (2, 4, 5) compare within NSIGMA = 4 standard
  * errors on fixed seeds: for a normal error one check fails by chance with
@@ -26,7 +30,7 @@
  *
  * Every run goes through run_scene() with ENGINE: the reference engine, or
  * with the argument `opencl` the OpenCL kernel (float) on the known
- * answers 1 and 3 and the flux checks of 2, the exact ones then to 1e-5
+ * answers 1, 3 and 6 and the flux checks of 2, the exact ones then to 1e-5
  * (the float kernel's rounding of I, the angles and 1/r²; exit 77, skipped,
  * without an OpenCL device).
  */
@@ -755,6 +759,119 @@ static void test_superposition(void)
     free(dets);
 }
 
+/* ---- 6. polarized luminaires ------------------------------------------------ */
+
+/* |got − want| <= EXACT_TOL·scale (Q, U, V may be 0 where E is not). */
+static void check_on_scale(const char *what, int i, double got, double want, double scale)
+{
+    CHECK(fabs(got - want) <= EXACT_TOL * scale, "%s point %d: %.17g, want %.17g (scale %.6g)", what,
+          i, got, want, scale);
+}
+
+/* Fresnel reflectances R_s, R_p of a dielectric of index n at incidence cos c. */
+static void fresnel_R(double c, double n, double *Rs, double *Rp)
+{
+    double ct = sqrt(1 - (1 - c * c) / (n * n));
+    double rs = (c - n * ct) / (c + n * ct), rp = (n * c - ct) / (n * c + ct);
+    *Rs = rs * rs, *Rp = rp * rp;
+}
+
+/* A luminaire with stokes (1, q, u, v) about c0 = (cos β, sin β, 0), aimed
+ * down, over a black room.  The source frame and a floor detector's frame
+ * (reference +x) are the same transport (the smallest rotation taking the
+ * nadir to the ray) of c0 and of x, so between them lies the angle from c0
+ * to x about −z, +β, for every ray: Q = E(cos 2β·q + sin 2β·u),
+ * U = E(−sin 2β·q + cos 2β·u), V = E·v exactly, at every floor point.  On
+ * the walls and a tilted detector: V = E·v and Q² + U² = E²(q² + u²) (a
+ * turn keeps the degree of polarization).  Then a smooth glass floor
+ * (n = 1.5), the rest black, the luminaire fully polarized along c0 = x:
+ * a ray reflected at azimuth φ from c0 meets the floor with the polarization
+ * at φ to its plane of incidence (the frame's co-polar axis is
+ * cos φ·θ̂ − sin φ·φ̂), so it reflects R = A + B·cos 2φ: at Brewster's angle
+ * R_p = 0 along c0 (E_pol = 0, Δ = −1), R_s across it (Δ = +1), and between.
+ * The scalar twin sees (R_s + R_p)/2. */
+static void test_polarized(void)
+{
+    const table tD = table_D();
+    write_ies("d.ies", &tD);
+    const double beta = 30 * PI / 180, q = 0.6, u = 0.3, v = 0.5, h = 2.5;
+    enum { NF = 8, N = NF + 3 };
+    double pos[N][3], nrm[N][3];
+    const double gam[NF] = { 0, 7, 18, 33.3, 45, 61, 75, 80 };
+    for (int i = 0; i < NF; i++) {
+        double r = h * tan(gam[i] * PI / 180), phi = 0.9 * i + 0.2;
+        pos[i][0] = 20 + r * cos(phi), pos[i][1] = 20 + r * sin(phi), pos[i][2] = 0;
+        nrm[i][0] = nrm[i][1] = 0, nrm[i][2] = 1;
+    }
+    const double others[3][2][3] = { { { 0, 23, 1.2 }, { 1, 0, 0 } },
+                                     { { 26, 40, 0.5 }, { 0, -1, 0 } },
+                                     { { 17, 22, 1.0 }, { 0.48, -0.6, 0.64 } } };
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) pos[NF + i][k] = others[i][0][k], nrm[NF + i][k] = others[i][1][k];
+    char *dets = detectors_json(N, (const double (*)[3])pos, (const double (*)[3])nrm);
+    const char *path = write_file(
+        "polarized.json",
+        "{\"room\": {\"size\": [40, 40, 3]}, " BLACK_MATS ", \"faces\": {\"all\": \"black\"}, "
+        "\"sources\": [{\"name\": \"P\", \"type\": \"photometric\", \"file\": \"d.ies\", "
+        "\"position\": [20, 20, 2.5], \"c0\": [%.17g, %.17g, 0], \"stokes\": [1, %g, %g, %g]}], "
+        "\"detectors\": %s}", cos(beta), sin(beta), q, u, v, dets);
+    free(dets);
+    const luminaire L = { { 20, 20, 2.5 }, { 0, 0, -1 }, { cos(beta), sin(beta), 0 }, 1 };
+    polmc_result *r = run_scene(path, 2000, 11);
+    if (r) {
+        double c2 = cos(2 * beta), s2 = sin(2 * beta);
+        for (int i = 0; i < N; i++) {
+            const polmc_detector_values *d = polmc_result_detector(r, i);
+            double E = direct_E(&tD, &L, pos[i], nrm[i]);
+            CHECK(E > 0, "point %d: the test wants light there", i);
+            check_direct_only("polarized luminaire", r, i, E);
+            check_on_scale("polarized luminaire, V", i, d->S_V.value, E * v, E);
+            if (i < NF) {
+                check_on_scale("polarized luminaire, Q on the floor", i, d->S_Q.value, E * (c2 * q + s2 * u), E);
+                check_on_scale("polarized luminaire, U on the floor", i, d->S_U.value, E * (c2 * u - s2 * q), E);
+            } else {
+                double lin = hypot(d->S_Q.value, d->S_U.value);
+                check_on_scale("polarized luminaire, |Q + iU| off the floor", i, lin, E * hypot(q, u), E);
+            }
+        }
+        polmc_result_free(r);
+    }
+
+    /* Brewster's angle on a glass floor */
+    const double n = 1.5, tb = atan(n), zd = 1.0, X = (h + zd) * n;
+    const double az[3] = { 0, 90, 45 };
+    for (int i = 0; i < 3; i++) {
+        double a = az[i] * PI / 180;
+        pos[i][0] = 10 + X * cos(a), pos[i][1] = 20 + X * sin(a), pos[i][2] = zd;
+        nrm[i][0] = nrm[i][1] = 0, nrm[i][2] = -1;
+    }
+    dets = detectors_json(3, (const double (*)[3])pos, (const double (*)[3])nrm);
+    path = write_file(
+        "brewster.json",
+        "{\"room\": {\"size\": [40, 40, 3]}, \"materials\": {\"black\": {\"diffuse_reflectance\": 0}, "
+        "\"glass\": {\"diffuse_reflectance\": 0, \"specular_fraction\": 1, \"ior\": 1.5}}, "
+        "\"faces\": {\"all\": \"black\", \"floor\": \"glass\"}, "
+        "\"sources\": [{\"name\": \"P\", \"type\": \"photometric\", \"file\": \"d.ies\", "
+        "\"position\": [10, 20, 2.5], \"stokes\": [1, 1, 0, 0]}], \"detectors\": %s, " K1 "}", dets);
+    free(dets);
+    r = run_scene(path, 2000, 12);
+    if (r) {
+        double Rs, Rp, D2 = X * X + (h + zd) * (h + zd), cosd = (h + zd) / sqrt(D2);
+        fresnel_R(cos(tb), n, &Rs, &Rp);
+        CHECK(Rp < 1e-30 && Rs > 0.1, "the test's Brewster angle: R_p = %g, R_s = %g", Rp, Rs);
+        double G = intensity(&tD, 0, tb * 180 / PI) * cosd / D2;
+        for (int i = 0; i < 3; i++) {
+            const polmc_detector_values *d = polmc_result_detector(r, i);
+            double c2p = cos(2 * az[i] * PI / 180);
+            double want = G * (0.5 * (Rs + Rp) + 0.5 * (Rp - Rs) * c2p), want_sca = G * 0.5 * (Rs + Rp);
+            check_on_scale("Brewster, E_pol", i, d->E_pol.value, want, want_sca);
+            check_exact("Brewster, E_sca", i, d->E_sca.value, want_sca);
+            check_on_scale("Brewster, delta", i, d->delta.value, want / want_sca - 1, 1);
+        }
+        polmc_result_free(r);
+    }
+}
+
 /* ---- main ------------------------------------------------------------------- */
 
 static void remove_tmpdir(void)
@@ -785,7 +902,7 @@ int main(int argc, char **argv)
     static const struct { const char *name; void (*fn)(void); } tests[] = {
         { "point, rotational", test_point_rotational }, { "point, oriented", test_point_oriented },
         { "flux", test_flux }, { "shadow", test_shadow }, { "identities", test_identities },
-        { "superposition", test_superposition },
+        { "superposition", test_superposition }, { "polarized", test_polarized },
     };
     int known_bug = argc > 1 && strcmp(argv[1], "panel_on_face") == 0;
     int opencl = argc > 1 && strcmp(argv[1], "opencl") == 0;
