@@ -77,12 +77,13 @@ one fused_generic_double POLMC_CL_SHAPE=cpu -- --photons 2 --generic --precision
 
 # a room of luminaires and obstacles (kernels/rooms.cl: the photometric
 # tables, the slab tests, the visibility of the image chains' legs),
-# records with overflow, per-source copies
+# records with overflow, per-source copies, a polarized luminaire with a
+# circular part (its frame, the direct Q, U, V, V carried without a metal)
 one rooms -- --engine-option record_cap=2 --photons 4 \
     "$(cd "$(dirname "$0")/../.." && pwd)/docs/examples/office_luminaires.json" \
     --set 'grids=[{"name": "d", "obstacle": "desk1", "face": "z1", "count": [2, 2]}]' \
     --set 'detectors=[{"position": [5.5, 0.5, 1.9], "normal": [0, 0, 1]}, {"position": [3, 2, 0], "normal": [0, 0, 1]}]' \
-    --set per_source=true
+    --set per_source=true --set 'sources[0].stokes=[1, 0.5, 0.2, 0.3]'
 
 echo "oclgrind: $n runs, $failed failed"
 [ $failed -eq 0 ]
