@@ -343,6 +343,8 @@ static int fill_public(polmc_result *res)
     u->flux = s->source.flux;
     u->absorbed_total = value_of(r->absorbed_total);
     u->absorbed_total_sca = value_of(r->absorbed_total_sca);
+    u->absorbed_obstacles = value_of(r->absorbed_obstacles);
+    u->absorbed_obstacles_sca = value_of(r->absorbed_obstacles_sca);
     u->detectors = s->ndet;
     u->grids = s->ngrid;
     u->faces = POLMC_NFACES;

@@ -241,6 +241,7 @@ typedef struct {
     polmc_value events_per_history;
     double flux;               /* the source's */
     polmc_value absorbed_total, absorbed_total_sca;   /* = flux in expectation */
+    polmc_value absorbed_obstacles, absorbed_obstacles_sca;   /* the part the obstacles absorb (0 without) */
     int detectors, grids, faces;
     int checks_failed;         /* detectors whose statistical checks failed (docs/METHOD.md) */
     int batches;               /* behind the batch-means SEs; 0: none */

@@ -26,6 +26,7 @@
 #include <cjson/cJSON.h>
 #include "check.h"
 #include "compare.h"
+#include "engines/opencl/cl_internal.h"
 #include "engines/opencl/engine_opencl.h"
 #include "engines/reference/engine_reference.h"
 #include "fixture.h"
@@ -407,6 +408,28 @@ static void per_source_sums(const polmc_scene *s, uint64_t n, uint64_t seed, con
     polmc_tally_free(&tc);
 }
 
+/* A device whose constant memory cannot hold the room's tables refuses the
+ * scene with one line naming sources; one that can takes it. */
+static void constant_limit(const polmc_scene *s, const polmc_cl_options *o)
+{
+    size_t need = polmc_ocl_room_table_bytes(s, sizeof(float));
+    CHECK(need > 1000, "constant memory: the room's tables are %zu bytes", need);
+    for (int fits = 0; fits <= 1; fits++) {
+        polmc_cl *e = calloc(1, sizeof *e);
+        char err[512] = "";
+        int rc = polmc_ocl_configure(e, s, o, 1, fits ? 65536 : need / 2, err, sizeof err);
+        if (fits) {
+            CHECK(rc == 0, "constant memory: 64 KiB refused: %s", err);
+        } else {
+            CHECK(rc != 0 && strncmp(err, "sources: the luminaires' and obstacles' tables need", 51) == 0 &&
+                      !strchr(err, '\n'),
+                  "constant memory: %zu bytes taken (%s)", need / 2, err);
+        }
+        printf("constant memory, %s: %s\n", fits ? "64 KiB" : "half the tables", rc ? err : "taken");
+        polmc_cl_free(e);
+    }
+}
+
 static void remove_room_dir(const char *dir)
 {
     char path[1200];
@@ -509,6 +532,7 @@ int main(int argc, char **argv)
             s.image_series = POLMC_SERIES_DETERMINISTIC;
             s.image_order = 2;
             compare("rooms: 4 sources, 3 obstacles, K = 2", &s, 3000, 31, 1e-4, &o);
+            constant_limit(&s, &o);
             s.image_series = POLMC_SERIES_STOCHASTIC;
             s.image_order = 1;
             compare("rooms: the image tail, K = 1", &s, 3000, 32, 1e-4, &o);

@@ -11,7 +11,9 @@
 #include "fixture.h"
 #include "polmc/scene.h"
 
+#ifndef POLMC_CL_INTERNAL_H   /* which has its own */
 static const double PI = 3.14159265358979323846;
+#endif
 
 static inline void cross3(const double a[3], const double b[3], double o[3])
 {

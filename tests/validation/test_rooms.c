@@ -495,6 +495,8 @@ static void test_flux(void)
         CHECK(check_rel(faces, s->absorbed_total.value, 1e-9, 0),
               "%s, no obstacles: Σ faces' absorbed %.17g, total %.17g", c[k].name, faces,
               s->absorbed_total.value);
+        CHECK(s->absorbed_obstacles.value == 0 && s->absorbed_obstacles_sca.value == 0,
+              "%s, no obstacles: the obstacles absorb %g", c[k].name, s->absorbed_obstacles.value);
         /* E follows the intensities' scale, exactly: every history scores every
          * source's direct light (METHOD §5), so two point sources in a black
          * room give Σ I·cos θ/d² with no noise at all */
@@ -527,6 +529,16 @@ static void test_flux(void)
         check_stat("grey room: absorbed total = flux", s->absorbed_total, s->flux);
         check_stat("grey room: absorbed total (scalar) = flux", s->absorbed_total_sca, s->flux);
         CHECK(check_rel(s->flux, phiA + phiB, 1e-9, 0), "grey: flux %.17g", s->flux);
+        /* the faces' and the obstacles' absorption add up to the total,
+         * history by history (the summary's absorbed_obstacles) */
+        double faces = 0;
+        for (int i = 0; i < s->faces; i++) faces += polmc_result_face(r, i)->absorbed_pol.value;
+        CHECK(s->absorbed_obstacles.value > 0.05 * s->flux && s->absorbed_obstacles.se > 0,
+              "grey room: the obstacles absorb %g ± %g of %g", s->absorbed_obstacles.value,
+              s->absorbed_obstacles.se, s->flux);
+        CHECK(check_rel(faces + s->absorbed_obstacles.value, s->absorbed_total.value, 1e-9, 0),
+              "grey room: faces %.17g + obstacles %.17g, total %.17g", faces,
+              s->absorbed_obstacles.value, s->absorbed_total.value);
         polmc_result_free(r);
     }
     free(dets);

@@ -457,6 +457,15 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
     size_t det_bytes = DET_ROWS * (size_t)e->nchunk * (size_t)e->vw * es;
     size_t other = P_COUNT * es + IP_COUNT * sizeof(cl_int) + POLMC_TAIL_TABLE_MAX * sizeof(cl_uint) +
                    polmc_ocl_room_table_bytes(s, es);
+    if (polmc_scene_is_room(s) && other > constant_bytes) {
+        polmc_ocl_set_err(err, errlen,
+                          "sources: the luminaires' and obstacles' tables need %zu bytes of constant "
+                          "memory with the kernel's other constants, more than this device's %llu "
+                          "(CL_DEVICE_MAX_CONSTANT_BUFFER_SIZE): use fewer distinct photometric files "
+                          "or coarser tables%s",
+                          other, (unsigned long long)constant_bytes, e->dbl ? ", or --precision float" : "");
+        return -1;
+    }
     e->det_constant = det_bytes + other <= constant_bytes && !o->det_global;
     e->no_chain_skip = o->no_chain_skip != 0;
     /* One chunk of detectors: trace and score in one pass (records would
