@@ -373,6 +373,15 @@ static void geometry_line(char *b, size_t n, const polmc_grid *g, const polmc_re
              what, (unsigned long long)r->photons);
 }
 
+/* The name of the grid that g is a per_source copy of ("L1:floor" → "floor"),
+ * or g's own. */
+static const char *grid_base_name(const polmc_scene *s, const polmc_grid *g)
+{
+    if (!g->source) return g->name;
+    size_t k = strlen(s->sources[g->source - 1].name);
+    return strlen(g->name) > k ? g->name + k + 1 : g->name;
+}
+
 static int draw_e(const char *path, const char *label, const polmc_scene *s,
                   const polmc_results *r, int gi, char *err, size_t errlen)
 {
@@ -503,7 +512,11 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
     polmc_grid_summary m;
     polmc_grid_summarize(s, r, gi, &m);
     char t[3][320], a[3][80];
-    snprintf(t[0], sizeof t[0], "%s: grid %s, illuminance E (polarized)", label, g->name);
+    if (g->source)
+        snprintf(t[0], sizeof t[0], "%s: grid %s, illuminance E from source %s alone (polarized)", label,
+                 grid_base_name(s, g), s->sources[g->source - 1].name);
+    else
+        snprintf(t[0], sizeof t[0], "%s: grid %s, illuminance E (polarized)", label, g->name);
     fmt_pm(a[0], sizeof a[0], m.pol.avg, 1);
     fmt_pm(a[1], sizeof a[1], m.pol.u0, 1);
     fmt_pm(a[2], sizeof a[2], m.pol.u1, 1);
@@ -641,12 +654,25 @@ static char *matrix_csv(const polmc_scene *s, const polmc_results *r, const polm
 
 static const char *const suffix[5] = { "_E.png", "_delta.png", ".csv", "_delta.csv", "_se.csv" };
 
-static char *file_path(const char *dir, const char *name, const char *sfx)
+/* DIR/NAME SFX; a per_source copy "L1:floor" writes floor.L1 SFX, beside
+ * its grid's files (and no ':' in a file name). */
+static char *file_path(const char *dir, const polmc_scene *s, const polmc_grid *g, const char *sfx)
 {
-    size_t n = strlen(dir) + strlen(name) + strlen(sfx) + 2;
+    const char *base = grid_base_name(s, g);
+    size_t n = strlen(dir) + strlen(g->name) + strlen(sfx) + 3;
     char *p = malloc(n);
-    if (p) snprintf(p, n, "%s/%s%s", dir, name, sfx);
+    if (p && g->source)
+        snprintf(p, n, "%s/%s.%s%s", dir, base, s->sources[g->source - 1].name, sfx);
+    else if (p)
+        snprintf(p, n, "%s/%s%s", dir, base, sfx);
     return p;
+}
+
+/* The files of grid g: all five; a per_source copy its E picture and E
+ * matrix (a contribution has no Δ of its own worth a map). */
+static int plot_file_wanted(const polmc_grid *g, int k)
+{
+    return !g->source || k == 0 || k == 2;
 }
 
 /* mkdir -p */
@@ -691,8 +717,9 @@ int polmc_plot_prepare(const char *dir, const polmc_scene *s, char *err, size_t 
     }
     if (make_dirs(dir, err, errlen)) return -1;
     for (int g = 0; g < s->ngrid; g++)
-        for (int k = 0; k < 5 && !s->grid[g].source; k++) {
-            char *p = file_path(dir, s->grid[g].name, suffix[k]);
+        for (int k = 0; k < 5; k++) {
+            if (!plot_file_wanted(&s->grid[g], k)) continue;
+            char *p = file_path(dir, s, &s->grid[g], suffix[k]);
             int bad = !p || polmc_check_output_path(p, err, errlen) != 0;
             if (!p) snprintf(err, errlen, "--plot %s: out of memory", dir);
             free(p);
@@ -705,8 +732,9 @@ int polmc_plot_write(const char *dir, const char *label, const polmc_scene *s,
                      const polmc_results *r, char *err, size_t errlen)
 {
     for (int g = 0; g < s->ngrid; g++) {
-        for (int k = 0; k < 5 && !s->grid[g].source; k++) {   /* the contributions: JSON and CSV */
-            char *p = file_path(dir, s->grid[g].name, suffix[k]);
+        for (int k = 0; k < 5; k++) {
+            if (!plot_file_wanted(&s->grid[g], k)) continue;
+            char *p = file_path(dir, s, &s->grid[g], suffix[k]);
             int rc;
             if (!p) {
                 snprintf(err, errlen, "--plot %s: out of memory", dir);

@@ -123,6 +123,24 @@ if [ "$(id -u)" -ne 0 ]; then
   mkdir ro && chmod 555 ro
   expect 2 "--plot ro/p: cannot create ro/p: Permission denied" -- "${ref[@]}" --photons 10 --plot ro/p
 fi
+# per_source: each source's E picture and matrix beside its grid's, named
+# GRID.SOURCE (no ':' in a file name), and the sources' matrices add up to
+# the grid's
+n=$((n + 1))
+"$polmc" "${ref[@]}" --photons 1000 --quiet --set 'source=null' \
+  --set 'sources=[{"name": "A", "type": "disk", "center": [2, 2, 3], "radius": 0.3, "flux": 2000},
+                  {"name": "B", "type": "disk", "center": [4.5, 2, 3], "radius": 0.2, "flux": 1000}]' \
+  --set per_source=true --plot out/ps 2> ps.err || fail "--plot per_source: exit $?: $(cat ps.err)"
+for f in wp.A_E.png wp.B_E.png wp.A.csv wp.B.csv w.A_E.png w.B.csv wp_E.png wp_delta.png; do
+  [ -s "out/ps/$f" ] || fail "--plot per_source: $f is missing ($(ls out/ps | tr '\n' ' '))"
+done
+[ -z "$(ls out/ps | grep -e ':' -e 'A_delta' -e 'B_se')" ] || fail "--plot per_source: unexpected files: $(ls out/ps)"
+[ "$(matrix_shape out/ps/wp.A.csv)" = "6 10" ] || fail "wp.A.csv: shape $(matrix_shape out/ps/wp.A.csv)"
+grep -q 'grid A:wp' out/ps/wp.A.csv || fail "wp.A.csv: its header does not name the copy A:wp"
+paste -d, <(grep -v '^#' out/ps/wp.csv | tr ',' '\n') <(grep -v '^#' out/ps/wp.A.csv | tr ',' '\n') \
+      <(grep -v '^#' out/ps/wp.B.csv | tr ',' '\n') |
+  awk -F, '{ d = $1 - $2 - $3; if (d < 0) d = -d; if (!(d <= 1e-9 * $1)) { print "point " NR ": " $1 " != " $2 " + " $3; bad = 1 } }
+           END { exit bad || NR != 60 }' || fail "--plot per_source: wp.A + wp.B != wp"
 
 # ---- --target-delta-se ---------------------------------------------------------
 n=$((n + 1))
