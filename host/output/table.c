@@ -1,6 +1,7 @@
 /* The human table of a run's results; see report.h. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include "stats/batch.h"
 #include "stats/checks.h"
@@ -16,18 +17,37 @@ double polmc_figure_of_merit(const polmc_det_result *d, double seconds)
     return 1.0 / (rse * rse * seconds);
 }
 
+/* Columns of a UTF-8 string (one per code point: ± and the like are one). */
+static int display_width(const char *t)
+{
+    int w = 0;
+    for (; *t; t++) w += ((unsigned char)*t & 0xC0) != 0x80;
+    return w;
+}
+
 /* "mean ± se" with the SE to two significant digits and the mean to the
- * same decimal place, so that no error is printed as 0.00000. */
+ * same decimal place, so that no error is printed as 0.00000: in fixed
+ * point where that fits a column of 21, else the shorter of it and the
+ * form with one power of ten for both, "(2.962 ± 0.027)e-08", so that a
+ * cell does not grow with the magnitude (a room in millimetres, a flux of
+ * 10⁻⁷ lm).  An SE of 0 (an exact value) shows the mean to 6 digits. */
 static void fmt_est(char *b, size_t n, double mean, double se, double scale)
 {
     mean *= scale, se *= scale;
-    int dec = 6;
-    if (se > 0 && isfinite(se)) {
-        dec = 1 - (int)floor(log10(se));
-        if (dec < 0) dec = 0;
-        if (dec > 12) dec = 12;
+    if (!(se > 0) || !isfinite(se) || !isfinite(mean)) {
+        snprintf(b, n, se == 0 ? "%.6g ± 0" : "%.6g ± n/a", mean);
+        return;
     }
-    snprintf(b, n, "%.*f ± %.*f", dec, mean, dec, se);
+    int es = (int)floor(log10(se));   /* the SE's first digit is at 10^es */
+    int em = mean != 0 ? (int)floor(log10(fabs(mean))) : es;
+    char fx[96], ex[96];
+    int dec = es < 1 ? 1 - es : 0;
+    snprintf(fx, sizeof fx, "%.*f ± %.*f", dec > 20 ? 20 : dec, mean, dec > 20 ? 20 : dec, se);
+    int e = em > es ? em : es, de = e - es + 1;
+    double k = pow(10.0, -e);
+    snprintf(ex, sizeof ex, "(%.*f ± %.*f)e%+03d", de > 15 ? 15 : de, mean * k, de > 15 ? 15 : de, se * k, e);
+    int wf = display_width(fx), we = display_width(ex);
+    snprintf(b, n, "%s", wf <= 21 || wf <= we ? fx : ex);
 }
 
 /* The table's summary of the image series: what was summed, what was
@@ -77,21 +97,70 @@ static const char *stop_reason_text(const char *reason)
 }
 
 /* Columns on a terminal: UTF-8 continuation bytes take none ("±" is one). */
-static int display_width(const char *t)
-{
-    int w = 0;
-    for (; *t; t++) w += ((unsigned char)*t & 0xC0) != 0x80;
-    return w;
-}
 
-/* t left-aligned in width columns, then one space. */
+/* t left-aligned in width columns, then at least one space: a cell never
+ * touches the next. */
 static void cell(FILE *out, const char *t, int width)
 {
     fputs(t, out);
-    for (int w = display_width(t); w < width + 1; w++) fputc(' ', out);
+    int w = display_width(t);
+    do fputc(' ', out);
+    while (++w < width + 1);
 }
 
-#define COL 21   /* "mean ± se" */
+#define COL 21   /* "mean ± se": the least width of such a column */
+
+/* A block of the table: rows of cells, printed with each column as wide as
+ * its widest cell (and at least its least width), so that columns line up
+ * for values of any magnitude; the last column unpadded. */
+#define BLK_COLS 10
+#define BLK_CELL 224
+typedef struct {
+    int ncol, nrow, cap;
+    int minw[BLK_COLS];
+    char (*c)[BLK_COLS][BLK_CELL];
+} block;
+
+static void blk_init(block *k, int ncol, const int *minw)
+{
+    memset(k, 0, sizeof *k);
+    k->ncol = ncol;
+    for (int i = 0; i < ncol; i++) k->minw[i] = minw[i];
+}
+
+/* A new row (its cells empty); NULL when out of memory (the row is dropped). */
+static char (*blk_row(block *k))[BLK_CELL]
+{
+    if (k->nrow == k->cap) {
+        int cap = k->cap ? 2 * k->cap : 16;
+        void *p = realloc(k->c, (size_t)cap * sizeof *k->c);
+        if (!p) return NULL;
+        k->c = p, k->cap = cap;
+    }
+    memset(k->c[k->nrow], 0, sizeof *k->c);
+    return k->c[k->nrow++];
+}
+
+static void blk_print(FILE *out, block *k)
+{
+    int w[BLK_COLS];
+    for (int i = 0; i < k->ncol; i++) {
+        w[i] = k->minw[i];
+        for (int r = 0; r < k->nrow; r++)
+            if (display_width(k->c[r][i]) > w[i]) w[i] = display_width(k->c[r][i]);
+    }
+    for (int r = 0; r < k->nrow; r++) {
+        int last = k->ncol - 1;
+        while (last > 0 && !k->c[r][last][0]) last--;   /* no trailing blanks */
+        for (int i = 0; i < last; i++) cell(out, k->c[r][i], w[i]);
+        fprintf(out, "%s\n", k->c[r][last]);
+    }
+    free(k->c);
+    k->c = NULL, k->nrow = k->cap = 0;
+}
+
+/* Copies t into a cell. */
+static void put(char *c, const char *t) { snprintf(c, BLK_CELL, "%s", t); }
 
 /* ---- grids in the table (docs/USER_GUIDE.md "Work-plane grids", METHOD §8.2) ------------ */
 
@@ -131,17 +200,15 @@ static void point_at(char *b, size_t n, const polmc_scene *s, int d)
     snprintf(b, n, "%s (%.4g, %.4g, %.4g)", s->det[d].name, p[0], p[1], p[2]);
 }
 
-static void table_grid_row(FILE *out, const char *label, polmc_estimate pol, polmc_estimate sca,
+static void table_grid_row(block *k, const char *label, polmc_estimate pol, polmc_estimate sca,
                            double scale, const char *at)
 {
-    char b[2][80];
-    fmt_opt(b[0], sizeof b[0], pol, scale);
-    fmt_opt(b[1], sizeof b[1], sca, scale);
-    cell(out, label, 18);
-    cell(out, b[0], COL);
-    if (at) cell(out, b[1], COL);
-    else fputs(b[1], out);
-    fprintf(out, "%s\n", at ? at : "");   /* no trailing blanks without a point */
+    char(*row)[BLK_CELL] = blk_row(k);
+    if (!row) return;
+    put(row[0], label);
+    fmt_opt(row[1], BLK_CELL, pol, scale);
+    fmt_opt(row[2], BLK_CELL, sca, scale);
+    put(row[3], at ? at : "");
 }
 
 static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
@@ -167,10 +234,10 @@ static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
         if (m.pol.points < gr->nx * gr->ny)
             fprintf(out, "  %d points inside obstacles (they read 0) left out of the figures below\n",
                     gr->nx * gr->ny - m.pol.points);
-        cell(out, "", 18);
-        cell(out, "polarized", COL);
-        cell(out, "scalar", COL);
-        fprintf(out, "at (polarized)\n");
+        block k;
+        blk_init(&k, 4, (const int[]){ 18, COL, COL, 0 });
+        char(*head)[BLK_CELL] = blk_row(&k);
+        if (head) put(head[1], "polarized"), put(head[2], "scalar"), put(head[3], "at (polarized)");
         char at[2][200];
         point_at(at[0], sizeof at[0], s, m.pol.min_at);
         point_at(at[1], sizeof at[1], s, m.pol.max_at);
@@ -180,16 +247,18 @@ static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
         if (m.sca.max_at != m.pol.max_at)
             snprintf(at[1] + strlen(at[1]), sizeof at[1] - strlen(at[1]), "; scalar: %s",
                      s->det[m.sca.max_at].name);
-        table_grid_row(out, "E_avg", m.pol.avg, m.sca.avg, 1, NULL);
-        table_grid_row(out, "E_min", m.pol.min, m.sca.min, 1, at[0]);
-        table_grid_row(out, "E_max", m.pol.max, m.sca.max, 1, at[1]);
-        table_grid_row(out, "U0 = E_min/E_avg", m.pol.u0, m.sca.u0, 1, NULL);
-        table_grid_row(out, "U1 = E_min/E_max", m.pol.u1, m.sca.u1, 1, NULL);
-        char b[80];
-        if (isfinite(m.delta.mean)) fmt_opt(b, sizeof b, m.delta, 100);
-        else snprintf(b, sizeof b, "n/a (E_avg scalar = 0)");
-        cell(out, "delta of E_avg [%]", 18);
-        fprintf(out, "%s\n", b);
+        table_grid_row(&k, "E_avg", m.pol.avg, m.sca.avg, 1, NULL);
+        table_grid_row(&k, "E_min", m.pol.min, m.sca.min, 1, at[0]);
+        table_grid_row(&k, "E_max", m.pol.max, m.sca.max, 1, at[1]);
+        table_grid_row(&k, "U0 = E_min/E_avg", m.pol.u0, m.sca.u0, 1, NULL);
+        table_grid_row(&k, "U1 = E_min/E_max", m.pol.u1, m.sca.u1, 1, NULL);
+        char(*row)[BLK_CELL] = blk_row(&k);
+        if (row) {
+            put(row[0], "delta of E_avg [%]");
+            if (isfinite(m.delta.mean)) fmt_opt(row[1], BLK_CELL, m.delta, 100);
+            else put(row[1], "n/a (E_avg scalar = 0)");
+        }
+        blk_print(out, &k);
     }
     fprintf(out, "E_min, E_max: the least and the largest of the points' noisy values, biased (E_min "
                  "low, E_max\n  high, by up to ~1-2 SE); their SE is that point's.  E_avg, U0, U1, delta: SEs "
@@ -206,41 +275,41 @@ static void table_sources(FILE *out, const polmc_scene *s, const polmc_results *
     if (nw < 12) nw = 12;
     fprintf(out, "\ncontributions by source (per_source): E polarized; a grid's E_avg and E_min "
                  "(SEs from %d batch means)\n", r->nbatch);
-    cell(out, "source", 10);
-    cell(out, "flux [lm]", 12);
-    cell(out, "detector", nw);
-    cell(out, "E polarized", COL);
-    fprintf(out, "E_min of a grid\n");
-    for (int k = 0; k < s->nsources; k++) {
+    block k;
+    blk_init(&k, 5, (const int[]){ 10, 12, nw, COL, 0 });
+    char(*head)[BLK_CELL] = blk_row(&k);
+    if (head)
+        put(head[0], "source"), put(head[1], "flux [lm]"), put(head[2], "detector"),
+            put(head[3], "E polarized"), put(head[4], "E_min of a grid");
+    for (int q = 0; q < s->nsources; q++) {
         char flux[32];
-        snprintf(flux, sizeof flux, "%.6g", s->sources[k].flux);
+        snprintf(flux, sizeof flux, "%.6g", s->sources[q].flux);
         int first = 1;
         for (int d = 0; d < n; d++) {
             if (!table_lists(s, d)) continue;
-            const polmc_det_result *o = &r->det[(k + 1) * n + d];
-            char b[80];
-            fmt_est(b, sizeof b, o->E_pol.mean, o->E_pol.se, 1);
-            cell(out, first ? s->sources[k].name : "", 10);
-            cell(out, first ? flux : "", 12);
-            cell(out, s->det[d].name, nw);
-            fprintf(out, "%s\n", b);
+            const polmc_det_result *o = &r->det[(q + 1) * n + d];
+            char(*row)[BLK_CELL] = blk_row(&k);
+            if (!row) continue;
+            put(row[0], first ? s->sources[q].name : "");
+            put(row[1], first ? flux : "");
+            put(row[2], s->det[d].name);
+            fmt_est(row[3], BLK_CELL, o->E_pol.mean, o->E_pol.se, 1);
             first = 0;
         }
         for (int g = 0; g < ng; g++) {
             polmc_grid_summary m;
-            polmc_grid_summarize(s, r, (k + 1) * ng + g, &m);
-            char b[2][80], name[POLMC_NAME_MAX + 8];
-            fmt_opt(b[0], sizeof b[0], m.pol.avg, 1);
-            fmt_opt(b[1], sizeof b[1], m.pol.min, 1);
-            snprintf(name, sizeof name, "grid %s", s->grid[g].name);
-            cell(out, first ? s->sources[k].name : "", 10);
-            cell(out, first ? flux : "", 12);
-            cell(out, name, nw);
-            cell(out, b[0], COL);
-            fprintf(out, "%s\n", b[1]);
+            polmc_grid_summarize(s, r, (q + 1) * ng + g, &m);
+            char(*row)[BLK_CELL] = blk_row(&k);
+            if (!row) continue;
+            put(row[0], first ? s->sources[q].name : "");
+            put(row[1], first ? flux : "");
+            snprintf(row[2], BLK_CELL, "grid %s", s->grid[g].name);
+            fmt_opt(row[3], BLK_CELL, m.pol.avg, 1);
+            fmt_opt(row[4], BLK_CELL, m.pol.min, 1);
             first = 0;
         }
     }
+    blk_print(out, &k);
 }
 
 /* An estimate whose SE may be missing (batch means: NaN with too few
@@ -262,19 +331,20 @@ static void report_polarization(FILE *out, const polmc_scene *s, const polmc_res
                  "AoP from the detector's reference axis r towards r x n (counter-clockwise for an\n"
                  "observer looking out along n); DoP is biased upward where it is not many SEs above 0\n",
             r->nbatch);
-    cell(out, "detector", nw);
-    cell(out, "DoP [%]", COL);
-    fprintf(out, "AoP [deg]\n");
+    block k;
+    blk_init(&k, 3, (const int[]){ nw, COL, 0 });
+    char(*head)[BLK_CELL] = blk_row(&k);
+    if (head) put(head[0], "detector"), put(head[1], "DoP [%]"), put(head[2], "AoP [deg]");
     for (int d = 0; d < s->ndet; d++) {
         if (!table_lists(s, d)) continue;   /* a large grid's points: in the CSV and JSON */
         const polmc_det_result *o = &r->det[d];
-        char b[2][80];
-        fmt_est_batch(b[0], sizeof b[0], o->dop, 100, "n/a (E = 0)");
-        fmt_est_batch(b[1], sizeof b[1], o->aop_deg, 1, "n/a (Q = U = 0)");
-        cell(out, s->det[d].name, nw);
-        cell(out, b[0], COL);
-        fprintf(out, "%s\n", b[1]);
+        char(*row)[BLK_CELL] = blk_row(&k);
+        if (!row) continue;
+        put(row[0], s->det[d].name);
+        fmt_est_batch(row[1], BLK_CELL, o->dop, 100, "n/a (E = 0)");
+        fmt_est_batch(row[2], BLK_CELL, o->aop_deg, 1, "n/a (Q = U = 0)");
     }
+    blk_print(out, &k);
 }
 
 /* The table's "checks" cell: "ok", "n/a" (nothing could be checked), or
@@ -330,66 +400,67 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
             nw = display_width(s->det[d].name);
     int listed = 0;
     for (int d = 0; d < s->ndet; d++) listed += table_lists(s, d);
-    if (listed) {   /* a scene of large grids alone has no rows */
-        cell(out, "detector", nw);
-        cell(out, "E polarized", COL);
-        cell(out, "E scalar", COL);
-        cell(out, "delta [%]", COL);
-        if (components) {
-            cell(out, "direct", COL);
-            cell(out, "image chains (pol)", COL);
-            cell(out, "diffuse coll. (pol)", COL);
-        }
-        cell(out, "FOM 1/(RSE^2 T)", 17);
-        fprintf(out, "checks\n");
+    const int ne = components ? 6 : 3;
+    int minw[BLK_COLS] = { nw };
+    for (int q = 1; q <= ne; q++) minw[q] = COL;
+    minw[ne + 1] = 17;
+    block k;
+    blk_init(&k, ne + 3, minw);
+    char(*head)[BLK_CELL] = listed ? blk_row(&k) : NULL;   /* a scene of large grids alone has no rows */
+    if (head) {
+        static const char *const names[] = { "E polarized", "E scalar", "delta [%]", "direct",
+                                             "image chains (pol)", "diffuse coll. (pol)" };
+        put(head[0], "detector");
+        for (int q = 0; q < ne; q++) put(head[1 + q], names[q]);
+        put(head[ne + 1], "FOM 1/(RSE^2 T)");
+        put(head[ne + 2], "checks");
     }
     for (int d = 0; d < s->ndet; d++) {
         if (!table_lists(s, d)) continue;
         const polmc_det_result *o = &r->det[d];
-        char b[6][80];
-        fmt_est(b[0], sizeof b[0], o->E_pol.mean, o->E_pol.se, 1);
-        fmt_est(b[1], sizeof b[1], o->E_sca.mean, o->E_sca.se, 1);
-        if (delta_defined(o)) fmt_est(b[2], sizeof b[2], o->rel_diff.mean, o->rel_diff.se, 100);
-        else snprintf(b[2], sizeof b[2], "n/a (E scalar = 0)");
-        fmt_est(b[3], sizeof b[3], o->direct.mean, o->direct.se, 1);
-        fmt_est(b[4], sizeof b[4], o->images_pol.mean, o->images_pol.se, 1);
-        fmt_est(b[5], sizeof b[5], o->diffuse_pol.mean, o->diffuse_pol.se, 1);
-        cell(out, s->det[d].name, nw);
-        for (int k = 0; k < (components ? 6 : 3); k++) cell(out, b[k], COL);
-        char fom[32], ck[160];
-        snprintf(fom, sizeof fom, "%.3g", polmc_figure_of_merit(o, r->seconds));
-        cell(out, fom, 17);
-        checks_cell(ck, sizeof ck, r->checks ? &r->checks[d] : NULL);
-        fprintf(out, "%s\n", ck);
+        char(*row)[BLK_CELL] = blk_row(&k);
+        if (!row) continue;
+        put(row[0], s->det[d].name);
+        fmt_est(row[1], BLK_CELL, o->E_pol.mean, o->E_pol.se, 1);
+        fmt_est(row[2], BLK_CELL, o->E_sca.mean, o->E_sca.se, 1);
+        if (delta_defined(o)) fmt_est(row[3], BLK_CELL, o->rel_diff.mean, o->rel_diff.se, 100);
+        else put(row[3], "n/a (E scalar = 0)");
+        if (components) {
+            fmt_est(row[4], BLK_CELL, o->direct.mean, o->direct.se, 1);
+            fmt_est(row[5], BLK_CELL, o->images_pol.mean, o->images_pol.se, 1);
+            fmt_est(row[6], BLK_CELL, o->diffuse_pol.mean, o->diffuse_pol.se, 1);
+        }
+        snprintf(row[ne + 1], BLK_CELL, "%.3g", polmc_figure_of_merit(o, r->seconds));
+        checks_cell(row[ne + 2], BLK_CELL, r->checks ? &r->checks[d] : NULL);
     }
+    blk_print(out, &k);
     table_grids_omitted(out, s);
     if (s->ngrid) table_grids(out, s, r);
     if (s->per_source) table_sources(out, s, r, nw);
     report_polarization(out, s, r, nw);
     fprintf(out, "\n");
-    cell(out, "face", nw);
-    cell(out, "E_avg polarized", COL);
-    cell(out, "E_avg scalar", COL);
-    fprintf(out, "absorbed flux\n");
+    blk_init(&k, 4, (const int[]){ nw, COL, COL, 0 });
+    head = blk_row(&k);
+    if (head)
+        put(head[0], "face"), put(head[1], "E_avg polarized"), put(head[2], "E_avg scalar"),
+            put(head[3], "absorbed flux");
     for (int f = 0; f < POLMC_NFACES; f++) {
         const polmc_face_result *o = &r->face[f];
-        char b[3][80];
-        fmt_est(b[0], sizeof b[0], o->E_avg_pol.mean, o->E_avg_pol.se, 1);
-        fmt_est(b[1], sizeof b[1], o->E_avg_sca.mean, o->E_avg_sca.se, 1);
-        fmt_est(b[2], sizeof b[2], o->absorbed_pol.mean, o->absorbed_pol.se, 1);
-        cell(out, polmc_face_names[f], nw);
-        cell(out, b[0], COL);
-        cell(out, b[1], COL);
-        fprintf(out, "%s\n", b[2]);
+        char(*row)[BLK_CELL] = blk_row(&k);
+        if (!row) continue;
+        put(row[0], polmc_face_names[f]);
+        fmt_est(row[1], BLK_CELL, o->E_avg_pol.mean, o->E_avg_pol.se, 1);
+        fmt_est(row[2], BLK_CELL, o->E_avg_sca.mean, o->E_avg_sca.se, 1);
+        fmt_est(row[3], BLK_CELL, o->absorbed_pol.mean, o->absorbed_pol.se, 1);
     }
     if (s->nobstacles > 0) {
-        char b[80];
-        fmt_est(b, sizeof b, r->absorbed_obstacles.mean, r->absorbed_obstacles.se, 1);
-        cell(out, "obstacles", nw);
-        cell(out, "", COL);
-        cell(out, "", COL);
-        fprintf(out, "%s\n", b);
+        char(*row)[BLK_CELL] = blk_row(&k);
+        if (row) {
+            put(row[0], "obstacles");
+            fmt_est(row[3], BLK_CELL, r->absorbed_obstacles.mean, r->absorbed_obstacles.se, 1);
+        }
     }
+    blk_print(out, &k);
     {
         char b[80];
         fmt_est(b, sizeof b, r->absorbed_total.mean, r->absorbed_total.se, 1);

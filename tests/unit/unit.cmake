@@ -14,6 +14,8 @@ polmc_test(test_jones)
 polmc_test(test_metals)
 # calculation grids: generation, bad grids, summaries, --target-delta-se
 polmc_test(test_grids)
+# the human table for values of any magnitude (columns never touch, blocks line up)
+polmc_test(test_table)
 set_tests_properties(test_grids PROPERTIES TIMEOUT 300)
 # photometric files: IES and EULUMDAT symmetries, flux, sampling, bad files, the examples
 polmc_test(test_photometry)
