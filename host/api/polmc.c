@@ -587,6 +587,11 @@ int polmc_write_text(const char *path, const char *text, polmc_error *err)
     return 0;
 }
 
+int polmc_same_output(const char *a, const char *b)
+{
+    return polmc_files_same(a, b);
+}
+
 int polmc_check_output(const char *path, polmc_error *err)
 {
     polmc_api_clear(err);

@@ -381,9 +381,24 @@ static int cmd_run(int argc, char **argv)
     if (root && ((a.json && polmc_check_output(a.json, &e)) ||
                  (a.csv && polmc_check_output(a.csv, &e)) ||
                  (a.faces_csv && polmc_check_output(a.faces_csv, &e)) ||
+                 (a.convergence && polmc_check_output(a.convergence, &e)) ||
+                 (a.checkpoint && polmc_check_output(a.checkpoint, &e)) ||
                  (a.plot && polmc_scene_doc_check_plot(doc, a.plot, &e)))) {
         rc = fail_with(&e);
         goto done;
+    }
+    /* two outputs into one file: the second would overwrite the first */
+    if (root) {
+        const char *names[5] = { "--json", "--csv", "--faces-csv", "--convergence", "--checkpoint" };
+        const char *paths[5] = { a.json, a.csv, a.faces_csv, a.convergence, a.checkpoint };
+        for (int i = 0; i < 5 && rc == 0; i++)
+            for (int k = 0; k < i && rc == 0; k++)
+                if (polmc_same_output(paths[i], paths[k])) {
+                    snprintf(err, sizeof err, "%s: '%s' is the same file as %s ('%s')", names[i], paths[i],
+                             names[k], paths[k]);
+                    rc = fail(EXIT_INPUT, err);
+                }
+        if (rc) goto done;
     }
     if (!root) {
         /* rank 0 writes every output */

@@ -675,31 +675,6 @@ static int plot_file_wanted(const polmc_grid *g, int k)
     return !g->source || k == 0 || k == 2;
 }
 
-/* mkdir -p */
-static int make_dirs(const char *dir, char *err, size_t errlen)
-{
-    char *p = strdup(dir);
-    if (!p) {
-        snprintf(err, errlen, "--plot %s: out of memory", dir);
-        return -1;
-    }
-    for (char *c = p + 1;; c++) {
-        if (*c != '/' && *c != '\0') continue;
-        char keep = *c;
-        *c = '\0';
-        struct stat st;
-        if (stat(p, &st) != 0 && mkdir(p, 0777) != 0 && errno != EEXIST) {
-            snprintf(err, errlen, "--plot %s: cannot create %s: %s", dir, p, strerror(errno));
-            free(p);
-            return -1;
-        }
-        *c = keep;
-        if (!keep) break;
-    }
-    free(p);
-    return 0;
-}
-
 int polmc_plot_prepare(const char *dir, const polmc_scene *s, char *err, size_t errlen)
 {
     struct stat st;
@@ -715,7 +690,9 @@ int polmc_plot_prepare(const char *dir, const polmc_scene *s, char *err, size_t 
         snprintf(err, errlen, "--plot %s: not a directory", dir);
         return -1;
     }
-    if (make_dirs(dir, err, errlen)) return -1;
+    char what[4200];
+    snprintf(what, sizeof what, "--plot %s", dir);
+    if (polmc_make_dirs(dir, what, err, errlen)) return -1;
     for (int g = 0; g < s->ngrid; g++)
         for (int k = 0; k < 5; k++) {
             if (!plot_file_wanted(&s->grid[g], k)) continue;

@@ -49,11 +49,88 @@ static char *tmp_name(const char *target)
     return tmp;
 }
 
+int polmc_make_dirs(const char *dir, const char *what, char *err, size_t errlen)
+{
+    char *p = strdup(dir);
+    if (!p) {
+        snprintf(err, errlen, "%s: out of memory", what);
+        return -1;
+    }
+    for (char *c = p + 1;; c++) {
+        if (*c != '/' && *c != '\0') continue;
+        char keep = *c;
+        *c = '\0';
+        struct stat st;
+        if (stat(p, &st) != 0 && mkdir(p, 0777) != 0 && errno != EEXIST) {
+            snprintf(err, errlen, "%s: cannot create %s: %s", what, p, strerror(errno));
+            free(p);
+            return -1;
+        }
+        *c = keep;
+        if (!keep) break;
+    }
+    free(p);
+    return 0;
+}
+
+/* The folder part of path ("." for none), malloc'd. */
+static char *parent_of(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    if (!slash) return strdup(".");
+    if (slash == path) return strdup("/");
+    size_t n = (size_t)(slash - path);
+    char *d = malloc(n + 1);
+    if (d) memcpy(d, path, n), d[n] = '\0';
+    return d;
+}
+
+/* path with its folder resolved (realpath of the folder + "/" + the last
+ * component), malloc'd; NULL where the folder cannot be resolved. */
+static char *canonical(const char *path)
+{
+    char *dir = parent_of(path);
+    char *real = dir ? realpath(dir, NULL) : NULL;
+    free(dir);
+    if (!real) return NULL;
+    const char *slash = strrchr(path, '/');
+    const char *base = slash ? slash + 1 : path;
+    size_t n = strlen(real) + strlen(base) + 2;
+    char *c = malloc(n);
+    if (c) snprintf(c, n, "%s/%s", real, base);
+    free(real);
+    return c;
+}
+
+int polmc_files_same(const char *a, const char *b)
+{
+    if (!a || !b || !strcmp(a, "-") || !strcmp(b, "-")) return 0;
+    struct stat sa, sb;
+    if (stat(a, &sa) == 0 && stat(b, &sb) == 0) return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+    char *ca = canonical(a), *cb = canonical(b);
+    int same = ca && cb ? !strcmp(ca, cb) : !strcmp(a, b);
+    free(ca);
+    free(cb);
+    return same;
+}
+
 int polmc_check_output_path(const char *path, char *err, size_t errlen)
 {
     if (!path) return 0;
     out_kind kind;
     char *target;
+    if (!path[0]) {
+        snprintf(err, errlen, "an output path is empty");
+        return -1;
+    }
+    /* the file's folders are made, as --plot makes its own */
+    if (strcmp(path, "-") != 0) {
+        char *dir = parent_of(path);
+        struct stat st;
+        int rc = dir && stat(dir, &st) != 0 ? polmc_make_dirs(dir, path, err, errlen) : 0;
+        free(dir);
+        if (rc) return -1;
+    }
     if (out_classify(path, &kind, &target, err, errlen) != 0) return -1;
     struct stat st;
     int rc = 0;

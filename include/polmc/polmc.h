@@ -393,8 +393,13 @@ POLMC_API void polmc_analog_report_free(polmc_analog_report *r);
 /* Writes text to path atomically (FILE.tmp, flushed, renamed; "-" is
  * standard output); 0, or POLMC_ERR_INPUT. */
 POLMC_API int polmc_write_text(const char *path, const char *text, polmc_error *err);
-/* Can path be written so (checked before a long run)?  0, or POLMC_ERR_INPUT. */
+/* Can path be written so (checked before a long run)?  Its missing folders
+ * are created.  0, or POLMC_ERR_INPUT. */
 POLMC_API int polmc_check_output(const char *path, polmc_error *err);
+/* 1 when the output paths a and b name one file (the same file, also through
+ * a symlink, or the same path once their folders are resolved: ./F and F);
+ * "-" (standard output) is no file. */
+POLMC_API int polmc_same_output(const char *a, const char *b);
 
 /* The OpenCL platforms and devices with the indices `device` takes, as
  * text; the number of devices in *count. */

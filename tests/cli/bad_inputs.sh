@@ -55,8 +55,13 @@ expect 2 "estimator.image_tail_ratio: must be <= 0.99 (got 1)" \
   -- "${ref[@]}" --set estimator.image_tail_ratio=1
 expect 2 "source: disk of radius 0.05 at (0.99, 0.5) does not fit" \
   -- "${ref[@]}" --set 'source.center=[0.99,0.5,1]'
-expect 2 "out/no/such/dir/r.json: cannot write: No such file or directory" \
-  -- "${ref[@]}" --photons 10 --json out/no/such/dir/r.json
+# an output's missing folders are made, for every output alike (as --plot)
+n=$((n + 1))
+"$polmc" "${ref[@]}" --photons 10 --quiet --json out/no/such/dir/r.json --convergence out/x/c.csv \
+  --csv out/y/r.csv 2> mk.err || fail "outputs into new folders: exit $?: $(cat mk.err)"
+[ -s out/no/such/dir/r.json ] && [ -s out/x/c.csv ] && [ -s out/y/r.csv ] || fail "outputs into new folders: not written"
+: >afile2
+expect 2 "afile2/sub/r.json: cannot create afile2/sub: Not a directory" -- "${ref[@]}" --photons 10 --json afile2/sub/r.json
 : >afile
 expect 2 "afile/r.json: cannot write: Not a directory" -- "${ref[@]}" --photons 10 --json afile/r.json
 if [ "$(id -u)" -ne 0 ]; then
@@ -66,7 +71,7 @@ else
   echo "note: running as root, so a read-only folder is writable; that case is left out"
 fi
 expect 2 "out: cannot write: Is a directory" -- "${ref[@]}" --photons 10 --csv out
-expect 2 "out/x/c.csv: cannot write" -- "${ref[@]}" --photons 10 --convergence out/x/c.csv
+expect 2 "afile/c.csv: cannot write: Not a directory" -- "${ref[@]}" --photons 10 --convergence afile/c.csv
 expect 2 "--json: missing value" -- "${ref[@]}" --json
 expect 2 "--nope: unexpected argument for 'scene'" -- scene --nope
 expect 2 "--set nosuch: no such key" -- scene --set nosuch=1

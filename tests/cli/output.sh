@@ -27,6 +27,19 @@ n=$((n + 1))
 grep -q '^histories,seconds,detector' v.out || fail "--convergence -: no log on stdout"
 [ ! -e ./- ] || fail "--convergence - created a file named '-'"
 expect 2 "--csv: '-' (standard output) is already taken by --json" -- "${ref[@]}" --json - --csv -
+# two outputs into one file, by name, through ./, a symlink, a symlinked folder: refused before the run
+expect 2 "--csv: 'same.json' is the same file as --json ('same.json')" -- "${ref[@]}" --json same.json --csv same.json
+expect 2 "--csv: './same.json' is the same file as --json ('same.json')" -- "${ref[@]}" --json same.json --csv ./same.json
+: >same_target.json
+ln -s same_target.json same_link.json
+expect 2 "--faces-csv: 'same_link.json' is the same file as --json ('same_target.json')" \
+  -- "${ref[@]}" --json same_target.json --faces-csv same_link.json
+mkdir same_dir && ln -s same_dir same_dir_link
+expect 2 "--convergence: 'same_dir_link/c' is the same file as --csv ('same_dir/c')" \
+  -- "${ref[@]}" --csv same_dir/c --convergence same_dir_link/c
+expect 2 "--checkpoint: 'same.json' is the same file as --json ('same.json')" \
+  -- "${ref[@]}" --json same.json --checkpoint same.json
+[ ! -s same.json ] && [ ! -s same_target.json ] || fail "a refused clash wrote a file"
 n=$((n + 1))
 mkfifo fifo
 timeout 20 cat fifo >fifo.out &
