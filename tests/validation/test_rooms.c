@@ -530,13 +530,14 @@ static void test_flux(void)
         check_stat("grey room: absorbed total (scalar) = flux", s->absorbed_total_sca, s->flux);
         CHECK(check_rel(s->flux, phiA + phiB, 1e-9, 0), "grey: flux %.17g", s->flux);
         /* the faces' and the obstacles' absorption add up to the total,
-         * history by history (the summary's absorbed_obstacles) */
+         * history by history (the summary's absorbed_obstacles), to the
+         * rounding of each channel's sum (the float kernel's: 1e-5) */
         double faces = 0;
         for (int i = 0; i < s->faces; i++) faces += polmc_result_face(r, i)->absorbed_pol.value;
         CHECK(s->absorbed_obstacles.value > 0.05 * s->flux && s->absorbed_obstacles.se > 0,
               "grey room: the obstacles absorb %g ± %g of %g", s->absorbed_obstacles.value,
               s->absorbed_obstacles.se, s->flux);
-        CHECK(check_rel(faces + s->absorbed_obstacles.value, s->absorbed_total.value, 1e-9, 0),
+        CHECK(check_rel(faces + s->absorbed_obstacles.value, s->absorbed_total.value, EXACT_TOL, 0),
               "grey room: faces %.17g + obstacles %.17g, total %.17g", faces,
               s->absorbed_obstacles.value, s->absorbed_total.value);
         polmc_result_free(r);
