@@ -24,6 +24,20 @@ if "$polmc" devices 2>/dev/null | grep -qi "portable computing language\|pocl"; 
   # function that does not exist, and the build fails
   expect POCL_EXTRA_BUILD_FLAGS=-Dget_global_id=polmc_forced_build_error POCL_KERNEL_CACHE=0 \
     3 "polmc_forced_build_error" lines=any -- run --photons 10 --quiet --json out/r.json
+  # a fresh build (no kernel cache) of a kernel of 16-wide lanes, about which
+  # PoCL's compiler warns (the ABI of float16 arguments): nothing on stderr
+  # ("N warnings generated." was the first thing a newcomer saw); with
+  # POLMC_CL_VERBOSE=1 the warnings and the build log are shown
+  grid='grids=[{"name": "g", "plane": {"axis": "z", "offset": 0.5}, "count": [4, 4]}]'
+  n=$((n + 1))
+  POCL_KERNEL_CACHE=0 "$polmc" run --photons 2000 --quiet --json r.json --set "$grid" 2> quiet.err ||
+    fail "a fresh 16-lane build: exit $?"
+  [ ! -s quiet.err ] || fail "a fresh 16-lane build wrote on stderr: $(head -c 300 quiet.err)"
+  n=$((n + 1))
+  POCL_KERNEL_CACHE=0 POLMC_CL_VERBOSE=1 "$polmc" run --photons 2000 --quiet --json r.json --set "$grid" \
+    2> verbose.err || fail "POLMC_CL_VERBOSE=1: exit $?"
+  grep -q "^polmc: OpenCL kernel build log" verbose.err && grep -q "warning" verbose.err ||
+    fail "POLMC_CL_VERBOSE=1: no build log with the compiler's warnings: $(head -c 300 verbose.err)"
 else
   echo "note: not PoCL; the forced kernel build failure is not tried"
 fi

@@ -6,6 +6,8 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
 #include <CL/cl.h>
 #include "engines/opencl/engine_opencl.h"
 #include "physics/image_tail.h"
@@ -156,6 +158,14 @@ void polmc_ocl_chain_index_bounds(const polmc_scene *s, int off, int lo[3], int 
 void polmc_ocl_i192_add128(i192 *a, uint64_t lo, int64_t hi);
 void polmc_ocl_choose_scales(polmc_cl *e, const polmc_scene *s, double *scale);
 void polmc_ocl_fill_tally(const polmc_cl *e, polmc_tally *t);
+
+/* POLMC_CL_VERBOSE set and not "0": the compiler's warnings and the build
+ * log of every kernel build on stderr (engine_opencl.c) */
+static inline int polmc_ocl_verbose(void)
+{
+    const char *v = getenv("POLMC_CL_VERBOSE");
+    return v && *v && strcmp(v, "0") != 0;
+}
 
 /* ---- program.c */
 int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_options *o, int gpu,

@@ -113,11 +113,17 @@ polmc_cl *polmc_cl_create(const polmc_scene *s, const polmc_cl_options *o, char 
      * differently in the specialised and the generic kernel). */
     {
         cl_device_fp_config fp = 0;
-        e->build_options[0] = '\0';
+        /* -w (OpenCL's "inhibit all warning messages"): a compiler's
+         * warnings about the kernel (PoCL prints "N warnings generated." on
+         * stderr) are for its developers; POLMC_CL_VERBOSE=1 shows them
+         * with the build log (docs/ENVIRONMENT.md).  Errors are always shown. */
+        snprintf(e->build_options, sizeof e->build_options, "%s", polmc_ocl_verbose() ? "" : "-w");
         if (clGetDeviceInfo(e->dev, CL_DEVICE_SINGLE_FP_CONFIG, sizeof fp, &fp, NULL) == CL_SUCCESS &&
-            (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT))
-            snprintf(e->build_options, sizeof e->build_options,
+            (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT)) {
+            size_t used = strlen(e->build_options);
+            snprintf(e->build_options + used, sizeof e->build_options - used, "%s%s", used ? " " : "",
                      "-cl-fp32-correctly-rounded-divide-sqrt");
+        }
         /* POLMC_CL_BUILD_OPTIONS: appended, for tools (oclgrind needs
          * -cl-opt-disable: its LLVM does not know the noalias intrinsics
          * that the optimiser inserts; tests/engine/oclgrind.sh). */

@@ -366,6 +366,17 @@ int polmc_ocl_build_kernel(polmc_cl *e, const char *prelude, char *err, size_t e
     double t0 = polmc_now();
     rc = clBuildProgram(e->prog, 1, &e->dev, e->build_options, NULL, NULL);
     e->compile_seconds = polmc_now() - t0;
+    if (rc == CL_SUCCESS && polmc_ocl_verbose()) {
+        size_t n = 0;
+        clGetProgramBuildInfo(e->prog, e->dev, CL_PROGRAM_BUILD_LOG, 0, NULL, &n);
+        char *log = n > 1 ? malloc(n + 1) : NULL;
+        if (log && clGetProgramBuildInfo(e->prog, e->dev, CL_PROGRAM_BUILD_LOG, n, log, NULL) == CL_SUCCESS) {
+            log[n] = '\0';
+            fprintf(stderr, "polmc: OpenCL kernel build log (%s, options \"%s\"):\n%s\n", e->name,
+                    e->build_options, log);
+        }
+        free(log);
+    }
     if (rc != CL_SUCCESS) {
         size_t n = 0;
         clGetProgramBuildInfo(e->prog, e->dev, CL_PROGRAM_BUILD_LOG, 0, NULL, &n);
