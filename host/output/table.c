@@ -55,7 +55,7 @@ static void fmt_est(char *b, size_t n, double mean, double se, double scale)
 static void report_series(FILE *out, const polmc_scene *s, const polmc_results *r)
 {
     int K = s->image_order;
-    if (!polmc_scene_has_specular(s)) return;
+    if (!polmc_scene_has_specular(s) && !polmc_scene_polarized_sources(s)) return;
     if (s->image_series == POLMC_SERIES_STOCHASTIC) {
         fprintf(out, "image chains: orders 1..%d exact, orders > %d sampled (tail ratio q = %.4g), "
                      "unbiased series;\n  share of the sampled tail in E: %.2e ± %.1e\n",
@@ -326,15 +326,17 @@ static void fmt_est_batch(char *b, size_t n, polmc_estimate e, double scale, con
  * each detector's frame, their SEs from batch means. */
 static void report_polarization(FILE *out, const polmc_scene *s, const polmc_results *r, int nw)
 {
-    if (!polmc_scene_has_specular(s)) return;
+    if (!polmc_scene_has_specular(s) && !polmc_scene_polarized_sources(s)) return;
     fprintf(out, "\npolarization of E in each detector's frame (METHOD §5.1), SEs from %d batch means;\n"
                  "AoP from the detector's reference axis r towards r x n (counter-clockwise for an\n"
                  "observer looking out along n); DoP is biased upward where it is not many SEs above 0\n",
             r->nbatch);
     block k;
-    blk_init(&k, 3, (const int[]){ nw, COL, 0 });
+    blk_init(&k, 4, (const int[]){ nw, COL, COL, 0 });
     char(*head)[BLK_CELL] = blk_row(&k);
-    if (head) put(head[0], "detector"), put(head[1], "DoP [%]"), put(head[2], "AoP [deg]");
+    if (head)
+        put(head[0], "detector"), put(head[1], "DoP [%]"), put(head[2], "AoP [deg]"),
+            put(head[3], "V/I [%] (circular)");
     for (int d = 0; d < s->ndet; d++) {
         if (!table_lists(s, d)) continue;   /* a large grid's points: in the CSV and JSON */
         const polmc_det_result *o = &r->det[d];
@@ -343,6 +345,7 @@ static void report_polarization(FILE *out, const polmc_scene *s, const polmc_res
         put(row[0], s->det[d].name);
         fmt_est_batch(row[1], BLK_CELL, o->dop, 100, "n/a (E = 0)");
         fmt_est_batch(row[2], BLK_CELL, o->aop_deg, 1, "n/a (Q = U = 0)");
+        fmt_est_batch(row[3], BLK_CELL, o->v_over_i, 100, "n/a (E = 0)");
     }
     blk_print(out, &k);
 }

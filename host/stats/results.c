@@ -138,7 +138,8 @@ void polmc_results_stokes(polmc_results *r, const polmc_tally *t)
         o->S_V = polmc_tally_estimate(t, polmc_chan_det(d, POLMC_D_V));
         o->dop.mean = polmc_dop(o->S_Q.mean, o->S_U.mean, o->S_V.mean, o->E_pol.mean);
         o->aop_deg.mean = polmc_aop_deg(o->S_Q.mean, o->S_U.mean);
-        o->dop.se = o->aop_deg.se = NAN;
+        o->v_over_i.mean = o->E_pol.mean != 0 ? o->S_V.mean / o->E_pol.mean : NAN;
+        o->dop.se = o->aop_deg.se = o->v_over_i.se = NAN;
     }
 }
 
@@ -165,6 +166,13 @@ static double aop_of(const double *sum, double n, void *ctx)
     return c->aop_run + dlt;
 }
 
+static double v_over_i_of(const double *sum, double n, void *ctx)
+{
+    (void)n;
+    const stokes_ctx *c = ctx;
+    return sum[c->i] != 0 ? sum[c->v] / sum[c->i] : NAN;
+}
+
 void polmc_results_stokes_batches(polmc_results *r, const polmc_tally *t, const polmc_batches *b)
 {
     for (int d = 0; d < r->ndet; d++) {
@@ -176,5 +184,8 @@ void polmc_results_stokes_batches(polmc_results *r, const polmc_tally *t, const 
         o->aop_deg.se = isnan(o->aop_deg.mean)
                             ? NAN
                             : polmc_batches_estimate(b, t->sum, t->histories, aop_of, &c).se;
+        o->v_over_i.se = isnan(o->v_over_i.mean)
+                             ? NAN
+                             : polmc_batches_estimate(b, t->sum, t->histories, v_over_i_of, &c).se;
     }
 }

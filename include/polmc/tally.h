@@ -78,6 +78,7 @@ typedef struct {
      * for the angle). */
     polmc_estimate S_Q, S_U, S_V;
     polmc_estimate dop, aop_deg;
+    polmc_estimate v_over_i;   /* the circular part V/I (SE from batch means, as dop's) */
     /* The high-score tail's counts (polmc/tail_bins.h): row 0 TOT_POL, row 1
      * TOT_SCA, above 2^tail_exp (POLMC_TAIL_OFF: none counted). */
     int tail_exp;

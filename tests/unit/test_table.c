@@ -10,7 +10,9 @@
  *   2. the detector, grid and face blocks line up: every row's cells start
  *      at the columns of the block's header;
  *   3. the printed E ± SE of the centre detector is the run's, to the
- *      printed precision (the SE's second digit).
+ *      printed precision (the SE's second digit);
+ *   4. in a metal room the polarization block's V/I column is the run's
+ *      100·S_V/E_pol.
  *
  * Deterministic (fixed seed, the reference engine); it fails only when the
  * table is formatted otherwise. */
@@ -177,8 +179,51 @@ static void check_table(const char *label, polmc_scene_doc *doc)
     polmc_result_free(r);
 }
 
+/* The polarization block's V/I column: 100·S_V/E_pol of the run at x0.1 of
+ * a metal room (V ≠ 0), to the printed precision. */
+static void check_circular(void)
+{
+    polmc_error err;
+    polmc_scene_doc *doc = polmc_scene_doc_builtin(&err);
+    CHECK(doc != NULL, "builtin: %s", err.message);
+    if (!doc) return;
+    CHECK(polmc_scene_doc_set(doc, "materials.paper.specular_fraction=0.6", &err) == 0 &&
+              polmc_scene_doc_set(doc, "materials.paper.ior=[0.96, 6.69]", &err) == 0,
+          "metal: %s", err.message);
+    polmc_run_options o;
+    polmc_run_options_init(&o);
+    o.engine = "reference";
+    o.photons = 2000;
+    o.seed = 3;
+    polmc_result *r = polmc_run_scene(doc, &o, &err);
+    polmc_scene_doc_free(doc);
+    CHECK(r != NULL, "metal: %s", err.message);
+    if (!r) return;
+    char *t = polmc_result_table(r, 0);
+    const char *h = t ? strstr(t, "detector DoP [%]") : NULL;
+    CHECK(h && strstr(h, "V/I [%] (circular)"), "metal: no V/I column in the polarization block");
+    const char *row = h ? strstr(h, "\nx0.1 ") : NULL;
+    const polmc_detector_values *d = polmc_result_detector(r, 0);
+    CHECK(row && d, "metal: no polarization row x0.1");
+    if (row && d) {
+        const char *c = row + 1;
+        for (int k = 0; k < 3; k++) {   /* past the name, DoP and AoP */
+            c = k == 0 ? strchr(c, ' ') : strstr(c, "± ") + strlen("± ");
+            if (k > 0) c = strchr(c, ' ');
+            while (*c == ' ') c++;
+        }
+        double m = 0, se = 0, want = 100 * d->S_V.value / d->E_pol.value;
+        CHECK(parse_est(c, &m, &se) && se > 0, "metal: x0.1's V/I cell: \"%.40s\"", c);
+        CHECK(fabs(m - want) <= 0.06 * se && want != 0, "metal: V/I printed %.6g ± %.3g, the run's %.9g", m,
+              se, want);
+    }
+    polmc_free(t);
+    polmc_result_free(r);
+}
+
 int main(void)
 {
+    check_circular();
     polmc_error err;
     for (int k = -12; k <= 12; k += 3) {
         polmc_scene_doc *doc = polmc_scene_doc_builtin(&err);
