@@ -333,7 +333,50 @@ static cairo_status_t png_sink(void *closure, const unsigned char *data, unsigne
     return CAIRO_STATUS_SUCCESS;
 }
 
-static int write_png(cairo_surface_t *sf, const char *path, char *err, size_t errlen)
+/* PNG's CRC-32 (ISO 3309, the polynomial 0xEDB88320 reflected) of n bytes. */
+static uint32_t png_crc(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int k = 0; k < 8; k++) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+static void put_be32(unsigned char *p, uint32_t v)
+{
+    p[0] = (unsigned char)(v >> 24), p[1] = (unsigned char)(v >> 16);
+    p[2] = (unsigned char)(v >> 8), p[3] = (unsigned char)v;
+}
+
+/* The PNG in m with an iTXt chunk (UTF-8, uncompressed) "key: text" after
+ * its IHDR: the picture's title, for image viewers and searches.  m is left
+ * as it is when out of memory (the text is a courtesy). */
+static void png_add_text(membuf *m, const char *key, const char *text)
+{
+    const size_t ihdr_end = 8 + 4 + 4 + 13 + 4;
+    if (m->len < ihdr_end) return;
+    size_t kl = strlen(key), tl = strlen(text), dl = kl + 5 + tl;   /* key\0, flag, method, lang\0, tkey\0 */
+    size_t cl = 12 + dl;
+    unsigned char *d = malloc(m->len + cl);
+    if (!d) return;
+    memcpy(d, m->data, ihdr_end);
+    unsigned char *c = d + ihdr_end;
+    put_be32(c, (uint32_t)dl);
+    memcpy(c + 4, "iTXt", 4);
+    unsigned char *q = c + 8;
+    memcpy(q, key, kl), q += kl;
+    *q++ = 0, *q++ = 0, *q++ = 0, *q++ = 0, *q++ = 0;
+    memcpy(q, text, tl), q += tl;
+    put_be32(q, png_crc(c + 4, 4 + dl));
+    memcpy(d + ihdr_end + cl, m->data + ihdr_end, m->len - ihdr_end);
+    free(m->data);
+    m->data = d, m->len += cl, m->cap = m->len;
+}
+
+static int write_png(cairo_surface_t *sf, const char *path, const char *const title[3], char *err,
+                     size_t errlen)
 {
     membuf m = { NULL, 0, 0, 0 };
     cairo_status_t st = cairo_surface_write_to_png_stream(sf, png_sink, &m);
@@ -342,6 +385,10 @@ static int write_png(cairo_surface_t *sf, const char *path, char *err, size_t er
         snprintf(err, errlen, "%s: cannot draw: %s", path, cairo_status_to_string(st));
         rc = -1;
     } else {
+        char desc[700];
+        snprintf(desc, sizeof desc, "%s\n%s", title[1], title[2]);
+        png_add_text(&m, "Description", desc);
+        png_add_text(&m, "Title", title[0]);
         rc = polmc_write_bytes_atomic(path, m.data, m.len, err, errlen);
     }
     free(m.data);
@@ -527,7 +574,7 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
     const char *tl[3] = { t[0], t[1], t[2] };
     draw_title(cr, &l, tl);
     cairo_destroy(cr);
-    if (rc == 0) rc = write_png(sf, path, err, errlen);
+    if (rc == 0) rc = write_png(sf, path, tl, err, errlen);
     cairo_surface_destroy(sf);
     return rc;
 }
@@ -546,6 +593,9 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
         snprintf(err, errlen, "%s: out of memory", path);
         return -1;
     }
+    /* Δ = 0 exactly by construction (METHOD §6): no map, which would show
+     * every point as significant (|0| >= 2·0), but the reason */
+    const int zero = polmc_scene_delta_zero(s);
     double amax = 0;
     int nse = 0;
     for (int k = 0; k < n; k++) {
@@ -567,7 +617,8 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
             const polmc_det_result *o = &r->det[g->first + k];
             rgb c = { 0.6, 0.6, 0.6 };   /* undefined: E scalar = 0 */
             if (o->E_sca.mean != 0) c = cmap_at(MAP_DIVERGING, 0.5 + o->rel_diff.mean * 100 / (2 * amax));
-            sig[k] = o->E_sca.mean != 0 && fabs(o->rel_diff.mean) >= 2 * o->rel_diff.se;
+            if (zero) c = cmap_at(MAP_DIVERGING, 0.5);
+            sig[k] = o->E_sca.mean != 0 && fabs(o->rel_diff.mean) >= 2 * o->rel_diff.se && o->rel_diff.se > 0;
             under[k] = c;
             double u0 = px_u(&l, g->lo[0] + i * cu), u1 = px_u(&l, g->lo[0] + (i + 1) * cu);
             double v0 = px_v(&l, g->lo[1] + (j + 1) * cv), v1 = px_v(&l, g->lo[1] + j * cv);
@@ -575,9 +626,20 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
             cairo_set_source_rgb(cr, c.r, c.g, c.b);
             cairo_fill(cr);
         }
-    draw_points(cr, &l, s, g, sig, under);
+    if (zero) {
+        double cx = 0.5 * (px_u(&l, g->lo[0]) + px_u(&l, g->hi[0]));
+        double cy = 0.5 * (px_v(&l, g->lo[1]) + px_v(&l, g->hi[1]));
+        double mw = px_u(&l, g->hi[0]) - px_u(&l, g->lo[0]) - 16;
+        cairo_set_source_rgb(cr, 0, 0, 0);
+        font(cr, 15, 1);
+        text_at(cr, "Δ = 0 exactly, by construction", cx, cy - 4, 0.5, 15, mw);
+        font(cr, 11, 0);
+        text_at(cr, "fewer than two faces are specular (METHOD §6)", cx, cy + 16, 0.5, 11, mw);
+    } else {
+        draw_points(cr, &l, s, g, sig, under);
+    }
     draw_frame(cr, &l, g);
-    draw_bar(cr, &l, MAP_DIVERGING, -amax, amax, step, "Δ = E_{pol}/E_{sca} − 1 [%]", 0);
+    if (!zero) draw_bar(cr, &l, MAP_DIVERGING, -amax, amax, step, "Δ = E_{pol}/E_{sca} − 1 [%]", 0);
     polmc_grid_summary m;
     polmc_grid_summarize(s, r, gi, &m);
     /* the median SE, to read the map's noise by */
@@ -595,14 +657,18 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
     snprintf(t[0], sizeof t[0], "%s: grid %s, polarization's effect Δ = E_{pol}/E_{sca} − 1",
              label, g->name);
     fmt_pm(a, sizeof a, m.delta, 100);
-    snprintf(t[1], sizeof t[1], "Δ of E_{avg} = %s %%     median SE of a point's Δ: %s %%     "
-                                "dots: |Δ| ≥ 2 SE, rings: less", a, b);
+    if (zero)
+        snprintf(t[1], sizeof t[1], "Δ = 0 by construction at every point: fewer than two faces are "
+                                    "specular, so E_{pol} = E_{sca} exactly");
+    else
+        snprintf(t[1], sizeof t[1], "Δ of E_{avg} = %s %%     median SE of a point's Δ: %s %%     "
+                                    "dots: |Δ| ≥ 2 SE, rings: less", a, b);
     geometry_line(t[2], sizeof t[2], g, r,
                   nse < n ? "grey: Δ undefined (E scalar = 0)" : "one cell per point");
     const char *tl[3] = { t[0], t[1], t[2] };
     draw_title(cr, &l, tl);
     cairo_destroy(cr);
-    int rc = write_png(sf, path, err, errlen);
+    int rc = write_png(sf, path, tl, err, errlen);
     cairo_surface_destroy(sf);
     free(sig);
     free(se);

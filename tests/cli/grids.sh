@@ -123,6 +123,19 @@ if [ "$(id -u)" -ne 0 ]; then
   mkdir ro && chmod 555 ro
   expect 2 "--plot ro/p: cannot create ro/p: Permission denied" -- "${ref[@]}" --photons 10 --plot ro/p
 fi
+# the pictures carry their titles (PNG iTXt "Title", "Description"); where
+# Δ = 0 by construction (fewer than two specular faces) the Δ picture says
+# so instead of a map of dots (|0| >= 2·0 drew every point as significant)
+n=$((n + 1))
+"$polmc" "${ref[@]}" --photons 500 --quiet --set materials.w.specular_fraction=0 --plot out/z 2> z.err ||
+  fail "--plot, a = 0: exit $?: $(cat z.err)"
+grep -aq "Δ = 0 by construction at every point" out/z/wp_delta.png ||
+  fail "--plot, a = 0: the Δ picture does not say Δ = 0 by construction"
+grep -aq "dots: |Δ| ≥ 2 SE" out/z/wp_delta.png && fail "--plot, a = 0: the Δ picture still has its map legend"
+"$polmc" "${ref[@]}" --photons 500 --quiet --plot out/nz 2> nz.err || fail "--plot: exit $?: $(cat nz.err)"
+grep -aq "dots: |Δ| ≥ 2 SE" out/nz/wp_delta.png || fail "--plot: the Δ picture's title is not in the PNG"
+grep -aq "grid wp, illuminance E (polarized)" out/nz/wp_E.png || fail "--plot: the E picture's title is not in the PNG"
+
 # per_source: each source's E picture and matrix beside its grid's, named
 # GRID.SOURCE (no ':' in a file name), and the sources' matrices add up to
 # the grid's
