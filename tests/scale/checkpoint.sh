@@ -158,7 +158,13 @@ expect 2 "the generic kernel here, the specialised in the checkpoint" -- \
 expect 2 "written by polmc 0.0.0-test" -- run --photons 20000 --seed 5 --quiet --resume "$bad"
 expect 2 "--checkpoint-every: 'soon' must be a positive number" -- \
   run --photons 20 --quiet --checkpoint out/x.ck --checkpoint-every soon
-expect 2 "cannot write" -- run --photons 20 --quiet --checkpoint "$work/no/such/dir/x.ck"
+# a checkpoint's missing folders are made, as every output's (OUTPUTS.md)
+n=$((n + 1))
+"$polmc" run --engine reference --photons 20 --quiet --json /dev/null --checkpoint "$work/no/such/dir/x.ck" 2>/dev/null ||
+  fail "--checkpoint into new folders: exit $?"
+[ -s "$work/no/such/dir/x.ck" ] || fail "--checkpoint into new folders: no checkpoint written"
+: > "$work/afile"
+expect 2 "cannot create" -- run --photons 20 --quiet --checkpoint "$work/afile/sub/x.ck"
 expect 2 "--resume: missing value" -- run --photons 20 --quiet --resume
 # the refused checkpoint is left as it was
 cmp -s "$good" "$work/pristine.ck" || fail "a refusal touched the checkpoint"
