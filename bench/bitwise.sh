@@ -14,7 +14,7 @@ polmc=$build/polmc
 mkdir -p "$out"
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 "$here/../tests/lib/grid_scene.sh" 256 > "$tmp/grid256_scene.json"
-strip='del(.seconds, .histories_per_second, .commit, .version, .device)
+strip='del(.seconds, .setup_seconds, .histories_per_second, .commit, .version, .device)
        | walk(if type == "object" then del(.figure_of_merit) else . end)'
 run() {  # NAME ENGINE PHOTONS [polmc args...]
     name=$1 engine=$2 n=$3; shift 3

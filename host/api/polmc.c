@@ -24,6 +24,7 @@
 #include "stats/checks.h"
 #include "stats/grid.h"
 #include "util/files.h"
+#include "util/clock.h"
 
 struct polmc_result {
     polmc_scene s;
@@ -336,6 +337,7 @@ static int fill_public(polmc_result *res)
     u->photons = r->photons;
     u->seed = r->seed;
     u->seconds = r->seconds;
+    u->setup_seconds = r->setup_seconds;
     u->partial = r->partial;
     u->stop_reason = r->stop_reason;
     u->truncated_histories = r->truncated_histories;
@@ -424,6 +426,7 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
                               polmc_error *err)
 {
     polmc_api_clear(err);
+    const double t_start = polmc_now();   /* a time limit counts from here: the setup too */
     polmc_run_options defaults;
     if (!o) polmc_run_options_init(&defaults), o = &defaults;
     polmc_cl_options cl;
@@ -478,7 +481,13 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
         }
     }
     polmc_engine e = *polmc_setup_engine(setup);
-    polmc_run_config c = { photons, o->seed, o->time_limit, o->target_rse, o->convergence,
+    /* time_limit is wall time from the call, the scene's build and the
+     * kernel's compilation included: the tracing gets what is left (at
+     * least its first batch) */
+    const double setup_seconds = polmc_now() - t_start;
+    double limit = o->time_limit;
+    if (limit > 0) limit = limit - setup_seconds > 1e-9 ? limit - setup_seconds : 1e-9;
+    polmc_run_config c = { photons, o->seed, limit, o->target_rse, o->convergence,
                            o->cancel, o->progress, o->target_delta_se, o->progress_ctx,
                            o->message, o->message_ctx };
     int rc = polmc_run_checkpointed(s, &e, &c, polmc_setup_checkpoint(setup), &res->r, msg,
@@ -490,6 +499,7 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
     }
     polmc_setup_free(setup);
     setup = NULL;
+    res->r.setup_seconds = setup_seconds;
     if (fill_public(res) != 0) {
         polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
         goto fail;

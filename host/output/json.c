@@ -234,6 +234,7 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddBoolToObject(j, "partial", r->partial);
     cJSON_AddStringToObject(j, "stop_reason", r->stop_reason);
     cJSON_AddNumberToObject(j, "seconds", r->seconds);
+    cJSON_AddNumberToObject(j, "setup_seconds", r->setup_seconds);
     cJSON_AddNumberToObject(j, "histories_per_second",
                             r->seconds > 0 ? (double)r->photons / r->seconds : 0);
     add_est(j, "events_per_history", r->events_per_history);

@@ -473,7 +473,7 @@ void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r,
     fprintf(out, "histories %llu, events/history %.4f ± %.4f, truncated histories %llu\n",
             (unsigned long long)r->photons, r->events_per_history.mean, r->events_per_history.se,
             (unsigned long long)r->truncated_histories);
-    fprintf(out, "time %.3f s, %.4g histories/s\n", r->seconds,
-            r->seconds > 0 ? (double)r->photons / r->seconds : 0.0);
+    fprintf(out, "time %.3f s, %.4g histories/s; setup %.3f s (the scene, the kernel's build)\n",
+            r->seconds, r->seconds > 0 ? (double)r->photons / r->seconds : 0.0, r->setup_seconds);
     fprintf(out, "stopped by: %s\n", stop_reason_text(r->stop_reason));
 }

@@ -191,7 +191,8 @@ typedef struct {
     double target_rse;         /* stop when every detector's relative SE of E ≤ this; 0: off */
     double target_delta_se;    /* stop when every detector's SE of Δ ≤ this; 0: off (with
                                   target_rse: when both hold) */
-    double time_limit;         /* seconds of tracing; 0: none */
+    double time_limit;         /* seconds of wall time from the call, the setup (the
+                                  kernel's compilation) included; 0: none */
     const char *checkpoint;    /* save the run's state to this file every checkpoint_every
                                   seconds and at its end; NULL: none */
     const char *resume;        /* continue the run saved in this file; NULL: a new run */
@@ -234,6 +235,8 @@ typedef struct {
     uint64_t photons;          /* histories traced */
     uint64_t seed;
     double seconds;            /* tracing time (summed over the sessions of a resumed run) */
+    double setup_seconds;      /* this session's setup before the tracing: the scene's build,
+                                  the OpenCL kernel's compilation */
     int partial;               /* stopped before the count or rule asked for (cancelled) */
     const char *stop_reason;   /* "histories", "target_rse", "target_delta_se", "time_limit",
                                   "interrupted" */

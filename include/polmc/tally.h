@@ -94,6 +94,7 @@ typedef struct {
     char device[128];
     uint64_t photons, seed;
     double seconds;
+    double setup_seconds;         /* before the tracing: the scene's build, the kernel's compilation */
     int partial;                  /* run stopped before the requested N */
     char stop_reason[16];         /* "histories", "target_rse", "target_delta_se",
                                      "time_limit" or "interrupted" */

@@ -76,7 +76,7 @@ set -e
 want=$("$build/polmc" scene --set materials.paper.ior=0.5 2>&1 >/dev/null | sed 's/^polmc: //' || true)
 [ "$rc" = 2 ] && [ "$got" = "$want" ] || fail "a bad ior: API says '$got' ($rc), the CLI '$want'"
 
-strip='del(.seconds, .histories_per_second)
+strip='del(.seconds, .setup_seconds, .histories_per_second)
        | walk(if type == "object" then del(.figure_of_merit) else . end)'
 for engine in reference opencl; do
     n=3000

@@ -38,6 +38,19 @@ if "$polmc" devices 2>/dev/null | grep -qi "portable computing language\|pocl"; 
     2> verbose.err || fail "POLMC_CL_VERBOSE=1: exit $?"
   grep -q "^polmc: OpenCL kernel build log" verbose.err && grep -q "warning" verbose.err ||
     fail "POLMC_CL_VERBOSE=1: no build log with the compiler's warnings: $(head -c 300 verbose.err)"
+  # --time-limit is wall time, the kernel's build included: a fresh build
+  # longer than the limit leaves the run its first batch alone (it used to
+  # trace for the whole limit after the build)
+  n=$((n + 1))
+  "$polmc" run --time-limit 0.000001 --quiet --json first.json 2>/dev/null || fail "--time-limit 1e-6: exit $?"
+  POCL_KERNEL_CACHE=0 "$polmc" run --time-limit 1 --quiet --json tl.json 2>/dev/null || fail "--time-limit 1: exit $?"
+  first=$(jq .photons first.json) got=$(jq .photons tl.json) setup=$(jq .setup_seconds tl.json)
+  if awk -v s="$setup" 'BEGIN { exit !(s > 1.2) }'; then
+    [ "$got" = "$first" ] && [ "$(jq -r .stop_reason tl.json)" = time_limit ] ||
+      fail "--time-limit 1 after a build of $setup s: $got histories, not the first batch's $first"
+  else
+    echo "note: the kernel built in $setup s (< 1.2 s): the time limit's share of the build is not tried"
+  fi
 else
   echo "note: not PoCL; the forced kernel build failure is not tried"
 fi

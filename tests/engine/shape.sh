@@ -26,7 +26,7 @@ both() {
     POLMC_CL_SHAPE=$sh "$polmc" run "$@" --quiet --json "$name.$sh.json" 2> "$name.$sh.err" ||
       { fail "$name: the $sh shape failed: $(head -1 "$name.$sh.err")"; return; }
   done
-  local f='del(.seconds, .histories_per_second, .device) | del(.detectors[].figure_of_merit)'
+  local f='del(.seconds, .setup_seconds, .histories_per_second, .device) | del(.detectors[].figure_of_merit)'
   if ! cmp -s <(jq -S "$f" "$name.cpu.json") <(jq -S "$f" "$name.gpu.json"); then
     fail "$name: the shapes differ:"
     diff <(jq -S "$f" "$name.cpu.json") <(jq -S "$f" "$name.gpu.json") | head -10
@@ -51,7 +51,7 @@ pieces() {
     "$polmc" run --engine-option pieces=$pc "$@" --quiet --json "$name.$pc.json" 2> "$name.$pc.err" ||
       { fail "$name: pieces=$pc failed: $(head -1 "$name.$pc.err")"; return; }
   done
-  local f='del(.seconds, .histories_per_second) | del(.detectors[].figure_of_merit)'
+  local f='del(.seconds, .setup_seconds, .histories_per_second) | del(.detectors[].figure_of_merit)'
   if ! cmp -s <(jq -S "$f" "$name.off.json") <(jq -S "$f" "$name.on.json"); then
     fail "$name: pieces and 64-bit conversions differ:"
     diff <(jq -S "$f" "$name.off.json") <(jq -S "$f" "$name.on.json") | head -10
@@ -91,7 +91,7 @@ blocks() {
     "$polmc" run --engine-option score_block=$b "$@" --quiet --json "$name.b$b.json" 2> "$name.b$b.err" ||
       { fail "$name: score_block=$b failed: $(head -1 "$name.b$b.err")"; return; }
   done
-  local f='del(.seconds, .histories_per_second) | del(.detectors[].figure_of_merit)'
+  local f='del(.seconds, .setup_seconds, .histories_per_second) | del(.detectors[].figure_of_merit)'
   for b in 1 7; do
     if ! cmp -s <(jq -S "$f" "$name.b$b.json") <(jq -S "$f" "$name.b256.json"); then
       fail "$name: blocks of $b and 256 histories differ:"

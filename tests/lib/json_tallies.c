@@ -1,6 +1,6 @@
 /* json_tallies FILE: every number and boolean of a run's JSON, one per line
  * as "path value" (%.17g: equal lines iff equal doubles), except what
- * depends on the clock (seconds, histories_per_second, figure_of_merit).
+ * depends on the clock (seconds, setup_seconds, histories_per_second, figure_of_merit).
  * Two runs have bitwise the same tallies iff their outputs are equal
  * (every detector's E_pol, E_pol_se, E_sca, rel_diff, … the faces, the
  * absorbed flux, the batch means), so the scale-out tests compare them with
@@ -12,7 +12,7 @@
 
 static int timed(const char *key)
 {
-    static const char *keys[] = { "seconds", "histories_per_second", "figure_of_merit" };
+    static const char *keys[] = { "seconds", "setup_seconds", "histories_per_second", "figure_of_merit" };
     for (size_t i = 0; key && i < sizeof keys / sizeof *keys; i++)
         if (!strcmp(key, keys[i])) return 1;
     return 0;
