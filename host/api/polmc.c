@@ -485,11 +485,9 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
      * kernel's compilation included: the tracing gets what is left (at
      * least its first batch) */
     const double setup_seconds = polmc_now() - t_start;
-    double limit = o->time_limit;
-    if (limit > 0) limit = limit - setup_seconds > 1e-9 ? limit - setup_seconds : 1e-9;
-    polmc_run_config c = { photons, o->seed, limit, o->target_rse, o->convergence,
+    polmc_run_config c = { photons, o->seed, o->time_limit, o->target_rse, o->convergence,
                            o->cancel, o->progress, o->target_delta_se, o->progress_ctx,
-                           o->message, o->message_ctx };
+                           o->message, o->message_ctx, setup_seconds };
     int rc = polmc_run_checkpointed(s, &e, &c, polmc_setup_checkpoint(setup), &res->r, msg,
                                     sizeof msg);
     if (agreed) polmc_mpi_end();

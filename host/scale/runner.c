@@ -99,7 +99,7 @@ static void report_progress(const polmc_scene *s, const polmc_tally *t, const po
     memset(&p, 0, sizeof p);
     p.histories = t->histories;
     p.photons = c->photons < POLMC_MAX_PHOTONS ? c->photons : 0;
-    p.seconds = elapsed;
+    p.seconds = elapsed + c->time_spent;
     p.time_limit = c->time_limit;
     p.rate = elapsed > 0 ? (double)t->histories / elapsed : 0;
     p.worst_rse = polmc_worst_rse(s, t);
@@ -109,7 +109,7 @@ static void report_progress(const polmc_scene *s, const polmc_tally *t, const po
     p.checks_failing = failing > 0 ? failing : 0;
     p.final = final;
     double eta = INFINITY;
-    if (c->time_limit > 0) eta = fmax(c->time_limit - elapsed, 0);
+    if (c->time_limit > 0) eta = fmax(c->time_limit - c->time_spent - elapsed, 0);
     if (p.photons && p.rate > 0) eta = fmin(eta, (double)(c->photons - t->histories) / p.rate);
     double to_targets = 0;
     if (c->target_rse > 0) to_targets = time_to_target(elapsed, p.worst_rse, c->target_rse);
@@ -269,7 +269,7 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
             targets_met_failing = 1;
         }
         if (c->progress) report_progress(s, &t, c, elapsed, failing, 0);
-        if (c->time_limit > 0 && elapsed >= c->time_limit) {
+        if (c->time_limit > 0 && elapsed + c->time_spent >= c->time_limit) {
             reason = "time_limit";
             break;
         }
@@ -283,7 +283,8 @@ int polmc_run_checkpointed(const polmc_scene *s, const polmc_engine *e, const po
         double rate = elapsed > 0 ? (double)t.histories / elapsed : 0;
         if (rate > 0) {
             double budget = 0.25;
-            if (c->time_limit > 0 && c->time_limit - elapsed < budget) budget = c->time_limit - elapsed;
+            double left = c->time_limit - c->time_spent - elapsed;
+            if (c->time_limit > 0 && left < budget) budget = left;
             double cap = rate * budget;
             if ((double)next > cap) next = cap >= 1 ? (uint64_t)cap : 1;
         }

@@ -36,7 +36,7 @@ typedef struct {
 typedef struct {
     uint64_t photons;         /* histories to run (the upper bound when other rules apply) */
     uint64_t seed;
-    double time_limit;        /* seconds; 0: none */
+    double time_limit;        /* seconds of wall time (time_spent, then the tracing); 0: none */
     double target_rse;        /* stop when every detector's E_pol and E_sca RSE ≤ this
                                  (after at least POLMC_TARGET_MIN_HISTORIES); 0: none */
     FILE *convergence;        /* CSV log, or NULL */
@@ -48,6 +48,8 @@ typedef struct {
     void *progress_ctx;
     polmc_message_fn message;  /* notes (the cost of a very long run), one line each; NULL: none */
     void *message_ctx;
+    double time_spent;        /* seconds of the time limit spent before the tracing (the
+                                 setup, the kernel's build); the limit bounds it + the tracing */
 } polmc_run_config;
 
 /* The reference engine as a polmc_engine (ctx unused). */

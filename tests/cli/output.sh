@@ -154,7 +154,7 @@ n=$((n + 1))
 "$polmc" "${ref[@]}" --set 'detectors[3].name="a_rather_long_detector_name"' >t11b.out 2>/dev/null || fail "long name run"
 # every row's columns start where the header's do
 sed 's/±/+/g' t11b.out | awk '
-  /^detector / { h = $0; c1 = index(h, "E scalar"); c2 = index(h, "delta"); next }
+  /^detector .*E scalar/ { h = $0; c1 = index(h, "E scalar"); c2 = index(h, "delta"); next }
   h != "" && NF >= 8 && $0 !~ /^$/ && !/^face/ {
     if (substr($0, c1 - 1, 1) != " " || substr($0, c1, 1) == " " ||
         substr($0, c2 - 1, 1) != " " || substr($0, c2, 1) == " ") { print "misaligned: " $0; bad = 1 }

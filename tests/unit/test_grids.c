@@ -374,7 +374,7 @@ static int run_ref(const polmc_scene *s, uint64_t n, uint64_t seed, double targe
 {
     polmc_engine e = polmc_engine_reference();
     /* the time limit: a target rule that never stops the run fails the test, not hangs it */
-    polmc_run_config c = { n, seed, 120, target_rse, NULL, NULL, 0, target_dse, NULL, NULL, NULL };
+    polmc_run_config c = { n, seed, 120, target_rse, NULL, NULL, 0, target_dse, NULL, NULL, NULL, 0 };
     char err[256];
     int rc = polmc_run(s, &e, &c, r, err, sizeof err);
     if (rc) printf("run: %s\n", err);

@@ -63,7 +63,7 @@ static void test_log_slope(void)
     FILE *csv = tmpfile();
     CHECK(csv != NULL, "tmpfile");
     if (!csv) return;
-    polmc_run_config c = { 200000, 42, 0, 0, csv, NULL, 0, 0, NULL, NULL, NULL };
+    polmc_run_config c = { 200000, 42, 0, 0, csv, NULL, 0, 0, NULL, NULL, NULL, 0 };
     polmc_results r;
     char err[256];
     CHECK(polmc_run(&s, &e, &c, &r, err, sizeof err) == 0, "run: %s", err);
@@ -116,7 +116,7 @@ static void test_target_rse(void)
     polmc_engine e = polmc_engine_reference();
     FILE *csv = tmpfile();
     const double target = 0.004;
-    polmc_run_config c = { 100000000, 7, 0, target, csv, NULL, 0, 0, NULL, NULL, NULL };
+    polmc_run_config c = { 100000000, 7, 0, target, csv, NULL, 0, 0, NULL, NULL, NULL, 0 };
     polmc_results r;
     char err[256];
     CHECK(polmc_run(&s, &e, &c, &r, err, sizeof err) == 0, "run: %s", err);
@@ -153,7 +153,7 @@ static void test_target_minimum(void)
     polmc_scene s = fixture_paper_room(0.5, 0.0, 1.5, POLMC_FRESNEL, 0);
     s.image_order = 0;
     polmc_engine e = polmc_engine_reference();
-    polmc_run_config c = { 100000000, 7, 0, 0.5, NULL, NULL, 0, 0, NULL, NULL, NULL };
+    polmc_run_config c = { 100000000, 7, 0, 0.5, NULL, NULL, 0, 0, NULL, NULL, NULL, 0 };
     polmc_results r;
     char err[256];
     CHECK(polmc_run(&s, &e, &c, &r, err, sizeof err) == 0, "run: %s", err);
@@ -169,7 +169,7 @@ static void test_time_limit(void)
     polmc_engine e = polmc_engine_reference();
     FILE *csv = tmpfile();
     const double limit = 1.5;
-    polmc_run_config c = { 100000000000ULL, 3, limit, 0, csv, NULL, 0, 0, NULL, NULL, NULL };
+    polmc_run_config c = { 100000000000ULL, 3, limit, 0, csv, NULL, 0, 0, NULL, NULL, NULL, 0 };
     polmc_results r;
     char err[256];
     CHECK(polmc_run(&s, &e, &c, &r, err, sizeof err) == 0, "run: %s", err);
