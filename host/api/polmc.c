@@ -333,6 +333,9 @@ static int fill_public(polmc_result *res)
     const polmc_results *r = &res->r;
     polmc_run_summary *u = &res->summary;
     u->engine = r->engine;
+    u->precision = r->precision;
+    u->kernel = r->kernel;
+    u->scene_hash = r->scene_hash;
     u->device = r->device;
     u->photons = r->photons;
     u->seed = r->seed;
@@ -455,6 +458,13 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
     }
     char msg[POLMC_ERROR_MAX];
     char *canon = cJSON_PrintUnformatted(res->tree);
+    /* what ran, for every output: the precision, the kernel, the scene's hash */
+    char hash[32] = "";
+    if (canon) {
+        uint64_t h = 0xcbf29ce484222325ULL;   /* FNV-1a, 64 bits */
+        for (const unsigned char *q = (const unsigned char *)canon; *q; q++) h = (h ^ *q) * 0x100000001b3ULL;
+        snprintf(hash, sizeof hash, "fnv1a64:%016llx", (unsigned long long)h);
+    }
     polmc_setup *setup = NULL;
     polmc_setup_args sa = { o->engine, cl, o->checkpoint, o->resume, o->checkpoint_every,
                             o->seed, photons, canon ? canon : "", o->message, o->message_ctx };
@@ -498,6 +508,9 @@ polmc_result *polmc_run_scene(const polmc_scene_doc *doc, const polmc_run_option
     polmc_setup_free(setup);
     setup = NULL;
     res->r.setup_seconds = setup_seconds;
+    snprintf(res->r.precision, sizeof res->r.precision, "%s", reference || cl.double_precision ? "double" : "float");
+    snprintf(res->r.kernel, sizeof res->r.kernel, "%s", reference ? "none" : cl.generic ? "generic" : "specialised");
+    snprintf(res->r.scene_hash, sizeof res->r.scene_hash, "%s", hash);
     if (fill_public(res) != 0) {
         polmc_api_error(err, POLMC_ERR_RUN, "out of memory");
         goto fail;

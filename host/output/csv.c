@@ -12,12 +12,13 @@ static size_t csv_meta(char *buf, size_t cap, const polmc_scene *s, const polmc_
 {
     return (size_t)snprintf(
         buf, cap,
-        "# polmc %s (commit %s); engine %s; device %s\n"
+        "# polmc %s (commit %s); engine %s; device %s; precision %s; kernel %s; scene %s\n"
         "# photons %llu; seed %llu; seconds %.6g; stop_reason %s; partial %s; image_series %s, "
         "image_order %d\n"
         "# units: E lx (source.flux %.6g, in lm), absorbed flux lm, position m; rel_diff = "
         "E_pol/E_sca - 1 as a fraction (not %%), empty where E_sca = 0\n",
-        POLMC_VERSION, POLMC_COMMIT, r->engine, r->device, (unsigned long long)r->photons,
+        POLMC_VERSION, POLMC_COMMIT, r->engine, r->device, r->precision, r->kernel, r->scene_hash,
+        (unsigned long long)r->photons,
         (unsigned long long)r->seed, r->seconds, r->stop_reason, r->partial ? "true" : "false",
         s->image_series == POLMC_SERIES_STOCHASTIC ? "stochastic" : "deterministic",
         s->image_order, s->source.flux);

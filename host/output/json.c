@@ -225,6 +225,9 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
     cJSON_AddStringToObject(j, "commit", POLMC_COMMIT);
     cJSON_AddStringToObject(j, "engine", r->engine);
     cJSON_AddStringToObject(j, "device", r->device);
+    cJSON_AddStringToObject(j, "precision", r->precision);
+    cJSON_AddStringToObject(j, "kernel", r->kernel);
+    cJSON_AddStringToObject(j, "scene_hash", r->scene_hash);
     cJSON_AddNumberToObject(j, "photons", (double)r->photons);
     /* A cJSON number is a double, which would round seeds above 2^53 to
      * another stream: the seed is written as its exact integer token. */

@@ -415,9 +415,11 @@ static void geometry_line(char *b, size_t n, const polmc_grid *g, const polmc_re
         snprintf(where, sizeof where, "on the %s", polmc_face_names[g->face]);
     else
         snprintf(where, sizeof where, "on the plane %c = %.4g m", axis[g->axis], g->offset);
-    snprintf(b, n, "%d × %d points at the centres of %.3g × %.3g m cells %s; %s; %llu histories",
+    /* what ran: the scene's hash tells an edited scene (--set) from its file */
+    const char *h = strchr(r->scene_hash, ':');
+    snprintf(b, n, "%d × %d points at the centres of %.3g × %.3g m cells %s; %s; %llu histories, %s; scene %.8s",
              g->nx, g->ny, (g->hi[0] - g->lo[0]) / g->nx, (g->hi[1] - g->lo[1]) / g->ny, where,
-             what, (unsigned long long)r->photons);
+             what, (unsigned long long)r->photons, r->precision, h ? h + 1 : r->scene_hash);
 }
 
 /* The name of the grid that g is a per_source copy of ("L1:floor" → "floor"),

@@ -370,9 +370,12 @@ static void checks_cell(char *b, size_t n, const polmc_det_checks *c)
 
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components)
 {
-    fprintf(out, "polmc: %s engine on %s, %llu histories, seed %llu%s\n", r->engine, r->device,
+    fprintf(out, "polmc: %s engine on %s (%s%s%s), %llu histories, seed %llu%s\n", r->engine, r->device,
+            r->precision, strcmp(r->kernel, "none") ? ", kernel " : "", strcmp(r->kernel, "none") ? r->kernel : "",
             (unsigned long long)r->photons, (unsigned long long)r->seed,
             r->partial ? "  [PARTIAL: interrupted]" : "");
+    fprintf(out, "scene %s (the effective scene's hash, --set edits included)\n",
+            r->scene_hash);
     int mw = 8;
     for (int f = 0; f < POLMC_NFACES; f++)
         if ((int)strlen(s->face[f].name) > mw) mw = (int)strlen(s->face[f].name);

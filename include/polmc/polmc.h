@@ -232,6 +232,9 @@ typedef struct { double value, se; } polmc_value;   /* se: NaN where it cannot b
 typedef struct {
     const char *engine;        /* "opencl" or "reference" */
     const char *device;        /* what ran it */
+    const char *precision;     /* "float" or "double" */
+    const char *kernel;        /* "specialised", "generic", or "none" (the reference) */
+    const char *scene_hash;    /* "fnv1a64:…" of the effective scene: equal for equal scenes */
     uint64_t photons;          /* histories traced */
     uint64_t seed;
     double seconds;            /* tracing time (summed over the sessions of a resumed run) */

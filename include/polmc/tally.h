@@ -92,6 +92,9 @@ typedef struct {
 typedef struct {
     char engine[32];
     char device[128];
+    char precision[8];            /* "float" or "double" (the reference: double) */
+    char kernel[16];              /* "specialised", "generic"; "none" for the reference */
+    char scene_hash[32];          /* "fnv1a64:" + 16 hex digits of the effective scene's compact JSON */
     uint64_t photons, seed;
     double seconds;
     double setup_seconds;         /* before the tracing: the scene's build, the kernel's compilation */

@@ -64,5 +64,15 @@ expect 0 "" -- run --engine opencl --photons 2000 --quiet --set materials.paper.
 "$json_check" out/r.json image_series='"stochastic"' 'detectors[*].E_pol>0' ||
   fail "a stochastic scene without specular faces runs on OpenCL"
 
+# what ran: the precision and the kernel in the JSON, the table and the CSV
+n=$((n + 1))
+"$polmc" run --photons 2000 --quiet --precision double --generic --json g.json --csv g.csv 2>/dev/null ||
+  fail "--precision double --generic: exit $?"
+"$json_check" g.json 'precision="double"' 'kernel="generic"' engine='"opencl"' ||
+  fail "the JSON does not say double, generic"
+grep -q "precision double; kernel generic" g.csv || fail "the CSV does not say double, generic: $(head -1 g.csv)"
+"$polmc" run --photons 2000 2>/dev/null | head -1 | grep -q "(float, kernel specialised)" ||
+  fail "the table's first line does not say float, specialised"
+
 echo "opencl_errors: $nbad bad inputs, $n cases in all, $failed failed"
 [ "$failed" -eq 0 ]

@@ -59,6 +59,21 @@ ln -s target/real.json link.json
 "$json_check" target/real.json photons=200 || fail "--json SYMLINK: the target was not updated"
 [ -z "$(ls target | grep '\.tmp$')" ] && [ ! -e link.json.tmp ] || fail "--json SYMLINK: temporary left"
 
+# ---- what ran, in every output: precision, kernel, the effective scene's hash ---
+n=$((n + 1))
+"$polmc" "${ref[@]}" --quiet --json w1.json --csv w1.csv 2>/dev/null || fail "what ran: exit $?"
+"$polmc" "${ref[@]}" --quiet --json w2.json --set materials.paper.specular_fraction=0.6 2>/dev/null || fail "what ran: exit $?"
+"$polmc" "${ref[@]}" --quiet --json w3.json --set materials.paper.specular_fraction=0.5 2>/dev/null || fail "what ran: exit $?"
+"$polmc" "${ref[@]}" >w4.txt 2>/dev/null --set materials.paper.specular_fraction=0.5 || fail "what ran: exit $?"
+"$json_check" w1.json 'precision="double"' 'kernel="none"' || fail "the JSON does not say what ran (precision, kernel)"
+h1=$(jq -r .scene_hash w1.json) h2=$(jq -r .scene_hash w2.json) h3=$(jq -r .scene_hash w3.json)
+[[ $h1 == fnv1a64:???????????????? ]] || fail "scene_hash: '$h1'"
+# the built-in scene has a = 0.6: the same effective scene, the same hash; an edit, another
+[ "$h1" = "$h2" ] && [ "$h1" != "$h3" ] || fail "scene_hash: $h1 / $h2 (the same scene) / $h3 (edited)"
+grep -q "^# .*precision double; kernel none; scene $h1" w1.csv || fail "the CSV does not say what ran: $(head -1 w1.csv)"
+grep -q "^scene $h3 " w4.txt && grep -q "^polmc: reference engine on .*(double)" w4.txt ||
+  fail "the table does not say what ran: $(head -2 w4.txt)"
+
 # ---- item 6: --version, per-command --help, version in the JSON ---------------
 n=$((n + 1))
 "$polmc" --version >ver.out 2>ver.err || fail "polmc --version: exit $?: $(cat ver.err)"
