@@ -60,9 +60,38 @@ static int grid_obstacle_warnings(FILE *err, const polmc_scene *s)
     return n;
 }
 
+/* A room or a flux that a room in metres lit in lumens would not have (a
+ * room written in millimetres gives E 10⁶ times too small, silently).  The
+ * rule: a room dimension outside [0.05 m, 1000 m], or a total source flux
+ * outside [10⁻³ lm, 10⁸ lm] (a candle is 12 lm, a stadium 10⁷–10⁸ lm; the
+ * default 1 is the normalisation, per lumen). */
+static int plausibility_warnings(FILE *err, const polmc_scene *s)
+{
+    int n = 0;
+    double lo = s->size[0], hi = s->size[0];
+    for (int k = 1; k < 3; k++) lo = s->size[k] < lo ? s->size[k] : lo, hi = s->size[k] > hi ? s->size[k] : hi;
+    if (hi > 1000 || lo < 0.05) {
+        fprintf(err,
+                "polmc: warning: room.size: %s x %s x %s m is not a room in metres%s (polmc's lengths are in "
+                "m: E scales as 1/length²)\n",
+                fmtnum(s->size[0]).s, fmtnum(s->size[1]).s, fmtnum(s->size[2]).s,
+                hi > 1000 ? " (millimetres? divide by 1000)" : "");
+        n++;
+    }
+    double phi = s->source.flux;
+    if (phi > 1e8 || phi < 1e-3) {
+        fprintf(err,
+                "polmc: warning: the sources emit %s lm in all, not a luminaire's flux (1e-3 … 1e8 lm; "
+                "E is in lx for a flux in lm, per lm with the default 1)\n",
+                fmtnum(phi).s);
+        n++;
+    }
+    return n;
+}
+
 int polmc_scene_warn(FILE *err, const polmc_scene *s)
 {
-    int n = grid_warnings(err, s) + grid_obstacle_warnings(err, s);
+    int n = grid_warnings(err, s) + grid_obstacle_warnings(err, s) + plausibility_warnings(err, s);
     for (int i = 0; i < s->ndet; i++) {
         if (polmc_scene_grid_of(s, i) >= 0) continue;   /* once per grid, above */
         const polmc_detector *d = &s->det[i];

@@ -55,6 +55,18 @@ expect 2 "estimator.image_tail_ratio: must be <= 0.99 (got 1)" \
   -- "${ref[@]}" --set estimator.image_tail_ratio=1
 expect 2 "source: disk of radius 0.05 at (0.99, 0.5) does not fit" \
   -- "${ref[@]}" --set 'source.center=[0.99,0.5,1]'
+# implausible for metres and lumens: warned (the run goes on), not for the paper room
+n=$((n + 1))
+"$polmc" "${ref[@]}" --photons 10 --quiet --json /dev/null --set 'room.size=[6000, 4000, 3000]' \
+  --set 'source.center=[3000, 2000, 3000]' --set source.radius=200 2> mm.err || fail "a room in mm: exit $?"
+grep -q "^polmc: warning: room.size: 6000 x 4000 x 3000 m is not a room in metres (millimetres? divide by 1000)" mm.err ||
+  fail "a room in millimetres is not warned of: $(head -c 300 mm.err)"
+"$polmc" "${ref[@]}" --photons 10 --quiet --json /dev/null --set source.flux=1e-7 2> fl.err || fail "flux 1e-7: exit $?"
+grep -q "^polmc: warning: the sources emit 1e-07 lm in all, not a luminaire's flux" fl.err ||
+  fail "a flux of 1e-7 lm is not warned of: $(head -c 300 fl.err)"
+"$polmc" "${ref[@]}" --photons 10 --quiet --json /dev/null 2> ok.err || fail "the paper room: exit $?"
+grep -q "not a room in metres\|not a luminaire's flux" ok.err && fail "the paper room is warned of as implausible"
+
 # an output's missing folders are made, for every output alike (as --plot)
 n=$((n + 1))
 "$polmc" "${ref[@]}" --photons 10 --quiet --json out/no/such/dir/r.json --convergence out/x/c.csv \
