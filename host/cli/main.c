@@ -186,6 +186,57 @@ static int parse_u64(const char *opt, const char *v, uint64_t *out, char *err, s
     return 0;
 }
 
+/* --photons: one rule, one message — a whole number from 1 to MAX_PHOTONS
+ * (1e6 and 1e+06 welcome). */
+static int parse_photons(const char *opt, const char *v, uint64_t *out, char *err, size_t n)
+{
+    char *end;
+    errno = 0;
+    if (!v) {
+        snprintf(err, n, "%s: missing value", opt);
+        return -1;
+    }
+    double d = *v && *v != '-' && *v != ' ' ? strtod(v, &end) : -1;  /* accepts 1e6 */
+    if (!*v || *v == '-' || *v == ' ' || errno || *end || d != floor(d) || d < 1 || d > (double)MAX_PHOTONS) {
+        snprintf(err, n, "%s: '%s' must be a whole number of histories from 1 to 1e14 (for longer runs: "
+                         "--target-rse or --time-limit)", opt, v);
+        return -1;
+    }
+    *out = (uint64_t)d;
+    return 0;
+}
+
+/* The option nearest to o (at most two edits away), or NULL: for "did you mean". */
+static const char *nearest_option(const char *o)
+{
+    static const char *const opts[] = { "--engine", "--photons", "--seed", "--set", "--json", "--csv",
+                                        "--faces-csv", "--convergence", "--plot", "--target-rse",
+                                        "--target-delta-se", "--time-limit", "--device", "--engine-option",
+                                        "--precision", "--checkpoint", "--resume", "--checkpoint-every",
+                                        "--generic", "--quiet", "--components", "--help" };
+    const char *best = NULL;
+    int bd = 3;
+    for (size_t i = 0; i < sizeof opts / sizeof *opts; i++) {
+        /* Levenshtein distance, two rows (options are short) */
+        size_t la = strlen(o), lb = strlen(opts[i]);
+        if (la > 40) return NULL;
+        int prev[48], cur[48];
+        for (size_t j = 0; j <= lb; j++) prev[j] = (int)j;
+        for (size_t a = 1; a <= la; a++) {
+            cur[0] = (int)a;
+            for (size_t b = 1; b <= lb; b++) {
+                int c = prev[b - 1] + (o[a - 1] != opts[i][b - 1]);
+                if (prev[b] + 1 < c) c = prev[b] + 1;
+                if (cur[b - 1] + 1 < c) c = cur[b - 1] + 1;
+                cur[b] = c;
+            }
+            memcpy(prev, cur, (lb + 1) * sizeof *cur);
+        }
+        if (prev[lb] < bd) bd = prev[lb], best = opts[i];
+    }
+    return best;
+}
+
 static int parse_pos_double(const char *opt, const char *v, double *out, char *err, size_t n)
 {
     char *end;
@@ -235,7 +286,7 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         int takes = 1;
         if (!strcmp(o, "--engine")) a->engine = v;
         else if (!strcmp(o, "--photons")) {
-            if (parse_u64(o, v, &a->photons, err, n)) return -1;
+            if (parse_photons(o, v, &a->photons, err, n)) return -1;
             photons_given = 1;
         }
         else if (!strcmp(o, "--seed")) { if (polmc_parse_seed(o, v, &a->seed, err, n)) return -1; }
@@ -265,7 +316,12 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         else if (!strcmp(o, "--generic")) { a->generic = 1; takes = 0; }
         else if (!strcmp(o, "--quiet")) { a->quiet = 1; takes = 0; }
         else if (!strcmp(o, "--components")) { a->components = 1; takes = 0; }
-        else if (o[0] == '-' && o[1] == '-') { snprintf(err, n, "%s: unknown option (see polmc --help)", o); return -1; }
+        else if (o[0] == '-' && o[1] == '-') {
+            const char *near = nearest_option(o);
+            if (near) snprintf(err, n, "%s: unknown option; did you mean %s? (see polmc --help)", o, near);
+            else snprintf(err, n, "%s: unknown option (see polmc --help)", o);
+            return -1;
+        }
         else if (!a->scene_file) { a->scene_file = o; takes = 0; }
         else { snprintf(err, n, "%s: unexpected argument (one scene file at most)", o); return -1; }
         if (takes) {
@@ -278,7 +334,6 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
     if (!photons_given)
         a->photons = (a->target_rse > 0 || a->target_delta_se > 0 || a->time_limit > 0)
                          ? MAX_PHOTONS : 100000;
-    if (a->photons == 0) { snprintf(err, n, "--photons: must be at least 1"); return -1; }
     if (a->photons > MAX_PHOTONS) {
         snprintf(err, n, "--photons: %llu is absurd (at most 1e14); use --target-rse or --time-limit",
                  (unsigned long long)a->photons);
@@ -302,6 +357,18 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
     if (a->precision && strcmp(a->precision, "double") && strcmp(a->precision, "float")) {
         snprintf(err, n, "--precision: '%s' is not one of float, double", a->precision);
         return -1;
+    }
+    /* the reference engine is serial double precision on the host: the
+     * OpenCL options would be silently ignored */
+    if (a->engine && !strcmp(a->engine, "reference")) {
+        const char *opt = a->device ? "--device" : a->generic ? "--generic"
+                        : a->precision && !strcmp(a->precision, "float") ? "--precision float"
+                        : a->nengine_options ? "--engine-option" : NULL;
+        if (opt) {
+            snprintf(err, n, "%s: an OpenCL option; the reference engine runs serially in double on the host "
+                             "CPU (leave it out, or use --engine opencl)", opt);
+            return -1;
+        }
     }
     return 0;
 }
@@ -585,6 +652,10 @@ int main(int argc, char **argv)
             else if (!strcmp(cmd, "scene")) fputs(usage_scene, stdout);
             else if (!strcmp(cmd, "check")) fputs(usage_check, stdout);
             else if (!strcmp(cmd, "kernel-source")) fputs(usage_kernel_source, stdout);
+            else if (!strcmp(cmd, "devices"))
+                fputs("usage: polmc devices\n"
+                      "  lists the OpenCL platforms and devices polmc can run on (--device takes an\n"
+                      "  index or a part of a name); exit 3 when there is none\n", stdout);
             else break;
             return 0;
         }

@@ -370,8 +370,9 @@ static void checks_cell(char *b, size_t n, const polmc_det_checks *c)
 
 void polmc_report_table(FILE *out, const polmc_scene *s, const polmc_results *r, int components)
 {
-    fprintf(out, "polmc: %s engine on %s (%s%s%s), %llu histories, seed %llu%s\n", r->engine, r->device,
-            r->precision, strcmp(r->kernel, "none") ? ", kernel " : "", strcmp(r->kernel, "none") ? r->kernel : "",
+    char what[48] = "";   /* the reference's device says it: "host CPU (serial, double)" */
+    if (strcmp(r->kernel, "none") != 0) snprintf(what, sizeof what, " (%s, kernel %s)", r->precision, r->kernel);
+    fprintf(out, "polmc: %s engine on %s%s, %llu histories, seed %llu%s\n", r->engine, r->device, what,
             (unsigned long long)r->photons, (unsigned long long)r->seed,
             r->partial ? "  [PARTIAL: interrupted]" : "");
     fprintf(out, "scene %s (the effective scene's hash, --set edits included)\n",

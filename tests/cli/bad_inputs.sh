@@ -18,15 +18,20 @@ ref=(run --engine reference --quiet)
 expect 2 "usage: polmc run" -- 
 expect 2 "'frobnicate' is not a command" -- frobnicate
 expect 2 "--bogus: unknown option (see polmc --help)" -- run --bogus
-expect 2 "--photons: must be at least 1" -- "${ref[@]}" --photons 0
-expect 2 "--photons: expects a non-negative integer" -- "${ref[@]}" --photons -5
-expect 2 "--photons: '1.5' is not a non-negative integer" -- "${ref[@]}" --photons 1.5
-expect 2 "--photons: 'many' is not a non-negative integer" -- "${ref[@]}" --photons many
-expect 2 "--photons: '10x' is not a non-negative integer" -- "${ref[@]}" --photons 10x
-expect 2 "--photons: 1000000000000000 is absurd (at most 1e14)" -- "${ref[@]}" --photons 1e15
-expect 2 "--photons: '1e30' is not a non-negative integer" -- "${ref[@]}" --photons 1e30
-expect 2 "--photons: 'nan' is not a non-negative integer" -- "${ref[@]}" --photons nan
-expect 2 "--photons: expects a non-negative integer" -- "${ref[@]}" --photons
+# --photons: one rule (a whole number from 1 to 1e14), one message
+for v in 0 -5 1.5 many 10x 1e15 1e20 1e30 nan; do
+  expect 2 "--photons: '$v' must be a whole number of histories from 1 to 1e14 (for longer runs: --target-rse or --time-limit)" \
+    -- "${ref[@]}" --photons "$v"
+done
+expect 2 "--photons: missing value" -- "${ref[@]}" --photons
+expect 2 "--photon: unknown option; did you mean --photons? (see polmc --help)" -- "${ref[@]}" --photon 10
+expect 2 "--jsno: unknown option; did you mean --json?" -- "${ref[@]}" --jsno r.json
+# the reference engine refuses the OpenCL options instead of ignoring them
+msg="an OpenCL option; the reference engine runs serially in double on the host CPU"
+expect 2 "--device: $msg" -- "${ref[@]}" --device 0 --photons 10
+expect 2 "--generic: $msg" -- "${ref[@]}" --generic --photons 10
+expect 2 "--precision float: $msg" -- "${ref[@]}" --precision float --photons 10
+expect 2 "--engine-option: $msg" -- "${ref[@]}" --engine-option vw=4 --photons 10
 expect 2 "--seed: 'x' is not a non-negative integer" -- "${ref[@]}" --seed x
 expect 2 "--engine: 'gpu' is not one of reference, opencl" -- run --engine gpu
 expect 2 "--engine: missing value" -- run --engine

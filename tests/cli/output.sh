@@ -71,7 +71,7 @@ h1=$(jq -r .scene_hash w1.json) h2=$(jq -r .scene_hash w2.json) h3=$(jq -r .scen
 # the built-in scene has a = 0.6: the same effective scene, the same hash; an edit, another
 [ "$h1" = "$h2" ] && [ "$h1" != "$h3" ] || fail "scene_hash: $h1 / $h2 (the same scene) / $h3 (edited)"
 grep -q "^# .*precision double; kernel none; scene $h1" w1.csv || fail "the CSV does not say what ran: $(head -1 w1.csv)"
-grep -q "^scene $h3 " w4.txt && grep -q "^polmc: reference engine on .*(double)" w4.txt ||
+grep -q "^scene $h3 " w4.txt && grep -q "^polmc: reference engine on host CPU (serial, double)" w4.txt ||
   fail "the table does not say what ran: $(head -2 w4.txt)"
 
 # ---- item 6: --version, per-command --help, version in the JSON ---------------
