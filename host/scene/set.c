@@ -105,7 +105,9 @@ static int walk(errbuf *e, cJSON *root, const char *path, const segment *segs, i
                 if (!f) return no_such_key(e, path, node, sh, s->key);
                 csh = f->sh;
             } else {
-                if (!c) return no_such_key(e, path, node, sh, s->key);
+                /* a map (materials) takes a new name as its last key: a new
+                 * material; a path through a missing name is a typo */
+                if (!c && i + 1 < nseg) return no_such_key(e, path, node, sh, s->key);
                 csh = sh->elem;
             }
             if (!c && i + 1 < nseg && csh->kind != SH_OBJECT && csh->kind != SH_MAP)

@@ -1123,8 +1123,8 @@ static void test_set(void)
     set_ok(root, "room.size[2]=3");
     set_ok(root, "source.center[2]=3");
     set_ok(root, "detectors[8].position=[1.9,0.5,0]");
-    /* a whole object */
-    cJSON_AddItemToObject(cJSON_GetObjectItem(root, "materials"), "glass", cJSON_CreateObject());
+    /* a whole object; a new material by its name alone (a map takes new
+     * keys as the last segment of the path) */
     set_ok(root, "materials.glass={\"diffuse_reflectance\": 0.1, \"specular_fraction\": 0.9, \"ior\": 1.7}");
     set_ok(root, "faces.floor=glass");
     if (build_ok(root, &s, "edits") == 0) {
