@@ -5,6 +5,8 @@ set -eu
 PKGS="build-essential cmake pkg-config libcjson-dev librandom123-dev libcairo2-dev \
 ocl-icd-opencl-dev opencl-c-headers pocl-opencl-icd clinfo clang libclang-rt-14-dev \
 jq oclgrind libopenmpi-dev openmpi-bin"
+# --bench: also what the bench scripts need (bench/*.sh: gnuplot for the figures)
+[ "${1:-}" = "--bench" ] && PKGS="$PKGS gnuplot-nox"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -186,6 +186,16 @@ static void table_grids_omitted(FILE *out, const polmc_scene *s)
     }
 }
 
+/* "SEs from 40 batch means", or why there are none: "no SEs yet: 3 batches,
+ * fewer than the 16 batch means need". */
+static const char *batch_phrase(char *b, size_t n, int nbatch)
+{
+    if (nbatch >= POLMC_BATCH_MIN) snprintf(b, n, "SEs from %d batch means", nbatch);
+    else snprintf(b, n, "no SEs yet: %d batch%s, fewer than the %d batch means need", nbatch,
+                  nbatch == 1 ? "" : "es", POLMC_BATCH_MIN);
+    return b;
+}
+
 /* "mean ± se"; "mean ± n/a" without an SE (too few batches); "n/a" undefined. */
 static void fmt_opt(char *b, size_t n, polmc_estimate e, double scale)
 {
@@ -260,10 +270,11 @@ static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
         }
         blk_print(out, &k);
     }
+    char bp[96];
     fprintf(out, "E_min, E_max: the least and the largest of the points' noisy values, biased (E_min "
-                 "low, E_max\n  high, by up to ~1-2 SE); their SE is that point's.  E_avg, U0, U1, delta: SEs "
-                 "from %d batch means\n  (METHOD §8.2), U0 and U1 with the two points held fixed%s\n",
-            r->nbatch, r->nbatch < POLMC_BATCH_MIN ? " (n/a: fewer than 16 batches)" : "");
+                 "low, E_max\n  high, by up to ~1-2 SE); their SE is that point's.  E_avg, U0, U1, delta: "
+                 "%s\n  (METHOD §8.2), U0 and U1 with the two points held fixed\n",
+            batch_phrase(bp, sizeof bp, r->nbatch));
 }
 
 /* "per_source": each source's contribution at every listed detector and to
@@ -273,8 +284,9 @@ static void table_sources(FILE *out, const polmc_scene *s, const polmc_results *
 {
     int n = s->ndet / (1 + s->nsources), ng = s->ngrid / (1 + s->nsources);
     if (nw < 12) nw = 12;
+    char bp[96];
     fprintf(out, "\ncontributions by source (per_source): E polarized; a grid's E_avg and E_min "
-                 "(SEs from %d batch means)\n", r->nbatch);
+                 "(%s)\n", batch_phrase(bp, sizeof bp, r->nbatch));
     block k;
     blk_init(&k, 5, (const int[]){ 10, 12, nw, COL, 0 });
     char(*head)[BLK_CELL] = blk_row(&k);
@@ -321,16 +333,30 @@ static void fmt_est_batch(char *b, size_t n, polmc_estimate e, double scale, con
     else fmt_est(b, n, e.mean, e.se, scale);
 }
 
+/* AoP is in (−90°, 90°]; a value just above −90° must not print as
+ * "-90.000": that is the same angle as 90°, printed so. */
+static void aop_in_range(char *b, size_t n, polmc_estimate a)
+{
+    if (!isfinite(a.mean) || strncmp(b, "-90", 3) != 0) return;
+    double printed = strtod(b, NULL);
+    if (printed > -90) return;
+    polmc_estimate t = a;
+    t.mean += 180;
+    fmt_est_batch(b, n, t, 1, "n/a");
+}
+
 /* The polarization at the detectors (METHOD §5.1), for scenes with a
  * specular face (else the light is unpolarized everywhere): DoP and AoP in
  * each detector's frame, their SEs from batch means. */
 static void report_polarization(FILE *out, const polmc_scene *s, const polmc_results *r, int nw)
 {
     if (!polmc_scene_has_specular(s) && !polmc_scene_polarized_sources(s)) return;
-    fprintf(out, "\npolarization of E in each detector's frame (METHOD §5.1), SEs from %d batch means;\n"
-                 "AoP from the detector's reference axis r towards r x n (counter-clockwise for an\n"
-                 "observer looking out along n); DoP is biased upward where it is not many SEs above 0\n",
-            r->nbatch);
+    char bp[96];
+    fprintf(out, "\npolarization of E in each detector's frame (METHOD §5.1), %s;\n"
+                 "AoP in (-90, 90] deg from the detector's reference axis r towards r x n (counter-\n"
+                 "clockwise for an observer looking out along n); DoP is biased upward where it is\n"
+                 "not many SEs above 0\n",
+            batch_phrase(bp, sizeof bp, r->nbatch));
     block k;
     blk_init(&k, 4, (const int[]){ nw, COL, COL, 0 });
     char(*head)[BLK_CELL] = blk_row(&k);
@@ -345,6 +371,7 @@ static void report_polarization(FILE *out, const polmc_scene *s, const polmc_res
         put(row[0], s->det[d].name);
         fmt_est_batch(row[1], BLK_CELL, o->dop, 100, "n/a (E = 0)");
         fmt_est_batch(row[2], BLK_CELL, o->aop_deg, 1, "n/a (Q = U = 0)");
+        aop_in_range(row[2], BLK_CELL, o->aop_deg);
         fmt_est_batch(row[3], BLK_CELL, o->v_over_i, 100, "n/a (E = 0)");
     }
     blk_print(out, &k);

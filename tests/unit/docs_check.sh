@@ -98,5 +98,15 @@ if [ -n "$broken" ]; then
     fail=1
 fi
 
+# every tool a bench script checks for ("for tool in jq gnuplot") is one the
+# install script installs (gnuplot: gnuplot-nox, with --bench)
+for t in $(sed -n 's/^for tool in \(.*\); do$/\1/p' "$root"/bench/*.sh | tr ' ' '\n' | sort -u); do
+    case $t in awk | sed | sort) continue ;; gnuplot) pkg=gnuplot-nox ;; *) pkg=$t ;; esac   # base tools: always there
+    grep -q "$pkg" "$root/.ci/install-deps.sh" || {
+        echo "docs_check: bench scripts need $t, which .ci/install-deps.sh does not install ($pkg)" >&2
+        fail=1
+    }
+done
+
 [ "$fail" = 0 ] && echo "docs_check: ok ($doc has §1–§10; no file points to $p1 or $p2; README.md ≤ $readme_max bytes; every relative link in README.md, docs/*.md, tests/README.md and bench/results/README.md resolves)"
 exit "$fail"

@@ -221,9 +221,48 @@ static void check_circular(void)
     polmc_result_free(r);
 }
 
+/* AoP is printed in (−90°, 90°]: the paper room's x0.8 (seed 1, 2000
+ * histories) has AoP −89.9996°, which printed as "-90.000"; every AoP cell
+ * must read above −90 and at most 90. */
+static void check_aop_range(void)
+{
+    polmc_error err;
+    polmc_scene_doc *doc = polmc_scene_doc_builtin(&err);
+    if (!doc) return;
+    CHECK(polmc_scene_doc_set(doc, "grids=[{\"name\": \"g\", \"plane\": {\"axis\": \"z\", \"offset\": 0.5}, "
+                                   "\"count\": [3, 3]}]", &err) == 0, "grid: %s", err.message);
+    polmc_run_options o;
+    polmc_run_options_init(&o);
+    o.engine = "reference";
+    o.photons = 2000;
+    o.seed = 1;
+    polmc_result *r = polmc_run_scene(doc, &o, &err);
+    polmc_scene_doc_free(doc);
+    CHECK(r != NULL, "AoP run: %s", err.message);
+    if (!r) return;
+    char *t = polmc_result_table(r, 0);
+    const char *h = t ? strstr(t, "detector DoP [%]") : NULL;
+    int rows = 0, low = 0;
+    for (const char *line = h ? strchr(h, '\n') + 1 : NULL; line && *line && *line != '\n';
+         line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+        const char *c = strstr(line, "± ");   /* DoP's; the AoP cell follows */
+        if (!c) break;
+        c = strchr(c + strlen("± "), ' ');
+        while (c && *c == ' ') c++;
+        double a = c ? strtod(c, NULL) : NAN;
+        rows++;
+        CHECK(a > -90 && a <= 90, "AoP cell \"%.20s\" is outside (-90, 90]", c ? c : "");
+        low += a < -89.9 || a > 89.9;
+    }
+    CHECK(rows == 18 && low >= 2, "AoP: %d rows, %d near ±90 (the case this checks)", rows, low);
+    polmc_free(t);
+    polmc_result_free(r);
+}
+
 int main(void)
 {
     check_circular();
+    check_aop_range();
     polmc_error err;
     for (int k = -12; k <= 12; k += 3) {
         polmc_scene_doc *doc = polmc_scene_doc_builtin(&err);
