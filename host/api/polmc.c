@@ -17,6 +17,7 @@
 #include "output/plot.h"
 #include "output/report.h"
 #include "physics/image_tail.h"
+#include "scale/checkpoint.h"
 #include "scale/engine_setup.h"
 #include "scale/mpi_run.h"
 #include "scale/runner.h"
@@ -605,6 +606,24 @@ int polmc_write_text(const char *path, const char *text, polmc_error *err)
         polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
         return POLMC_ERR_INPUT;
     }
+    return 0;
+}
+
+int polmc_checkpoint_read_info(const char *path, polmc_checkpoint_info *info, polmc_error *err)
+{
+    polmc_api_clear(err);
+    polmc_checkpoint_about a;
+    char msg[POLMC_ERROR_MAX];
+    memset(info, 0, sizeof *info);
+    if (polmc_checkpoint_peek(path, &a, msg, sizeof msg) != 0) {
+        polmc_api_error(err, POLMC_ERR_INPUT, "%s", msg);
+        return POLMC_ERR_INPUT;
+    }
+    info->scene_json = a.scene_json;
+    info->seed = a.seed, info->photons = a.photons;
+    snprintf(info->engine, sizeof info->engine, "%s", a.engine);
+    snprintf(info->precision, sizeof info->precision, "%s", a.precision);
+    info->generic = a.generic;
     return 0;
 }
 

@@ -268,6 +268,7 @@ typedef struct {
     const char *precision;
     int quiet, components;
     const char *checkpoint, *resume;   /* host/scale/checkpoint.h */
+    int photons_given, seed_given;
     double checkpoint_every;
 } run_args;
 
@@ -288,8 +289,12 @@ static int parse_run_args(int argc, char **argv, run_args *a, char *err, size_t 
         else if (!strcmp(o, "--photons")) {
             if (parse_photons(o, v, &a->photons, err, n)) return -1;
             photons_given = 1;
+            a->photons_given = 1;
         }
-        else if (!strcmp(o, "--seed")) { if (polmc_parse_seed(o, v, &a->seed, err, n)) return -1; }
+        else if (!strcmp(o, "--seed")) {
+            if (polmc_parse_seed(o, v, &a->seed, err, n)) return -1;
+            a->seed_given = 1;
+        }
         else if (!strcmp(o, "--set")) {
             if (a->nsets == 256) { snprintf(err, n, "--set: at most 256"); return -1; }
             a->sets[a->nsets++] = v;
@@ -434,7 +439,32 @@ static int cmd_run(int argc, char **argv)
     int root = polmc_mpi_start() == 0;
     if (parse_run_args(argc, argv, &a, err, sizeof err) != 0) return fail(EXIT_INPUT, err);
     polmc_error e;
-    polmc_scene_doc *doc = load_scene(a.scene_file, a.sets, a.nsets, &e);
+    /* --resume FILE alone continues the run: what is not given comes from
+     * the checkpoint; what is given must match it (checked on opening) */
+    polmc_checkpoint_info ck;
+    memset(&ck, 0, sizeof ck);
+    if (a.resume) {
+        if (polmc_checkpoint_read_info(a.resume, &ck, &e) != 0) return fail_with(&e);
+        int ruled = a.target_rse > 0 || a.target_delta_se > 0 || a.time_limit > 0;
+        if (!a.photons_given) {
+            if (ck.photons >= MAX_PHOTONS && !ruled) {
+                polmc_free(ck.scene_json);
+                snprintf(err, sizeof err, "--resume %s: the run was stopped by a rule (--target-rse, "
+                                          "--target-delta-se or --time-limit): give one again", a.resume);
+                return fail(EXIT_INPUT, err);
+            }
+            a.photons = ck.photons;
+        }
+        if (!a.seed_given) a.seed = ck.seed;
+        if (!a.engine) a.engine = ck.engine;
+        if (!a.precision) a.precision = ck.precision;
+        if (!a.generic) a.generic = ck.generic;
+    }
+    polmc_scene_doc *doc = a.resume && !a.scene_file && a.nsets == 0
+                               ? polmc_scene_doc_parse(ck.scene_json, strlen(ck.scene_json), "the checkpoint's scene", &e)
+                               : load_scene(a.scene_file, a.sets, a.nsets, &e);
+    polmc_free(ck.scene_json);
+    ck.scene_json = NULL;
     if (!doc) return fail_with(&e);
     int rc = 0;
     FILE *conv = NULL;

@@ -242,6 +242,54 @@ static unsigned char *read_all(const char *path, size_t *len, char *err, size_t 
     return p;
 }
 
+int polmc_checkpoint_peek(const char *path, polmc_checkpoint_about *out, char *err, size_t errlen)
+{
+    memset(out, 0, sizeof *out);
+    size_t len;
+    unsigned char *file = read_all(path, &len, err, errlen);
+    if (!file) return -1;
+    int rc = -1;
+    rbuf h = { file, len, 0, 0 };
+    const unsigned char *magic = take(&h, 8);
+    uint32_t format = magic ? get_u32(&h) : 0;
+    (void)get_u32(&h);
+    uint64_t plen = get_u64(&h), sum = get_u64(&h);
+    /* the same checks, in the same order and words, as load()'s */
+    if (!magic || memcmp(magic, MAGIC, 8) != 0) {
+        snprintf(err, errlen, "--resume %s: not a polmc checkpoint", path);
+    } else if (h.bad) {
+        snprintf(err, errlen, "--resume %s: truncated (%zu bytes, not even a header)", path, len);
+    } else if (format != FORMAT) {
+        snprintf(err, errlen, "--resume %s: checkpoint format %u, this polmc reads format %u", path,
+                 (unsigned)format, FORMAT);
+    } else if (plen != len - HEADER) {
+        snprintf(err, errlen, "--resume %s: truncated or extended (%zu bytes, the header says %llu)", path,
+                 len, (unsigned long long)plen + HEADER);
+    } else if (polmc_fnv1a64(POLMC_FNV1A64_INIT, file + HEADER, len - HEADER) != sum) {
+        snprintf(err, errlen, "--resume %s: corrupted (checksum mismatch)", path);
+    } else {
+        rbuf r = { file + HEADER, len - HEADER, 0, 0 };
+        char *version = get_str(&r), *commit = get_str(&r), *engine = get_str(&r), *precision = get_str(&r);
+        uint32_t generic = get_u32(&r);
+        char *kind = get_str(&r), *device = get_str(&r), *scene = get_str(&r);
+        uint64_t seed = get_u64(&r), photons = get_u64(&r);
+        if (r.bad || !engine || !precision || !scene) {
+            snprintf(err, errlen, "--resume %s: malformed checkpoint", path);
+            free(scene);
+        } else {
+            snprintf(out->engine, sizeof out->engine, "%s", engine);
+            snprintf(out->precision, sizeof out->precision, "%s", precision);
+            out->generic = generic != 0;
+            out->scene_json = scene;
+            out->seed = seed, out->photons = photons;
+            rc = 0;
+        }
+        free(version), free(commit), free(engine), free(precision), free(kind), free(device);
+    }
+    free(file);
+    return rc;
+}
+
 /* Reads, verifies and compares the checkpoint; 0, or −1 with the message. */
 static int load(polmc_checkpoint *c, char *err, size_t errlen)
 {

@@ -40,6 +40,17 @@ typedef struct {
 
 typedef struct polmc_checkpoint polmc_checkpoint;
 
+/* What a checkpoint holds of its run, for `--resume FILE` alone: its scene
+ * (malloc'd, the caller frees), seed, count, engine, precision, kernel. */
+typedef struct {
+    char *scene_json;
+    uint64_t seed, photons;
+    char engine[16], precision[8];
+    int generic;
+} polmc_checkpoint_about;
+/* 0, or −1 with a one-line message (the file verified as for a resume). */
+int polmc_checkpoint_peek(const char *path, polmc_checkpoint_about *out, char *err, size_t errlen);
+
 /* write_path: where checkpoints go (NULL: resume_path, if any).
  * resume_path: the checkpoint to continue (NULL: a fresh run); it is read,
  * verified and compared with run here, so that a refusal comes before any

@@ -399,6 +399,17 @@ POLMC_API void polmc_analog_report_free(polmc_analog_report *r);
 /* Writes text to path atomically (FILE.tmp, flushed, renamed; "-" is
  * standard output); 0, or POLMC_ERR_INPUT. */
 POLMC_API int polmc_write_text(const char *path, const char *text, polmc_error *err);
+/* What the checkpoint at path holds of its run, for `--resume FILE` alone:
+ * the effective scene (JSON text; free it with polmc_free), the seed, the
+ * count, the engine, the precision and the kernel. */
+typedef struct {
+    char *scene_json;
+    uint64_t seed, photons;
+    char engine[16], precision[8];
+    int generic;
+} polmc_checkpoint_info;
+POLMC_API int polmc_checkpoint_read_info(const char *path, polmc_checkpoint_info *info, polmc_error *err);
+
 /* Can path be written so (checked before a long run)?  Its missing folders
  * are created.  0, or POLMC_ERR_INPUT. */
 POLMC_API int polmc_check_output(const char *path, polmc_error *err);

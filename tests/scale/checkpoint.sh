@@ -170,6 +170,17 @@ expect 2 "--resume: missing value" -- run --photons 20 --quiet --resume
 cmp -s "$good" "$work/pristine.ck" || fail "a refusal touched the checkpoint"
 "$polmc" run --photons 20000 --seed 5 --quiet --json d.json --resume "$good" || fail "the good checkpoint"
 same ref.json d.json "the checkpoint the refusals were made from"
+# --resume FILE alone: the scene, the seed, the count, the engine come from it
+cp "$work/pristine.ck" "$work/alone.ck"
+n=$((n + 1))
+"$polmc" run --quiet --json d2.json --resume "$work/alone.ck" 2> alone.err ||
+  fail "--resume FILE alone: exit $?: $(cat alone.err)"
+same ref.json d2.json "--resume FILE alone"
+# a run stopped by a rule needs its rule again
+POLMC_TEST_STOP_AT=3000 "$polmc" run --engine reference --time-limit 30 --seed 2 --quiet \
+  --json /dev/null --checkpoint "$work/ruled.ck" 2>/dev/null
+expect 2 "the run was stopped by a rule (--target-rse, --target-delta-se or --time-limit): give one again" \
+  -- run --quiet --json out/r.json --resume "$work/ruled.ck"
 
 [ "$tails" -gt 0 ] || fail "no non-zero tail count was compared"
 echo "cli_checkpoint: $n checks, $failed failed"
