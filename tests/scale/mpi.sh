@@ -118,7 +118,7 @@ else
   seed_sh='exec "$@" --seed $((${OMPI_COMM_WORLD_RANK:-${PMI_RANK:-0}} + 1))'
   failing "rank 1: the scene or the options differ from rank 0's" -np 2 sh -c "$seed_sh" sh \
     "$polmc" run --photons 20000 --quiet --json out/x.json
-  failing "--photons: 'lots' is not a non-negative integer" -np 3 "$polmc" run --photons lots
+  failing "--photons: 'lots' must be a whole number of histories from 1 to 1e14" -np 3 "$polmc" run --photons lots
   failing "--resume $work/none.ck: cannot read" -np 2 "$polmc" run --photons 100 --resume "$work/none.ck"
   [ -z "$(ls -A out)" ] || fail "a failed run left files: $(ls -A out)"
 fi
