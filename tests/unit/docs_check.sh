@@ -98,6 +98,16 @@ if [ -n "$broken" ]; then
     fail=1
 fi
 
+# every key of the scene schema (host/scene/schema.c) is in SCENE_FORMAT.md's
+# "Every key at a glance"
+glance=$(sed -n '/^## Every key at a glance/,/^## /p' "$root/docs/SCENE_FORMAT.md")
+for k in $(grep -o '{ "[a-z_0-9]*", &' "$root/host/scene/schema.c" | sed 's/{ "\(.*\)", &/\1/' | sort -u); do
+    printf '%s\n' "$glance" | grep -qw -- "$k" || {
+        echo "docs_check: scene key '$k' (host/scene/schema.c) is not in SCENE_FORMAT.md's \"Every key at a glance\"" >&2
+        fail=1
+    }
+done
+
 # every tool a bench script checks for ("for tool in jq gnuplot") is one the
 # install script installs (gnuplot: gnuplot-nox, with --bench)
 for t in $(sed -n 's/^for tool in \(.*\); do$/\1/p' "$root"/bench/*.sh | tr ' ' '\n' | sort -u); do
