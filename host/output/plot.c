@@ -228,6 +228,38 @@ static void draw_frame(cairo_t *cr, const layout *l, const polmc_grid *g)
     cairo_restore(cr);
 }
 
+/* The light sources over a horizontal grid (a plane of constant z): each
+ * luminaire's position, each disk its outline, as seen from above, with its
+ * name; nothing for a vertical plane, where they would be seen edge-on. */
+static void draw_sources(cairo_t *cr, const layout *l, const polmc_scene *s, const polmc_grid *g)
+{
+    if (g->axis != 2) return;
+    int n = s->nsources > 0 ? s->nsources : 1;
+    for (int i = 0; i < n; i++) {
+        const polmc_source *src = s->nsources > 0 ? &s->sources[i] : NULL;
+        int disk = !src || src->type == POLMC_SOURCE_DISK;
+        const double *c = !src ? s->source.center : disk ? src->center : src->pos;
+        double R = !src ? s->source.radius : disk ? src->radius : 0;
+        double x = px_u(l, c[g->u]), y = px_v(l, c[g->v]), r = fmax(R / l->Lu * l->mw, 4);
+        cairo_new_sub_path(cr);
+        cairo_arc(cr, x, y, r, 0, 2 * PI);
+        cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
+        cairo_fill_preserve(cr);
+        cairo_set_source_rgb(cr, 0, 0, 0);
+        cairo_set_line_width(cr, 1.2);
+        cairo_stroke(cr);
+        if (!disk) {   /* a luminaire: a cross in its circle */
+            cairo_move_to(cr, x - r, y), cairo_line_to(cr, x + r, y);
+            cairo_move_to(cr, x, y - r), cairo_line_to(cr, x, y + r);
+            cairo_stroke(cr);
+        }
+        if (src) {
+            font(cr, 10, 0);
+            text_at(cr, src->name, x + r + 3, y - r - 2, 0, 10, 0);
+        }
+    }
+}
+
 static double luminance(rgb c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
 
 /* The grid points: a dot, or a ring where filled[k] is 0 (filled NULL: all
@@ -554,24 +586,27 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
     if (under) draw_points(cr, &l, s, g, NULL, under);
     free(under);
     free(z);
+    draw_sources(cr, &l, s, g);
     draw_frame(cr, &l, g);
     char bar[96];
     e_bar_label(bar, sizeof bar, s);
     draw_bar(cr, &l, MAP_VIRIDIS, lo, hi, step, bar, 1);
     polmc_grid_summary m;
     polmc_grid_summarize(s, r, gi, &m);
-    char t[3][320], a[3][80];
+    char t[3][480], a[3][80];
     if (g->source)
         snprintf(t[0], sizeof t[0], "%s: grid %s, illuminance E from source %s alone (polarized)", label,
                  grid_base_name(s, g), s->sources[g->source - 1].name);
     else
         snprintf(t[0], sizeof t[0], "%s: grid %s, illuminance E (polarized)", label, g->name);
+    char amin[80];
     fmt_pm(a[0], sizeof a[0], m.pol.avg, 1);
     fmt_pm(a[1], sizeof a[1], m.pol.u0, 1);
     fmt_pm(a[2], sizeof a[2], m.pol.u1, 1);
+    fmt_pm(amin, sizeof amin, m.pol.min, 1);
     snprintf(t[1], sizeof t[1],
-             "E_{avg} = %s %s     U_{0} = E_{min}/E_{avg} = %s     U_{1} = E_{min}/E_{max} = %s",
-             a[0], e_unit(s), a[1], a[2]);
+             "E_{avg} = %s %s   E_{min} = %s %s   U_{0} = E_{min}/E_{avg} = %s   U_{1} = E_{min}/E_{max} = %s",
+             a[0], e_unit(s), amin, e_unit(s), a[1], a[2]);
     geometry_line(t[2], sizeof t[2], g, r, "isolux lines at the bar's ticks");
     const char *tl[3] = { t[0], t[1], t[2] };
     draw_title(cr, &l, tl);

@@ -135,6 +135,7 @@ grep -aq "dots: |Δ| ≥ 2 SE" out/z/wp_delta.png && fail "--plot, a = 0: the Δ
 "$polmc" "${ref[@]}" --photons 500 --quiet --plot out/nz 2> nz.err || fail "--plot: exit $?: $(cat nz.err)"
 grep -aq "dots: |Δ| ≥ 2 SE" out/nz/wp_delta.png || fail "--plot: the Δ picture's title is not in the PNG"
 grep -aq "grid wp, illuminance E (polarized)" out/nz/wp_E.png || fail "--plot: the E picture's title is not in the PNG"
+grep -aq "E_{min} = [0-9.]* ± [0-9.]* lx" out/nz/wp_E.png || fail "--plot: the E picture's title has no E_min ± SE"
 
 # per_source: each source's E picture and matrix beside its grid's, named
 # GRID.SOURCE (no ':' in a file name), and the sources' matrices add up to
