@@ -5,6 +5,7 @@
 #include <string.h>
 #include "stats/checks.h"
 #include "output/report.h"
+#include "stats/grid.h"
 #include "output/report_internal.h"
 
 /* The run's metadata as '#' comment lines (CSV readers: skip lines that start with '#'). */
@@ -83,9 +84,39 @@ static size_t csv_checks(char *b, size_t n, const polmc_det_checks *c)
     return len;
 }
 
+/* The grids' summaries (METHOD §8.2), after the detectors' rows as lines
+ * that start "#grid," — comments to a CSV reader (the detectors' table
+ * stays one table), a table of their own for `grep '^#grid,' | cut -c2-`. */
+static size_t csv_grids(char *buf, size_t cap, const polmc_scene *s, const polmc_results *r)
+{
+    if (s->ngrid == 0) return 0;
+    size_t len = (size_t)snprintf(buf, cap,
+                                  "# grid summaries (batch-means SEs; E_min and E_max with their point's SE; "
+                                  "empty: undefined or too few batches)\n"
+                                  "#grid,name,points,E_avg,E_avg_se,E_min,E_min_se,E_max,E_max_se,U0,U0_se,"
+                                  "U1,U1_se,rel_diff_avg,rel_diff_avg_se,E_min_at,E_max_at\n");
+    for (int g = 0; g < s->ngrid && len < cap; g++) {
+        polmc_grid_summary m;
+        polmc_grid_summarize(s, r, g, &m);
+        const polmc_estimate e[6] = { m.pol.avg, m.pol.min, m.pol.max, m.pol.u0, m.pol.u1, m.delta };
+        char v[12][40], name[2 * POLMC_NAME_MAX + 3], at[2][2 * POLMC_NAME_MAX + 3];
+        for (int k = 0; k < 6; k++) {
+            csv_num(v[2 * k], sizeof v[0], "%.10g", e[k].mean);
+            csv_num(v[2 * k + 1], sizeof v[0], "%.4g", e[k].se);
+        }
+        polmc_csv_field(name, sizeof name, s->grid[g].name);
+        polmc_csv_field(at[0], sizeof at[0], s->det[m.pol.min_at].name);
+        polmc_csv_field(at[1], sizeof at[1], s->det[m.pol.max_at].name);
+        len += (size_t)snprintf(buf + len, cap - len, "#grid,%s,%d,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s,%s\n",
+                                name, m.pol.points, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8],
+                                v[9], v[10], v[11], at[0], at[1]);
+    }
+    return len < cap ? len : cap - 1;
+}
+
 char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
 {
-    size_t cap = 2048 + (size_t)s->ndet * 1536, len = 0; /* a row is < 1000 chars: names ≤ 63 */
+    size_t cap = 2048 + (size_t)s->ndet * 1536 + (size_t)s->ngrid * 1024, len = 0; /* a row is < 1000 chars: names ≤ 63 */
     char *buf = malloc(cap);
     if (!buf) return NULL;
     len += csv_meta(buf, cap, s, r);
@@ -110,6 +141,7 @@ char *polmc_report_csv(const polmc_scene *s, const polmc_results *r)
         len += csv_stokes(buf + len, cap - len, o);
         len += csv_checks(buf + len, cap - len, r->checks ? &r->checks[d] : NULL);
     }
+    len += csv_grids(buf + len, cap - len, s, r);
     return buf;
 }
 

@@ -123,6 +123,20 @@ if [ "$(id -u)" -ne 0 ]; then
   mkdir ro && chmod 555 ro
   expect 2 "--plot ro/p: cannot create ro/p: Permission denied" -- "${ref[@]}" --photons 10 --plot ro/p
 fi
+# the CSV's grid summaries: "#grid," lines after the detectors' rows (comments
+# to a CSV reader), the same E_avg, E_min and U0 as the JSON's
+n=$((n + 1))
+"$polmc" "${ref[@]}" --photons 1000 --quiet --csv gs.csv --json gs.json 2> gs.err || fail "grid CSV: exit $?: $(cat gs.err)"
+grep -q '^#grid,name,points,E_avg,E_avg_se,E_min,E_min_se,E_max,E_max_se,U0,' gs.csv || fail "the CSV has no grid summary header"
+row=$(grep '^#grid,wp,' gs.csv)
+[ -n "$row" ] || fail "the CSV has no summary row for grid wp"
+for k in E_avg:4 E_min:6 U0:10; do
+  want=$(jq ".grids[0].${k%%:*}" gs.json) got=$(echo "$row" | cut -d, -f"${k##*:}")
+  awk -v a="$want" -v b="$got" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 1e-9 * (a < 0 ? -a : a)) }' ||
+    fail "grid CSV: ${k%%:*} is $got, the JSON's $want"
+done
+[ "$(grep -v '^#' gs.csv | head -1 | cut -c1-9)" = "detector," ] || fail "the CSV's table no longer starts with its header"
+
 # the pictures carry their titles (PNG iTXt "Title", "Description"); where
 # Δ = 0 by construction (fewer than two specular faces) the Δ picture says
 # so instead of a map of dots (|0| >= 2·0 drew every point as significant)
