@@ -463,6 +463,16 @@ static const char *grid_base_name(const polmc_scene *s, const polmc_grid *g)
     return strlen(g->name) > k ? g->name + k + 1 : g->name;
 }
 
+/* The grid coordinate of lattice coordinate t of the padded lattice
+ * (draw_e): node 0 on the rectangle's low edge lo, node i (1..n) at point
+ * i − 1's centre lo + (i − ½)·c, node n + 1 on the high edge. */
+static double padded_coord(double t, double lo, double c, int n)
+{
+    if (t <= 1) return lo + t * 0.5 * c;
+    if (t >= n) return lo + (n - 0.5) * c + (t - n) * 0.5 * c;
+    return lo + (t - 0.5) * c;
+}
+
 static int draw_e(const char *path, const char *label, const polmc_scene *s,
                   const polmc_results *r, int gi, char *err, size_t errlen)
 {
@@ -525,16 +535,35 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
     cairo_restore(cr);
     cairo_surface_destroy(img);
 
+    /* The points first: the lines and their labels go over them. */
+    rgb *under = malloc((size_t)n * sizeof *under);
+    for (int k = 0; under && k < n; k++) under[k] = cmap_at(MAP_VIRIDIS, (z[k] - lo) / (hi - lo));
+    if (under) draw_points(cr, &l, s, g, NULL, under);
+    free(under);
     /* isolux lines at the colour bar's ticks, each labelled once where it is
-     * farthest from the labels placed before */
+     * farthest from the labels placed before.  They are drawn on the
+     * lattice of the points padded with a ring at the rectangle's edges
+     * holding the nearest point's value — the colour fill's "constant out
+     * to the edge" — so that a line reaches the edge as its colour does. */
+    const int pnx = nx + 2, pny = ny + 2;
+    double *zp = malloc((size_t)pnx * (size_t)pny * sizeof *zp);
+    if (!zp) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        rc = -1;
+    }
+    for (int j = 0; zp && j < pny; j++)
+        for (int i = 0; i < pnx; i++) {
+            int ii = i == 0 ? 0 : i > nx ? nx - 1 : i - 1, jj = j == 0 ? 0 : j > ny ? ny - 1 : j - 1;
+            zp[j * pnx + i] = z[jj * nx + ii];
+        }
     double placed[64][2];
     int nplaced = 0;
     double k0 = ceil(lo / step - 1e-9), k1 = floor(hi / step + 1e-9);
-    for (int i = 0; !flat && i < 1000 && k0 + i <= k1; i++) {
+    for (int i = 0; zp && !flat && i < 1000 && k0 + i <= k1; i++) {
         double level = (k0 + i) * step;
         if (level <= lo || level >= hi) continue;
         lines.n = 0;
-        if (contour(z, nx, ny, level, &lines)) {
+        if (contour(zp, pnx, pny, level, &lines)) {
             snprintf(err, errlen, "%s: out of memory", path);
             rc = -1;
             break;
@@ -549,17 +578,17 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
         cairo_set_line_width(cr, 1.2);
         for (int k = 0; k < lines.n; k++) {
             const seg *q = &lines.s[k];
-            cairo_move_to(cr, px_u(&l, g->lo[0] + (q->x0 + 0.5) * cu),
-                          px_v(&l, g->lo[1] + (q->y0 + 0.5) * cv));
-            cairo_line_to(cr, px_u(&l, g->lo[0] + (q->x1 + 0.5) * cu),
-                          px_v(&l, g->lo[1] + (q->y1 + 0.5) * cv));
+            cairo_move_to(cr, px_u(&l, padded_coord(q->x0, g->lo[0], cu, nx)),
+                          px_v(&l, padded_coord(q->y0, g->lo[1], cv, ny)));
+            cairo_line_to(cr, px_u(&l, padded_coord(q->x1, g->lo[0], cu, nx)),
+                          px_v(&l, padded_coord(q->y1, g->lo[1], cv, ny)));
         }
         cairo_stroke(cr);
         double best = -1, bx = 0, by = 0;
         for (int k = 0; k < lines.n; k++) {
             const seg *q = &lines.s[k];
-            double mx = px_u(&l, g->lo[0] + ((q->x0 + q->x1) / 2 + 0.5) * cu);
-            double my = px_v(&l, g->lo[1] + ((q->y0 + q->y1) / 2 + 0.5) * cv);
+            double mx = px_u(&l, padded_coord((q->x0 + q->x1) / 2, g->lo[0], cu, nx));
+            double my = px_v(&l, padded_coord((q->y0 + q->y1) / 2, g->lo[1], cv, ny));
             if (mx < ML + 24 || mx > ML + l.mw - 24 || my < MT + 12 || my > MT + l.mh - 12)
                 continue;
             double dmin = 1e9;
@@ -581,10 +610,7 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
         text_at(cr, b, bx, by + 4, 0.5, 11, 0);
     }
     free(lines.s);
-    rgb *under = malloc((size_t)n * sizeof *under);
-    for (int k = 0; under && k < n; k++) under[k] = cmap_at(MAP_VIRIDIS, (z[k] - lo) / (hi - lo));
-    if (under) draw_points(cr, &l, s, g, NULL, under);
-    free(under);
+    free(zp);
     free(z);
     draw_sources(cr, &l, s, g);
     draw_frame(cr, &l, g);
