@@ -739,16 +739,93 @@ static int draw_delta(const char *path, const char *label, const polmc_scene *s,
     return rc;
 }
 
+/* Whether a scene's light can be polarized at the detectors (a specular
+ * face, or a polarized source): then the grids get their polarization
+ * pictures and matrices. */
+static int scene_polarizes(const polmc_scene *s)
+{
+    return polmc_scene_has_specular(s) || polmc_scene_polarized_sources(s) > 0;
+}
+
+/* The polarization at a grid (METHOD §5.1): DoP in % per cell (viridis,
+ * one cell per point, not interpolated), and at each point a tick along
+ * the polarization direction, cos(AoP)·r + sin(AoP)·(r × n) in the plane's
+ * axes, its length proportional to the DoP; V/I in the title. */
+static int draw_pol(const char *path, const char *label, const polmc_scene *s,
+                    const polmc_results *r, int gi, char *err, size_t errlen)
+{
+    const polmc_grid *g = &s->grid[gi];
+    layout l = make_layout(s, g);
+    int n = g->nx * g->ny;
+    double dmax = 0, vmax = 0;
+    for (int k = 0; k < n; k++) {
+        const polmc_det_result *o = &r->det[g->first + k];
+        if (isfinite(o->dop.mean)) dmax = fmax(dmax, o->dop.mean * 100);
+        if (isfinite(o->v_over_i.mean)) vmax = fmax(vmax, fabs(o->v_over_i.mean) * 100);
+    }
+    double top = dmax > 0 ? dmax : 1e-6, step = nice_step(top, 6);
+    top = ceil(top / step - 1e-9) * step;
+    cairo_surface_t *sf;
+    cairo_t *cr = new_canvas(&l, &sf);
+    double cu = (g->hi[0] - g->lo[0]) / g->nx, cv = (g->hi[1] - g->lo[1]) / g->ny;
+    for (int j = 0; j < g->ny; j++)
+        for (int i = 0; i < g->nx; i++) {
+            const polmc_det_result *o = &r->det[g->first + j * g->nx + i];
+            rgb c = { 0.6, 0.6, 0.6 };   /* undefined: E = 0 */
+            if (isfinite(o->dop.mean)) c = cmap_at(MAP_VIRIDIS, o->dop.mean * 100 / top);
+            double u0 = px_u(&l, g->lo[0] + i * cu), u1 = px_u(&l, g->lo[0] + (i + 1) * cu);
+            double v0 = px_v(&l, g->lo[1] + (j + 1) * cv), v1 = px_v(&l, g->lo[1] + j * cv);
+            cairo_rectangle(cr, floor(u0), floor(v0), ceil(u1) - floor(u0), ceil(v1) - floor(v0));
+            cairo_set_source_rgb(cr, c.r, c.g, c.b);
+            cairo_fill(cr);
+            if (!isfinite(o->aop_deg.mean) || !(dmax > 0)) continue;
+            const polmc_detector *d = &s->det[g->first + j * g->nx + i];
+            double rr[3], rn[3], a = o->aop_deg.mean * PI / 180;
+            polmc_detector_reference(d, rr);
+            rn[0] = rr[1] * d->normal[2] - rr[2] * d->normal[1];
+            rn[1] = rr[2] * d->normal[0] - rr[0] * d->normal[2];
+            rn[2] = rr[0] * d->normal[1] - rr[1] * d->normal[0];
+            double du = cos(a) * rr[g->u] + sin(a) * rn[g->u], dv = cos(a) * rr[g->v] + sin(a) * rn[g->v];
+            double half = 0.42 * fmin(fabs(u1 - u0), fabs(v1 - v0)) * fmax(o->dop.mean * 100 / dmax, 0.15);
+            double cx = 0.5 * (u0 + u1), cy = 0.5 * (v0 + v1), ink = luminance(c) < 0.3 ? 1 : 0;
+            cairo_set_source_rgb(cr, ink, ink, ink);
+            cairo_set_line_width(cr, 1.6);
+            cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+            cairo_move_to(cr, cx - half * du, cy + half * dv);   /* the picture's v runs upward */
+            cairo_line_to(cr, cx + half * du, cy - half * dv);
+            cairo_stroke(cr);
+        }
+    draw_frame(cr, &l, g);
+    draw_bar(cr, &l, MAP_VIRIDIS, 0, top, step, "degree of polarization DoP [%]", 0);
+    char t[3][480], vb[64];
+    snprintf(t[0], sizeof t[0], "%s: grid %s, polarization: DoP (colour) and AoP (ticks)", label, g->name);
+    if (vmax > 0) snprintf(vb, sizeof vb, "largest |V/I| = %.3g %%", vmax);
+    else snprintf(vb, sizeof vb, "V = 0 (no circular part)");
+    snprintf(t[1], sizeof t[1], "DoP up to %.3g %%; a tick along the polarization direction, its length "
+                                "∝ DoP; %s", dmax, vb);
+    geometry_line(t[2], sizeof t[2], g, r, "one cell per point");
+    const char *tl[3] = { t[0], t[1], t[2] };
+    draw_title(cr, &l, tl);
+    cairo_destroy(cr);
+    int rc = write_png(sf, path, tl, err, errlen);
+    cairo_surface_destroy(sf);
+    return rc;
+}
+
 /* ---- the matrices ----------------------------------------------------------- */
 
-enum { MAT_E, MAT_DELTA, MAT_SE };
+enum { MAT_E, MAT_DELTA, MAT_SE, MAT_DOP, MAT_AOP, MAT_V };
 
 static char *matrix_csv(const polmc_scene *s, const polmc_results *r, const polmc_grid *g,
                         int what)
 {
     static const char axis[] = "xyz";
     static const char *const title[] = { "E polarized", "delta = E_pol/E_sca - 1 (a fraction, "
-                                         "nan where E_sca = 0)", "the standard error of E polarized" };
+                                         "nan where E_sca = 0)", "the standard error of E polarized",
+                                         "the degree of polarization DoP (a fraction)",
+                                         "the angle of polarization AoP in degrees, (-90, 90], from the "
+                                         "detector's reference axis towards r x n (nan where Q = U = 0)",
+                                         "V/I, the circular part (a fraction)" };
     size_t cap = 4096 + (size_t)g->nx * g->ny * 24 + (size_t)(g->nx + g->ny) * 24, len = 0;
     char *b = malloc(cap);
     if (!b) return NULL;
@@ -770,7 +847,11 @@ static char *matrix_csv(const polmc_scene *s, const polmc_results *r, const polm
     for (int j = 0; j < g->ny; j++)
         for (int i = 0; i < g->nx; i++) {
             const polmc_det_result *o = &r->det[g->first + j * g->nx + i];
-            double v = what == MAT_E ? o->E_pol.mean : what == MAT_SE ? o->E_pol.se
+            double v = what == MAT_E     ? o->E_pol.mean
+                       : what == MAT_SE  ? o->E_pol.se
+                       : what == MAT_DOP ? o->dop.mean
+                       : what == MAT_AOP ? o->aop_deg.mean
+                       : what == MAT_V   ? o->v_over_i.mean
                        : o->E_sca.mean != 0 ? o->rel_diff.mean : NAN;
             const char *sep = i + 1 < g->nx ? "," : "\n";
             if (isfinite(v)) len += (size_t)snprintf(b + len, cap - len, "%.10g%s", v, sep);
@@ -781,7 +862,9 @@ static char *matrix_csv(const polmc_scene *s, const polmc_results *r, const polm
 
 /* ---- files ------------------------------------------------------------------ */
 
-static const char *const suffix[5] = { "_E.png", "_delta.png", ".csv", "_delta.csv", "_se.csv" };
+#define NFILES 9
+static const char *const suffix[NFILES] = { "_E.png", "_delta.png", ".csv", "_delta.csv", "_se.csv",
+                                            "_pol.png", "_dop.csv", "_aop.csv", "_v.csv" };
 
 /* DIR/NAME SFX; a per_source copy "L1:floor" writes floor.L1 SFX, beside
  * its grid's files (and no ':' in a file name). */
@@ -797,10 +880,12 @@ static char *file_path(const char *dir, const polmc_scene *s, const polmc_grid *
     return p;
 }
 
-/* The files of grid g: all five; a per_source copy its E picture and E
- * matrix (a contribution has no Δ of its own worth a map). */
-static int plot_file_wanted(const polmc_grid *g, int k)
+/* The files of grid g: E and Δ, and the polarization's where the scene's
+ * light can be polarized; a per_source copy its E picture and E matrix (a
+ * contribution has no Δ of its own worth a map). */
+static int plot_file_wanted(const polmc_scene *s, const polmc_grid *g, int k)
 {
+    if (k >= 5) return !g->source && scene_polarizes(s);   /* the polarization's files */
     return !g->source || k == 0 || k == 2;
 }
 
@@ -823,8 +908,8 @@ int polmc_plot_prepare(const char *dir, const polmc_scene *s, char *err, size_t 
     snprintf(what, sizeof what, "--plot %s", dir);
     if (polmc_make_dirs(dir, what, err, errlen)) return -1;
     for (int g = 0; g < s->ngrid; g++)
-        for (int k = 0; k < 5; k++) {
-            if (!plot_file_wanted(&s->grid[g], k)) continue;
+        for (int k = 0; k < NFILES; k++) {
+            if (!plot_file_wanted(s, &s->grid[g], k)) continue;
             char *p = file_path(dir, s, &s->grid[g], suffix[k]);
             int bad = !p || polmc_check_output_path(p, err, errlen) != 0;
             if (!p) snprintf(err, errlen, "--plot %s: out of memory", dir);
@@ -838,8 +923,8 @@ int polmc_plot_write(const char *dir, const char *label, const polmc_scene *s,
                      const polmc_results *r, char *err, size_t errlen)
 {
     for (int g = 0; g < s->ngrid; g++) {
-        for (int k = 0; k < 5; k++) {
-            if (!plot_file_wanted(&s->grid[g], k)) continue;
+        for (int k = 0; k < NFILES; k++) {
+            if (!plot_file_wanted(s, &s->grid[g], k)) continue;
             char *p = file_path(dir, s, &s->grid[g], suffix[k]);
             int rc;
             if (!p) {
@@ -848,8 +933,10 @@ int polmc_plot_write(const char *dir, const char *label, const polmc_scene *s,
             }
             if (k == 0) rc = draw_e(p, label, s, r, g, err, errlen);
             else if (k == 1) rc = draw_delta(p, label, s, r, g, err, errlen);
+            else if (k == 5) rc = draw_pol(p, label, s, r, g, err, errlen);
             else {
-                char *text = matrix_csv(s, r, &s->grid[g], k == 2 ? MAT_E : k == 3 ? MAT_DELTA : MAT_SE);
+                static const int mat[NFILES] = { 0, 0, MAT_E, MAT_DELTA, MAT_SE, 0, MAT_DOP, MAT_AOP, MAT_V };
+                char *text = matrix_csv(s, r, &s->grid[g], mat[k]);
                 rc = text ? polmc_write_file_atomic(p, text, err, errlen) : -1;
                 if (!text) snprintf(err, errlen, "%s: out of memory", p);
                 free(text);

@@ -150,6 +150,15 @@ grep -aq "dots: |Δ| ≥ 2 SE" out/z/wp_delta.png && fail "--plot, a = 0: the Δ
 grep -aq "dots: |Δ| ≥ 2 SE" out/nz/wp_delta.png || fail "--plot: the Δ picture's title is not in the PNG"
 grep -aq "grid wp, illuminance E (polarized)" out/nz/wp_E.png || fail "--plot: the E picture's title is not in the PNG"
 grep -aq "E_{min} = [0-9.]* ± [0-9.]* lx" out/nz/wp_E.png || fail "--plot: the E picture's title has no E_min ± SE"
+# the polarization's picture and matrices (DoP, AoP, V/I) where the light can be polarized, none where not
+for f in wp_pol.png wp_dop.csv wp_aop.csv wp_v.csv; do [ -s "out/nz/$f" ] || fail "--plot: $f is missing"; done
+[ "$(matrix_shape out/nz/wp_dop.csv)" = "6 10" ] || fail "wp_dop.csv: shape $(matrix_shape out/nz/wp_dop.csv)"
+[ -z "$(ls out/z | grep -e _pol -e _dop -e _aop -e _v.csv)" ] || fail "--plot, a = 0: polarization files: $(ls out/z)"
+"$polmc" "${ref[@]}" --photons 500 --quiet --csv nz.csv 2>/dev/null || fail "--csv: exit $?"
+# the DoP matrix is the detectors' dop: wp[3,2] is row j = 2, column i = 3 (dop: field 26 of the CSV)
+want=$(grep '^"wp\[3,2\]",' nz.csv | sed 's/^"[^"]*",//' | cut -d, -f25)
+got=$(grep -v '^#' out/nz/wp_dop.csv | sed -n 3p | cut -d, -f4)
+[ -n "$want" ] && [ "$want" = "$got" ] || fail "wp_dop.csv row 3, column 4 is $got; wp[3,2]'s dop in the CSV is $want"
 
 # per_source: each source's E picture and matrix beside its grid's, named
 # GRID.SOURCE (no ':' in a file name), and the sources' matrices add up to
