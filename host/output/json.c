@@ -129,6 +129,8 @@ static void add_grids(cJSON *j, const polmc_scene *s, const polmc_results *r)
         add_grid_stats(x, s, &m.pol, "");
         add_grid_stats(x, s, &m.sca, "_sca");
         add_grid_est(x, "rel_diff", "", m.delta);
+        /* how the SEs of E_avg, U0, U1 and rel_diff were found (METHOD §8.2) */
+        cJSON_AddStringToObject(x, "se_method", m.se_bound ? "bound_from_points" : "batch_means");
         cJSON_AddItemToArray(arr, x);
     }
 }

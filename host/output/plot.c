@@ -631,8 +631,8 @@ static int draw_e(const char *path, const char *label, const polmc_scene *s,
     fmt_pm(a[2], sizeof a[2], m.pol.u1, 1);
     fmt_pm(amin, sizeof amin, m.pol.min, 1);
     snprintf(t[1], sizeof t[1],
-             "E_{avg} = %s %s   E_{min} = %s %s   U_{0} = E_{min}/E_{avg} = %s   U_{1} = E_{min}/E_{max} = %s",
-             a[0], e_unit(s), amin, e_unit(s), a[1], a[2]);
+             "E_{avg} = %s %s   E_{min} = %s %s   U_{0} = E_{min}/E_{avg} = %s   U_{1} = E_{min}/E_{max} = %s%s",
+             a[0], e_unit(s), amin, e_unit(s), a[1], a[2], m.se_bound ? "   (SEs: upper bounds)" : "");
     geometry_line(t[2], sizeof t[2], g, r, "isolux lines at the bar's ticks");
     const char *tl[3] = { t[0], t[1], t[2] };
     draw_title(cr, &l, tl);

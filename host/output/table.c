@@ -270,11 +270,13 @@ static void table_grids(FILE *out, const polmc_scene *s, const polmc_results *r)
         }
         blk_print(out, &k);
     }
-    char bp[96];
+    char bp[160];
+    if (r->nbatch >= POLMC_BATCH_MIN) batch_phrase(bp, sizeof bp, r->nbatch);
+    else snprintf(bp, sizeof bp, "upper bounds from the points' own SEs (%d batch%s, fewer than the %d\n"
+                                 "  batch means need)", r->nbatch, r->nbatch == 1 ? "" : "es", POLMC_BATCH_MIN);
     fprintf(out, "E_min, E_max: the least and the largest of the points' noisy values, biased (E_min "
                  "low, E_max\n  high, by up to ~1-2 SE); their SE is that point's.  E_avg, U0, U1, delta: "
-                 "%s\n  (METHOD §8.2), U0 and U1 with the two points held fixed\n",
-            batch_phrase(bp, sizeof bp, r->nbatch));
+                 "%s\n  (METHOD §8.2), U0 and U1 with the two points held fixed\n", bp);
 }
 
 /* "per_source": each source's contribution at every listed detector and to

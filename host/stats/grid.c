@@ -101,9 +101,39 @@ static void stats(const polmc_scene *s, const polmc_results *r, const polmc_grid
     o->u1.se = o->max.mean != 0 ? batch_se(r, u1_stat, &c) : NAN;
 }
 
+/* The bounds of se_bound (grid.h) where batch means cannot give the SEs. */
+static void bound_ses(const polmc_results *r, const polmc_grid *gr, const unsigned char *in,
+                      polmc_grid_summary *out)
+{
+    double sp = 0, ss = 0, sw = 0, sd = 0;
+    int n = 0;
+    for (int k = 0; k < gr->nx * gr->ny; k++) {
+        if (in && !in[k]) continue;
+        const polmc_det_result *o = &r->det[gr->first + k];
+        sp += o->E_pol.se, ss += o->E_sca.se, n++;
+        if (o->E_sca.mean != 0 && isfinite(o->rel_diff.se)) sw += o->E_sca.mean, sd += o->E_sca.mean * o->rel_diff.se;
+    }
+    if (n == 0) return;
+    polmc_grid_stats *st[2] = { &out->pol, &out->sca };
+    const double sum[2] = { sp, ss };
+    for (int q = 0; q < 2; q++) {
+        polmc_grid_stats *o = st[q];
+        if (!isnan(o->avg.se)) continue;
+        o->avg.se = sum[q] / n;
+        double ra = o->avg.mean != 0 ? o->avg.se / fabs(o->avg.mean) : NAN;
+        double rmin = o->min.mean != 0 ? o->min.se / fabs(o->min.mean) : NAN;
+        double rmax = o->max.mean != 0 ? o->max.se / fabs(o->max.mean) : NAN;
+        if (isfinite(o->u0.mean)) o->u0.se = fabs(o->u0.mean) * (rmin + ra);
+        if (isfinite(o->u1.mean)) o->u1.se = fabs(o->u1.mean) * (rmin + rmax);
+        out->se_bound = 1;
+    }
+    if (isfinite(out->delta.mean) && isnan(out->delta.se) && sw > 0) out->delta.se = sd / sw;
+}
+
 void polmc_grid_summarize(const polmc_scene *s, const polmc_results *r, int g,
                           polmc_grid_summary *out)
 {
+    out->se_bound = 0;
     const polmc_grid *gr = &s->grid[g];
     /* which points count, once (every batch's statistic sums over them) */
     unsigned char *in = s->nobstacles > 0 ? malloc((size_t)(gr->nx * gr->ny)) : NULL;
@@ -117,5 +147,6 @@ void polmc_grid_summarize(const polmc_scene *s, const polmc_results *r, int g,
     } else {
         out->delta.mean = out->delta.se = NAN;
     }
+    bound_ses(r, gr, in, out);
     free(in);
 }

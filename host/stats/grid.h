@@ -27,10 +27,18 @@ typedef struct {
 typedef struct {
     polmc_grid_stats pol, sca;
     polmc_estimate delta;      /* E_avg,pol/E_avg,sca − 1, batch-means SE; NaN where E_avg,sca = 0 */
+    /* 1 when the run has too few batches for batch means (fewer than
+     * POLMC_BATCH_MIN): the SEs of avg, u0, u1 and delta are then upper
+     * bounds from the points' own per-history SEs, their correlations taken
+     * as the worst (METHOD §8.2): SE(E_avg) <= Σ SE_p / n; a ratio's RSE <=
+     * the sum of its two RSEs; SE(Δ_avg) <= Σ w_p SE(Δ_p), w_p = E_sca,p/Σ E_sca
+     * (to first order) */
+    int se_bound;
 } polmc_grid_summary;
 
-/* Grid g of s from the run's results r.  The SEs are NaN when r has fewer
- * than POLMC_BATCH_MIN batches (or none). */
+/* Grid g of s from the run's results r.  With fewer than POLMC_BATCH_MIN
+ * batches the SEs are the bounds above (se_bound); NaN only without a
+ * per-history SE either. */
 void polmc_grid_summarize(const polmc_scene *s, const polmc_results *r, int g,
                           polmc_grid_summary *out);
 

@@ -74,5 +74,20 @@ grep -q "precision double; kernel generic" g.csv || fail "the CSV does not say d
 "$polmc" run --photons 2000 2>/dev/null | head -1 | grep -q "(float, kernel specialised)" ||
   fail "the table's first line does not say float, specialised"
 
+# a grid's SEs early on (fewer than 16 batches): upper bounds from its points'
+# own SEs, stated as such, never "n/a" (SE(E_avg) = the mean of the points' SEs)
+n=$((n + 1))
+here=$(cd "$(dirname "$(realpath "$0")")/../.." && pwd)
+"$polmc" run "$here/docs/examples/office.json" --photons 2000 --quiet --json early.json 2>/dev/null ||
+  fail "office, 2000 histories: exit $?"
+[ "$(jq -r '.grids[0].se_method' early.json)" = bound_from_points ] ||
+  fail "a grid after $(jq .batches early.json) batches: se_method $(jq -r '.grids[0].se_method' early.json)"
+jq -e '.grids[0] as $g | ([.detectors[$g.first_detector:($g.first_detector + $g.points)][].E_pol_se] | add / length) as $b
+       | ($g.E_avg_se - $b | fabs) <= 1e-9 * $b and ($g.U0_se > 0) and ($g.rel_diff_se > 0)' early.json >/dev/null ||
+  fail "a grid's early SE(E_avg) is not the mean of its points' SEs"
+"$polmc" run "$here/docs/examples/office.json" --photons 60000 --quiet --json later.json 2>/dev/null ||
+  fail "office, 60000 histories: exit $?"
+[ "$(jq -r '.grids[0].se_method' later.json)" = batch_means ] || fail "a grid after 60000 histories: not batch means"
+
 echo "opencl_errors: $nbad bad inputs, $n cases in all, $failed failed"
 [ "$failed" -eq 0 ]
