@@ -442,13 +442,23 @@ static void test_summaries(void)
               "%s: delta %.10g ± %.10g, two-pass SE %.10g", gr->name, m.delta.mean, m.delta.se, dse);
     }
     polmc_results_free(&r);
-    /* without batches (polmc check's results): SEs are NaN, the means stand */
+    /* without batches (polmc check's results, or a run's first few
+     * thousand histories): the SEs are the upper bounds of grid.h from the
+     * points' own SEs, the means stand */
     polmc_results q;
     if (run_ref(&s, 10, 11, 0, 0, &q) == 0) {
         polmc_grid_summary m;
         polmc_grid_summarize(&s, &q, 0, &m);
-        CHECK(isnan(m.pol.avg.se) && isnan(m.pol.u0.se) && isfinite(m.pol.u0.mean),
-              "10 histories: U0 %g ± %g", m.pol.u0.mean, m.pol.u0.se);
+        const polmc_grid *gr = &s.grid[0];
+        double sum = 0;
+        int np = gr->nx * gr->ny;
+        for (int k = 0; k < np; k++) sum += q.det[gr->first + k].E_pol.se;
+        double b_avg = sum / np;
+        double b_u0 = m.pol.u0.mean * (m.pol.min.se / m.pol.min.mean + b_avg / m.pol.avg.mean);
+        CHECK(m.se_bound == 1 && check_rel(m.pol.avg.se, b_avg, 1e-12, 0) &&
+                  check_rel(m.pol.u0.se, b_u0, 1e-12, 0) && isfinite(m.pol.u0.mean) && m.pol.u0.se > 0,
+              "10 histories: E_avg ± %g (bound %g), U0 %g ± %g (bound %g)", m.pol.avg.se, b_avg,
+              m.pol.u0.mean, m.pol.u0.se, b_u0);
         polmc_results_free(&q);
     }
     polmc_scene_free(&s);
