@@ -56,7 +56,7 @@ static const char *usage =
     "  --checkpoint FILE          save the run's state to FILE every few seconds and at\n"
     "                             its end (also when a signal stops it)\n"
     "  --checkpoint-every S       seconds between checkpoints (default 5)\n"
-    "  --resume FILE              continue the run saved in FILE (same scene and options)\n"
+    "  --resume FILE              continue the run saved in FILE (its scene and options)\n"
     "  --components               the table also gives the direct, image-chain and\n"
     "                             diffuse-collision parts of E\n"
     "  --quiet                    no table on stdout\n"
