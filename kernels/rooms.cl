@@ -229,7 +229,7 @@ static inline real phot_sample_gamma(real g0, real g1, real m0, real m1, real u)
         if (step <= tol * h || hi - lo <= tol * h) break;
     }
     x = clamp(x, (real)0, h);
-    return g0 + x;
+    return fmin(g0 + x, g1);   /* g0 + (g1 − g0) may round above g1 (phot_sample_gamma's twin) */
 }
 
 /* A direction (C, γ) of source s's table for the block's words r

@@ -154,7 +154,9 @@ double polmc_photometry_sample_gamma(double g0, double g1, double m0, double m1,
     }
     if (x < 0.0) x = 0.0;
     if (x > h) x = h;
-    return g0 + x;
+    /* g0 + (g1 − g0) may round above g1: the sample stays in its cell */
+    double g = g0 + x;
+    return g > g1 ? g1 : g;
 }
 
 /* ---- building the table -------------------------------------------------- */
