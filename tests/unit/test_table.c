@@ -127,16 +127,25 @@ static int parse_est(const char *p, double *m, double *se)
     return 1;
 }
 
-static void check_table(const char *label, polmc_scene_doc *doc)
+/* doc run by the reference engine for photons histories of stream seed;
+ * NULL (and a failed check naming what) when the run fails. */
+static polmc_result *run_reference(const polmc_scene_doc *doc, uint64_t photons, uint64_t seed,
+                                   const char *what)
 {
     polmc_error err;
     polmc_run_options o;
     polmc_run_options_init(&o);
     o.engine = "reference";
-    o.photons = 400;
-    o.seed = 5;
+    o.photons = photons;
+    o.seed = seed;
     polmc_result *r = polmc_run_scene(doc, &o, &err);
-    CHECK(r != NULL, "%s: %s", label, err.message);
+    CHECK(r != NULL, "%s: %s", what, err.message);
+    return r;
+}
+
+static void check_table(const char *label, polmc_scene_doc *doc)
+{
+    polmc_result *r = run_reference(doc, 400, 5, label);
     if (!r) return;
     char *t = polmc_result_table(r, 1);
     CHECK(t != NULL, "%s: no table", label);
@@ -190,14 +199,8 @@ static void check_circular(void)
     CHECK(polmc_scene_doc_set(doc, "materials.paper.specular_fraction=0.6", &err) == 0 &&
               polmc_scene_doc_set(doc, "materials.paper.ior=[0.96, 6.69]", &err) == 0,
           "metal: %s", err.message);
-    polmc_run_options o;
-    polmc_run_options_init(&o);
-    o.engine = "reference";
-    o.photons = 2000;
-    o.seed = 3;
-    polmc_result *r = polmc_run_scene(doc, &o, &err);
+    polmc_result *r = run_reference(doc, 2000, 3, "metal");
     polmc_scene_doc_free(doc);
-    CHECK(r != NULL, "metal: %s", err.message);
     if (!r) return;
     char *t = polmc_result_table(r, 0);
     const char *h = t ? strstr(t, "detector DoP [%]") : NULL;
@@ -231,14 +234,8 @@ static void check_aop_range(void)
     if (!doc) return;
     CHECK(polmc_scene_doc_set(doc, "grids=[{\"name\": \"g\", \"plane\": {\"axis\": \"z\", \"offset\": 0.5}, "
                                    "\"count\": [3, 3]}]", &err) == 0, "grid: %s", err.message);
-    polmc_run_options o;
-    polmc_run_options_init(&o);
-    o.engine = "reference";
-    o.photons = 2000;
-    o.seed = 1;
-    polmc_result *r = polmc_run_scene(doc, &o, &err);
+    polmc_result *r = run_reference(doc, 2000, 1, "AoP run");
     polmc_scene_doc_free(doc);
-    CHECK(r != NULL, "AoP run: %s", err.message);
     if (!r) return;
     char *t = polmc_result_table(r, 0);
     const char *h = t ? strstr(t, "detector DoP [%]") : NULL;
