@@ -155,6 +155,7 @@ static cJSON *check_row_json(const polmc_check_row *q)
     cJSON *o = cJSON_CreateObject();
     add_if_finite(o, "rse", q->rse);
     add_if_finite(o, "rse_slope", q->rse_slope);
+    add_if_finite(o, "rse_slope_tolerance", q->rse_slope_tol);
     add_if_finite(o, "vov", q->vov);
     add_if_finite(o, "vov_half", q->vov_half);
     add_if_finite(o, "fom_per_history", q->fom_per_history);
@@ -165,6 +166,8 @@ static cJSON *check_row_json(const polmc_check_row *q)
     add_if_finite(o, "tail_slope", q->tail.slope);
     add_if_finite(o, "tail_slope_se", q->tail.se);
     if (q->tail.n) cJSON_AddNumberToObject(o, "tail_histories", (double)q->tail.n);
+    add_if_finite(o, "tail_p_value", q->tail_p);
+    add_if_finite(o, "tail_alpha", q->tail_alpha);
     add_if_finite(o, "tail_floor", q->tail_floor);
     add_if_finite(o, "effective_histories", q->n_eff);
     cJSON *p = cJSON_AddObjectToObject(o, "pass");

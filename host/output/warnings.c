@@ -22,12 +22,14 @@ static void checks_failures(char *b, size_t n, const polmc_scene *s, const polmc
         PUT("%s", at ? ", " : "");
         switch (k) {
         case POLMC_CK_RSE: PUT("RSE %.3g > %.3g", q->rse, POLMC_CK_RSE_MAX); break;
-        case POLMC_CK_RSE_TREND: PUT("RSE falls as N^%.2f, not N^-0.5", q->rse_slope); break;
+        case POLMC_CK_RSE_TREND: PUT("RSE falls as N^%.2f, not N^-0.5 +- %.2f", q->rse_slope, q->rse_slope_tol); break;
         case POLMC_CK_VOV: PUT("VOV %.3g > %.3g", q->vov, POLMC_CK_VOV_MAX); break;
         case POLMC_CK_VOV_TREND: PUT("VOV rose %.3g -> %.3g over the last half", q->vov_half, q->vov); break;
         case POLMC_CK_FOM: PUT("FOM varies by %.0f %% (> %.0f %%)", 100 * q->fom_spread, 100 * q->fom_tol); break;
         case POLMC_CK_BATCH_SE: PUT("batch SE / SE = %.3g", q->batch_ratio); break;
-        case POLMC_CK_TAIL: PUT("tail slope %.2f < %.0f", q->tail.slope, POLMC_CK_TAIL_MIN); break;
+        case POLMC_CK_TAIL:
+            PUT("tail slope %.2f +- %.2f, below %.0f (p = %.1e)", q->tail.slope, q->tail.se, POLMC_CK_TAIL_MIN, q->tail_p);
+            break;
         }
         if (row == 1) PUT(" (scalar)");
     }
@@ -51,11 +53,19 @@ static void report_check_warnings(FILE *err, const polmc_scene *s, const polmc_r
                 strcmp(r->stop_reason, "time_limit") == 0 ? "time limit"
                 : strcmp(r->stop_reason, "interrupted") == 0 ? "interruption" : "history count");
     if (!r->checks) return;
-    int nf = polmc_checks_failed(r->checks, s->ndet);
+    int nf = polmc_checks_failed(r->checks, s->ndet), nfew = 0;
     if (nf == 0) return;
-    fprintf(err, "polmc: warning: the statistical checks fail at %d of %d detector%s: their error "
-                 "bars may be too small (METHOD §8.5; the JSON's \"checks\" hold every value)\n",
-            nf, s->ndet, s->ndet == 1 ? "" : "s");
+    for (int d = 0; d < s->ndet; d++) nfew += !r->checks[d].passed && (r->checks[d].causes & POLMC_CAUSE_FEW);
+    /* A detector that few histories reach is not shown to be wrong: its
+     * checks have too little to judge from, and the words say so. */
+    if (nf > nfew)
+        fprintf(err, "polmc: warning: the statistical checks fail at %d of %d detector%s: their error "
+                     "bars may be too small (METHOD §8.5; the JSON's \"checks\" hold every value)\n",
+                nf - nfew, s->ndet, s->ndet == 1 ? "" : "s");
+    if (nfew)
+        fprintf(err, "polmc: warning: not yet enough histories to judge the error bars at %d of %d "
+                     "detector%s (fewer than %d effective histories reach %s): run longer\n",
+                nfew, s->ndet, s->ndet == 1 ? "" : "s", POLMC_CK_FEW, nfew == 1 ? "it" : "each");
     enum { SHOWN = 8 };
     int shown = 0;
     for (int d = 0; d < s->ndet && shown < SHOWN; d++) {

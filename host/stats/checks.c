@@ -31,7 +31,14 @@ static double loglik(const uint64_t *c, int j0, double a)
     return l;
 }
 
-polmc_tail_fit polmc_tail_fit_counts(const uint64_t *c)
+int polmc_tail_fit_size(double histories, int clustered)
+{
+    if (clustered) return POLMC_CK_TAIL_FIT;
+    double n = floor(histories / POLMC_CK_TAIL_PER);
+    return n < POLMC_CK_TAIL_FIT ? POLMC_CK_TAIL_FIT : n > POLMC_CK_TAIL_FIT_MAX ? POLMC_CK_TAIL_FIT_MAX : (int)n;
+}
+
+polmc_tail_fit polmc_tail_fit_counts(const uint64_t *c, int n_fit)
 {
     polmc_tail_fit f = { NAN, NAN, 0, 0 };
     uint64_t above = 0;
@@ -39,7 +46,7 @@ polmc_tail_fit polmc_tail_fit_counts(const uint64_t *c)
     for (int j = POLMC_TAIL_BINS - 1; j >= 0; j--) {
         above += c[j];
         j0 = j;
-        if (above >= POLMC_CK_TAIL_FIT) break;
+        if (above >= (uint64_t)n_fit) break;
     }
     f.floor_bin = j0, f.n = above;
     if (above < POLMC_CK_TAIL_FEWEST) {
@@ -73,6 +80,47 @@ polmc_tail_fit polmc_tail_fit_counts(const uint64_t *c)
     double d2 = (loglik(c, j0, a + h) - 2 * loglik(c, j0, a) + loglik(c, j0, a - h)) / (h * h);
     f.se = d2 < 0 ? 1 / sqrt(-d2) : NAN;
     return f;
+}
+
+/* Q(s, x) by the series of P for x < s + 1 and Legendre's continued
+ * fraction (modified Lentz) above, as in Numerical Recipes' gammq. */
+double polmc_gamma_q(double s, double x)
+{
+    if (!(s > 0) || !(x >= 0)) return NAN;
+    if (x == 0) return 1;
+    double lpre = s * log(x) - x - lgamma(s);
+    if (x < s + 1) {
+        double term = 1 / s, sum = term;
+        for (int k = 1; k < 1000 && fabs(term) > 1e-17 * sum; k++) {
+            term *= x / (s + k);
+            sum += term;
+        }
+        return 1 - sum * exp(lpre);
+    }
+    const double tiny = 1e-300;
+    double b = x + 1 - s, c = 1 / tiny, d = 1 / b, h = d;
+    for (int i = 1; i < 1000; i++) {
+        double an = -i * (i - s);
+        b += 2;
+        d = an * d + b;
+        if (fabs(d) < tiny) d = tiny;
+        c = b + an / c;
+        if (fabs(c) < tiny) c = tiny;
+        d = 1 / d;
+        double del = d * c;
+        h *= del;
+        if (fabs(del - 1) < 1e-16) break;
+    }
+    return exp(lpre) * h;
+}
+
+double polmc_tail_p_value(polmc_tail_fit f)
+{
+    if (f.n == 0 || !isfinite(f.slope)) return NAN;
+    if (f.slope >= POLMC_CK_TAIL_CAP) return 1;
+    double n = (double)f.n, a = (f.slope - 1) * n / (n - 1);
+    double a0 = POLMC_CK_TAIL_MIN - 1;
+    return polmc_gamma_q(n, a0 * n / a);
 }
 
 /* (R, F = 1/(R²N)) of sums s1, s2 over n histories; R NaN where E = 0. */
@@ -198,6 +246,7 @@ static void check_row(const polmc_scene *s, const polmc_tally *t, const polmc_ba
     for (int k = 0; k < POLMC_CK_N; k++) q->status[k] = POLMC_CK_NA;
     q->rse_slope = q->vov = q->vov_half = q->fom = q->fom_spread = q->fom_tol = NAN;
     q->batch_ratio = q->batch_tol = q->tail_floor = NAN;
+    q->tail_p = q->tail_alpha = q->rse_slope_tol = NAN;
     q->tail = (polmc_tail_fit){ NAN, NAN, 0, 0 };
     double N = (double)t->histories, F;
     q->mean = N > 0 ? t->sum[ch] / N : 0;
@@ -211,8 +260,9 @@ static void check_row(const polmc_scene *s, const polmc_tally *t, const polmc_ba
     if (b && b->nbatch >= POLMC_BATCH_MIN) {
         int c2 = polmc_batch_sq(b, d, row);
         trends(b, ch, c2, q);
+        q->rse_slope_tol = isfinite(q->fom_tol) ? fmax(0.25, q->fom_tol / (2 * log(2.0))) : 0.25;
         q->status[POLMC_CK_RSE_TREND] =
-            pass_if(isfinite(q->rse_slope), fabs(q->rse_slope + 0.5) <= 0.25);
+            pass_if(isfinite(q->rse_slope), fabs(q->rse_slope + 0.5) <= q->rse_slope_tol);
         q->status[POLMC_CK_VOV] = pass_if(isfinite(q->vov), q->vov <= POLMC_CK_VOV_MAX);
         q->status[POLMC_CK_VOV_TREND] =
             pass_if(isfinite(q->vov) && isfinite(q->vov_half),
@@ -222,11 +272,16 @@ static void check_row(const polmc_scene *s, const polmc_tally *t, const polmc_ba
             pass_if(isfinite(q->batch_ratio), fabs(q->batch_ratio - 1) <= q->batch_tol);
     }
     if (t->tail && t->tail_exp && t->tail_exp[d] != POLMC_TAIL_OFF) {
+        int face;
+        int clustered = s->near_wall_radius > 0 && wall_distance(s, &s->det[d], &face) < s->near_wall_radius;
         q->tail = polmc_tail_fit_counts(t->tail + ((size_t)d * POLMC_TAIL_ROWS + (size_t)row) *
-                                                      POLMC_TAIL_BINS);
+                                                      POLMC_TAIL_BINS,
+                                        polmc_tail_fit_size(N, clustered));
         if (q->tail.n)
             q->tail_floor = s->source.flux * ldexp(polmc_tail_edge(q->tail.floor_bin), t->tail_exp[d]);
-        q->status[POLMC_CK_TAIL] = pass_if(q->tail.n > 0, q->tail.slope >= POLMC_CK_TAIL_MIN);
+        q->tail_p = polmc_tail_p_value(q->tail);
+        q->tail_alpha = POLMC_CK_ALARM_RATE / (2.0 * (s->ndet > 0 ? s->ndet : 1));
+        q->status[POLMC_CK_TAIL] = pass_if(q->tail.n > 0, !(q->tail_p < q->tail_alpha));
     }
 }
 

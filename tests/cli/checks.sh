@@ -9,7 +9,9 @@
 # * --target-rse stops on the target only once the checks pass: the paper
 #   room stops by target_rse after the 32 batches the trends need, with no
 #   detector failing; a run bounded below those 32 batches reaches its count
-#   and says that it met the SE target alone.
+#   and says that it met the SE target alone;
+# * a detector that too few histories reach is "not yet enough histories to
+#   judge", not "error bars may be too small".
 # Deterministic (fixed seeds and counts: the checks are functions of the exact
 # tallies, bitwise reproducible); it fails only when polmc does something
 # else.  How often the underlying criteria fail by chance on well-behaved
@@ -63,6 +65,15 @@ n=5
 [ "$(jq -r '.checks.target_met_with_checks_failing' u.json)" = true ] || fail "bounded: the JSON does not say so"
 grep -q "the SE target was met, but the statistical checks did not pass" u.err ||
   fail "bounded: no warning: $(cat u.err)"
+
+n=6
+# 60 histories: the detector at x = 0.9 fails the RSE bound with ~50
+# effective histories; the warning says it cannot judge yet, not that the
+# error bars are too small
+"$polmc" run --photons 60 --seed 3 --json few.json > few.txt 2> few.err || fail "few: exit $?"
+grep -q "not yet enough histories to judge the error bars at 1 of 9 detectors" few.err ||
+  fail "few histories: not said so: $(cat few.err)"
+grep -q "may be too small" few.err && fail "few histories: said the error bars may be too small: $(cat few.err)"
 
 echo "checks: $n cases, $failed failed"
 [ "$failed" -eq 0 ]

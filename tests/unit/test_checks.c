@@ -13,19 +13,22 @@
  *    were 0.62 of the FOM bound, |RSE slope + 0.5| = 0.032 (bound 0.25) and a
  *    VOV ratio of 2.6 at VOV ~ 2e-4 (bound: 2, above 0.01 only).  A true
  *    rate of 1e-3 would fail this 26 % of the time, 1e-4 3 %.
- * 3. An infinite variance (Pareto index 1.5, pdf ∝ x^−2.5): at least 85 %
- *    of the replicates must fail some check (measured: 94 %, 3.8 binomial
- *    SDs above 85 %).
- * 4. The tail fit: Pareto indices 1.5 and 3.5 (pdf slopes 2.5 and 4.5),
- *    10^5 scores binned by the rule of polmc/tail_bins.h (written here from
- *    that header's comment, not taken from an engine) above τ = 1: the mean
- *    slope of the ~25 largest scores over 200 replicates within 4 SE + 3 %
- *    of the truth (the 3 %: the fit's small-sample bias, measured +1.6 % at
- *    4.5 and +2.2 % at 2.5, from a floor chosen by the counts themselves),
- *    the fit's own SE within 25 % of the replicates' spread, and the tail
- *    check failing for 2.5 in ≥ 85 % of them (measured 94 %: 5 binomial SDs
- *    above 85 %) and passing for 4.5 in ≥ 90 % (measured 100 %).  A bounded
- *    score (uniform) reports the capped slope 10.
+ * 3. An infinite variance (Pareto index 1.5, pdf ∝ x^−2.5), 131072 scores
+ *    (the tail fit's full 200): at least 85 % of the replicates must fail
+ *    some check (measured: 99 %, the tail check alone 96 %; at 32768 scores,
+ *    a fit of 65, 78 %: a short run can only say less).
+ * 4. The tail fit: Pareto pdf slopes 2.5, 3 and 4.5, 10^5 scores binned by
+ *    the rule of polmc/tail_bins.h (written here from that header's
+ *    comment, not taken from an engine) above τ = 1, the fit over the 200
+ *    largest (polmc_tail_fit_size): the mean slope over 200 replicates
+ *    within 4 SE + 3 % of the truth (the 3 %: the fit's small-sample bias,
+ *    from a floor chosen by the counts themselves), the fit's own SE within
+ *    25 % of the replicates' spread; the tail check (p below 1 %/2, one
+ *    detector's two rows) failing for 2.5 in ≥ 85 % of them (measured
+ *    96.5 %), never for 4.5; at the boundary, slope 3, the p-value is
+ *    uniform: p < 0.05 in 10 ± 4·3.1 of 200 (measured 7; p < 0.005 in 1).
+ *    A bounded score (uniform) reports the capped slope 10, p = 1.  The
+ *    incomplete gamma function against its finite sum for integer s.
  * 5. The bin edges and the fit's bookkeeping, exactly.
  * Fixed seeds. */
 #include <math.h>
@@ -39,7 +42,7 @@
 static uint64_t rng_state = 0x2545F4914F6CDD1Dull;
 static double uniform(void) { return splitmix_uniform_open(&rng_state); }
 
-enum { EXPONENTIAL, UNIFORM, PARETO15, PARETO35, CONSTANT, NEARLY_CONSTANT };
+enum { EXPONENTIAL, UNIFORM, PARETO15, PARETO2, PARETO35, CONSTANT, NEARLY_CONSTANT };
 
 static double draw(int kind)
 {
@@ -48,6 +51,7 @@ static double draw(int kind)
     case EXPONENTIAL: return -log(u);
     case UNIFORM: return u;
     case PARETO15: return pow(u, -1 / 1.5);
+    case PARETO2: return pow(u, -0.5);
     /* a point luminaire's direct light, exact but for the float kernel's
      * rounding (relative 2^-24), and a score that spreads by 1 % */
     case CONSTANT: return 33.07 * (1 + 0x1p-24 * (2 * u - 1));
@@ -133,14 +137,17 @@ static void test_vov_and_alarms(const polmc_scene *s)
                 CHECK(fails[i] == 0, "%s failed %d of %d well-behaved runs", polmc_check_names[i],
                       fails[i], R);
     }
-    int failed = 0;
+    int failed = 0, pf[POLMC_CK_N] = { 0 };
     for (int r = 0; r < 100; r++) {
-        run(PARETO15, N, &t, &b, &c, s);
+        run(PARETO15, 4 * N, &t, &b, &c, s);
         failed += !c.passed;
+        for (int i = 0; i < POLMC_CK_N; i++) pf[i] += c.q[0].status[i] == POLMC_CK_FAIL;
         polmc_batches_free(&b);
     }
     free(v);
-    printf("Pareto 1.5: %d of 100 runs fail a check\n", failed);
+    printf("Pareto 1.5: %d of 100 runs fail a check:", failed);
+    for (int i = 0; i < POLMC_CK_N; i++) printf(" %s %d", polmc_check_names[i], pf[i]);
+    printf("\n");
     CHECK(failed >= 85, "an infinite variance failed the checks in only %d of 100 runs", failed);
     polmc_tally_free(&t);
 }
@@ -148,37 +155,58 @@ static void test_vov_and_alarms(const polmc_scene *s)
 static void test_tail_fit(void)
 {
     enum { R = 200 };
-    const int n = 100000;
+    const int n = 100000, n_fit = polmc_tail_fit_size(n, 0);
+    const double alpha = POLMC_CK_ALARM_RATE / 2;   /* one detector, two rows */
     static double sl[R], se[R];
-    int kinds[2] = { PARETO15, PARETO35 };
-    double truth[2] = { 2.5, 4.5 };
-    for (int k = 0; k < 2; k++) {
-        int fail = 0;
+    int kinds[3] = { PARETO15, PARETO2, PARETO35 };
+    double truth[3] = { 2.5, 3.0, 4.5 };
+    CHECK(n_fit == POLMC_CK_TAIL_FIT_MAX && polmc_tail_fit_size(n, 1) == POLMC_CK_TAIL_FIT &&
+              polmc_tail_fit_size(1e4, 0) == POLMC_CK_TAIL_FIT && polmc_tail_fit_size(5e4, 0) == 100,
+          "fit sizes");
+    for (int k = 0; k < 3; k++) {
+        int fail = 0, below05 = 0;
         for (int r = 0; r < R; r++) {
             uint64_t c[POLMC_TAIL_BINS] = { 0 };
             for (int i = 0; i < n; i++) c[tail_bin(draw(kinds[k]), 0)]++;
-            polmc_tail_fit f = polmc_tail_fit_counts(c);
+            polmc_tail_fit f = polmc_tail_fit_counts(c, n_fit);
             sl[r] = f.slope, se[r] = f.se;
-            fail += f.slope < POLMC_CK_TAIL_MIN;
+            double p = polmc_tail_p_value(f);
+            fail += p < alpha;
+            below05 += p < 0.05;
         }
         double m, sd, mse, sdse;
         mean_sd(sl, R, &m, &sd);
         mean_sd(se, R, &mse, &sdse);
-        printf("Pareto pdf slope %.1f: fitted %.4f ± %.3f, replicate sd %.3f, fit SE %.3f; "
-               "tail check fails %d of %d\n", truth[k], m, sd / sqrt(R), sd, mse, fail, R);
+        printf("Pareto pdf slope %.1f: fitted %.4f ± %.3f from %d scores, replicate sd %.3f, fit SE %.3f; "
+               "p < 0.05 in %d, tail check fails %d of %d\n",
+               truth[k], m, sd / sqrt(R), n_fit, sd, mse, below05, fail, R);
         CHECK(fabs(m - truth[k]) <= 4 * sd / sqrt(R) + 0.03 * truth[k], "slope %.4f ± %.3f, truth %.1f", m, sd / sqrt(R),
               truth[k]);
         CHECK(fabs(mse / sd - 1) <= 0.25, "fit SE %.3f against the spread %.3f", mse, sd);
         if (truth[k] < POLMC_CK_TAIL_MIN) CHECK(fail >= R * 85 / 100, "heavy tail passed: %d fails", fail);
-        else CHECK(fail <= R / 10, "light tail failed %d times", fail);
+        else if (truth[k] == POLMC_CK_TAIL_MIN)
+            /* at the boundary p is uniform: 10 of 200 below 0.05 expected,
+             * SD 3.1; 4 SD either way fails by chance 6e-5 of the time */
+            CHECK(abs(below05 - R / 20) <= 4 * sqrt(R * 0.05 * 0.95), "p < 0.05 in %d of %d at slope 3", below05, R);
+        else CHECK(fail == 0, "light tail failed %d times", fail);
     }
     uint64_t c[POLMC_TAIL_BINS] = { 0 };
     for (int i = 0; i < n; i++) {
         int j = tail_bin(1 + 3 * uniform(), 0);   /* bounded: [1, 4) */
         c[j]++;
     }
-    polmc_tail_fit f = polmc_tail_fit_counts(c);
-    CHECK(f.slope == POLMC_CK_TAIL_CAP, "a bounded score: slope %g", f.slope);
+    polmc_tail_fit f = polmc_tail_fit_counts(c, n_fit);
+    CHECK(f.slope == POLMC_CK_TAIL_CAP && polmc_tail_p_value(f) == 1, "a bounded score: slope %g", f.slope);
+    /* Q(s, x) for integer s is e^−x Σ_{k<s} x^k/k! */
+    double worst = 0;
+    for (int si = 1; si <= 200; si += 7)
+        for (double x = 0.5; x < 400; x *= 1.7) {
+            double sum = 0, term = 1;
+            for (int k = 0; k < si; k++) sum += term, term *= x / (k + 1);
+            double q = exp(-x) * sum, g = polmc_gamma_q(si, x);
+            if (q > 1e-250) worst = fmax(worst, fabs(g / q - 1));
+        }
+    CHECK(worst < 1e-10, "Q(s, x) off by %.2g relative", worst);
 }
 
 static void test_bookkeeping(void)
@@ -192,10 +220,10 @@ static void test_bookkeeping(void)
           "the test's own binning");
     uint64_t c[POLMC_TAIL_BINS] = { 0 };
     c[5] = 24;
-    polmc_tail_fit f = polmc_tail_fit_counts(c);
+    polmc_tail_fit f = polmc_tail_fit_counts(c, POLMC_CK_TAIL_FIT);
     CHECK(f.n == 0 && isnan(f.slope), "24 scores: n/a (n %llu)", (unsigned long long)f.n);
     c[3] = 1000, c[7] = 20, c[9] = 10;
-    f = polmc_tail_fit_counts(c);
+    f = polmc_tail_fit_counts(c, POLMC_CK_TAIL_FIT);
     /* from the top: 10 (bin 9), 30 (bin 7) ≥ POLMC_CK_TAIL_FIT: the fit starts at bin 7 */
     CHECK(f.floor_bin == 7 && f.n == 30, "floor bin %d, n %llu", f.floor_bin, (unsigned long long)f.n);
 }
