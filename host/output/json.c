@@ -255,12 +255,12 @@ cJSON *polmc_report_json(const polmc_scene *s, const polmc_results *r, const cJS
         cJSON_AddBoolToObject(ck, "target_met_with_checks_failing", r->target_met_checks_failed);
         cJSON *cr = cJSON_AddObjectToObject(ck, "criteria");
         cJSON_AddStringToObject(cr, "rse", "RSE <= 0.05");
-        cJSON_AddStringToObject(cr, "rse_trend", "d ln RSE / d ln N in [-0.75, -0.25] over the last half");
+        cJSON_AddStringToObject(cr, "rse_trend", "|d ln RSE / d ln N + 0.5| <= rse_slope_tolerance over the last half");
         cJSON_AddStringToObject(cr, "vov", "VOV <= 0.1 (batch estimate)");
         cJSON_AddStringToObject(cr, "vov_trend", "not (VOV(N) > 2 VOV(N/2) and VOV(N) > 0.01)");
         cJSON_AddStringToObject(cr, "fom", "|F_k/F - 1| <= fom_tolerance over the last half, F = 1/(RSE^2 N)");
         cJSON_AddStringToObject(cr, "batch_se", "|SE_batch/SE - 1| <= batch_se_tolerance");
-        cJSON_AddStringToObject(cr, "tail", "Pareto slope of the largest scores' pdf >= 3");
+        cJSON_AddStringToObject(cr, "tail", "the Pareto slope of the largest scores' pdf not significantly below 3: tail_p_value >= tail_alpha");
         cJSON_AddStringToObject(cr, "source", "docs/METHOD.md section 8.5");
     }
     add_series(j, s, r);

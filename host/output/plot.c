@@ -757,11 +757,13 @@ static int draw_pol(const char *path, const char *label, const polmc_scene *s,
     const polmc_grid *g = &s->grid[gi];
     layout l = make_layout(s, g);
     int n = g->nx * g->ny;
-    double dmax = 0, vmax = 0;
+    /* the largest DoP and |V/I| are given with the SE of the point that has them */
+    double dmax = 0, vmax = 0, dmax_se = NAN, vmax_se = NAN;
     for (int k = 0; k < n; k++) {
         const polmc_det_result *o = &r->det[g->first + k];
-        if (isfinite(o->dop.mean)) dmax = fmax(dmax, o->dop.mean * 100);
-        if (isfinite(o->v_over_i.mean)) vmax = fmax(vmax, fabs(o->v_over_i.mean) * 100);
+        if (isfinite(o->dop.mean) && o->dop.mean * 100 > dmax) dmax = o->dop.mean * 100, dmax_se = o->dop.se * 100;
+        if (isfinite(o->v_over_i.mean) && fabs(o->v_over_i.mean) * 100 > vmax)
+            vmax = fabs(o->v_over_i.mean) * 100, vmax_se = o->v_over_i.se * 100;
     }
     double top = dmax > 0 ? dmax : 1e-6, step = nice_step(top, 6);
     top = ceil(top / step - 1e-9) * step;
@@ -797,12 +799,15 @@ static int draw_pol(const char *path, const char *label, const polmc_scene *s,
         }
     draw_frame(cr, &l, g);
     draw_bar(cr, &l, MAP_VIRIDIS, 0, top, step, "degree of polarization DoP [%]", 0);
-    char t[3][480], vb[64];
+    char t[3][480], vb[96], db[96];
     snprintf(t[0], sizeof t[0], "%s: grid %s, polarization: DoP (colour) and AoP (ticks)", label, g->name);
-    if (vmax > 0) snprintf(vb, sizeof vb, "largest |V/I| = %.3g %%", vmax);
+    if (vmax > 0 && isfinite(vmax_se)) snprintf(vb, sizeof vb, "largest |V/I| = %.3g ± %.2g %%", vmax, vmax_se);
+    else if (vmax > 0) snprintf(vb, sizeof vb, "largest |V/I| = %.3g %% (± n/a: under 16 batches)", vmax);
     else snprintf(vb, sizeof vb, "V = 0 (no circular part)");
-    snprintf(t[1], sizeof t[1], "DoP up to %.3g %%; a tick along the polarization direction, its length "
-                                "∝ DoP; %s", dmax, vb);
+    if (isfinite(dmax_se)) snprintf(db, sizeof db, "%.3g ± %.2g %%", dmax, dmax_se);
+    else snprintf(db, sizeof db, "%.3g %% (± n/a: under 16 batches)", dmax);
+    snprintf(t[1], sizeof t[1], "DoP up to %s; a tick along the polarization direction, its length "
+                                "∝ DoP; %s", dmax > 0 ? db : "0", vb);
     geometry_line(t[2], sizeof t[2], g, r, "one cell per point");
     const char *tl[3] = { t[0], t[1], t[2] };
     draw_title(cr, &l, tl);

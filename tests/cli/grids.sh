@@ -152,6 +152,8 @@ grep -aq "grid wp, illuminance E (polarized)" out/nz/wp_E.png || fail "--plot: t
 grep -aq "E_{min} = [0-9.]* ± [0-9.]* lx" out/nz/wp_E.png || fail "--plot: the E picture's title has no E_min ± SE"
 # the polarization's picture and matrices (DoP, AoP, V/I) where the light can be polarized, none where not
 for f in wp_pol.png wp_dop.csv wp_aop.csv wp_v.csv; do [ -s "out/nz/$f" ] || fail "--plot: $f is missing"; done
+grep -aq "DoP up to [0-9.e+-]* \(± [0-9.e+-]* %\|% (± n/a: under 16 batches)\)" out/nz/wp_pol.png ||
+  fail "--plot: the polarization picture's largest DoP has no SE (nor says why not)"
 [ "$(matrix_shape out/nz/wp_dop.csv)" = "6 10" ] || fail "wp_dop.csv: shape $(matrix_shape out/nz/wp_dop.csv)"
 [ -z "$(ls out/z | grep -e _pol -e _dop -e _aop -e _v.csv)" ] || fail "--plot, a = 0: polarization files: $(ls out/z)"
 "$polmc" "${ref[@]}" --photons 500 --quiet --csv nz.csv 2>/dev/null || fail "--csv: exit $?"
