@@ -50,6 +50,7 @@ set(POLMC_LIB_SOURCES
   host/scene/read.c
   host/scene/set.c
   host/physics/mueller.c
+  host/physics/microfacet.c
   host/physics/images.c
   host/physics/image_tail.c
   host/physics/stokes.c

@@ -252,6 +252,44 @@ static int parse_ior(errbuf *e, const cJSON *m, const char *path, polmc_material
     return check_range(e, pn.s, out->n, (range){ 0.001, 1000, 0, 0 });
 }
 
+/* roughness: GGX α of the specular part (METHOD §3.4), 0 (a smooth mirror)
+ * or in [POLMC_ROUGHNESS_MIN, 1]: below it the lobe is a spike the float
+ * kernel cannot evaluate and the local estimate's variance has no bound. */
+static int parse_roughness(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
+{
+    pathstr p = key_path(path, "roughness");
+    if (bld_get_number(e, m, path, "roughness", 0, 0, (range){ 0, 1, 0, 0 }, &out->roughness)) return -1;
+    if (out->roughness > 0 && out->roughness < POLMC_ROUGHNESS_MIN)
+        return fail(e, p.s, "must be 0 (a smooth mirror) or at least %g (got %s): a narrower lobe is a "
+                            "mirror to every detector, and its local estimate has no useful variance",
+                    POLMC_ROUGHNESS_MIN, fmtnum(out->roughness).s);
+    return 0;
+}
+
+/* diffuse_model: "lambert" (depolarizing, METHOD §3.1) or "fresnel" (refracted
+ * in and out through the surface, §3.5), which needs a dielectric: light does
+ * not come back out from below a metal's surface. */
+static int parse_diffuse_model(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
+{
+    static const char *const names[] = { "lambert", "fresnel" };
+    const char *s;
+    pathstr p = key_path(path, "diffuse_model");
+    if (bld_get_string(e, m, path, "diffuse_model", names[0], &s)) return -1;
+    out->diffuse_model = -1;
+    for (int i = 0; i < 2; i++)
+        if (strcmp(s, names[i]) == 0) out->diffuse_model = i;
+    if (out->diffuse_model < 0) {
+        suggester sg = { s, NULL, (size_t)-1 };
+        for (int i = 0; i < 2; i++) consider(&sg, names[i]);
+        return fail(e, p.s, "must be \"lambert\" or \"fresnel\" (got \"%s\")%s", s, hint(sg.best).s);
+    }
+    if (out->diffuse_model == POLMC_DIFFUSE_FRESNEL && out->k > 0)
+        return fail(e, p.s, "\"fresnel\" needs a dielectric ior (k = 0, got k = %s): light does not "
+                            "come back out from below a metal's surface",
+                    fmtnum(out->k).s);
+    return 0;
+}
+
 int bld_parse_material(errbuf *e, const cJSON *m, const char *path, polmc_material *out)
 {
     memset(out, 0, sizeof *out);
@@ -259,7 +297,8 @@ int bld_parse_material(errbuf *e, const cJSON *m, const char *path, polmc_materi
     if (bld_get_number(e, m, path, "diffuse_reflectance", 1, 0, (range){ 0, 1, 0, 0 }, &out->rho_d) ||
         bld_get_number(e, m, path, "specular_fraction", 0, 0, (range){ 0, 1, 0, 0 }, &out->a) ||
         parse_ior(e, m, path, out) ||
-        parse_model(e, m, path, &out->model) || parse_rho_s(e, m, path, out))
+        parse_model(e, m, path, &out->model) || parse_rho_s(e, m, path, out) ||
+        parse_roughness(e, m, path, out) || parse_diffuse_model(e, m, path, out))
         return -1;
     return 0;
 }

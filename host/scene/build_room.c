@@ -300,6 +300,11 @@ static int obstacle_material(errbuf *e, const cJSON *v, const char *path, const 
                     "material '%s' has a specular part (specular_fraction %s); obstacles reflect "
                     "diffusely only: the image chains mirror the room's faces, not the boxes in it",
                     m->string, fmtnum(out->a).s);
+    if (out->diffuse_model != POLMC_DIFFUSE_LAMBERT)
+        return fail(e, path,
+                    "material '%s' has \"diffuse_model\": \"fresnel\"; obstacles reflect with a "
+                    "Lambertian diffuse part only (for now)",
+                    m->string);
     return 0;
 }
 

@@ -118,6 +118,25 @@ int polmc_scene_has_specular(const polmc_scene *s)
     return 0;
 }
 
+int polmc_scene_has_mirror(const polmc_scene *s)
+{
+    for (int f = 0; f < POLMC_NFACES; f++)
+        if (s->face[f].a > 0 && s->face[f].roughness == 0) return 1;
+    return 0;
+}
+
+int polmc_material_is_extended(const polmc_material *m)
+{
+    return (m->a > 0 && m->roughness > 0) || (m->a < 1 && m->diffuse_model == POLMC_DIFFUSE_FRESNEL);
+}
+
+int polmc_scene_has_extended(const polmc_scene *s)
+{
+    for (int f = 0; f < POLMC_NFACES; f++)
+        if (polmc_material_is_extended(&s->face[f])) return 1;
+    return 0;
+}
+
 int polmc_scene_grid_of(const polmc_scene *s, int d)
 {
     for (int g = 0; g < s->ngrid; g++)
@@ -144,8 +163,11 @@ int polmc_scene_polarized_sources(const polmc_scene *s)
  * part alone does not (Q = 0 in every plane of incidence). */
 int polmc_scene_delta_zero(const polmc_scene *s)
 {
+    /* the faces that polarize: a specular part, or a polarizing diffuse one */
     int n = 0;
-    for (int f = 0; f < POLMC_NFACES; f++) n += s->face[f].a > 0;
+    for (int f = 0; f < POLMC_NFACES; f++)
+        n += s->face[f].a > 0 ||
+             (s->face[f].diffuse_model == POLMC_DIFFUSE_FRESNEL && s->face[f].a < 1 && s->face[f].rho_d > 0);
     for (int i = 0; i < s->nsources; i++)
         if (s->sources[i].stokes[1] != 0 || s->sources[i].stokes[2] != 0) return n == 0;
     return n < 2;

@@ -84,7 +84,8 @@ const shape IOR = { SH_OBJECT, ior_fields, NULL };
 
 static const struct field material_fields[] = {
     { "diffuse_reflectance", &LEAF }, { "specular_fraction", &LEAF }, { "ior", &IOR },
-    { "specular_model", &LEAF }, { "specular_reflectance", &LEAF }, { NULL, NULL }
+    { "specular_model", &LEAF }, { "specular_reflectance", &LEAF }, { "roughness", &LEAF },
+    { "diffuse_model", &LEAF }, { NULL, NULL }
 };
 const shape MATERIAL = { SH_OBJECT, material_fields, NULL };
 static const shape MATERIALS = { SH_MAP, NULL, &MATERIAL };

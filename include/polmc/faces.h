@@ -19,6 +19,10 @@ enum polmc_face {
 /* METHOD §3.2 / §3.3 */
 enum polmc_specular_model { POLMC_FRESNEL = 0, POLMC_FRESNEL_NORMALIZED = 1 };
 
+/* METHOD §3.1 / §3.5: the diffuse part depolarizes (Lambert), or is light
+ * refracted in, depolarized below the surface and refracted out (fresnel). */
+enum polmc_diffuse_model { POLMC_DIFFUSE_LAMBERT = 0, POLMC_DIFFUSE_FRESNEL = 1 };
+
 static inline int polmc_face_axis(int f) { return f / 2; }
 static inline int polmc_face_side(int f) { return f % 2; }
 

@@ -23,6 +23,7 @@ enum polmc_image_series { POLMC_SERIES_DETERMINISTIC = 0, POLMC_SERIES_STOCHASTI
 #define POLMC_MAX_SOURCES 64
 #define POLMC_MAX_OBSTACLES 64
 #define POLMC_PATH_MAX 1024
+#define POLMC_ROUGHNESS_MIN 1e-3   /* the narrowest rough lobe (METHOD §3.4) */
 
 typedef struct {
     char name[POLMC_NAME_MAX];
@@ -33,8 +34,11 @@ typedef struct {
     int model;      /* enum polmc_specular_model */
     double rho_s;   /* specular reflectance (fresnel-normalized only), (0,0.5] */
     double k;       /* extinction coefficient κ of the complex index N = n + iκ
-                       (METHOD §3.2), >= 0; 0: a dielectric.  Last, so that
-                       positional initialisers keep their meaning. */
+                       (METHOD §3.2), >= 0; 0: a dielectric.  After the
+                       others, so that positional initialisers keep their
+                       meaning. */
+    double roughness;   /* GGX α of the specular part (METHOD §3.4), [0, 1]; 0: a smooth mirror */
+    int diffuse_model;  /* enum polmc_diffuse_model (METHOD §3.5) */
 } polmc_material;
 
 typedef struct {
@@ -197,9 +201,22 @@ int polmc_scene_equal(const polmc_scene *a, const polmc_scene *b);
 /* True when some face has a specular part (a > 0). */
 int polmc_scene_has_specular(const polmc_scene *s);
 
-/* True when fewer than two faces have a specular part: no photon and no
- * image chain then meets a second specular reflection, and the first one
- * of unpolarized light scales I exactly like the scalar weight, so
+/* True when some face has a smooth specular part (a > 0, roughness 0): a
+ * mirror that the image chains reflect on (METHOD §5).  Rough faces are
+ * scored by the local estimate instead. */
+int polmc_scene_has_mirror(const polmc_scene *s);
+
+/* True when a material is one of METHOD §3.4–3.5's: rough, or a
+ * polarizing diffuse part. */
+int polmc_material_is_extended(const polmc_material *m);
+
+/* True when some face's material is (polmc_material_is_extended). */
+int polmc_scene_has_extended(const polmc_scene *s);
+
+/* True when fewer than two faces polarize (a specular part, smooth or
+ * rough, or a polarizing diffuse part): no photon and no image chain then
+ * meets a second polarizing reflection, and the first one of unpolarized
+ * light scales I exactly like the scalar weight, so
  * Δ = 0 exactly (METHOD §6) — while the light can still be polarized. */
 int polmc_scene_delta_zero(const polmc_scene *s);
 

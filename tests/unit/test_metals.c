@@ -210,7 +210,7 @@ static void test_physical(void)
         CHECK(S[0] > 0 && p <= S[0] * (1 + 1e-13), "n %g k %g cos %g: image (%g %g %g %g)", n, k, c, S[0],
               S[1], S[2], S[3]);
         /* fresnel-normalized, ρ_s = 0.5: M00 + |row 0| ≤ 1 (METHOD §3.3) */
-        polmc_material m = { "metal", 0.5, 1, n, POLMC_FRESNEL_NORMALIZED, 0.5, k };
+        polmc_material m = { "metal", 0.5, 1, n, POLMC_FRESNEL_NORMALIZED, 0.5, k, 0, 0 };
         polmc_fresnel_block Nm = polmc_specular_mueller(&m, c);
         worst_norm = fmax(worst_norm, Nm.A + fabs(Nm.B) - 1);
         CHECK(Nm.A + fabs(Nm.B) <= 1 + 1e-15 && check_rel(Nm.S / Nm.A, M.S / M.A, 1e-14, 1e-300),
@@ -281,7 +281,7 @@ static void reflect_field(cplx E[3], double l[3], const double N[3], cplx Nidx)
  * its frame, and the field's on that frame. */
 static void chain(double th, cplx Nidx, double alpha, int nref, double ref[4], double jones[4])
 {
-    polmc_material m = { "metal", 0, 1, creal(Nidx), POLMC_FRESNEL, 0, cimag(Nidx) };
+    polmc_material m = { "metal", 0, 1, creal(Nidx), POLMC_FRESNEL, 0, cimag(Nidx), 0, 0 };
     double l[3] = { sin(th), 0, -cos(th) }, Nf[3] = { 0, 0, 1 }, s[3], e[3];
     v3_cross(l, Nf, s);
     v3_scale(s, 1 / v3_norm(s));

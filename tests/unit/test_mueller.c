@@ -9,7 +9,7 @@ static const double PI = 3.14159265358979323846;
 
 static polmc_material fresnel(double n)
 {
-    polmc_material m = { "glass", 0.5, 1.0, n, POLMC_FRESNEL, 0, 0 };
+    polmc_material m = { "glass", 0.5, 1.0, n, POLMC_FRESNEL, 0, 0, 0, 0 };
     return m;
 }
 
@@ -105,7 +105,7 @@ static void test_fresnel(void)
 
 static void test_normalized(void)
 {
-    polmc_material m = { "norm", 0.5, 1.0, 1.5, POLMC_FRESNEL_NORMALIZED, 0.5, 0 };
+    polmc_material m = { "norm", 0.5, 1.0, 1.5, POLMC_FRESNEL_NORMALIZED, 0.5, 0, 0, 0 };
     for (double ci = 0.001; ci <= 1; ci += 0.01) {
         polmc_fresnel_block M = polmc_specular_mueller(&m, ci);
         CHECK(fabs(M.A - 0.5) < 1e-15, "normalized A = rho_s");
@@ -122,7 +122,7 @@ static void test_normalized(void)
 static void test_physical(void)
 {
     srand(12345);
-    polmc_material mats[2] = { fresnel(1.5), { "n", 0.5, 1, 1.5, POLMC_FRESNEL_NORMALIZED, 0.5, 0 } };
+    polmc_material mats[2] = { fresnel(1.5), { "n", 0.5, 1, 1.5, POLMC_FRESNEL_NORMALIZED, 0.5, 0, 0, 0 } };
     for (int trial = 0; trial < 20000; trial++) {
         double N[3] = { 0, 0, 1 };
         double l[3], e[3], S[4];

@@ -12,6 +12,8 @@ polmc_test(test_checks)
 polmc_test(test_tail)
 polmc_test(test_jones)
 polmc_test(test_metals)
+# rough (GGX) and polarizing diffuse pBRDFs against Jones calculus, reciprocity, furnace (METHOD §3.4–3.5)
+polmc_test(test_microfacet)
 # calculation grids: generation, bad grids, summaries, --target-delta-se
 polmc_test(test_grids)
 # the human table for values of any magnitude (columns never touch, blocks line up)

@@ -306,7 +306,7 @@ static void case_brewster(void)
               M.A, M.B, M.C);
         CHECK(fabs(Rs - cos(2 * tB) * cos(2 * tB)) < 1e-15 && fabs(2 * M.A - Rs) < 1e-15,
               "R_s at Brewster %.17g vs cos²2θ_B %.17g", Rs, cos(2 * tB) * cos(2 * tB));
-        polmc_material m = { "glass", 0, 1, n, POLMC_FRESNEL, 0, 0 };
+        polmc_material m = { "glass", 0, 1, n, POLMC_FRESNEL, 0, 0, 0, 0 };
         double N[3] = { 0, 0, 1 }, l[3] = { sB, 0, -cB }, e[3], S[4] = { 1, 0, 0, 0 };
         polmc_any_perpendicular(l, e);
         polmc_reflect_specular(&m, N, l, e, S);
