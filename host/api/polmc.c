@@ -258,14 +258,14 @@ static void warn_cost(const polmc_scene *s, int reference, const polmc_run_optio
     double paths = images * s->ndet;
     double builtin = 62.0 * 9;   /* 9 detectors, order 3 */
     if (paths <= 50000) return;
-    int useless = !polmc_scene_has_specular(s);
+    int useless = !polmc_scene_has_mirror(s);
     if (useless && !reference) return;
     char line[POLMC_ERROR_MAX];
     snprintf(line, sizeof line,
              "polmc: warning: estimator.image_order %d with %d detector%s: %.3g image paths at "
              "every collision, ~%.0fx the work per history of the built-in scene; %s",
              s->image_order, s->ndet, s->ndet == 1 ? "" : "s", paths, paths / builtin,
-             useless ? "every face has a = 0, so set estimator.image_order=0"
+             useless ? "no face is a smooth mirror (a = 0 or rough), so set estimator.image_order=0"
                      : "expect a slow run");
     say(o, line);
 }

@@ -46,7 +46,7 @@ static double decay(double a, double b, int k)
 
 double polmc_tail_ratio_auto(const polmc_scene *s)
 {
-    if (!polmc_scene_has_specular(s)) return 0.5;
+    if (!polmc_scene_has_mirror(s)) return 0.5;
     const double Np[3] = { 0, 0, -1 };
     /* the source's centre (of the first source of the sources[] form) on the ceiling */
     const double *c = s->nsources == 0 ? s->source.center
@@ -78,7 +78,7 @@ void polmc_scene_resolve_tail_ratio(polmc_scene *s)
 int polmc_tail_init(polmc_tail *t, const polmc_scene *s)
 {
     memset(t, 0, sizeof *t);
-    t->on = s->image_series == POLMC_SERIES_STOCHASTIC && polmc_scene_has_specular(s);
+    t->on = s->image_series == POLMC_SERIES_STOCHASTIC && polmc_scene_has_mirror(s);
     if (!t->on) return 0;
     t->q = polmc_scene_tail_ratio(s);
     t->len = polmc_tail_table(t->q, t->T, POLMC_TAIL_TABLE_MAX);

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include "physics/images.h"
 #include "polmc/image_tail.h"
+#include "physics/microfacet.h"
 #include "physics/mueller.h"
 #include "physics/stokes.h"
 #include "physics/vec3.h"
@@ -65,15 +66,19 @@ static int find_crossings(const double p[3], const double q[3], const double u[3
  * reference vector e (that of the last reflection), the scalar chain weight
  * and the final folded direction. */
 static int follow_chain(const polmc_scene *s, const double p[3], const double u[3],
-                        const crossing *cr, int n, const double r[3], const polmc_source *pol,
+                        const crossing *cr, int n, const double r[3], const polmc_emitter *em,
                         double S[4], double e[3], double *chain_sca, double v[3])
 {
     double w = 1, prev[3];
     v3_copy(v, u);
     v3_copy(prev, p);
-    if (pol) {
-        for (int k = 0; k < 4; k++) S[k] = pol->stokes[k];
-        polmc_source_frame_axis(pol, v, e);
+    if (em->ev) {
+        const polmc_event_emitter *ev = em->ev;
+        polmc_event_pbrdf(ev->m, em->N, ev->l, ev->e, ev->S, ev->w, v, S, e, &w);
+        if (S[0] == 0 && w == 0) return 0;
+    } else if (em->pol) {
+        for (int k = 0; k < 4; k++) S[k] = em->pol->stokes[k];
+        polmc_source_frame_axis(em->pol, v, e);
     } else {
         S[0] = 1, S[1] = S[2] = S[3] = 0;
         polmc_any_perpendicular(v, e);
@@ -83,7 +88,7 @@ static int follow_chain(const polmc_scene *s, const double p[3], const double u[
         int a = cr[i].axis;
         int f = 2 * a + (v[a] > 0);          /* the face the folded direction points at */
         const polmc_material *m = &s->face[f];
-        if (m->a == 0) return 0;
+        if (m->a == 0 || m->roughness > 0) return 0;   /* not a mirror (METHOD §5) */
         if ((f == POLMC_CEILING && absorbing) || obstacles) {
             double x[3];   /* the reflection point */
             for (int k = 0; k < 3; k++) x[k] = polmc_fold_coord(p[k] + cr[i].t * u[k], s->size[k]);
@@ -106,7 +111,7 @@ static int follow_chain(const polmc_scene *s, const double p[3], const double u[
 polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], const double Np[3],
                                        const polmc_detector *d, int i, int j, int k)
 {
-    polmc_emitter em = { Np, NULL, NULL };
+    polmc_emitter em = { Np, NULL, NULL, NULL };
     return polmc_image_chain_one_from(s, p, &em, d, i, j, k);
 }
 
@@ -130,7 +135,7 @@ polmc_image_term polmc_image_chain_one_from(const polmc_scene *s, const double p
      * show the wrong number of crossings and are skipped. */
     if (find_crossings(p, q, u, s->size, cr, order) != order) return r;
     double S[4], e[3], cs, v[3];
-    if (!follow_chain(s, p, u, cr, order, d->pos, em->pol, S, e, &cs, v)) return r;
+    if (!follow_chain(s, p, u, cr, order, d->pos, em, S, e, &cs, v)) return r;
     double cos_d = -v3_dot(d->normal, v);
     if (cos_d <= 0) return r;
     double g = cos_p * cos_d / D2;
@@ -150,7 +155,7 @@ polmc_image_term polmc_image_chain_one_from(const polmc_scene *s, const double p
 polmc_image_sum polmc_image_chains(const polmc_scene *s, const double p[3], const double Np[3],
                                    const polmc_detector *d)
 {
-    polmc_emitter em = { Np, NULL, NULL };
+    polmc_emitter em = { Np, NULL, NULL, NULL };
     return polmc_image_chains_from(s, p, &em, d);
 }
 

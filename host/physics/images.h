@@ -25,7 +25,7 @@ typedef struct {
  * emitter factor: the image (i, j, k) of detector d seen from p (unit
  * normal Np).  0 when cos_p <= 0, when the segment shows a crossing count
  * other than |i|+|j|+|k| (d on a reflecting plane), when the chain is
- * blocked (a face with a = 0, the black source disk) or cos_d <= 0; also for
+ * blocked (a face with a = 0 or a rough one, the black source disk) or cos_d <= 0; also for
  * order 0 (the direct term is not an image) and above POLMC_IMAGE_CHAIN_MAX.
  * Pure. */
 typedef struct { double pol, sca, q, u, v; } polmc_image_term;
@@ -37,12 +37,24 @@ polmc_image_term polmc_image_chain_one(const polmc_scene *s, const double p[3], 
  * has π·Î(u) in place of cos_p, Î = I/Φ_s its normalised intensity (sr⁻¹;
  * for a Lambertian emitter Î = cos_p/π), so that every emitter factor stays
  * w₀/π (METHOD §5). */
+/* A collision as an emitter (METHOD §5): the light that arrived along l
+ * with reference e, Stokes S and scalar weight w on a face of unit normal
+ * N and material m leaves along u as polmc_event_pbrdf(u)·S, already
+ * multiplied by the pBRDF's factors (the chain's emitter factor is 1). */
+typedef struct {
+    const polmc_material *m;
+    const double *l, *e, *S;
+    double w;
+} polmc_event_emitter;
+
 typedef struct {
     const double *N;            /* the Lambertian emitter's unit normal, or NULL */
     const polmc_source *src;    /* the photometric source, or NULL */
     const polmc_source *pol;    /* the polarized source whose light this is (its
                                    stokes about polmc_source_frame_axis), or NULL:
                                    the chains start unpolarized */
+    const polmc_event_emitter *ev;  /* a collision on a rough or polarizing-diffuse
+                                       face (with N its normal), or NULL */
 } polmc_emitter;
 
 /* π·Î(u) of a photometric source toward the unit world direction u. */

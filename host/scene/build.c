@@ -829,6 +829,12 @@ static int build_estimator(errbuf *e, const cJSON *est, polmc_scene *out)
         return fail(e, "estimator.near_wall_radius",
                     "must be < half the smallest room dimension, %s (got %s)", fmtnum(half).s,
                     fmtnum(out->near_wall_radius).s);
+    /* the bounded estimate replaces G by its near-region mean for a
+     * Lambertian part; a lobe that depends on the direction has no such mean */
+    if (out->near_wall_radius > 0 && polmc_scene_has_extended(out))
+        return fail(e, "estimator.near_wall_radius",
+                    "is for Lambertian surfaces; a rough or polarizing diffuse face (roughness > 0, "
+                    "diffuse_model \"fresnel\") needs 0 here");
     return 0;
 }
 

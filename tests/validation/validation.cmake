@@ -18,6 +18,9 @@ polmc_test(test_image_tail)
 # --target-rse, --time-limit
 polmc_test(test_convergence)
 polmc_test(test_analog)
+# rough and polarizing diffuse rooms: local estimate against the analog walk (METHOD §3.4–3.5)
+polmc_test(test_rough)
+set_tests_properties(test_rough PROPERTIES TIMEOUT 300)
 set_tests_properties(test_analog PROPERTIES TIMEOUT 300)
 # the bounded local estimate near faces (host/physics/near_wall.h): geometry, bias, variance
 polmc_test(test_near_wall)

@@ -431,6 +431,12 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
                                        "leave it out (the specialised kernel does)");
         return -1;
     }
+    if (polmc_scene_has_extended(s)) {
+        polmc_ocl_set_err(err, errlen, "the OpenCL engine does not trace rough (roughness > 0) or "
+                                       "polarizing diffuse (diffuse_model \"fresnel\") surfaces yet; "
+                                       "run them with --engine reference");
+        return -1;
+    }
     e->gpu = gpu;
     e->ndet = s->ndet;
     e->nchan = polmc_nchan(s->ndet);

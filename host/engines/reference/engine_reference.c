@@ -11,6 +11,7 @@
 #include "engines/reference/engine_reference.h"
 #include "physics/image_tail.h"
 #include "physics/images.h"
+#include "physics/microfacet.h"
 #include "physics/mueller.h"
 #include "physics/stokes.h"
 #include "physics/near_wall.h"
@@ -135,7 +136,7 @@ static void score_images(const polmc_scene *s, const history_ctx *h, int tail_fa
      * them changes no sum (x + 0 = x) and saves the whole image walk.  The
      * tail's draw has no side effect on the other draws, so skipping it
      * changes nothing else either. */
-    if ((f_pol == 0 && f_sca == 0) || !polmc_scene_has_specular(s)) return;
+    if ((f_pol == 0 && f_sca == 0) || !polmc_scene_has_mirror(s)) return;
     int tail = h->tail->on;
     if (s->image_order > 0)
         for (int d = 0; d < s->ndet; d++) {
@@ -189,7 +190,7 @@ static void emit_disk(const polmc_scene *s, const history_ctx *h, photon *ph, do
     const double Ns[3] = { 0, 0, -1 };
     for (int d = 0; d < s->ndet; d++)
         x[polmc_chan_det(d, POLMC_D_DIRECT)] += w0 / PI * geometry_factor_in(s, ph->x, Ns, &s->det[d]);
-    polmc_emitter em = { Ns, NULL, NULL };
+    polmc_emitter em = { Ns, NULL, NULL, NULL };
     score_images(s, h, POLMC_CEILING, 0, ph->x, &em, w0 / PI, w0 / PI, x);
 }
 
@@ -301,7 +302,7 @@ static int emit_sources(const polmc_scene *s, history_ctx *h, photon *ph, double
     ph->w = w0;
     double up = u[POLMC_SRC_POINT_U], vp = u[POLMC_SRC_POINT_V];
     static const double Ns[3] = { 0, 0, -1 };
-    polmc_emitter em = { Ns, NULL, NULL };
+    polmc_emitter em = { Ns, NULL, NULL, NULL };
     source_point(s, src, up, vp, ph->x);
     if (src->type == POLMC_SOURCE_DISK) {
         cosine_direction(2, -1.0, v[POLMC_DIR_COS], v[POLMC_DIR_AZIMUTH], ph->l);
@@ -443,12 +444,44 @@ static int in_absorbing_source(const polmc_scene *s, int face, const double x[3]
     return face == POLMC_CEILING && polmc_in_absorbing_disk(s, x);
 }
 
+/* The local estimate and the image chains of a collision on a rough or
+ * polarizing-diffuse face (METHOD §3.4–3.5, §5): the event's whole pBRDF
+ * toward each detector, its Q, U, V turned into the detector's frame, and
+ * the same pBRDF along each image chain's first leg. */
+static void score_extended(const polmc_scene *s, const history_ctx *h, int face, int nf, long event,
+                           const polmc_material *m, const double N[3], const photon *in, double *x)
+{
+    for (int d = 0; d < s->ndet; d++) {
+        if (!scores_history(s, h, d)) continue;
+        const polmc_detector *det = &s->det[d];
+        double g = local_kernel(s, face, in->x, N, det);
+        if (g == 0) continue;
+        double v[3] = { det->pos[0] - in->x[0], det->pos[1] - in->x[1], det->pos[2] - in->x[2] };
+        v3_scale(v, 1 / v3_norm(v));
+        double So[4], eo[3], wo, ed[3];
+        polmc_event_pbrdf(m, N, in->l, in->e, in->S, in->w, v, So, eo, &wo);
+        x[polmc_chan_det(d, POLMC_D_DIF_POL)] += So[0] * g;
+        x[polmc_chan_det(d, POLMC_D_DIF_SCA)] += wo * g;
+        polmc_detector_frame_axis(det, v, ed);
+        polmc_rotate_stokes(So, eo, ed, v);
+        x[polmc_chan_det(d, POLMC_D_Q)] += So[1] * g;
+        x[polmc_chan_det(d, POLMC_D_U)] += So[2] * g;
+        x[polmc_chan_det(d, POLMC_D_V)] += So[3] * g;
+    }
+    polmc_event_emitter ev = { m, in->l, in->e, in->S, in->w };
+    polmc_emitter em = { N, NULL, NULL, &ev };
+    score_images(s, h, nf, (uint32_t)event, in->x, &em, 1, 1, x);
+}
+
 /* Step 3: scoring at a collision on surface h with the incoming S (and w).
  * The specular outcome (S_spec, w_spec, l', e') is computed by the caller
- * since the absorbed flux needs it.  An obstacle's faces have no face
- * channels: their absorbed flux goes to the global channels only. */
+ * since the absorbed flux needs it, and on a rough or polarizing-diffuse
+ * face the diffuse outcome too (dif; NULL otherwise): there the expected
+ * reflected weight is estimated by the two sampled outcomes, weighted by
+ * their probabilities.  An obstacle's faces have no face channels: their
+ * absorbed flux goes to the global channels only. */
 static void score_collision(const polmc_scene *s, const history_ctx *h, int face, long event,
-                            const photon *in, const photon *spec, double *x)
+                            const photon *in, const photon *spec, const photon *dif, double *x)
 {
     const polmc_material *m = polmc_surface_material(s, face);
     int nf = polmc_surface_normal_face(face), room = face < POLMC_NFACES;
@@ -463,8 +496,14 @@ static void score_collision(const polmc_scene *s, const history_ctx *h, int face
     }
 
     /* Expected absorbed weight: incoming minus the expected reflected weight. */
-    double abs_pol = I - (m->a * spec->S[0] + (1 - m->a) * m->rho_d * I);
-    double abs_sca = w - (m->a * spec->w + (1 - m->a) * m->rho_d * w);
+    double abs_pol, abs_sca;
+    if (dif) {
+        abs_pol = I - (m->a * spec->S[0] + (1 - m->a) * dif->S[0]);
+        abs_sca = w - (m->a * spec->w + (1 - m->a) * dif->w);
+    } else {
+        abs_pol = I - (m->a * spec->S[0] + (1 - m->a) * m->rho_d * I);
+        abs_sca = w - (m->a * spec->w + (1 - m->a) * m->rho_d * w);
+    }
     if (room) {
         x[polmc_chan_face(s->ndet, face, POLMC_F_ABS_POL)] += abs_pol;
         x[polmc_chan_face(s->ndet, face, POLMC_F_ABS_SCA)] += abs_sca;
@@ -474,6 +513,10 @@ static void score_collision(const polmc_scene *s, const history_ctx *h, int face
     if (!room) {
         x[polmc_chan_global(s->ndet, POLMC_G_ABS_OBST_POL)] += abs_pol;
         x[polmc_chan_global(s->ndet, POLMC_G_ABS_OBST_SCA)] += abs_sca;
+    }
+    if (dif) {
+        score_extended(s, h, face, nf, event, m, N, in, x);
+        return;
     }
 
     /* Local estimate through the diffuse part (paper eq. 19–20). */
@@ -485,7 +528,7 @@ static void score_collision(const polmc_scene *s, const history_ctx *h, int face
             x[polmc_chan_det(d, POLMC_D_DIF_POL)] += kd * I * g;
             x[polmc_chan_det(d, POLMC_D_DIF_SCA)] += kd * w * g;
         }
-    polmc_emitter em = { N, NULL, NULL };
+    polmc_emitter em = { N, NULL, NULL, NULL };
     score_images(s, h, nf, (uint32_t)event, in->x, &em, kd * I, kd * w, x);
 }
 
@@ -502,10 +545,23 @@ static void score_absorbing_source(const polmc_scene *s, const photon *in, doubl
     x[polmc_chan_global(s->ndet, POLMC_G_ABS_SCA)] += in->w;
 }
 
-/* Step 4, diffuse branch: unpolarized, cosine-distributed about N. */
+/* Step 4, diffuse branch: cosine-distributed about N; unpolarized (Lambert),
+ * or, for the polarizing diffuse part (METHOD §3.5), the light that got in,
+ * ρ_d·(Ta_i I + Tb_i Q_p), leaving as (Ta_o, Tb_o, 0, 0) in the exit plane —
+ * the pBRDF times π/cosθ_o·cosθ_o/π, the cosine sample's exact weight. */
 static void reflect_diffuse(const polmc_material *m, int face, double u_cos, double u_az,
                             photon *ph)
 {
+    if (m->diffuse_model == POLMC_DIFFUSE_FRESNEL) {
+        double N[3], ta_i, So[4];
+        v3_face_normal(face, N);
+        double in = polmc_pdiff_inside(m->n, N, ph->l, ph->e, ph->S, &ta_i);
+        cosine_direction(polmc_face_axis(face), polmc_face_side(face) ? -1.0 : 1.0, u_cos, u_az, ph->l);
+        double ta_o = polmc_pdiff_out(m->n, N, ph->l, So, ph->e);
+        for (int k = 0; k < 4; k++) ph->S[k] = m->rho_d * in * So[k];
+        ph->w *= m->rho_d * ta_i * ta_o;
+        return;
+    }
     cosine_direction(polmc_face_axis(face), polmc_face_side(face) ? -1.0 : 1.0, u_cos, u_az, ph->l);
     polmc_any_perpendicular(ph->l, ph->e);
     ph->S[0] *= m->rho_d;
@@ -554,16 +610,28 @@ static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, 
             break;
         }
         const polmc_material *m = polmc_surface_material(s, face);
-        photon spec = ph;
+        photon spec = ph, dif = ph;
+        int nf = polmc_surface_normal_face(face), ext = polmc_material_is_extended(m);
         double N[3];
-        v3_face_normal(polmc_surface_normal_face(face), N);
-        if (m->a > 0) spec.w *= polmc_reflect_specular(m, N, spec.l, spec.e, spec.S);
-        score_collision(s, &hc, face, events, &ph, &spec, x);
-        if (u[POLMC_HIT_SPECULAR] < m->a)
+        v3_face_normal(nf, N);
+        /* a rough face draws its visible normal with the uniforms the
+         * diffuse branch would take for its direction: the branches are
+         * alternatives, each with its own exact distribution */
+        if (m->a > 0 && m->roughness > 0)
+            spec.w *= polmc_rough_reflect(m, polmc_face_axis(nf), polmc_face_side(nf) ? -1.0 : 1.0,
+                                          u[POLMC_HIT_COS], u[POLMC_HIT_AZIMUTH], spec.l, spec.e, spec.S);
+        else if (m->a > 0)
+            spec.w *= polmc_reflect_specular(m, N, spec.l, spec.e, spec.S);
+        if (ext) reflect_diffuse(m, nf, u[POLMC_HIT_COS], u[POLMC_HIT_AZIMUTH], &dif);
+        score_collision(s, &hc, face, events, &ph, &spec, ext ? &dif : NULL, x);
+        if (u[POLMC_HIT_SPECULAR] < m->a) {
             ph = spec;   /* the probability a cancels the factor a of ρ */
-        else
-            reflect_diffuse(m, polmc_surface_normal_face(face), u[POLMC_HIT_COS],
-                            u[POLMC_HIT_AZIMUTH], &ph);
+            if (m->roughness > 0 && spec.w == 0 && spec.S[0] == 0) break;   /* reflected below the face */
+        } else if (ext) {
+            ph = dif;
+        } else {
+            reflect_diffuse(m, nf, u[POLMC_HIT_COS], u[POLMC_HIT_AZIMUTH], &ph);
+        }
         if (!roulette(w_min, u[POLMC_HIT_ROULETTE], &ph)) break;
     }
     x[polmc_chan_global(s->ndet, POLMC_G_EVENTS)] = (double)events;
