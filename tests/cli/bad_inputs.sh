@@ -134,6 +134,8 @@ scene unknown_face_material.json "faces.floor: unknown material 'carpet'"
 scene unknown_face.json "faces.flor: unknown key (did you mean 'floor'?)"
 scene image_order_huge.json "estimator.image_order: must be <= 64 (got 1000000)"
 scene infinite_value.json "source.flux: must be finite"
+scene obstacle_pdiff.json "obstacles[0].material: material 'paint' has \"diffuse_model\": \"fresnel\"; obstacles reflect with a Lambertian diffuse part only"
+expect 2 "materials.paper.roughness: must be 0 (a smooth mirror) or at least 0.001" -- "${ref[@]}" --photons 10 --set materials.paper.roughness=1e-5
 printf '{"room":\n {"si\0ze": [1,1,1]}}' >nul.json
 expect 2 "nul.json:2:6: malformed JSON: NUL byte in the text" -- "${ref[@]}" nul.json
 mkdir adir
@@ -155,7 +157,7 @@ nbad=$n
 # ---- limits that are warnings, with the cost ----------------------------------
 expect 0 "warning: estimator.image_order 20 with 9 detectors: 1.04e+05 image paths at every collision" \
   -- "${ref[@]}" --photons 1 --set estimator.image_order=20
-expect 0 "every face has a = 0, so set estimator.image_order=0" \
+expect 0 "no face is a smooth mirror (a = 0 or rough), so set estimator.image_order=0" \
   -- "${ref[@]}" --photons 1 --set estimator.image_order=20 --set materials.paper.specular_fraction=0
 sed 's/{"position": \[0.5, 0.5, 0\], "normal": \[0, 0, 1\]},//' many.json >limit.json  # 4096
 expect 0 "4096 detectors: 2.54e+05 image paths at every collision, ~455x the work per history" \

@@ -75,5 +75,15 @@ grep -q "not yet enough histories to judge the error bars at 1 of 9 detectors" f
   fail "few histories: not said so: $(cat few.err)"
 grep -q "may be too small" few.err && fail "few histories: said the error bars may be too small: $(cat few.err)"
 
+n=7
+# a rough lobe too narrow for the local estimate (METHOD §3.4): at α = 0.01
+# the checks fail at every detector (bench/results/rough_narrow_lobe-*)
+"$polmc" run --engine reference --set materials.paper.roughness=0.01 --photons 40000 --seed 2 \
+  --json lobe.json > lobe.txt 2> lobe.err || fail "narrow lobe: exit $?"
+[ "$(jq '.checks.detectors_failed' lobe.json)" = 9 ] ||
+  fail "narrow lobe: $(jq '.checks.detectors_failed' lobe.json) detectors fail, not 9"
+[ "$(jq '.checks.detectors_failed' lobe.json)" -gt 0 ] && grep -q "may be too small" lobe.err ||
+  fail "narrow lobe: no warning"
+
 echo "checks: $n cases, $failed failed"
 [ "$failed" -eq 0 ]
