@@ -9,7 +9,7 @@ typedef struct {
 #if NEAR
     realv nk[6];   /* Ω_f/A_f of the lane's near region on face f, −1: none */
 #endif
-#if IMAGES || POLSRC
+#if IMAGES || POLSRC || EXT
     realv rx, ry, rz;   /* the polarization frame's reference axis (METHOD §5.1) */
 #endif
 #if PER_SOURCE
@@ -94,7 +94,7 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
 #if NEAR
     for (int f = 0; f < 6; f++) d.nk[f] = NEARK(f, chunk);
 #endif
-#if IMAGES || POLSRC
+#if IMAGES || POLSRC || EXT
     d.rx = DETP(POLMC_DET_REF + 0, chunk), d.ry = DETP(POLMC_DET_REF + 1, chunk);
     d.rz = DETP(POLMC_DET_REF + 2, chunk);
 #endif
@@ -103,3 +103,20 @@ static inline detv load_lanes(DET_SPACE const real *DET, int chunk SC_DECL)
 #endif
     return d;
 }
+
+#if POLSRC || EXT
+/* cos 2φ and sin 2φ of the turn from the reference vector ∝ (a0, a1, a2)
+ * to ∝ (b0, b1, b2), both ⊥ the unit direction v, per lane (METHOD §2:
+ * c = a·b, s = (a × b)·v over c² + s²); no turn where c² + s² = 0. */
+static inline void turn_v(realv a0, realv a1, realv a2, realv b0, realv b1, realv b2, realv v0,
+                          realv v1, realv v2, realv *c2, realv *s2)
+{
+    realv c = a0 * b0 + a1 * b1 + a2 * b2;
+    realv s = (a1 * b2 - a2 * b1) * v0 + (a2 * b0 - a0 * b2) * v1 + (a0 * b1 - a1 * b0) * v2;
+    realv r2 = c * c + s * s;
+    maskv deg = !(r2 > 0);
+    realv ir = (real)1 / select(r2, RV(1), deg);
+    *c2 = select((c * c - s * s) * ir, RV(1), deg);
+    *s2 = select(2 * c * s * ir, RV(0), deg);
+}
+#endif

@@ -10,12 +10,12 @@
  * channels get order K, or the drawn tail. */
 static inline void add_images(const real *p, int pa, int pside, real sgn, int em, int both, int ps,
                               real f_pol, real f_sca, const detv *d, dscores *x,
-                              event_id id TT_DECL SC_DECL)
+                              event_id id EV_DECL TT_DECL SC_DECL)
 {
 #if IMAGES
     if (f_pol == 0 && f_sca == 0) return;
     if (KORD > 0) {
-        image_sums is = image_chains(p, pa, pside, sgn, em, ps, d SC_PASS);
+        image_sums is = image_chains(p, pa, pside, sgn, em, ps, d EV_PASS SC_PASS);
         x->det[POLMC_D_IMG_POL] += f_pol * is.pol;
         x->det[POLMC_D_IMG_SCA] += f_sca * is.sca;
         x->det[POLMC_D_Q] += f_pol * is.q;
@@ -47,7 +47,7 @@ static inline void add_images(const real *p, int pa, int pside, real sgn, int em
         if (live) {
             real W = ((real)16777216 / (real)(TT[M] - TT[M + 1])) * ((real)16777216 / (real)kt);
             if (both && idx[pa] != 0) W *= 2;
-            image_term it = image_one(p, pa, pside, sgn, em, ps, idx[0], idx[1], idx[2], d SC_PASS);
+            image_term it = image_one(p, pa, pside, sgn, em, ps, idx[0], idx[1], idx[2], d EV_PASS SC_PASS);
             realv sp = f_pol * (W * it.pol), ss = f_sca * (W * it.sca);
             x->det[POLMC_D_IMG_POL] += sp;
             x->det[POLMC_D_IMG_SCA] += ss;

@@ -129,7 +129,7 @@ typedef struct {
  * lanes where the image is behind p, the detector does not face it, the
  * crossing count is wrong or the black disk blocks it. */
 static inline image_term image_one(const real *p, int pa, int pside, real sgn, int em, int ps, int i,
-                                   int j, int k, const detv *d SC_DECL)
+                                   int j, int k, const detv *d EV_DECL SC_DECL)
 {
     (void)ps;   /* the polarized source, POLSRC only */
     const image_term z = { RV(0), RV(0), RV(0), RV(0) };
@@ -207,7 +207,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         if (MAT_MODEL(0) == POLMC_FRESNEL_NORMALIZED) F2 = normalize_block(F2, RV(MAT_RHO_S(0)), normm);
     }
 #undef CONST_BLOCK
-    const real af = MAT_A(0);
+    const real af = MAT_AM(0);
 #endif
     /* Follow the chain in every lane. */
     realv I = RV(1), Q = RV(0), U = RV(0), w = RV(1);
@@ -283,7 +283,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
         }
 #else
         maskv fv = select(select(MV(4), MV(2), isy), MV(0), isx) + (side & 1);
-        realv af = FACE_SEL(MAT_A, fv);
+        realv af = FACE_SEL(MAT_AM, fv);
         fblockv F = fresnel_v(fmin(fabs(va), RV(1)), FACE_SEL(MAT_N, fv),
                               FACE_SEL(MAT_INVN2, fv));
 #if METAL
@@ -388,6 +388,23 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
             U = c2 * uq - s2n * q;
         }
 #endif
+#if EXT
+        if (rr == 0 && ev) {
+            /* a rough or polarizing-diffuse collision: its pBRDF along the
+             * first leg u, about the first reflection's plane p̃ = e_a − u_a·u
+             * (as the polarized source's), with its scalar twin */
+            realv ua = select(select(u2, u1, isy), u0, isx);
+            realv p0 = select(RV(0), RV(1), isx) - ua * u0;
+            realv p1 = select(RV(0), RV(1), isy) - ua * u1;
+            realv p2 = select(RV(0), RV(1), isz) - ua * u2;
+            realv Ie, Qe, Ue, Ve, We;
+            ext_eval_v(ev, u0, u1, u2, p0, p1, p2, &Ie, &Qe, &Ue, &Ve, &We SC_PASS);
+            I = Ie, Q = Qe, U = Ue, w = We;
+#if CARRY_V
+            V = Ve;
+#endif
+        }
+#endif
         realv In = A * I + B * Q;
         realv Qn = B * I + A * Q;
         I = In * af;
@@ -475,7 +492,7 @@ static inline image_term image_one(const real *p, int pa, int pside, real sgn, i
 }
 
 static image_sums image_chains(const real *p, int pa, int pside, real sgn, int em, int ps,
-                               const detv *d SC_DECL)
+                               const detv *d EV_DECL SC_DECL)
 {
     image_sums r = { RV(0), RV(0), RV(0), RV(0), RV(0), RV(0) };
     const int K = KORD;
@@ -490,7 +507,7 @@ static image_sums image_chains(const real *p, int pa, int pside, real sgn, int e
                 int ak = abs(k);
                 int order = ai + aj + ak;
                 if (order == 0) continue;
-                image_term t = image_one(p, pa, pside, sgn, em, ps, i, j, k, d SC_PASS);
+                image_term t = image_one(p, pa, pside, sgn, em, ps, i, j, k, d EV_PASS SC_PASS);
                 r.pol += t.pol;
                 r.sca += t.sca;
                 r.q += t.q;

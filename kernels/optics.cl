@@ -144,13 +144,11 @@ static inline mueller4 fresnel_mueller(fblock F)
     return M;
 }
 
-/* Specular reflection of (l, e, S) on face f (polmc_reflect_specular);
- * returns M[0][0]. */
-static inline real reflect_specular(int f, real *l, real *e, real4 *S SC_DECL)
+/* Specular reflection of (l, e, S) with the material of face f on a plane of
+ * unit normal N (N·l < 0): the face's own normal, or a microfacet's
+ * (rough.cl); returns M[0][0]. */
+static inline real reflect_on(int f, const real *N, real *l, real *e, real4 *S SC_DECL)
 {
-    int k = f / 2;
-    real sg = (f % 2) ? -1 : 1;
-    real N[3] = { k == 0 ? sg : 0, k == 1 ? sg : 0, k == 2 ? sg : 0 };
     real cos_i = -dot3(N, l);
     real s[3], p[3], lr[3];
     cross3(l, N, s);
@@ -173,7 +171,17 @@ static inline real reflect_specular(int f, real *l, real *e, real4 *S SC_DECL)
     return F.A;
 }
 
-#if IMAGES
+/* Specular reflection of (l, e, S) on face f (polmc_reflect_specular);
+ * returns M[0][0]. */
+static inline real reflect_specular(int f, real *l, real *e, real4 *S SC_DECL)
+{
+    int k = f / 2;
+    real sg = (f % 2) ? -1 : 1;
+    real N[3] = { k == 0 ? sg : 0, k == 1 ? sg : 0, k == 2 ? sg : 0 };
+    return reflect_on(f, N, l, e, S SC_PASS);
+}
+
+#if IMAGES || EXT
 typedef struct {
     realv A, B, C;
 #if METAL

@@ -81,6 +81,7 @@
 #include "optics.cl"        /* Fresnel blocks, Mueller matrices, the specular reflection */
 #include "detectors.cl"     /* the detectors as vector lanes, the geometry factor */
 #include "rooms.cl"         /* obstacles and luminaires (ROOM) */
+#include "rough.cl"         /* rough and polarizing diffuse faces (EXT) */
 #include "images.cl"        /* the image chains */
 #include "image_tail.cl"    /* the image series: orders 1..K and the sampled tail */
 #include "fixed_point.cl"   /* exact 128-bit sums */

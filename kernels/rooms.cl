@@ -303,20 +303,6 @@ static inline void src_frame_v(int s, realv u0, realv u1, realv u2, realv *e0, r
     *e2 = select(k * c2 - cu * (u2 + a2), RV(c2), deg);
 }
 
-/* cos 2φ and sin 2φ of the turn from the reference vector ∝ (a0, a1, a2)
- * to ∝ (b0, b1, b2), both ⊥ the unit direction v, per lane (METHOD §2:
- * c = a·b, s = (a × b)·v over c² + s²); no turn where c² + s² = 0. */
-static inline void turn_v(realv a0, realv a1, realv a2, realv b0, realv b1, realv b2, realv v0,
-                          realv v1, realv v2, realv *c2, realv *s2)
-{
-    realv c = a0 * b0 + a1 * b1 + a2 * b2;
-    realv s = (a1 * b2 - a2 * b1) * v0 + (a2 * b0 - a0 * b2) * v1 + (a0 * b1 - a1 * b0) * v2;
-    realv r2 = c * c + s * s;
-    maskv deg = !(r2 > 0);
-    realv ir = (real)1 / select(r2, RV(1), deg);
-    *c2 = select((c * c - s * s) * ir, RV(1), deg);
-    *s2 = select(2 * c * s * ir, RV(0), deg);
-}
 #endif
 
 /* The source of a history: the first s with m < T_s (choose_source). */

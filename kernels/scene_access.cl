@@ -38,6 +38,8 @@
 #define PER_SOURCE 0
 #define POLSRC 0
 #define POLSRC_V 0
+#define EXT 0   /* rough and polarizing diffuse faces: the specialised kernel only */
+#define MAT_AM(f) MAT_A(f)
 #define ILO(a) (-(1 << 30))   /* no bound: every chain is computed */
 #define IHI(a) (1 << 30)
 #define TAIL (IP[IP_TAIL])
@@ -96,6 +98,17 @@
 #endif
 #endif
 #define METAL S_METAL
+/* rough and polarizing diffuse faces (METHOD §3.4–3.5, rough.cl); MAT_AM
+ * is a as the image chains see it: 0 on a rough face, which is no mirror */
+#define EXT S_EXT
+#if S_EXT
+#define MAT_ALPHA(f) (S_MALPHA[f])
+#define MAT_AM(f) (S_MAM[f])
+#define MAT_PDIFF(f) (S_MPDIFF[f])
+#define MAT_EXT(f) (S_MEXT[f])
+#else
+#define MAT_AM(f) MAT_A(f)
+#endif
 #define DETP(q, c) VLOAD(0, DET + ((q) * NCHUNK + (c)) * VW)
 #define NEAR S_NEAR
 #define TAIL S_TAIL
@@ -142,6 +155,6 @@
  * source's own V (POLSRC_V), which a dielectric scales by C. */
 #define ACT_SCA HAS_SPEC
 #define ACT_IMG IMAGES
-#define ACT_POL (IMAGES || POLSRC)
+#define ACT_POL (IMAGES || POLSRC || EXT)
 #define ACT_V (METAL || POLSRC_V)
 #define CARRY_V (METAL || POLSRC_V)

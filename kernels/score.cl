@@ -62,7 +62,7 @@ static inline void score_records(dscores *x, ulong hl, uint n, __global const re
         real p[3] = { REC[REC_AT(r, POLMC_REC_P + 0)], REC[REC_AT(r, POLMC_REC_P + 1)], REC[REC_AT(r, POLMC_REC_P + 2)] };
         int face = (int)REC[REC_AT(r, POLMC_REC_FACE)];
         event_id id = { seed, first + hl, TAG[TAG_AT(r)] };
-        score_event(p, face, id, REC[REC_AT(r, POLMC_REC_FP)], REC[REC_AT(r, POLMC_REC_FS)], d, x TT_PASS SC_PASS);
+        score_event(p, face, id, REC[REC_AT(r, POLMC_REC_FP)], REC[REC_AT(r, POLMC_REC_FS)], d, x IN_NONE TT_PASS SC_PASS);
     }
 #if PER_SOURCE
     for (int c = 0; c < POLMC_D_NCHAN; c++)

@@ -8,6 +8,16 @@ typedef struct {
     real w;      /* the scalar companion weight (METHOD §6) */
 } photon;
 
+/* A collision on a rough or polarizing-diffuse face is scored with the
+ * incoming photon (EXT): score_event takes it along. */
+#if EXT
+#define IN_DECL , const photon *in
+#define IN_NONE , (const photon *)0   /* the records' path, which EXT scenes never take */
+#else
+#define IN_DECL
+#define IN_NONE
+#endif
+
 typedef struct {
     real fg[POLMC_FG_NCHAN];    /* the face/global block (polmc/channels.h; EVENTS unused) */
     long events;
@@ -27,7 +37,7 @@ typedef struct {
  * chains from it.  The one function both the record path and the fused path
  * call, so that they give bitwise the same scores. */
 static inline void score_event(const real *p, int face, event_id id, real fp, real fs,
-                               const detv *d, dscores *x TT_DECL SC_DECL)
+                               const detv *d, dscores *x IN_DECL TT_DECL SC_DECL)
 {
     const int emission = id.event == 0;
     int k = face / 2, side = face % 2;
@@ -36,13 +46,24 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
     if (emission) {
         x->det[POLMC_D_DIRECT] += fp * g;
     } else {
+#if EXT
+        if (MAT_EXT(face)) {
+            /* the collision's whole pBRDF toward the lanes and along the
+             * chains' first legs (score_extended) */
+            ext_event ev;
+            ext_event_init(&ev, face, in->l, in->e, in->S, in->w SC_PASS);
+            ext_local_v(&ev, p, g, d, x SC_PASS);
+            add_images(p, k, side, sgn, -1, 0, -1, 1, 1, d, x, id, &ev TT_PASS SC_PASS);
+            return;
+        }
+#endif
 #if NEAR
         g = near_v(g, p, face, d SC_PASS);
 #endif
         x->det[POLMC_D_DIF_POL] += fp * g;
         x->det[POLMC_D_DIF_SCA] += fs * g;
     }
-    add_images(p, k, side, sgn, -1, 0, -1, fp, fs, d, x, id TT_PASS SC_PASS);
+    add_images(p, k, side, sgn, -1, 0, -1, fp, fs, d, x, id EV_NONE TT_PASS SC_PASS);
 }
 
 #else
@@ -134,7 +155,7 @@ static inline void direct_pol_copies(int s, ulong seed, ulong index, const detv 
  * whose normal is that of room face nf = 2k + 1 − side), every local
  * estimate zero in the lanes an obstacle hides from p. */
 static inline void score_event(const real *p, int face, event_id id, real fp, real fs,
-                               const detv *d, dscores *x TT_DECL SC_DECL)
+                               const detv *d, dscores *x IN_DECL TT_DECL SC_DECL)
 {
     if (face < 0) {
         const int s = -1 - face;
@@ -173,13 +194,13 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
         const int ps = -1;
 #endif
         if (LUM_I(s, SI_TYPE) == KSRC_DISK) {
-            add_images(p, 2, 1, (real)-1, -1, 0, ps, fp, fs, d, x, id TT_PASS SC_PASS);
+            add_images(p, 2, 1, (real)-1, -1, 0, ps, fp, fs, d, x, id EV_NONE TT_PASS SC_PASS);
             return;
         }
 #if PHOT
         const int tf = LUM_I(s, SI_TAIL);
-        if (tf >= 0) add_images(p, tf / 2, tf % 2, (tf % 2) ? (real)-1 : (real)1, s, 0, ps, fp, fs, d, x, id TT_PASS SC_PASS);
-        else add_images(p, 2, 0, (real)1, s, 1, ps, fp, fs, d, x, id TT_PASS SC_PASS);
+        if (tf >= 0) add_images(p, tf / 2, tf % 2, (tf % 2) ? (real)-1 : (real)1, s, 0, ps, fp, fs, d, x, id EV_NONE TT_PASS SC_PASS);
+        else add_images(p, 2, 0, (real)1, s, 1, ps, fp, fs, d, x, id EV_NONE TT_PASS SC_PASS);
 #endif
         return;
     }
@@ -201,9 +222,18 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
         g = geometry_u(ux, uy, uz, d->nx, d->ny, d->nz, sg * ra);
     }
     if (S_NOBST > 0 && any(g != 0)) g = select(RV(0), g, visible_v(p, d));
+#if EXT
+    if (face < 6 && MAT_EXT(face)) {
+        ext_event ev;
+        ext_event_init(&ev, face, in->l, in->e, in->S, in->w SC_PASS);
+        ext_local_v(&ev, p, g, d, x SC_PASS);
+        add_images(p, nf / 2, nf % 2, (nf % 2) ? (real)-1 : (real)1, -1, 0, -1, 1, 1, d, x, id, &ev TT_PASS SC_PASS);
+        return;
+    }
+#endif
     x->det[POLMC_D_DIF_POL] += fp * g;
     x->det[POLMC_D_DIF_SCA] += fs * g;
-    add_images(p, nf / 2, nf % 2, (nf % 2) ? (real)-1 : (real)1, -1, 0, -1, fp, fs, d, x, id TT_PASS SC_PASS);
+    add_images(p, nf / 2, nf % 2, (nf % 2) ? (real)-1 : (real)1, -1, 0, -1, fp, fs, d, x, id EV_NONE TT_PASS SC_PASS);
 }
 #endif
 
@@ -302,11 +332,16 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
     for (int c = 0; c < POLMC_FG_NCHAN; c++) xf->fg[c] = 0;
     xf->capped = 0;
     uint nr = 0;
+#if EXT
+#define IN_ARG , &ph
+#else
+#define IN_ARG
+#endif
 #define SCORING_EVENT(P_, FACE_, FP_, FS_, EV_)                                            \
     do {                                                                                   \
         if (mode == MODE_FUSED) {                                                          \
             event_id id_ = { seed, index, (uint)(EV_) };                                   \
-            score_event(P_, FACE_, id_, FP_, FS_, d, xd TT_PASS SC_PASS);                  \
+            score_event(P_, FACE_, id_, FP_, FS_, d, xd IN_ARG TT_PASS SC_PASS);           \
         } else {                                                                           \
             if (nr < cap) {                                                                \
                 REC[REC_AT(nr, POLMC_REC_P + 0)] = (P_)[0], REC[REC_AT(nr, POLMC_REC_P + 1)] = (P_)[1];                \
@@ -418,23 +453,50 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
          * not computed. */
         photon spec = ph;
         real spec_I = 0, spec_w = 0;
+#if EXT
+        /* a rough face draws its visible normal with the diffuse branch's
+         * uniforms (the branches are alternatives); an extended face's
+         * diffuse outcome too is drawn before the scoring, for the absorbed
+         * flux (score_collision) */
+        const int ext = MAT_EXT(face), rough = MAT_ALPHA(face) > 0;
+        photon dif = ph;
+        if (ext) reflect_diffuse_ext(face, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), dif.l, dif.e,
+                                     &dif.S, &dif.w SC_PASS);
+#else
+        const int ext = 0, rough = 0;
+#endif
         if (HAS_SPEC && a > 0) {
-            spec.w *= reflect_specular(face, spec.l, spec.e, &spec.S SC_PASS);
+#if EXT
+            if (rough)
+                spec.w *= rough_reflect(face, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), spec.l,
+                                        spec.e, &spec.S SC_PASS);
+            else
+#endif
+                spec.w *= reflect_specular(face, spec.l, spec.e, &spec.S SC_PASS);
             spec_I = spec.S.x;
             spec_w = spec.w;
         }
         /* Scoring with the incoming S (score_collision). */
         xf->fg[POLMC_FG_FACE(face, POLMC_F_INC_POL)] += I / A;
         xf->fg[POLMC_FG_FACE(face, POLMC_F_INC_SCA)] += w / A;
-        real abs_pol = I - (a * spec_I + MAT_DR(face) * I);
-        real abs_sca = w - (a * spec_w + MAT_DR(face) * w);
+        real abs_pol, abs_sca;
+#if EXT
+        if (ext) {
+            abs_pol = I - (a * spec_I + (1 - a) * dif.S.x);
+            abs_sca = w - (a * spec_w + (1 - a) * dif.w);
+        } else
+#endif
+        {
+            abs_pol = I - (a * spec_I + MAT_DR(face) * I);
+            abs_sca = w - (a * spec_w + MAT_DR(face) * w);
+        }
         xf->fg[POLMC_FG_FACE(face, POLMC_F_ABS_POL)] += abs_pol;
         xf->fg[POLMC_FG_FACE(face, POLMC_F_ABS_SCA)] += abs_sca;
         xf->fg[FG_ABS_POL] += abs_pol;
         xf->fg[FG_ABS_SCA] += abs_sca;
         real kd = MAT_KD(face);
         real fp = kd * I, fs = kd * w;
-        if (fp != 0 || fs != 0) SCORING_EVENT(ph.x, face, fp, fs, events);
+        if (ext || fp != 0 || fs != 0) SCORING_EVENT(ph.x, face, fp, fs, events);
 
         /* Reflection: specular iff u0 < a, decided on the integer m = x >> 8
          * so that it is exactly the reference's double comparison
@@ -442,6 +504,11 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         real sgn = side ? -1 : 1;
         if (HAS_SPEC && (r.v[POLMC_HIT_SPECULAR] >> 8) < MAT_T(face)) {
             ph = spec;
+            if (rough && spec.w == 0 && spec.S.x == 0) break;   /* reflected below the face */
+        } else if (ext) {
+#if EXT
+            ph = dif;
+#endif
         } else {
             cosine_direction(k, sgn, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), ph.l);
             any_perpendicular(ph.l, ph.e);
@@ -451,6 +518,7 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         if (!roulette(&ph, r.v[POLMC_HIT_ROULETTE], w_min)) break;
     }
 #undef SCORING_EVENT
+#undef IN_ARG
 #if PER_SOURCE
     if (mode == MODE_FUSED) {
         const maskv mine = (d->src < 0) | (d->src == (real)src);

@@ -19,9 +19,9 @@ fi
 expect 3 "99" -- run --engine opencl --device 99 --photons 10 --quiet --json out/r.json
 expect 3 "polmc-no-such-device" -- run --device polmc-no-such-device --photons 10 --quiet
 expect 3 "99" -- check --device 99 --photons 10
-# rough and polarizing diffuse faces: the reference engine only, for now, said in one line
-expect 3 "the OpenCL engine does not trace rough (roughness > 0) or polarizing diffuse" -- run --set materials.paper.roughness=0.3 --photons 10 --quiet
-expect 3 "run them with --engine reference" -- run --set materials.paper.diffuse_model=fresnel --photons 10 --quiet
+# rough and polarizing diffuse faces: the specialised kernel, not the generic one
+expect 0 "" -- run --set materials.paper.roughness=0.3 --photons 100 --quiet --json out/rough.json
+expect 3 "--generic: the generic kernel does not take rough (roughness > 0) or polarizing diffuse" -- run --generic --set materials.paper.diffuse_model=fresnel --photons 10 --quiet
 if "$polmc" devices 2>/dev/null | grep -qi "portable computing language\|pocl"; then
   # PoCL appends these flags to every kernel build: the kernel calls a
   # function that does not exist, and the build fails

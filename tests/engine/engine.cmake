@@ -18,6 +18,7 @@ polmc_cl_test(test_opencl_history double)
 polmc_cl_test(test_opencl_history stokes)
 # rooms of sources[] and obstacles[]: luminaires, a black disk, obstacles, float, double, records
 polmc_cl_test(test_opencl_history rooms)
+polmc_cl_test(test_opencl_history rough)
 # independent seeds within 4 SE, exact answers
 polmc_cl_test(test_opencl_stats)
 # specialised == generic, bitwise

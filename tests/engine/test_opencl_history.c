@@ -12,7 +12,7 @@
  * exact_sums.c): the highest-order image scores of a history can be 1e-6 σ
  * and below, their squares keep only some 20 bits, and the sum of squares of
  * that channel differs by ~1e-8 (float cannot see this: its own squares are
- * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | tail | metal | double | stokes
+ * rounded to 6e-8).  So squares get 1e-7 in double precision.  Usage: test_opencl_history a0 | a0.6 | a1 | varied | near | tail | metal | double | stokes | rooms | rough
  * (near: the bounded local estimate near faces, float and double; tail: the
  * stochastic image series; metal: complex indices, float and double; stokes: the polarization at
  * the detectors, see stokes_kernel()).
@@ -100,6 +100,28 @@ static polmc_scene metal_scene(void)
     return s;
 }
 
+/* Rough and polarizing diffuse faces (METHOD §3.4–3.5) beside smooth ones:
+ * smooth Fresnel walls (the image chains reflect there, from rough and
+ * polarizing-diffuse events too), a rough polarizing-diffuse floor, a
+ * smooth polarizing-diffuse ceiling, a rough aluminium wall (a = 1), the
+ * stochastic tail, K = 2. */
+static polmc_scene rough_scene(void)
+{
+    polmc_scene s = fixture_paper_room(0.6, 0.3, 1.5, POLMC_FRESNEL, 0);
+    polmc_material *m = s.face;
+    m[POLMC_FLOOR].roughness = 0.15, m[POLMC_FLOOR].diffuse_model = POLMC_DIFFUSE_FRESNEL;
+    m[POLMC_FLOOR].a = 0.5;
+    m[POLMC_CEILING].diffuse_model = POLMC_DIFFUSE_FRESNEL, m[POLMC_CEILING].a = 0.2;
+    m[POLMC_WALL_Y1].n = 0.96, m[POLMC_WALL_Y1].k = 6.69, m[POLMC_WALL_Y1].a = 1;
+    m[POLMC_WALL_Y1].roughness = 0.2;
+    m[POLMC_WALL_X0].model = POLMC_FRESNEL_NORMALIZED, m[POLMC_WALL_X0].rho_s = 0.4;
+    m[POLMC_WALL_X0].roughness = 0.4;
+    s.image_series = POLMC_SERIES_STOCHASTIC;
+    s.image_tail_ratio = 0.6;
+    s.image_order = 2;
+    return s;
+}
+
 /* The bounded local estimate near faces (estimator.near_wall_radius): floor
  * detectors 2 mm from a wall and 3 mm from a corner, one in mid-air 5 mm
  * from wall_x0 facing it, one on the floor far from the walls (untouched),
@@ -156,13 +178,15 @@ static int compare(const char *label, const polmc_scene *s, uint64_t n, uint64_t
          * times I), i.e. relative to max(|x|, |Σ x_img|) and, for their
          * squares, max(Σx², Σ x_img²) */
         int ci = polmc_chan_det(d, POLMC_D_IMG_POL), cd = polmc_chan_det(d, POLMC_D_DIRECT);
-        /* polarized sources: the direct light carries Q, U, V too */
-        int pd = polmc_scene_polarized_sources(s) > 0;
+        /* polarized sources: the direct light carries Q, U, V too; rough
+         * and polarizing diffuse faces: the local estimate */
+        int pd = polmc_scene_polarized_sources(s) > 0, px = polmc_scene_has_extended(s);
+        int cx = polmc_chan_det(d, POLMC_D_DIF_POL);
         for (int c = 0; c < POLMC_D_NCHAN; c++) {
             int ch = polmc_chan_det(d, c);
             int stokes = c == POLMC_D_Q || c == POLMC_D_U || c == POLMC_D_V;
-            double fs = stokes ? fabs(tr.sum[ci]) + (pd ? fabs(tr.sum[cd]) : 0) : 0;
-            double fq = stokes ? tr.sumsq[ci] + (pd ? tr.sumsq[cd] : 0) : 0;
+            double fs = stokes ? fabs(tr.sum[ci]) + (pd ? fabs(tr.sum[cd]) : 0) + (px ? fabs(tr.sum[cx]) : 0) : 0;
+            double fq = stokes ? tr.sumsq[ci] + (pd ? tr.sumsq[cd] : 0) + (px ? tr.sumsq[cx] : 0) : 0;
             wd[c] = fmax(wd[c], rel_floor(tr.sum[ch], tc.sum[ch], fs));
             wdq[c] = fmax(wdq[c], rel_floor(tr.sumsq[ch], tc.sumsq[ch], fq));
         }
@@ -595,6 +619,49 @@ int main(int argc, char **argv)
             polmc_scene_free(&s);
             remove_room_dir(dir);
         }
+    } else if (!strcmp(which, "rough")) {
+        /* one rough material everywhere (no image chains at all), a
+         * polarizing diffuse one (no specular part: the scalar twin still
+         * differs from I), rough aluminium, and the mixed room with chains */
+        polmc_scene s = fixture_paper_room(0.5, 0.6, 1.5, POLMC_FRESNEL, 0);
+        for (int f = 0; f < POLMC_NFACES; f++) s.face[f].roughness = 0.3;
+        compare("rough: glass alpha 0.3, a = 0.6", &s, 5000, 51, 1e-4, &o);
+        for (int f = 0; f < POLMC_NFACES; f++)
+            s.face[f].roughness = 0, s.face[f].a = 0, s.face[f].diffuse_model = POLMC_DIFFUSE_FRESNEL;
+        compare("rough: polarizing diffuse, a = 0", &s, 5000, 52, 1e-4, &o);
+        for (int f = 0; f < POLMC_NFACES; f++)
+            s.face[f] = (polmc_material){ "al", 0.5, 1, 0.96, POLMC_FRESNEL, 0, 6.69, 0.2, POLMC_DIFFUSE_LAMBERT };
+        /* A walk of many rough reflections is chaotic: for fixed uniforms
+         * the visible-normal map stretches a direction's rounding error at
+         * every bounce, so after ~30 of them the float path is another
+         * (equally valid) one — at a = 1, seed 53, history 543 (42 events)
+         * is the first to part, and before that the cross moment of
+         * x_pol − x_sca (1e-3 of x) differs by 1.5e-4 in float.  So float
+         * compares a = 0.6, and the double kernel a = 1 (all 2000 histories
+         * follow the reference) */
+        compare("rough: aluminium alpha 0.2, a = 1, double", &s, 2000, 53, 1e-9,
+                &(polmc_cl_options){ .double_precision = 1 });
+        for (int f = 0; f < POLMC_NFACES; f++) s.face[f].a = 0.6;
+        compare("rough: aluminium alpha 0.2, a = 0.6", &s, 2000, 53, 1e-4, &o);
+        polmc_scene t = rough_scene();
+        compare("rough: mixed room, chains from rough and polarizing-diffuse events", &t, 3000, 54, 1e-4, &o);
+        polmc_cl_options od = o;
+        od.double_precision = 1;
+        compare("rough: mixed room, double", &t, 1000, 55, 1e-9, &od);
+        polmc_scene_free(&s);
+        polmc_scene_free(&t);
+        char dir[1100];
+        polmc_scene r;
+        if (room_scene(&r, dir, sizeof dir, 0) == 0) {
+            /* luminaires and obstacles in a room of rough, polarizing-diffuse faces */
+            polmc_scene_resolve_tail_ratio(&r);
+            for (int f = 0; f < POLMC_NFACES; f++)
+                if (f != POLMC_WALL_X1) r.face[f].roughness = 0.25, r.face[f].diffuse_model = POLMC_DIFFUSE_FRESNEL;
+            r.image_order = 1;
+            compare("rough: a room of luminaires and obstacles", &r, 2000, 57, 1e-4, &o);
+            polmc_scene_free(&r);
+        }
+        remove_room_dir(dir);
     } else if (!strcmp(which, "stokes")) {
         stokes_kernel(o);
     } else {

@@ -43,6 +43,11 @@ typedef struct {
     int model[6];
     int metal[6];   /* k > 0, decided on the host: a float k may round to 0 (METHOD §3.2) */
     uint32_t T[6];
+    /* rough and polarizing diffuse faces (METHOD §3.4–3.5) */
+    double alpha[6];   /* GGX roughness, 0: smooth */
+    int pdiff[6];      /* diffuse_model fresnel */
+    int ext[6];        /* polmc_material_is_extended */
+    double am[6];      /* the specular fraction as a mirror of the image chains: a, or 0 when rough */
 } kscene;
 
 /* A device and its platform (devices.c). */
@@ -93,6 +98,7 @@ struct polmc_cl {
     int dbl, generic, vw, nchunk, ndet, nchan;
     char build_options[256];
     int act_sca, act_img, act_pol;
+    int ext;   /* some face is rough or polarizing diffuse (METHOD §3.4–3.5) */
     size_t nslot;             /* 128-bit slots */
     size_t local;
     int local_from_user;

@@ -27,6 +27,10 @@ void polmc_ocl_kernel_scene(const polmc_scene *s, kscene *k)
         k->rho_s[f] = m->model == POLMC_FRESNEL_NORMALIZED ? m->rho_s : 1.0;
         k->model[f] = m->model == POLMC_FRESNEL_NORMALIZED ? POLMC_FRESNEL_NORMALIZED : POLMC_FRESNEL;
         k->T[f] = polmc_draw_threshold(m->a);   /* the specular choice u < a */
+        k->alpha[f] = m->roughness;
+        k->pdiff[f] = m->diffuse_model == POLMC_DIFFUSE_FRESNEL;
+        k->ext[f] = polmc_material_is_extended(m);
+        k->am[f] = m->roughness > 0 ? 0 : m->a;
     }
 }
 
@@ -62,7 +66,9 @@ void polmc_ocl_chain_index_bounds(const polmc_scene *s, int off, int lo[3], int 
 {
     const int none = 1 << 30;   /* no bound (the image tail goes beyond K) */
     for (int k = 0; k < 3; k++) {
-        int a0 = s->face[2 * k].a > 0, a1 = s->face[2 * k + 1].a > 0;
+        /* a rough face is no mirror: its chains are 0 too (METHOD §5) */
+        int a0 = s->face[2 * k].a > 0 && s->face[2 * k].roughness == 0;
+        int a1 = s->face[2 * k + 1].a > 0 && s->face[2 * k + 1].roughness == 0;
         hi[k] = off ? none : (a1 ? (a0 ? none : 1) : 0);
         lo[k] = off ? -none : (a0 ? (a1 ? -none : -1) : 0);
     }

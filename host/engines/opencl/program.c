@@ -274,7 +274,8 @@ char *polmc_ocl_build_prelude(const polmc_cl *e, const polmc_scene *s, const ksc
     int const_mat = 1;
     for (int f = 1; f < 6; f++)
         if (k->a[f] != k->a[0] || k->rho_d[f] != k->rho_d[0] || k->n[f] != k->n[0] ||
-            k->model[f] != k->model[0] || k->rho_s[f] != k->rho_s[0] || k->k[f] != k->k[0])
+            k->model[f] != k->model[0] || k->rho_s[f] != k->rho_s[0] || k->k[f] != k->k[0] ||
+            k->alpha[f] != k->alpha[0] || k->pdiff[f] != k->pdiff[0])
             const_mat = 0;
     /* the complex Fresnel code only where a metal face reflects specularly */
     int metal = 0;
@@ -285,6 +286,18 @@ char *polmc_ocl_build_prelude(const polmc_cl *e, const polmc_scene *s, const ksc
                   "#define S_MAX_EVENTS %ldL\n#define S_TAIL %d\n#define S_METAL %d\n",
               s->ndet, e->nchunk, e->act_sca, e->act_img, s->image_order, const_mat,
               polmc_scene_has_absorbing(s), s->max_events, e->tail->on, metal);
+    /* rough and polarizing diffuse faces: their tables, only where there are any */
+    sb_printf(&b, "#define S_EXT %d\n", e->ext);
+    if (e->ext) {
+        sb_printf(&b, "__constant %s S_MALPHA[6] = {", rt);
+        for (int f = 0; f < 6; f++) sb_real(&b, d, k->alpha[f]), sb_printf(&b, f < 5 ? ", " : "};\n");
+        sb_printf(&b, "__constant %s S_MAM[6] = {", rt);
+        for (int f = 0; f < 6; f++) sb_real(&b, d, k->am[f]), sb_printf(&b, f < 5 ? ", " : "};\n");
+        sb_printf(&b, "__constant int S_MPDIFF[6] = {%d, %d, %d, %d, %d, %d};\n", k->pdiff[0], k->pdiff[1],
+                  k->pdiff[2], k->pdiff[3], k->pdiff[4], k->pdiff[5]);
+        sb_printf(&b, "__constant int S_MEXT[6] = {%d, %d, %d, %d, %d, %d};\n", k->ext[0], k->ext[1],
+                  k->ext[2], k->ext[3], k->ext[4], k->ext[5]);
+    }
     int room = polmc_scene_is_room(s);
     sb_printf(&b, "#define S_ROOM %d\n#define S_POLSRC %d\n#define S_POLSRC_V %d\n", room,
               polmc_scene_polarized_sources(s) > 0, polmc_scene_polarized_sources(s) == 2);
@@ -431,10 +444,10 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
                                        "leave it out (the specialised kernel does)");
         return -1;
     }
-    if (polmc_scene_has_extended(s)) {
-        polmc_ocl_set_err(err, errlen, "the OpenCL engine does not trace rough (roughness > 0) or "
-                                       "polarizing diffuse (diffuse_model \"fresnel\") surfaces yet; "
-                                       "run them with --engine reference");
+    if (e->generic && polmc_scene_has_extended(s)) {
+        polmc_ocl_set_err(err, errlen, "--generic: the generic kernel does not take rough (roughness > 0) or "
+                                       "polarizing diffuse (diffuse_model \"fresnel\") faces; leave it out "
+                                       "(the specialised kernel does)");
         return -1;
     }
     e->gpu = gpu;
@@ -453,10 +466,13 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
         polmc_ocl_set_err(err, errlen, "estimator.image_tail_ratio: no threshold table for this ratio");
         return -1;
     }
-    e->act_sca = e->generic || polmc_scene_has_specular(s);
-    e->act_img = e->generic || (e->act_sca && (s->image_order > 0 || e->tail->on));
-    /* Q, U, V: from the image chains, and from a polarized source's direct light */
-    e->act_pol = e->act_img || polmc_scene_polarized_sources(s) > 0;
+    /* a polarizing diffuse face makes the scalar twin differ from I too */
+    e->ext = polmc_scene_has_extended(s);
+    e->act_sca = e->generic || polmc_scene_has_specular(s) || e->ext;
+    e->act_img = e->generic || (polmc_scene_has_mirror(s) && (s->image_order > 0 || e->tail->on));
+    /* Q, U, V: from the image chains, a polarized source's direct light and
+     * the local estimates of rough and polarizing diffuse faces */
+    e->act_pol = e->act_img || polmc_scene_polarized_sources(s) > 0 || e->ext;
     /* the tail rows the kernel counts: TOT_SCA only where it computes it */
     e->tc_words = (size_t)e->ndet * (e->act_sca ? 2 : 1) * POLMC_TAIL_BINS;
     /* Detector lanes: wide vectors on a CPU device (PoCL maps them onto its
@@ -491,10 +507,14 @@ int polmc_ocl_configure(polmc_cl *e, const polmc_scene *s, const polmc_cl_option
     e->fused = o->path == POLMC_CL_PATH_FUSED     ? 1
                : o->path == POLMC_CL_PATH_RECORDS ? 0
                                                   : e->nchunk == 1;
+    /* a collision on a rough or polarizing-diffuse face scores with the
+     * incoming photon's whole state, which the records do not hold: the
+     * fused path, which scores on the way */
+    if (e->ext) e->fused = 1;
     /* The fused walk with histories as vector lanes (polmc_lanes), for the
      * specialised kernel of a scene without specular faces, black disk or
      * near-wall remedy, on a CPU device. */
-    int lanes_ok = !e->generic && !gpu && !polmc_scene_has_specular(s) && !s->source.absorbing &&
+    int lanes_ok = !e->generic && !gpu && !polmc_scene_has_specular(s) && !e->ext && !s->source.absorbing &&
                    s->near_wall_radius == 0 && !o->no_lanes && !polmc_scene_is_room(s);
     e->lanes = lanes_ok && e->fused && e->nchunk == 1;
     /* more chunks: the trace pass walks the lanes too (polmc_lanes_trace) */
