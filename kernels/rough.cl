@@ -12,9 +12,11 @@ static inline real ggx_lambda(real alpha, real c)
     real x = alpha * alpha * ((real)1 - c * c) / (c * c);
     return x / (2 * (sqrt(1 + x) + 1));
 }
-static inline realv ggx_lambda_v(real alpha, realv c)
+/* ... per lane, from tan²θ = t2/(c·c) with t2 = sin²θ given apart (the
+ * tangential components squared: 1 − c² would cancel near the normal) */
+static inline realv ggx_lambda_v(real alpha, realv c, realv t2)
 {
-    realv x = alpha * alpha * ((real)1 - c * c) / (c * c);
+    realv x = alpha * alpha * t2 / (c * c);
     return x / (2 * (sqrt(1 + x) + 1));
 }
 
@@ -147,7 +149,10 @@ static inline void ext_event_init(ext_event *ev, int f, const real *l, const rea
     ev->alpha = MAT_ALPHA(f);
     ev->ar = ev->alpha > 0 ? MAT_A(f) : 0;
     ev->cos_i = fmin(-ev->sg * l[ev->k], (real)1);
-    ev->lam_i = ev->ar > 0 ? ggx_lambda(ev->alpha, ev->cos_i) : 0;
+    const int k = ev->k;
+    const real lt2 = k == 0 ? l[1] * l[1] + l[2] * l[2] : (k == 1 ? l[0] * l[0] + l[2] * l[2] : l[0] * l[0] + l[1] * l[1]);
+    const real x = ev->alpha * ev->alpha * lt2 / (ev->cos_i * ev->cos_i);
+    ev->lam_i = ev->ar > 0 ? x / (2 * (sqrt(1 + x) + 1)) : 0;
     ev->inside = 0, ev->ta_i = 0;
     if (MAT_PDIFF(f) && ev->kd > 0) ev->inside = pdiff_inside(f, l, e, S, &ev->ta_i);
 }
@@ -162,6 +167,8 @@ static inline void ext_eval_v(const ext_event *ev, realv v0, realv v1, realv v2,
     const real sg = ev->sg;
     realv vk = k == 0 ? v0 : (k == 1 ? v1 : v2);
     realv cos_o = sg * vk;
+    /* sin²θ_o from the tangential components */
+    realv vt2 = k == 0 ? v1 * v1 + v2 * v2 : (k == 1 ? v0 * v0 + v2 * v2 : v0 * v0 + v1 * v1);
     maskv ok = cos_o > 0;
     realv co = select(RV(1), fmin(cos_o, RV(1)), ok);
     *I = RV(0), *Q = RV(0), *U = RV(0), *V = RV(0), *W = RV(0);
@@ -192,6 +199,7 @@ static inline void ext_eval_v(const ext_event *ev, realv v0, realv v1, realv v2,
         h0 *= ih, h1 *= ih, h2 *= ih;
         realv hk = k == 0 ? h0 : (k == 1 ? h1 : h2);
         realv cos_h = sg * hk;
+        realv ht2 = k == 0 ? h1 * h1 + h2 * h2 : (k == 1 ? h0 * h0 + h2 * h2 : h0 * h0 + h1 * h1);
         realv cd = fmin(-(h0 * l[0] + h1 * l[1] + h2 * l[2]), RV(1));
         /* the facet's plane of incidence: s̃ = l × h, p = s̃ × l, p′ = s̃ × v;
          * at exact backscatter (s̃ = 0) p = e and s̃ = l × e */
@@ -226,9 +234,11 @@ static inline void ext_eval_v(const ext_event *ev, realv v0, realv v1, realv v2,
         realv po0 = s1 * v2 - s2 * v1, po1 = s2 * v0 - s0 * v2, po2 = s0 * v1 - s1 * v0, co2, so2;
         turn_v(po0, po1, po2, t0, t1, t2, v0, v1, v2, &co2, &so2);
         const real a2 = ev->alpha * ev->alpha;
-        realv dd = cos_h * cos_h * (a2 - 1) + 1;
+        /* (N·h)²(α² − 1) + 1 = sin²θ_h + α²cos²θ_h, without the
+         * cancellation that would cost a narrow lobe's peak 1e-4 in float */
+        realv dd = ht2 + a2 * (cos_h * cos_h);
         realv D = select(RV(0), a2 / (R_PI * dd * dd), cos_h > 0);
-        realv G2 = (real)1 / (1 + ev->lam_i + ggx_lambda_v(ev->alpha, co));
+        realv G2 = (real)1 / (1 + ev->lam_i + ggx_lambda_v(ev->alpha, co, select(RV(0), vt2, ok)));
         realv fr = ev->ar * (D * G2 / (4 * ev->cos_i * co));
         *I += fr * I2;
         *Q += fr * (co2 * Q2 + so2 * U2);

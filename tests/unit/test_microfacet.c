@@ -15,6 +15,8 @@
  *    (in along −u about e_out, out along −l about e_in),
  *    M(−u → −l) = P·M(l → u)ᵀ·P, P = diag(1, 1, −1, 1) (the Jones relation
  *    J_rev = Jᵀ in bases (e, l×e), whose second vector flips with l).
+ * 3b. The same for the whole pBRDF of a collision (polarizing diffuse and rough),
+ *    and a polarizing diffuse albedo below ρ_d for every state (T̄·max(T_p, T_s) ≤ 1).
  * 4. Realisable: DoP ≤ 1 + 1e-12 of F·S for random pure S, random angles,
  *    rough, polarizing diffuse and both together.
  * 5. White furnace: a nearly lossless conductor (N = 1 + 1000i, R ≥
@@ -174,6 +176,52 @@ static void test_jones_and_reciprocity(void)
     }
 }
 
+/* The whole pBRDF of a collision (polmc_event_pbrdf: polarizing diffuse,
+ * rough, both) obeys the same reciprocity, and a polarizing diffuse face's
+ * albedo stays below ρ_d for every input state: ρ_d·T̄·(Ta + |Tb|) with
+ * max(Ta + |Tb|) = max(T_p, T_s) ≤ 1 and T̄ ≤ 1. */
+static void test_event_reciprocity(void)
+{
+    double worst = 0;
+    for (int t = 0; t < 3000; t++) {
+        polmc_material m = mat(1.3 + uni(), 0, t % 3 == 0 ? 0 : 0.05 + 0.9 * uni());
+        m.a = t % 3 == 1 ? 0 : 0.2 + 0.6 * uni();
+        m.diffuse_model = t % 3 == 2 ? POLMC_DIFFUSE_LAMBERT : POLMC_DIFFUSE_FRESNEL;
+        double N[3] = { 0, 0, 1 }, l[3], u[3], e[3], eo[3], M[4][4], R[4][4];
+        random_dir(l, -1);
+        random_dir(u, +1);
+        perp(l, e);
+        perp(u, eo);
+        double lr[3] = { -u[0], -u[1], -u[2] }, ur[3] = { -l[0], -l[1], -l[2] };
+        for (int j = 0; j < 4; j++) {
+            double S[4] = { 0, 0, 0, 0 }, So[4], er[3], w;
+            S[j] = 1;
+            polmc_event_pbrdf(&m, N, l, e, S, 1, u, So, er, &w);
+            polmc_rotate_stokes(So, er, eo, u);
+            for (int i = 0; i < 4; i++) M[i][j] = So[i];
+            double T[4] = { 0, 0, 0, 0 }, To[4];
+            T[j] = 1;
+            polmc_event_pbrdf(&m, N, lr, eo, T, 1, ur, To, er, &w);
+            polmc_rotate_stokes(To, er, e, ur);
+            for (int i = 0; i < 4; i++) R[i][j] = To[i];
+        }
+        const double P[4] = { 1, 1, -1, 1 };
+        for (int i = 0; i < 4; i++)
+            for (int j = 0; j < 4; j++) worst = fmax(worst, fabs(R[i][j] - P[i] * M[j][i] * P[j]) / M[0][0]);
+    }
+    printf("event pBRDF (polarizing diffuse and rough): reciprocity %.2g\n", worst);
+    CHECK(worst < 1e-12, "event pBRDF reciprocity: %.3g", worst);
+    double top = 0;
+    for (double n = 1.1; n < 3; n += 0.1)
+        for (int t = 0; t <= 1000; t++) {
+            double Ta, Tb;
+            polmc_fresnel_transmission(t / 1000.0, n, &Ta, &Tb);
+            top = fmax(top, (Ta + fabs(Tb)) * polmc_fresnel_transmission_mean(n));
+        }
+    CHECK(top <= 1, "polarizing diffuse albedo bound %.6f > 1", top);
+    printf("polarizing diffuse: the largest albedo per unit rho_d over states and angles %.4f\n", top);
+}
+
 static double dop_excess(const double S[4])
 {
     return sqrt(S[1] * S[1] + S[2] * S[2] + S[3] * S[3]) - S[0] * (1 + 1e-12);
@@ -300,6 +348,7 @@ int main(void)
 {
     test_jones_and_reciprocity();
     test_realisable();
+    test_event_reciprocity();
     test_transmission();
     test_white_furnace();
     return check_finish("test_microfacet");

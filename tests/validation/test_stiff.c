@@ -2,7 +2,7 @@
  * assertions of stiff.h, plus the exact answers of METHOD §10 (and a few more
  * derived here) where they exist.  Usage: test_stiff CASE, CASE one of
  *   grazing normal brewster ior reflectance a1_K10 tiny_source long_room
- *   thin_room detectors
+ *   thin_room detectors rough
  * (one CTest test each, see tests/validation/validation.cmake).
  */
 #include "stiff.h"
@@ -565,6 +565,74 @@ static void case_thin_room(void)
     case_room("room 0.01:1:1", 0.01, 0.004, xs, 2);
 }
 
+/* Rough and polarizing diffuse faces at their extremes (METHOD §3.4–3.5):
+ * the roughest lobe (α = 1, a = 1: half the microfacets reflect below the
+ * horizon at normal incidence, and many reflections graze), a polarizing
+ * diffuse room at ρ_d = 1 (every history ends by transmission losses and
+ * the roulette alone: some 40 collisions), a narrow rough aluminium lobe
+ * (α = 0.05, a = 1, albedo ~0.9: long histories of rough reflections; the
+ * float walk parts from the reference's after ~30 of them, see
+ * test_opencl_history, so history by history over their first 2
+ * collisions only, and the diffuse room's first 25),
+ * and grazing detectors on the walls.  No photon may leave the box, every
+ * Stokes vector must be physical, and the engines must agree. */
+static void case_rough(void)
+{
+    struct { const char *label; double a, rho_d, alpha, n, k; int pdiff, n_hbh, cap; } c[] = {
+        { "rough alpha 1, a 1", 1.0, 0.5, 1.0, 1.5, 0, 0, 2000, 0 },
+        { "polarizing diffuse rho 1", 0.0, 1.0, 0.0, 1.5, 0, 1, 0, 25 },
+        { "rough aluminium alpha 0.05, a 1", 1.0, 0.5, 0.05, 0.96, 6.69, 0, 0, 2 },
+    };
+    for (int i = 0; i < 3; i++) {
+        polmc_scene s = paper(c[i].a, POLMC_FRESNEL, c[i].n, 0);
+        for (int f = 0; f < POLMC_NFACES; f++) {
+            s.face[f].rho_d = c[i].rho_d, s.face[f].k = c[i].k, s.face[f].roughness = c[i].alpha;
+            s.face[f].diffuse_model = c[i].pdiff ? POLMC_DIFFUSE_FRESNEL : POLMC_DIFFUSE_LAMBERT;
+        }
+        const det_spec d[] = { { { 0.5, 0.5, 0 }, { 0, 0, 1 } }, { { 0.1, 0.5, 0 }, { 0, 0, 1 } },
+                               { { 0, 0.5, 0.01 }, { 1, 0, 0 } }, { { 0.5, 0, 0.99 }, { 0, 1, 0 } } };
+        set_dets(&s, 4, d);
+        stiff_opts o = stiff_defaults();
+        o.n_ref = 3000, o.n_cl = 50000, o.n_hbh = c[i].n_hbh;
+        o.seed_ref += i, o.seed_cl += i;
+        stiff_out out;
+        stiff_run(c[i].label, &s, &o, &out);
+        printf("%s: events per history %.1f (reference), E at the centre %.5f ± %.5f\n", c[i].label,
+               out.ref.events_per_history.mean, out.ref.det[0].E_pol.mean, out.ref.det[0].E_pol.se);
+        if (c[i].n_hbh == 0 && have_device()) {
+            /* ~40 (diffuse) and ~70 (rough metal) collisions per history: the
+             * walk is chaotic (case_reflectance; test_opencl_history), so
+             * history by history over the first collisions of 500 only: 25
+             * in the diffuse room; 2 for the narrow metal lobe, whose
+             * visible-normal map triples a direction's error at each bounce
+             * (measured: the worst difference 7e-5 after 2 collisions,
+             * 1.5e-4 after 4 and 6, a history parted by 8) */
+            polmc_scene cs = s;
+            cs.max_events = c[i].cap;
+            polmc_tally hr, hc;
+            polmc_tally_init(&hr, cs.ndet);
+            polmc_tally_init(&hc, cs.ndet);
+            watch w;
+            watch_init(&w, &cs);
+            reference_watched(&cs, 606 + (uint64_t)i, 500, &hr, &w, c[i].label);
+            char err[1024];
+            polmc_cl_options co;
+            memset(&co, 0, sizeof co);
+            polmc_cl *cl = polmc_cl_create(&cs, &co, err, sizeof err);
+            CHECK(cl && polmc_cl_run(cl, 606 + (uint64_t)i, 0, 500, &hc, err, sizeof err) == 0, "%s: %s",
+                  c[i].label, err);
+            double worst = compare_hbh(c[i].label, &cs, &hr, &hc, 1e-4);
+            printf("%s: first %d collisions of 500 histories: history by history worst %.1e\n", c[i].label,
+                   c[i].cap, worst);
+            if (cl) polmc_cl_free(cl);
+            polmc_tally_free(&hr);
+            polmc_tally_free(&hc);
+        }
+        stiff_free(&out);
+        polmc_scene_free(&s);
+    }
+}
+
 int main(int argc, char **argv)
 {
     const char *c = argc > 1 ? argv[1] : "";
@@ -574,6 +642,7 @@ int main(int argc, char **argv)
         { "reflectance", case_reflectance }, { "a1_K10", case_a1_K10 },
         { "tiny_source", case_tiny_source }, { "long_room", case_long_room },
         { "thin_room", case_thin_room },   { "detectors", case_detectors },
+        { "rough", case_rough },
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
         if (!strcmp(c, cases[i].name)) {
