@@ -135,8 +135,11 @@ set_target_properties(libpolmc PROPERTIES OUTPUT_NAME polmc)
 target_link_libraries(libpolmc PUBLIC polmc_objects)
 # the shared library: other programs (and the Python package)
 add_library(libpolmc_shared SHARED $<TARGET_OBJECTS:polmc_objects>)
-set_target_properties(libpolmc_shared PROPERTIES OUTPUT_NAME polmc
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+set_target_properties(libpolmc_shared PROPERTIES OUTPUT_NAME polmc)
+if(NOT SKBUILD)   # in a wheel one file, libpolmc.so (wheels hold no symlinks)
+  set_target_properties(libpolmc_shared PROPERTIES
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+endif()
 target_link_libraries(libpolmc_shared PRIVATE PkgConfig::CJSON PkgConfig::CAIRO OpenCL::OpenCL
                                               Threads::Threads m)
 if(POLMC_HAVE_MPI)
@@ -147,9 +150,16 @@ endif()
 add_executable(polmc host/cli/main.c host/cli/args.c host/cli/cmd_check.c host/cli/cmd_analog.c)
 target_link_libraries(polmc PRIVATE libpolmc)
 
-include(cmake/install.cmake)
+# ---- installs ------------------------------------------------------------------
+# Built by pip (scikit-build-core, python/pyproject.toml: SKBUILD is set): the
+# shared library only, into the Python package's folder; otherwise the C
+# library's own install, and the tests.
+if(SKBUILD)
+  install(TARGETS libpolmc_shared LIBRARY DESTINATION polmc)
+else()
+  include(cmake/install.cmake)
 
-
-# ---- tests ---------------------------------------------------------------------
-enable_testing()
-add_subdirectory(tests)
+  # ---- tests -------------------------------------------------------------------
+  enable_testing()
+  add_subdirectory(tests)
+endif()

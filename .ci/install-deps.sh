@@ -7,6 +7,14 @@ ocl-icd-opencl-dev opencl-c-headers pocl-opencl-icd clinfo clang libclang-rt-14-
 jq oclgrind libopenmpi-dev openmpi-bin"
 # --bench: also what the bench scripts need (bench/*.sh: gnuplot for the figures)
 [ "${1:-}" = "--bench" ] && PKGS="$PKGS gnuplot-nox"
+# Python (python/, its tests and example): from PyPI, where python3 lacks them
+# (PIP_BREAK_SYSTEM_PACKAGES: a Debian python3 refuses pip installs otherwise)
+PYPKGS="numpy pytest scikit-build-core matplotlib"
+if command -v python3 >/dev/null 2>&1 &&
+   ! python3 -c "import numpy, pytest, scikit_build_core, matplotlib" >/dev/null 2>&1; then
+    echo "polmc: installing $PYPKGS (PyPI)" >&2
+    PIP_BREAK_SYSTEM_PACKAGES=1 python3 -m pip install --quiet --disable-pip-version-check $PYPKGS
+fi
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

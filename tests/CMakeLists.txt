@@ -8,7 +8,7 @@
 # Carlo tests use fixed seeds and state how often they would fail by chance.
 set(POLMC_TESTS ${CMAKE_CURRENT_SOURCE_DIR})
 set(POLMC_TEST_LIB ${CMAKE_CURRENT_SOURCE_DIR}/lib)
-set(POLMC_TEST_LABELS unit engine cli validation scale api)
+set(POLMC_TEST_LABELS unit engine cli validation scale api python)
 
 # polmc_test(name [libs...]): a C test NAME.c in the folder of the .cmake
 # file that calls it, linked with libpolmc and the shared headers of lib/
@@ -81,6 +81,8 @@ polmc_test_folder(validation validation/coverage.cmake)
 polmc_test_folder(api api/api.cmake)
 # Scale-out: exact states, checkpoints, several devices, MPI ranks (bitwise)
 polmc_test_folder(scale scale/scale.cmake)
+# The Python package: pytest over the library, and pip install ./python
+polmc_test_folder(python python/python.cmake)
 
 # `slow`: the tests that took more than 20 s in a whole-suite run at -j2 on
 # the 2-core machine, PoCL's kernel cache warm (tests/README.md has the
