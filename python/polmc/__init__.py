@@ -27,7 +27,7 @@ import numpy as np
 
 from . import _lib
 
-__all__ = ["Scene", "Result", "Detectors", "Grid", "CheckReport", "run", "check", "PolmcError",
+__all__ = ["Scene", "Result", "Detectors", "Faces", "Grid", "CheckReport", "run", "check", "PolmcError",
            "SceneError", "OptionError", "DeviceError", "RunError", "version"]
 
 _L = _lib.load()
@@ -231,11 +231,29 @@ class Grid:
         return self.E_pol.shape
 
 
+class Faces:
+    """The room's six faces as arrays of shape (6,): ``names`` ("wall_x0", ...,
+    "floor", "ceiling"), their average irradiance ``E_avg_pol``,
+    ``E_avg_sca`` and absorbed flux ``absorbed_pol``, ``absorbed_sca``, each
+    with ``*_se``."""
+
+    def __init__(self, rows):
+        self.names = [r.name.decode() for r in rows]
+        for k in ("E_avg_pol", "E_avg_sca", "absorbed_pol", "absorbed_sca"):
+            setattr(self, k, np.array([getattr(r, k).value for r in rows], dtype=float))
+            setattr(self, k + "_se", np.array([getattr(r, k).se for r in rows], dtype=float))
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+
 class Result:
     """What a run gives: ``summary`` (a dict: engine, device, precision,
     kernel, scene_hash, photons, seed, seconds, partial, stop_reason, ...),
-    ``detectors`` (:class:`Detectors`), ``faces`` (a dict of the six faces'
-    averages and absorbed flux, each (value, se)), ``grids`` (name →
+    ``detectors`` (:class:`Detectors`), ``faces`` (:class:`Faces`), ``grids`` (name →
     :class:`Grid`), ``partial`` (True when stopped early, by Ctrl-C or a
     limit before the count) and :meth:`to_json`, the document of
     ``polmc run --json``."""
@@ -254,12 +272,7 @@ class Result:
         self.partial = bool(s.partial)
         rows = [_L.polmc_result_detector(handle, i).contents for i in range(s.detectors)]
         self.detectors = Detectors(rows)
-        self.faces: Dict[str, Dict[str, tuple]] = {}
-        for i in range(s.faces):
-            f = _L.polmc_result_face(handle, i).contents
-            self.faces[f.name.decode()] = {k: (getattr(f, k).value, getattr(f, k).se)
-                                           for k in ("E_avg_pol", "E_avg_sca", "absorbed_pol",
-                                                     "absorbed_sca")}
+        self.faces = Faces([_L.polmc_result_face(handle, i).contents for i in range(s.faces)])
         self.grids: Dict[str, Grid] = {}
         for i in range(s.grids):
             g = Grid(_L.polmc_result_grid(handle, i).contents, self.detectors)
@@ -288,17 +301,33 @@ class Result:
         return lines
 
 
-def _whole(name: str, v, lo: int, hi: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= int(v) <= hi:
-        raise OptionError("%s: '%s' must be a whole number from %d to %g" % (name, v, lo, hi))
+# The options' checks say what the command's say of its --options (with the
+# option's name as the keyword argument's).
+
+def _is_int(v) -> bool:
+    return not isinstance(v, bool) and isinstance(v, (int, np.integer))
+
+
+def _photons(v, hi: int = 10 ** 14) -> int:
+    if not _is_int(v) or not 1 <= int(v) <= hi:
+        raise OptionError("photons: '%s' must be a whole number of histories from 1 to %s "
+                          "(for longer runs: target_rse or time_limit)"
+                          % (v, "1e14" if hi == 10 ** 14 else "%g" % hi))
+    return int(v)
+
+
+def _seed(v) -> int:
+    if not _is_int(v) or not 0 <= int(v) <= 2 ** 64 - 1:
+        raise OptionError("seed: '%s' is not a non-negative integer (at most 18446744073709551615)" % v)
     return int(v)
 
 
 def _rule(name: str, v) -> float:
     if v is None:
         return 0.0
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not (v > 0 and math.isfinite(v)):
-        raise OptionError("%s: must be a positive number (got %r)" % (name, v))
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or \
+            not (v > 0 and math.isfinite(v)):
+        raise OptionError("%s: '%s' must be a positive number" % (name, v))
     return float(v)
 
 
@@ -352,8 +381,8 @@ def run(scene: Scene, photons: Optional[int] = None, engine: str = "opencl", see
         o.precision = cstr(precision)
     o.generic = int(bool(generic))
     if photons is not None:
-        o.photons = _whole("photons", photons, 1, 10 ** 14)
-    o.seed = _whole("seed", seed, 0, 2 ** 64 - 1)
+        o.photons = _photons(photons)
+    o.seed = _seed(seed)
     o.target_rse = _rule("target_rse", target_rse)
     o.target_delta_se = _rule("target_delta_se", target_delta_se)
     o.time_limit = _rule("time_limit", time_limit)
@@ -438,8 +467,8 @@ def check(scene: Scene, photons: int = 10000, seed: int = 1, tolerance: float = 
     and every detector's estimates are compared (``polmc check``)."""
     o = _lib.CheckOptions()
     _L.polmc_check_options_init(ctypes.byref(o))
-    o.photons = _whole("photons", photons, 1, 10 ** 8)
-    o.seed = _whole("seed", seed, 0, 2 ** 64 - 1)
+    o.photons = _photons(photons, 10 ** 8)
+    o.seed = _seed(seed)
     o.tolerance = _rule("tolerance", tolerance)
     keep = []
     if device is not None:

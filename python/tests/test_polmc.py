@@ -64,6 +64,9 @@ def test_paper_room_bitwise_as_the_cli(tmp_path, engine):
             det.get("checks", {}).get("E_pol", {}).pop("fom", None)
     assert mine["detectors"] == doc["detectors"]
     assert mine["faces"] == doc["faces"]
+    faces = {f["name"]: f for f in doc["faces"]}
+    for i, name in enumerate(r.faces.names):
+        assert r.faces.E_avg_pol[i] == pytest.approx(faces[name]["E_avg"], rel=1e-15)
 
 
 def test_scene_errors_are_the_clis(tmp_path):
@@ -92,22 +95,29 @@ def test_scene_errors_are_the_clis(tmp_path):
     assert "missing.json" in str(e.value)
 
 
-def test_option_errors():
+def test_option_errors_are_the_clis():
+    """Each bad option says what the command says of its --option (the
+    keyword's name for the option's)."""
     s = polmc.Scene.default()
-    for kw, word in [({"photons": -5}, "photons"), ({"photons": 1.5}, "photons"),
-                     ({"photons": 0}, "photons"), ({"engine": "cuda"}, "engine"),
-                     ({"precision": "half"}, "precision"), ({"target_rse": -1}, "target_rse"),
-                     ({"time_limit": float("nan")}, "time_limit"), ({"seed": -1}, "seed")]:
+    cases = [({"photons": -5}, ["--photons", "-5"]), ({"photons": 0}, ["--photons", "0"]),
+             ({"photons": 10 ** 20}, ["--photons", "100000000000000000000"]),
+             ({"engine": "cuda"}, ["--engine", "cuda"]), ({"precision": "half"}, ["--precision", "half"]),
+             ({"target_rse": -1}, ["--target-rse", "-1"]), ({"time_limit": -2}, ["--time-limit", "-2"]),
+             ({"target_delta_se": -1}, ["--target-delta-se", "-1"])]
+    for kw, args in cases:
+        with pytest.raises(polmc.OptionError) as e:
+            polmc.run(s, progress=False, **({"photons": 10} if "photons" not in kw else {}), **kw)
+        name = next(iter(kw))
+        want = cli_error("run", "--quiet", *args).replace(args[0], name, 1)
+        want = want.replace("--target-rse", "target_rse").replace("--time-limit", "time_limit")
+        assert str(e.value) == want, (kw, str(e.value), want)
+        assert isinstance(e.value, ValueError)
+    for kw in [{"photons": 1.5}, {"seed": -1}, {"time_limit": float("nan")}]:
         with pytest.raises(polmc.OptionError) as e:
             polmc.run(s, progress=False, **kw)
-        assert str(e.value).startswith(word + ":"), (kw, str(e.value))
-        assert isinstance(e.value, ValueError)
+        assert str(e.value).startswith(next(iter(kw)) + ": ")
     with pytest.raises(polmc.OptionError):
         polmc.run({"room": {}}, photons=10)
-    # the library's own words for what it checks
-    with pytest.raises(polmc.OptionError) as e:
-        polmc.run(s, photons=10, engine="cuda", progress=False)
-    assert str(e.value) == "engine: 'cuda' is not one of reference, opencl"
 
 
 def test_two_threads_as_one_after_the_other():
