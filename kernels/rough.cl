@@ -43,9 +43,9 @@ static inline void ggx_sample_visible(real alpha, const real *wi, real u1, real 
 }
 
 /* The walk's rough reflection on face f (polmc_rough_reflect): S, l, e
- * reflected on a visible normal, S times G2/G1; returns A·G2/G1, or 0 (S
- * zero) when the ray leaves below the face. */
-static inline real rough_reflect(int f, real u1, real u2, real *l, real *e, real4 *S SC_DECL)
+ * reflected on a visible normal, S times G2/G1 and *w := (A·w)·G2/G1 (I's
+ * operations); 0 (S and *w zero) when the ray leaves below the face. */
+static inline void rough_reflect(int f, real u1, real u2, real *l, real *e, real4 *S, real *w SC_DECL)
 {
     const int k = f / 2;
     const real sg = (f % 2) ? (real)-1 : (real)1, alpha = MAT_ALPHA(f);
@@ -57,12 +57,13 @@ static inline real rough_reflect(int f, real u1, real u2, real *l, real *e, real
     real cos_o = sg * l[k];
     if (!(cos_o > 0) || !(cos_i > 0)) {
         *S = (real4)(0, 0, 0, 0);
-        return 0;
+        *w = 0;
+        return;
     }
     real li = ggx_lambda(alpha, fmin(cos_i, (real)1)), lo = ggx_lambda(alpha, fmin(cos_o, (real)1));
     real g = (1 + li) / (1 + li + lo);
     *S *= g;
-    return A * g;
+    *w = (A * *w) * g;
 }
 
 /* The energy transmittances into face f (a dielectric) at cosine c:
@@ -120,7 +121,7 @@ static inline void reflect_diffuse_ext(int f, real u_cos, real u_az, real *l, re
             any_perpendicular(l, e);
         }
         *S = (real4)(rho * in * Ta, rho * in * Tb, 0, 0);
-        *w *= rho * ta_i * Ta;
+        *w = rho * (ta_i * *w) * Ta;   /* I's operations: (ρ_d·(Ta_i·I))·Ta_o */
         return;
     }
     cosine_direction(k, sg, u_cos, u_az, l);
@@ -186,7 +187,7 @@ static inline void ext_eval_v(const ext_event *ev, realv v0, realv v1, realv v2,
             *I = X * Ta;
             *Q = X * Tb * c2;
             *U = -(X * Tb) * s2;
-            *W = (ev->kd * ev->ta_i) * Ta * ev->w;
+            *W = (ev->kd * (ev->ta_i * ev->w)) * Ta;   /* I's operations */
         } else {
             *I = RV(ev->kd * ev->S.x);
             *W = RV(ev->kd * ev->w);
@@ -244,7 +245,7 @@ static inline void ext_eval_v(const ext_event *ev, realv v0, realv v1, realv v2,
         *Q += fr * (co2 * Q2 + so2 * U2);
         *U += fr * (-so2 * Q2 + co2 * U2);
         *V += fr * V2;
-        *W += (fr * F.A) * ev->w;
+        *W += fr * (F.A * ev->w);   /* I's operations: fr·(A·I) */
     }
     *I = select(RV(0), *I, ok), *Q = select(RV(0), *Q, ok), *U = select(RV(0), *U, ok);
     *V = select(RV(0), *V, ok), *W = select(RV(0), *W, ok);

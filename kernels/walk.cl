@@ -468,8 +468,8 @@ static void history(ulong seed, ulong index, int mode, const detv *d, long maxev
         if (HAS_SPEC && a > 0) {
 #if EXT
             if (rough)
-                spec.w *= rough_reflect(face, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), spec.l,
-                                        spec.e, &spec.S SC_PASS);
+                rough_reflect(face, u01(r.v[POLMC_HIT_COS]), u01(r.v[POLMC_HIT_AZIMUTH]), spec.l, spec.e,
+                              &spec.S, &spec.w SC_PASS);
             else
 #endif
                 spec.w *= reflect_specular(face, spec.l, spec.e, &spec.S SC_PASS);

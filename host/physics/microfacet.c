@@ -73,8 +73,10 @@ void polmc_face_to_world(int k, double sg, const double loc[3], double w[3])
 }
 
 double polmc_rough_pbrdf_apply(const polmc_material *m, const double N[3], const double l[3],
-                               const double e[3], const double u[3], double S[4], double e_out[3])
+                               const double e[3], const double u[3], double S[4], double e_out[3],
+                               double *A_out)
 {
+    *A_out = 0;
     double cos_i = -v3_dot(N, l), cos_o = v3_dot(N, u);
     double h[3] = { u[0] - l[0], u[1] - l[1], u[2] - l[2] };   /* ω_i + ω_o, ω_i = −l */
     double nh = v3_norm(h);
@@ -91,11 +93,12 @@ double polmc_rough_pbrdf_apply(const polmc_material *m, const double N[3], const
     double f = polmc_ggx_d(m->roughness, v3_dot(N, h)) * polmc_ggx_g2(m->roughness, cos_i, cos_o) /
                (4 * cos_i * cos_o);
     for (int k = 0; k < 4; k++) S[k] *= f;
-    return A * f;
+    *A_out = A;
+    return f;
 }
 
 double polmc_rough_reflect(const polmc_material *m, int k, double sg, double u1, double u2,
-                           double l[3], double e[3], double S[4])
+                           double l[3], double e[3], double S[4], double *w)
 {
     double wi[3], wl[3], hl[3], h[3];
     for (int i = 0; i < 3; i++) wi[i] = -l[i];
@@ -107,11 +110,14 @@ double polmc_rough_reflect(const polmc_material *m, int k, double sg, double u1,
     double cos_o = sg * l[k];
     if (!(cos_o > 0) || !(cos_i > 0)) {
         S[0] = S[1] = S[2] = S[3] = 0;
+        *w = 0;
         return 0;
     }
-    /* f·cosθ_o/pdf = F·G2/G1(ω_i) for the visible-normal sample */
+    /* f·cosθ_o/pdf = F·G2/G1(ω_i) for the visible-normal sample; w as I:
+     * (A·w)·g, so that unpolarized light keeps I = w bit for bit */
     double g = polmc_ggx_g2(m->roughness, cos_i, cos_o) / polmc_ggx_g1(m->roughness, cos_i);
     for (int i = 0; i < 4; i++) S[i] *= g;
+    *w = (A * *w) * g;
     return A * g;
 }
 
@@ -199,19 +205,19 @@ void polmc_event_pbrdf(const polmc_material *m, const double N[3], const double 
         double ta_i, in = polmc_pdiff_inside(m->n, N, l, e, S, &ta_i), So[4];
         double ta_o = polmc_pdiff_out(m->n, N, u, So, e_out);
         for (int k = 0; k < 4; k++) S_out[k] = kd * in * So[k];
-        *w_out = kd * ta_i * ta_o * w;
+        *w_out = kd * (ta_i * w) * ta_o;   /* I's operations: (kd·(Ta_i·I))·Ta_o */
         framed = 1;
     } else if (kd > 0) {
         S_out[0] = kd * S[0];
         *w_out = kd * w;
     }
     if (m->a > 0 && m->roughness > 0) {
-        double Sr[4] = { S[0], S[1], S[2], S[3] }, er[3];
-        double fr = polmc_rough_pbrdf_apply(m, N, l, e, u, Sr, er);
+        double Sr[4] = { S[0], S[1], S[2], S[3] }, er[3], A;
+        double f = polmc_rough_pbrdf_apply(m, N, l, e, u, Sr, er, &A);
         if (framed) polmc_rotate_stokes(Sr, er, e_out, u);
         else v3_copy(e_out, er), framed = 1;
         for (int k = 0; k < 4; k++) S_out[k] += m->a * Sr[k];
-        *w_out += m->a * fr * w;
+        *w_out += m->a * ((A * w) * f);   /* I's operations: a·((A·I)·f) */
     }
     if (!framed) polmc_any_perpendicular(u, e_out);
 }

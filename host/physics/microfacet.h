@@ -40,19 +40,21 @@ void polmc_face_to_world(int k, double sg, const double loc[3], double w[3]);
 /* The rough specular pBRDF of material m (its Fresnel block at the
  * microfacet angle, METHOD §3.2–3.3) applied to S in place: S := F·S, with
  * e_out the reflected frame's reference (p′ of the microfacet's plane of
- * incidence).  Returns F[0][0]/(the facet's A) · A, i.e. the scalar twin's
- * factor D·G2·A/(4 cosθ_i cosθ_o); 0 (and S zero) where u is not on the
- * face's side or l does not arrive on it. */
+ * incidence).  Returns f = D·G2/(4 cosθ_i cosθ_o) and *A the facet's
+ * reflectance, so that the scalar twin's factor is A·f; 0 (and S zero)
+ * where u is not on the face's side or l does not arrive on it. */
 double polmc_rough_pbrdf_apply(const polmc_material *m, const double N[3], const double l[3],
-                               const double e[3], const double u[3], double S[4], double e_out[3]);
+                               const double e[3], const double u[3], double S[4], double e_out[3],
+                               double *A);
 
 /* The walk's rough reflection (METHOD §4, step 4): a visible normal h for
  * the uniforms, the ray (l, e, S) reflected on it (l := l − 2(h·l)h, the
- * Fresnel block at h), and S times G2/G1(ω_i), the exact weight of the
- * visible-normal sample.  Returns the scalar weight's factor A·G2/G1, or 0
- * when the reflected ray leaves below the face (the path ends). */
+ * Fresnel block at h), S times G2/G1(ω_i), the exact weight of the
+ * visible-normal sample, and the scalar weight *w := (A·w)·G2/G1 (I's
+ * operations for unpolarized light).  Returns A·G2/G1, or 0 (S and *w
+ * zero) when the reflected ray leaves below the face (the path ends). */
 double polmc_rough_reflect(const polmc_material *m, int k, double sg, double u1, double u2,
-                           double l[3], double e[3], double S[4]);
+                           double l[3], double e[3], double S[4], double *w);
 
 /* The Fresnel energy transmittances into a dielectric of index n > 1 at
  * incidence cosine cos_t ∈ [0, 1], as Ta = (T_p + T_s)/2, Tb = (T_p − T_s)/2

@@ -122,6 +122,52 @@ static polmc_scene rough_scene(void)
     return s;
 }
 
+/* One polarizing face (a polarizing diffuse wall, or a rough one, every
+ * other face Lambertian): the light is polarized (Q ≠ 0), but no path meets
+ * a second polarizing reflection and the first one of unpolarized light
+ * scales I and the scalar weight by the same operations, so Δ = 0: the
+ * tallies of E_pol and E_sca (exact fixed-point sums, whose resolution
+ * hides an ulp) are equal, in both engines, float and double
+ * (polmc_scene_delta_zero; METHOD §5.1). */
+static void delta_zero_one_face(void)
+{
+    for (int c = 0; c < 2; c++) {
+        polmc_scene s = fixture_paper_room(0.5, 0, 1.5, POLMC_FRESNEL, 0);
+        if (c == 0) s.face[POLMC_WALL_X0].diffuse_model = POLMC_DIFFUSE_FRESNEL;
+        else s.face[POLMC_WALL_X0].a = 0.6, s.face[POLMC_WALL_X0].roughness = 0.3;
+        CHECK(polmc_scene_delta_zero(&s), "one polarizing face: not delta-zero by construction");
+        for (int dbl = 0; dbl <= 1; dbl++) {
+            polmc_cl_options o;
+            memset(&o, 0, sizeof o);
+            o.double_precision = dbl;
+            char err[1024];
+            polmc_tally tr, tc;
+            polmc_tally_init(&tr, s.ndet);
+            polmc_tally_init(&tc, s.ndet);
+            polmc_reference_run(&s, 61, 0, 2000, &tr);
+            polmc_cl *cl = polmc_cl_create(&s, &o, err, sizeof err);
+            CHECK(cl && polmc_cl_run(cl, 61, 0, 2000, &tc, err, sizeof err) == 0, "%s", err);
+            int same_r = 1, same_c = 1;
+            double q = 0;
+            for (int d = 0; d < s.ndet; d++) {
+                int p = polmc_chan_det(d, POLMC_D_TOT_POL), sc = polmc_chan_det(d, POLMC_D_TOT_SCA);
+                same_r &= tr.sum[p] == tr.sum[sc] && tr.sumsq[p] == tr.sumsq[sc];
+                same_c &= tc.sum[p] == tc.sum[sc] && tc.sumsq[p] == tc.sumsq[sc];
+                q += fabs(tc.sum[polmc_chan_det(d, POLMC_D_Q)]);
+            }
+            printf("one polarizing face (%s, %s): E_pol = E_sca exactly: reference %d, opencl %d; sum |Q| %.3g\n",
+                   c ? "rough wall" : "polarizing diffuse wall", dbl ? "double" : "float", same_r, same_c, q);
+            CHECK(same_r && same_c, "one polarizing face: E_pol differs from E_sca (reference %d, opencl %d)",
+                  same_r, same_c);
+            CHECK(q > 0, "one polarizing face: the light is not polarized");
+            if (cl) polmc_cl_free(cl);
+            polmc_tally_free(&tr);
+            polmc_tally_free(&tc);
+        }
+        polmc_scene_free(&s);
+    }
+}
+
 /* The bounded local estimate near faces (estimator.near_wall_radius): floor
  * detectors 2 mm from a wall and 3 mm from a corner, one in mid-air 5 mm
  * from wall_x0 facing it, one on the floor far from the walls (untouched),
@@ -662,6 +708,7 @@ int main(int argc, char **argv)
             polmc_scene_free(&r);
         }
         remove_room_dir(dir);
+        delta_zero_one_face();
     } else if (!strcmp(which, "stokes")) {
         stokes_kernel(o);
     } else {

@@ -119,8 +119,8 @@ static double code_mueller(const polmc_material *m, const double l[3], const dou
     for (int j = 0; j < 4; j++) {
         double S[4] = { 0, 0, 0, 0 }, er[3];
         S[j] = 1;
-        double f = polmc_rough_pbrdf_apply(m, N, l, e, u, S, er);
-        if (j == 0) f00 = f;
+        double A, f = polmc_rough_pbrdf_apply(m, N, l, e, u, S, er, &A);
+        if (j == 0) f00 = A * f;
         polmc_rotate_stokes(S, er, eo, u);
         for (int i = 0; i < 4; i++) M[i][j] = S[i];
     }
@@ -278,6 +278,7 @@ static void test_white_furnace(void)
         for (int ic = 0; ic < 3; ic++) {
             polmc_material m = mat(1.0, 1000.0, alphas[ia]);
             double ci = cosines[ic], acc[5] = { 0 }, acc2[5] = { 0 };
+            long w_mismatch = 0;
             const int n = 200000;
             /* input states: unpolarized, ±Q, +U, +V */
             const double st[5][4] = { { 1, 0, 0, 0 }, { 1, 1, 0, 0 }, { 1, -1, 0, 0 }, { 1, 0, 1, 0 }, { 1, 0, 0, 1 } };
@@ -286,11 +287,13 @@ static void test_white_furnace(void)
                 for (int k = 0; k < 5; k++) {
                     double l[3] = { sqrt(1 - ci * ci), 0, -ci }, e[3] = { 0, 1, 0 }, S[4];
                     memcpy(S, st[k], sizeof S);
-                    double wgt = polmc_rough_reflect(&m, 2, 1.0, u1, u2, l, e, S);
+                    double w = 1, wgt = polmc_rough_reflect(&m, 2, 1.0, u1, u2, l, e, S, &w);
+                    w_mismatch += w != wgt;
                     double x = k == 0 ? wgt : S[0];
                     acc[k] += x, acc2[k] += x * x;
                 }
             }
+            CHECK(w_mismatch == 0, "rough_reflect: the scalar weight differs from its return %ld times", w_mismatch);
             double mean = acc[0] / n, se = sqrt((acc2[0] / n - mean * mean) / n);
             double q = albedo_quadrature(alphas[ia], ci);
             double R0 = polmc_fresnel_mueller_nk(1, 1.0, 1000.0).A;

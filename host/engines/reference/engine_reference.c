@@ -559,7 +559,7 @@ static void reflect_diffuse(const polmc_material *m, int face, double u_cos, dou
         cosine_direction(polmc_face_axis(face), polmc_face_side(face) ? -1.0 : 1.0, u_cos, u_az, ph->l);
         double ta_o = polmc_pdiff_out(m->n, N, ph->l, So, ph->e);
         for (int k = 0; k < 4; k++) ph->S[k] = m->rho_d * in * So[k];
-        ph->w *= m->rho_d * ta_i * ta_o;
+        ph->w = m->rho_d * (ta_i * ph->w) * ta_o;   /* I's operations: (ρ_d·(Ta_i·I))·Ta_o */
         return;
     }
     cosine_direction(polmc_face_axis(face), polmc_face_side(face) ? -1.0 : 1.0, u_cos, u_az, ph->l);
@@ -618,8 +618,8 @@ static int history(const polmc_scene *s, const polmc_tail *tail, uint64_t seed, 
          * diffuse branch would take for its direction: the branches are
          * alternatives, each with its own exact distribution */
         if (m->a > 0 && m->roughness > 0)
-            spec.w *= polmc_rough_reflect(m, polmc_face_axis(nf), polmc_face_side(nf) ? -1.0 : 1.0,
-                                          u[POLMC_HIT_COS], u[POLMC_HIT_AZIMUTH], spec.l, spec.e, spec.S);
+            polmc_rough_reflect(m, polmc_face_axis(nf), polmc_face_side(nf) ? -1.0 : 1.0,
+                                u[POLMC_HIT_COS], u[POLMC_HIT_AZIMUTH], spec.l, spec.e, spec.S, &spec.w);
         else if (m->a > 0)
             spec.w *= polmc_reflect_specular(m, N, spec.l, spec.e, spec.S);
         if (ext) reflect_diffuse(m, nf, u[POLMC_HIT_COS], u[POLMC_HIT_AZIMUTH], &dif);
