@@ -144,6 +144,8 @@ void polmc_scene_fill_defaults(cJSON *root)
             add_default(m, "specular_fraction", cJSON_CreateNumber(0));
             add_default(m, "ior", cJSON_CreateNumber(1.5));
             add_default(m, "specular_model", cJSON_CreateString("fresnel"));
+            add_default(m, "roughness", cJSON_CreateNumber(0));
+            add_default(m, "diffuse_model", cJSON_CreateString("lambert"));
         }
     cJSON *src = cJSON_GetObjectItemCaseSensitive(root, "source");
     add_default(src, "flux", cJSON_CreateNumber(1));
