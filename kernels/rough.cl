@@ -12,13 +12,6 @@ static inline real ggx_lambda(real alpha, real c)
     real x = alpha * alpha * ((real)1 - c * c) / (c * c);
     return x / (2 * (sqrt(1 + x) + 1));
 }
-/* ... per lane, from tan²θ = t2/(c·c) with t2 = sin²θ given apart (the
- * tangential components squared: 1 − c² would cancel near the normal) */
-static inline realv ggx_lambda_v(real alpha, realv c, realv t2)
-{
-    realv x = alpha * alpha * t2 / (c * c);
-    return x / (2 * (sqrt(1 + x) + 1));
-}
 
 /* A visible normal seen from the local direction wi (polmc_ggx_sample_visible). */
 static inline void ggx_sample_visible(real alpha, const real *wi, real u1, real u2, real *h)
@@ -209,10 +202,15 @@ static inline void ext_eval_v(const ext_event *ev, realv v0, realv v1, realv v2,
         real le[3];
         cross3(l, e, le);
         s0 = select(s0, RV(le[0]), deg), s1 = select(s1, RV(le[1]), deg), s2 = select(s2, RV(le[2]), deg);
-        realv pi0 = s1 * l[2] - s2 * l[1], pi1 = s2 * l[0] - s0 * l[2], pi2 = s0 * l[1] - s1 * l[0];
-        realv ci, si;
-        turn_v(RV(e[0]), RV(e[1]), RV(e[2]), pi0, pi1, pi2, RV(l[0]), RV(l[1]), RV(l[2]), &ci, &si);
-        realv Q1 = ci * ev->S.y + si * ev->S.z, U1 = -si * ev->S.y + ci * ev->S.z;
+        /* the incoming light's (Q, U) turned into the facet's plane; none to
+         * turn when it arrives unpolarized (the same for every lane) */
+        realv Q1 = RV(0), U1 = RV(0);
+        if (ev->S.y != 0 || ev->S.z != 0) {
+            realv pi0 = s1 * l[2] - s2 * l[1], pi1 = s2 * l[0] - s0 * l[2], pi2 = s0 * l[1] - s1 * l[0];
+            realv ci, si;
+            turn_v(RV(e[0]), RV(e[1]), RV(e[2]), pi0, pi1, pi2, RV(l[0]), RV(l[1]), RV(l[2]), &ci, &si);
+            Q1 = ci * ev->S.y + si * ev->S.z, U1 = -si * ev->S.y + ci * ev->S.z;
+        }
         fblockv F;
 #if METAL
         if (MAT_METAL(f)) {
@@ -238,9 +236,12 @@ static inline void ext_eval_v(const ext_event *ev, realv v0, realv v1, realv v2,
         /* (N·h)²(α² − 1) + 1 = sin²θ_h + α²cos²θ_h, without the
          * cancellation that would cost a narrow lobe's peak 1e-4 in float */
         realv dd = ht2 + a2 * (cos_h * cos_h);
-        realv D = select(RV(0), a2 / (R_PI * dd * dd), cos_h > 0);
-        realv G2 = (real)1 / (1 + ev->lam_i + ggx_lambda_v(ev->alpha, co, select(RV(0), vt2, ok)));
-        realv fr = ev->ar * (D * G2 / (4 * ev->cos_i * co));
+        /* D·G2/(4 cosθ_i cosθ_o) in one division: 1 + Λ_o = (1 + √(1 + x))/2
+         * with √(1 + x) = √(cos²θ_o + α² sin²θ_o)/cosθ_o, so
+         * 4 cosθ_i cosθ_o (1 + Λ_i + Λ_o) = 2 cosθ_i (cosθ_o (1 + 2Λ_i) + √(cos²θ_o + α² sin²θ_o)) */
+        realv so = sqrt(co * co + a2 * select(RV(0), vt2, ok));
+        realv den = (R_PI * dd * dd) * ((2 * ev->cos_i) * (co * (1 + 2 * ev->lam_i) + so));
+        realv fr = select(RV(0), (ev->ar * a2) / den, cos_h > 0);
         *I += fr * I2;
         *Q += fr * (co2 * Q2 + so2 * U2);
         *U += fr * (-so2 * Q2 + co2 * U2);
