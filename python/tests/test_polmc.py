@@ -185,3 +185,29 @@ def test_scene_round_trip_and_check():
     assert polmc.Scene.from_dict(d).to_dict() == d
     rep = polmc.check(s, photons=2000)
     assert rep.agree and len(rep.detectors) == 9 and "agree" in rep.text
+
+
+def test_progress_through_tqdm_when_installed(monkeypatch):
+    """progress=True drives a tqdm bar (a stand-in module here: the test must
+    not depend on tqdm being installed) up to the histories traced; without
+    tqdm the run is silent."""
+    import sys
+    import types
+    seen = {"n": [], "closed": False}
+
+    class Bar:
+        def __init__(self, **kw):
+            self.total, self.n = None, 0
+
+        def refresh(self):
+            seen["n"].append(self.n)
+
+        def close(self):
+            seen["closed"] = True
+
+    monkeypatch.setitem(sys.modules, "tqdm", types.SimpleNamespace(tqdm=Bar))
+    r = polmc.run(polmc.Scene.default(), photons=20000, seed=2, progress=True)
+    assert seen["closed"] and seen["n"] and seen["n"][-1] == r.summary["photons"] == 20000
+    assert seen["n"] == sorted(seen["n"])
+    monkeypatch.setitem(sys.modules, "tqdm", None)   # import tqdm fails: silent
+    assert not polmc.run(polmc.Scene.default(), photons=1000, progress=True).partial
