@@ -75,7 +75,9 @@ static double delta_diff(double ref, double cl)
  * signed terms and may lie near 0 (on a mirror plane of the room), so each is
  * compared on the scale of the image chains that carry them (|Q| <= I term
  * by term, and a rounding error of a frame's angle moves Q by that much
- * times I): |x_cl − x_ref| / max(|x_ref|, E_images,ref) <= tol.  Measured
+ * times I): |x_cl − x_ref| / max(|x_ref|, E_images,ref) <= tol; in a scene
+ * with rough or polarizing-diffuse faces their local estimates carry Q, U, V
+ * too, and E_diffuse,ref joins the scale.  Measured
  * on the built-in scene at a = 0.6 and 1: ≤ 1e-7.  Writes one line; returns the number of
  * detectors beyond tol, and each detector's worst difference in det_worst. */
 static int stokes_check(FILE *out, const polmc_scene *s, const polmc_results *rr,
@@ -83,10 +85,10 @@ static int stokes_check(FILE *out, const polmc_scene *s, const polmc_results *rr
 {
     double worst = 0;
     const char *worst_det = "", *worst_what = "";
-    int nbad = 0;
+    int nbad = 0, ext = polmc_scene_has_extended(s);
     for (int d = 0; d < s->ndet; d++) {
         const polmc_det_result *a = &rr->det[d], *b = &rcl->det[d];
-        double fl = fabs(a->images_pol.mean);
+        double fl = fabs(a->images_pol.mean) + (ext ? fabs(a->diffuse_pol.mean) : 0);
         struct { const char *name; double ref, cl; } c[] = {
             { "S_Q", a->S_Q.mean, b->S_Q.mean }, { "S_U", a->S_U.mean, b->S_U.mean },
             { "S_V", a->S_V.mean, b->S_V.mean } };
@@ -103,7 +105,8 @@ static int stokes_check(FILE *out, const polmc_scene *s, const polmc_results *rr
         nbad += bad;
     }
     fprintf(out, "polarization (S_Q, S_U, S_V in the detector frames): worst |cl - ref| / max(|ref|, "
-           "E_images) %.1e (%s at %s)  %s\n", worst, worst_what, worst_det, nbad ? "DISAGREE" : "ok");
+           "%s) %.1e (%s at %s)  %s\n", ext ? "E_images + E_diffuse" : "E_images", worst, worst_what,
+            worst_det, nbad ? "DISAGREE" : "ok");
     return nbad;
 }
 
