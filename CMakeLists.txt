@@ -40,6 +40,7 @@ set(POLMC_LIB_SOURCES
   host/api/check.c
   host/api/analog.c
   host/util/clock.c
+  host/util/gauss.c
   host/util/files.c
   host/scene/scene.c
   host/scene/schema.c

@@ -5,6 +5,7 @@
 #include "physics/microfacet.h"
 #include "physics/mueller.h"
 #include "physics/vec3.h"
+#include "util/gauss.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -133,24 +134,12 @@ void polmc_fresnel_transmission(double cos_t, double n, double *Ta, double *Tb)
 double polmc_fresnel_transmission_mean(double n)
 {
     enum { NGL = 64 };
-    double sum = 0;
-    for (int i = 1; i <= NGL; i++) {
-        /* the i-th root of P_64 by Newton from Tricomi's estimate */
-        double x = cos(PI * (i - 0.25) / (NGL + 0.5)), dp = 1;
-        for (int it = 0; it < 100; it++) {
-            double p0 = 1, p1 = x;
-            for (int j = 2; j <= NGL; j++) {
-                double p2 = ((2 * j - 1) * x * p1 - (j - 1) * p0) / j;
-                p0 = p1, p1 = p2;
-            }
-            dp = NGL * (x * p1 - p0) / (x * x - 1);
-            double dx = p1 / dp;
-            x -= dx;
-            if (fabs(dx) < 1e-16) break;
-        }
-        double wgt = 2 / ((1 - x * x) * dp * dp), mu = 0.5 * (x + 1), Ta, Tb;
+    double x[NGL], w[NGL], sum = 0;
+    polmc_gauss_legendre(NGL, x, w);
+    for (int i = 0; i < NGL; i++) {
+        double mu = 0.5 * (x[i] + 1), Ta, Tb;
         polmc_fresnel_transmission(mu, n, &Ta, &Tb);
-        sum += 0.5 * wgt * 2 * Ta * mu;
+        sum += 0.5 * w[i] * 2 * Ta * mu;
     }
     return sum;
 }

@@ -3,33 +3,12 @@
 #include <stdlib.h>
 #include "physics/near_wall.h"
 #include "physics/vec3.h"
+#include "util/gauss.h"
 
 static const double PI = 3.14159265358979323846;
 
-/* 32-point Gauss–Legendre on [-1, 1] (nodes x_i, weights w_i) by Newton's
- * iteration on P_32.  Built by each caller into its own arrays (a few
- * microseconds, once per face and detector at setup): a table shared
- * between threads would need a lock, and two runs may set up at once. */
+/* 32-point Gauss–Legendre on [-1, 1] (util/gauss.h), per call. */
 #define GN 32
-static void gauss_init(double gx[GN], double gw[GN])
-{
-    for (int i = 0; i < GN; i++) {
-        double x = cos(PI * (i + 0.75) / (GN + 0.5)), dp = 1;
-        for (int it = 0; it < 100; it++) {
-            double p0 = 1, p1 = x;
-            for (int k = 2; k <= GN; k++) {
-                double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
-                p0 = p1, p1 = p2;
-            }
-            dp = GN * (x * p1 - p0) / (x * x - 1);
-            double dx = p1 / dp;
-            x -= dx;
-            if (fabs(dx) < 1e-16) break;
-        }
-        gx[i] = x;
-        gw[i] = 2 / ((1 - x * x) * dp * dp);
-    }
-}
 
 /* ∫_0^x sin²θ dθ = x/2 − sin(2x)/4, by its series where the difference
  * cancels (x < 0.02: the terms left out are ~1e-18 relative, the closed form
@@ -90,7 +69,7 @@ polmc_near_region polmc_near_region_of(const polmc_scene *s, const polmc_detecto
     out.h = fabs(d->pos[k] - plane);
     if (!(eps > out.h) || out.h == 0) return out;   /* empty, or the detector's own plane: G = 0 */
     double gx[GN], gw[GN];
-    gauss_init(gx, gw);
+    polmc_gauss_legendre(GN, gx, gw);
     region_geo g;
     g.h = out.h;
     g.rho_eps = sqrt(eps * eps - out.h * out.h);
