@@ -13,6 +13,18 @@ typedef struct {
 #if EXT
 #define IN_DECL , const photon *in
 #define IN_NONE , (const photon *)0   /* the records' path, which EXT scenes never take */
+
+/* A collision on rough or polarizing-diffuse room face f at p, g its local
+ * estimate's kernel per lane: the collision's whole pBRDF toward the lanes
+ * and along the chains' first legs (score_extended of the reference). */
+static inline void score_extended(const real *p, int f, realv g, event_id id, const photon *in,
+                                  const detv *d, dscores *x TT_DECL SC_DECL)
+{
+    ext_event ev;
+    ext_event_init(&ev, f, in->l, in->e, in->S, in->w SC_PASS);
+    ext_local_v(&ev, p, g, d, x SC_PASS);
+    add_images(p, f / 2, f % 2, (f % 2) ? (real)-1 : (real)1, -1, 0, -1, 1, 1, d, x, id, &ev TT_PASS SC_PASS);
+}
 #else
 #define IN_DECL
 #define IN_NONE
@@ -48,12 +60,7 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
     } else {
 #if EXT
         if (MAT_EXT(face)) {
-            /* the collision's whole pBRDF toward the lanes and along the
-             * chains' first legs (score_extended) */
-            ext_event ev;
-            ext_event_init(&ev, face, in->l, in->e, in->S, in->w SC_PASS);
-            ext_local_v(&ev, p, g, d, x SC_PASS);
-            add_images(p, k, side, sgn, -1, 0, -1, 1, 1, d, x, id, &ev TT_PASS SC_PASS);
+            score_extended(p, face, g, id, in, d, x TT_PASS SC_PASS);
             return;
         }
 #endif
@@ -224,10 +231,7 @@ static inline void score_event(const real *p, int face, event_id id, real fp, re
     if (S_NOBST > 0 && any(g != 0)) g = select(RV(0), g, visible_v(p, d));
 #if EXT
     if (face < 6 && MAT_EXT(face)) {
-        ext_event ev;
-        ext_event_init(&ev, face, in->l, in->e, in->S, in->w SC_PASS);
-        ext_local_v(&ev, p, g, d, x SC_PASS);
-        add_images(p, nf / 2, nf % 2, (nf % 2) ? (real)-1 : (real)1, -1, 0, -1, 1, 1, d, x, id, &ev TT_PASS SC_PASS);
+        score_extended(p, face, g, id, in, d, x TT_PASS SC_PASS);
         return;
     }
 #endif
